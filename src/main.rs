@@ -1,0 +1,2 @@
+//! The `softjet` command line: check, run, compare and post-process case files.
+fn main() {}
