@@ -1,2 +1,270 @@
-//! The `softjet` command line: check, run, compare and post-process case files.
-fn main() {}
+//! The `softjet` command line: check and run case files.
+//!
+//! Exit codes: 0 success, 2 bad input (case file, arguments), 3 solver failure, 1 anything else
+//! (including a run interrupted by Ctrl-C). With `--json` exactly one JSON object goes to stdout
+//! and everything else to stderr.
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use softjet_solver::case::{self, CaseError, LoadedCase, ModelKind};
+use softjet_solver::lumped::{self, LumpedModel, LumpedParams};
+use softjet_solver::output::{Status, Summary};
+use softjet_solver::run::{self, RunOptions};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+#[derive(Parser)]
+#[command(
+    name = "softjet",
+    version,
+    about = "Solver for soft, cable-driven pulsed-jet underwater thrusters",
+    long_about = "Solver for soft, cable-driven pulsed-jet underwater thrusters.\n\nCase files are \
+                  TOML (docs/case-format.md); results are HDF5 (one result.h5 per run folder)."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Parse and validate a case; print the resolved case and derived quantities.
+    Check {
+        /// The case file.
+        case: PathBuf,
+        /// Print one JSON object (derived quantities and the resolved case) instead.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run a case; write DIR/result.h5 and DIR/summary.json, print the summary.
+    Run {
+        /// The case file.
+        case: PathBuf,
+        /// Output folder (default: runs/<case name>/).
+        #[arg(short, long, value_name = "DIR")]
+        output: Option<PathBuf>,
+        /// Print exactly one JSON object (the summary) on stdout; everything else on stderr.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// An error with the exit code it maps to.
+struct Failure {
+    code: u8,
+    error: anyhow::Error,
+}
+
+impl<E: Into<anyhow::Error>> From<E> for Failure {
+    fn from(e: E) -> Self {
+        Failure {
+            code: 1,
+            error: e.into(),
+        }
+    }
+}
+
+fn bad_input(error: impl Into<anyhow::Error>) -> Failure {
+    Failure {
+        code: 2,
+        error: error.into(),
+    }
+}
+
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Check { case, json } => check(&case, json),
+        Command::Run { case, output, json } => run(&case, output, json),
+    };
+    match result {
+        Ok(code) => code,
+        Err(Failure { code, error }) => {
+            eprintln!("error: {error:#}");
+            ExitCode::from(code)
+        }
+    }
+}
+
+fn load(path: &Path) -> Result<LoadedCase, Failure> {
+    case::load(path).map_err(|e| match e {
+        CaseError::Read { .. } | CaseError::Invalid { .. } => bad_input(e),
+    })
+}
+
+fn check(path: &Path, json: bool) -> Result<ExitCode, Failure> {
+    let loaded = load(path)?;
+    let derived = derived_quantities(&loaded)?;
+    if json {
+        let resolved: serde_json::Value = serde_json::to_value(&loaded.case)?;
+        let out = serde_json::json!({ "valid": true, "derived": derived, "case": resolved });
+        println!("{out}");
+    } else {
+        println!(
+            "# {} is valid. Resolved case (every default filled in):\n",
+            path.display()
+        );
+        println!("{}", loaded.resolved_toml());
+        println!("# Derived quantities");
+        if let Some(map) = derived.as_object() {
+            for (k, v) in map {
+                println!("{k:<44} {v}");
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Quantities a user wants before running: stroke ratios, periods, the model's volume.
+fn derived_quantities(loaded: &LoadedCase) -> Result<serde_json::Value, Failure> {
+    use std::f64::consts::{PI, TAU};
+    let c = &loaded.case;
+    let d = c.nozzle.diameter;
+    let area = 0.25 * PI * d * d;
+    let w = c.actuation.angular_velocity;
+    let mut out = serde_json::Map::new();
+    let mut put = |k: &str, v: f64| {
+        out.insert(k.to_string(), serde_json::json!(round_sig(v, 6)));
+    };
+    put("nozzle_area_m2", area);
+    put("nozzle_area_times_diameter_m3", area * d);
+    put(
+        "nominal_stroke_ratio",
+        c.body.max_expelled_volume / (area * d),
+    );
+    put("nominal_stroke_volume_m3", c.body.max_expelled_volume);
+    put("rod_revolution_period_s", TAU / w);
+    put("release_half_turn_s", PI / w);
+    put("max_cable_contraction_m", 2.0 * c.actuation.rod_length);
+    put("added_mass_kg", lumped::added_mass(c));
+    if c.case.model == ModelKind::Lumped {
+        let model = LumpedModel::new(LumpedParams::from_case(c))
+            .map_err(|e| bad_input(anyhow::anyhow!("lumped geometry: {}", e.message)))?;
+        let (v, _) = model
+            .expelled_volume(2.0 * c.actuation.rod_length)
+            .map_err(|e| bad_input(anyhow::anyhow!("lumped geometry: {}", e.message)))?;
+        put("lumped_full_stroke_volume_m3", v);
+        put("lumped_full_stroke_ratio", v / (area * d));
+        put("inflation_time_s", c.lumped.inflation_time);
+    }
+    Ok(serde_json::Value::Object(out))
+}
+
+fn round_sig(x: f64, digits: i32) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let scale = 10f64.powi(digits - 1 - x.abs().log10().floor() as i32);
+    (x * scale).round() / scale
+}
+
+fn run(path: &Path, output: Option<PathBuf>, json: bool) -> Result<ExitCode, Failure> {
+    let loaded = load(path)?;
+    let dir =
+        output.unwrap_or_else(|| run::default_output_dir(Path::new("."), &loaded.case.case.name));
+    ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::Relaxed))
+        .context("cannot install the Ctrl-C handler")?;
+
+    let end = loaded.case.time.end;
+    let bar = ProgressBar::with_draw_target(Some(1000), ProgressDrawTarget::stderr());
+    if !std::io::stderr().is_terminal() {
+        bar.set_draw_target(ProgressDrawTarget::hidden());
+    }
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} t = {msg} [{elapsed_precise}, ETA {eta}]")
+            .expect("a valid progress template"),
+    );
+    let wall = std::time::Instant::now();
+    let progress_bar = bar.clone();
+    let progress = Box::new(move |t: f64, end: f64| {
+        progress_bar.set_position((1000.0 * t / end) as u64);
+        let rate = t / wall.elapsed().as_secs_f64().max(1e-9);
+        progress_bar.set_message(format!("{t:.2} / {end:.2} s ({rate:.1} sim s per s)"));
+    });
+    let options = RunOptions {
+        output_dir: dir.clone(),
+        git_commit: env!("SOFTJET_GIT_COMMIT").to_string(),
+        interrupt: &INTERRUPTED,
+        progress: Some(progress),
+    };
+    let report = run::run_case(&loaded, options).map_err(|e| match e {
+        run::RunError::Setup(_) => bad_input(e),
+        other => Failure::from(other),
+    })?;
+    bar.finish_and_clear();
+    let _ = end;
+
+    let summary_json = report.summary.to_json();
+    let summary_path = dir.join("summary.json");
+    std::fs::write(&summary_path, format!("{summary_json:#}\n"))
+        .with_context(|| format!("cannot write {}", summary_path.display()))?;
+    if json {
+        println!("{summary_json}");
+    } else {
+        print_summary(&report.summary);
+        println!("result: {}", report.result_path.display());
+    }
+    match report.summary.status {
+        Status::Completed => Ok(ExitCode::SUCCESS),
+        Status::Failed => {
+            eprintln!(
+                "error: the solver failed: {}\n(data up to the failure kept in {})",
+                report.summary.message,
+                report.result_path.display()
+            );
+            Ok(ExitCode::from(3))
+        }
+        Status::Interrupted | Status::Running => {
+            eprintln!(
+                "interrupted at t = {:.3} s; data so far kept in {}",
+                report.summary.simulated_time_s,
+                report.result_path.display()
+            );
+            Ok(ExitCode::from(1))
+        }
+    }
+}
+
+fn print_summary(s: &Summary) {
+    println!(
+        "{} ({} model, {}): {} after {} steps, {:.3} s simulated in {:.3} s",
+        s.case,
+        s.model,
+        s.analysis,
+        s.status.as_str(),
+        s.steps,
+        s.simulated_time_s,
+        s.wall_time_s
+    );
+    if let Some(w) = &s.swim {
+        println!(
+            "  mean speed (last-half cycles)   {:.4} m/s   ({:.1} mm/s)",
+            w.mean_speed_m_per_s,
+            1e3 * w.mean_speed_m_per_s
+        );
+        println!(
+            "  final position                  {:.4} m",
+            w.final_position_m
+        );
+        println!("  cycles                          {}", w.cycles);
+        println!(
+            "  expelled volume per cycle       {:.2} ml   (max {:.2} ml)",
+            1e6 * w.expelled_volume_per_cycle_m3,
+            1e6 * w.max_expelled_volume_m3
+        );
+        println!("  stroke ratio L/D                {:.2}", w.stroke_ratio);
+        println!(
+            "  thrust peak / mean              {:.4} N / {:.5} N",
+            w.peak_thrust_n, w.mean_thrust_n
+        );
+        println!(
+            "  mass balance error              {:.2e}",
+            w.mass_balance_error
+        );
+    }
+}

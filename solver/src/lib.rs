@@ -1,5 +1,14 @@
 //! softjet-solver: the physics and numerics of softjet.
 //!
-//! Module map (each folder is one piece of the physics, see `docs/physics.md`):
-//! `case` (schema, validation), `rod` (rod kinematics), `lumped` (the paper's model),
-//! `output` (HDF5 writer and summary), `simulation` (drivers).
+//! Module map (each module is one piece of the physics, see `docs/physics.md`):
+//! [`case`] (schema, validation), [`rod`] (rod kinematics), [`lumped`] (the paper's model),
+//! [`simulation`] (the time-loop driver), [`metrics`] (swim metrics), [`output`] (HDF5 writer
+//! and summary), [`run`] (a case end to end).
+
+pub mod case;
+pub mod lumped;
+pub mod metrics;
+pub mod output;
+pub mod rod;
+pub mod run;
+pub mod simulation;

@@ -1,0 +1,316 @@
+//! Physical validation of a parsed case: every problem is collected with its TOML path.
+
+use super::schema::*;
+use std::f64::consts::PI;
+
+/// Problems as (TOML path, message); empty when the case is valid.
+pub fn validate(case: &Case) -> Vec<(String, String)> {
+    let mut v = Validator::default();
+    v.case_table(&case.case);
+    v.body(&case.body);
+    v.wall(&case.wall, &case.body);
+    v.actuation(&case.actuation);
+    v.nozzle(&case.nozzle, &case.body, &case.wall);
+    v.lumped(&case.lumped);
+    v.geometry_takes_contraction(case);
+    v.fluid(&case.fluid);
+    v.time(&case.time, &case.actuation);
+    v.output(&case.output, &case.time);
+    v.model_and_analysis(case);
+    v.problems
+}
+
+#[derive(Default)]
+struct Validator {
+    problems: Vec<(String, String)>,
+}
+
+impl Validator {
+    fn push(&mut self, key: &str, message: String) {
+        self.problems.push((key.to_string(), message));
+    }
+
+    fn positive(&mut self, key: &str, value: f64, unit: &str) {
+        if !(value.is_finite() && value > 0.0) {
+            self.push(
+                key,
+                format!("must be positive and finite (got {value} {unit})"),
+            );
+        }
+    }
+
+    fn non_negative(&mut self, key: &str, value: f64, unit: &str) {
+        if !(value.is_finite() && value >= 0.0) {
+            self.push(key, format!("must be >= 0 and finite (got {value} {unit})"));
+        }
+    }
+
+    fn case_table(&mut self, c: &CaseTable) {
+        let ok = |ch: char| ch.is_ascii_alphanumeric() || "-_.".contains(ch);
+        if c.name.is_empty() || !c.name.chars().all(ok) || c.name.starts_with('.') {
+            self.push(
+                "case.name",
+                format!(
+                    "must be non-empty and use only letters, digits, '-', '_' and '.', not \
+                     starting with '.' (got {:?}); it names the output folder",
+                    c.name
+                ),
+            );
+        }
+    }
+
+    fn body(&mut self, b: &Body) {
+        self.positive("body.mass", b.mass, "kg");
+        self.positive("body.length", b.length, "m");
+        self.positive("body.outer_radius", b.outer_radius, "m");
+        self.non_negative("body.drag_coefficient", b.drag_coefficient, "");
+        if let Some(a) = b.reference_area {
+            self.positive("body.reference_area", a, "m²");
+        }
+        self.positive("body.chamber_volume", b.chamber_volume, "m³");
+        self.non_negative("body.added_mass_coefficient", b.added_mass_coefficient, "");
+        self.positive("body.max_expelled_volume", b.max_expelled_volume, "m³");
+    }
+
+    fn wall(&mut self, w: &Wall, b: &Body) {
+        self.positive("wall.thickness", w.thickness, "m");
+        if w.thickness.is_finite() && w.thickness >= b.outer_radius {
+            self.push(
+                "wall.thickness",
+                format!(
+                    "must be smaller than body.outer_radius = {} m (got {} m)",
+                    b.outer_radius, w.thickness
+                ),
+            );
+        }
+        match &w.attachment_angles_deg {
+            None => {
+                if !(2..=64).contains(&w.cables) {
+                    self.push(
+                        "wall.cables",
+                        format!("must be between 2 and 64 (got {})", w.cables),
+                    );
+                }
+            }
+            Some(angles) => {
+                if angles.len() < 2 || angles.len() > 64 {
+                    self.push(
+                        "wall.attachment_angles_deg",
+                        format!("needs 2 to 64 angles (got {})", angles.len()),
+                    );
+                }
+                for (i, a) in angles.iter().enumerate() {
+                    if !a.is_finite() {
+                        self.push(
+                            &format!("wall.attachment_angles_deg[{i}]"),
+                            format!("must be finite (got {a})"),
+                        );
+                    }
+                }
+                for i in 0..angles.len() {
+                    for j in 0..i {
+                        let d = (angles[i] - angles[j]).rem_euclid(360.0);
+                        if d.min(360.0 - d) < 1e-3 {
+                            self.push(
+                                &format!("wall.attachment_angles_deg[{i}]"),
+                                format!(
+                                    "cable angles must be distinct modulo 360°: {}° coincides \
+                                     with angle {j} ({}°)",
+                                    angles[i], angles[j]
+                                ),
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        let inner = b.outer_radius - w.thickness;
+        let [oy, oz] = w.fairlead;
+        if !(oy.is_finite() && oz.is_finite()) || oy.hypot(oz) >= inner {
+            self.push(
+                "wall.fairlead",
+                format!(
+                    "must lie strictly inside the wall's inner radius {inner} m (got [{oy}, {oz}] m)"
+                ),
+            );
+        }
+    }
+
+    fn actuation(&mut self, a: &Actuation) {
+        self.positive("actuation.rod_length", a.rod_length, "m");
+        self.positive("actuation.angular_velocity", a.angular_velocity, "rad/s");
+        if let Some(f) = a.pulsation_label_hz {
+            self.positive("actuation.pulsation_label_hz", f, "Hz");
+        }
+    }
+
+    fn nozzle(&mut self, n: &Nozzle, b: &Body, w: &Wall) {
+        self.positive("nozzle.length", n.length, "m");
+        self.positive("nozzle.diameter", n.diameter, "m");
+        let inner_diameter = 2.0 * (b.outer_radius - w.thickness);
+        if n.diameter.is_finite() && n.diameter > 0.0 && n.diameter >= inner_diameter {
+            self.push(
+                "nozzle.diameter",
+                format!(
+                    "the nozzle ({} m) is wider than the body's inner diameter {} m",
+                    n.diameter, inner_diameter
+                ),
+            );
+        }
+        let cf = n.flow_coefficient;
+        if !(cf.is_finite() && cf > 0.0 && cf <= 1.0) {
+            self.push(
+                "nozzle.flow_coefficient",
+                format!("must be in (0, 1] (got {cf})"),
+            );
+        }
+    }
+
+    fn lumped(&mut self, l: &Lumped) {
+        self.positive("lumped.volume_coefficient", l.volume_coefficient, "");
+        self.positive("lumped.inflation_time", l.inflation_time, "s");
+        if !(2..=1000).contains(&l.outline_points_per_lobe) {
+            self.push(
+                "lumped.outline_points_per_lobe",
+                format!(
+                    "must be between 2 and 1000 (got {})",
+                    l.outline_points_per_lobe
+                ),
+            );
+        }
+    }
+
+    /// The attachments must be able to travel the full stroke towards the fairlead: the
+    /// lumped model moves each point (travel factor) x 2 l, and the arcs through the moved
+    /// points exist only while the points stay short of the fairlead.
+    fn geometry_takes_contraction(&mut self, case: &Case) {
+        let (b, w, a) = (&case.body, &case.wall, &case.actuation);
+        if !(a.rod_length.is_finite() && a.rod_length > 0.0 && b.outer_radius > 0.0) {
+            return;
+        }
+        let max_contraction = 2.0 * a.rod_length;
+        let (radius, travel, what) = match case.case.model {
+            ModelKind::Lumped => (
+                b.outer_radius,
+                case.lumped.attachment_travel.factor() * max_contraction,
+                "the lumped model's attachment travel",
+            ),
+            ModelKind::Ring => (
+                b.outer_radius - w.thickness,
+                max_contraction,
+                "the cable contraction",
+            ),
+        };
+        let [oy, oz] = w.fairlead;
+        let closest = w
+            .attachment_angles_rad()
+            .iter()
+            .map(|t| (radius * t.cos() - oy).hypot(radius * t.sin() - oz))
+            .fold(f64::INFINITY, f64::min);
+        // Keep 2 % of the distance: points that meet at the fairlead leave no lobe to compute.
+        if travel >= 0.98 * closest {
+            self.push(
+                "actuation.rod_length",
+                format!(
+                    "the full stroke 2 l = {max_contraction} m needs {what} {travel} m, but the \
+                     nearest cable attachment is only {closest:.4} m from the fairlead \
+                     (at most 98 % of it can be travelled)"
+                ),
+            );
+        }
+    }
+
+    fn fluid(&mut self, f: &Fluid) {
+        self.positive("fluid.density", f.density, "kg/m³");
+        self.positive("fluid.viscosity", f.viscosity, "Pa s");
+    }
+
+    fn time(&mut self, t: &Time, a: &Actuation) {
+        self.positive("time.end", t.end, "s");
+        self.positive("time.step", t.step, "s");
+        if t.end.is_finite() && t.end > 1e5 {
+            self.push(
+                "time.end",
+                format!("must be at most 1e5 s (got {} s)", t.end),
+            );
+        }
+        if !(t.step > 0.0 && t.end > 0.0 && t.step.is_finite() && t.end.is_finite()) {
+            return;
+        }
+        if t.step > t.end {
+            self.push(
+                "time.step",
+                format!("must not exceed time.end = {} s (got {} s)", t.end, t.step),
+            );
+        }
+        if t.end / t.step > 1e9 {
+            self.push(
+                "time.step",
+                format!("{} s over {} s is more than 1e9 steps", t.step, t.end),
+            );
+        }
+        if a.angular_velocity > 0.0 && a.angular_velocity.is_finite() {
+            let period = 2.0 * PI / a.angular_velocity;
+            if t.step > period / 50.0 {
+                self.push(
+                    "time.step",
+                    format!(
+                        "must resolve a rod revolution ({period:.4} s) with at least 50 steps: at \
+                         most {:.3e} s (got {} s)",
+                        period / 50.0,
+                        t.step
+                    ),
+                );
+            }
+        }
+    }
+
+    fn output(&mut self, o: &Output, t: &Time) {
+        self.positive("output.interval", o.interval, "s");
+        self.positive("output.snapshot_interval", o.snapshot_interval, "s");
+        if !(o.interval > 0.0 && o.snapshot_interval > 0.0 && t.step > 0.0) {
+            return;
+        }
+        if !is_whole_multiple(o.interval, t.step) {
+            self.push(
+                "output.interval",
+                format!(
+                    "must be a whole multiple of time.step = {} s so that samples land on steps \
+                     (got {} s)",
+                    t.step, o.interval
+                ),
+            );
+        }
+        if !is_whole_multiple(o.snapshot_interval, o.interval) {
+            self.push(
+                "output.snapshot_interval",
+                format!(
+                    "must be a whole multiple of output.interval = {} s (got {} s)",
+                    o.interval, o.snapshot_interval
+                ),
+            );
+        }
+    }
+
+    fn model_and_analysis(&mut self, case: &Case) {
+        let (m, a) = (case.case.model, case.case.analysis);
+        let supported = matches!((m, a), (ModelKind::Lumped, AnalysisKind::Swim));
+        if !supported {
+            self.push(
+                "case.analysis",
+                format!(
+                    "analysis \"{}\" is not available for model \"{}\" in this version (the \
+                     lumped model runs \"swim\")",
+                    a.as_str(),
+                    m.as_str()
+                ),
+            );
+        }
+    }
+}
+
+/// Whether `a` is a whole multiple (>= 1) of `b`, to a relative 1e-9.
+pub(crate) fn is_whole_multiple(a: f64, b: f64) -> bool {
+    let k = a / b;
+    k >= 1.0 - 1e-9 && (k - k.round()).abs() <= 1e-9 * k.max(1.0)
+}

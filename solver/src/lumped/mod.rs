@@ -1,0 +1,422 @@
+//! The paper's lumped model (Serchi, Arienti, Baldoli & Laschi, ICRA 2013, eqs. 1-12): the
+//! published baseline every higher-fidelity model is compared with.
+//!
+//! Kinematics, per step: rod angle α = w t (eq. 8), rod contraction c_rod = 2 l sin(α/2)
+//! (eq. 7); shell contraction c = max(c_rod, c_shell) with the recovery law of [`recovery`]
+//! (Fig. 6b); the attachments move d = travel x c towards the fairlead (travel ½ or 1, see
+//! `case::AttachmentTravel`); arc-of-circle lobes give the cross-section A_s(d) ([`lobes`],
+//! eqs. 9-12); the expelled volume is V_e = ΔS (A_0 − A_s) with ΔS = Cs c (eqs. 2-3 read as a
+//! volume balance). Dynamics (eq. 1), explicit Euler as in the paper:
+//!
+//! ```text
+//! (M + m + χ) dU/dt = −½ ρ Cd A_ref U|U| + T,     m = ρ (V_c0 − V_e),
+//! T = ρ Q (Cf Q/A_N − U)  while Q = dV_e/dt > 0 (expulsion), 0 during refill (eqs. 4-6),
+//! ```
+//!
+//! where the eq. 1 added-mass term −χ dU/dt is moved to the left. Q over a step is the exact
+//! difference quotient of V_e, so the expelled and jetted volumes agree to round-off. Sign
+//! conventions: x and U positive forward (+x), thrust positive forward, V_e ≥ 0 is the volume
+//! squeezed out of the chamber. docs/physics.md records every reading of the OCR'd equations.
+
+pub mod lobes;
+pub mod recovery;
+
+use crate::case::{AddedMassModel, Case, RecoveryClock};
+use crate::rod;
+use crate::simulation::{Channel, Model, StepError, StepRecord};
+use lobes::{LobeGeometry, LobeShape};
+use recovery::RecoveryLaw;
+use std::f64::consts::{PI, TAU};
+
+/// Plain parameters of the lumped model, SI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LumpedParams {
+    /// Dry body mass M, kg.
+    pub body_mass: f64,
+    /// Water in the chamber at rest V_c0, m³.
+    pub chamber_volume: f64,
+    /// Added mass χ, kg.
+    pub added_mass: f64,
+    /// Drag coefficient Cd.
+    pub drag_coefficient: f64,
+    /// Drag reference area A_ref, m².
+    pub reference_area: f64,
+    /// Water density ρ, kg/m³.
+    pub density: f64,
+    /// Nozzle exit area A_N, m².
+    pub nozzle_area: f64,
+    /// Flow loss coefficient Cf.
+    pub flow_coefficient: f64,
+    /// ΔS coefficient Cs.
+    pub volume_coefficient: f64,
+    /// Attachment displacement per cable contraction (½ or 1).
+    pub travel: f64,
+    /// Rod length l, m.
+    pub rod_length: f64,
+    /// Rod angular velocity w, rad/s.
+    pub angular_velocity: f64,
+    /// Time step, s.
+    pub time_step: f64,
+    /// Recovery law of the shell.
+    pub recovery: RecoveryLaw,
+    /// Radius of the circle the attachments sit on, m.
+    pub radius: f64,
+    /// Cable attachment angles, rad.
+    pub attachment_angles: Vec<f64>,
+    /// Fairlead position, m.
+    pub fairlead: [f64; 2],
+    /// Outline points per lobe for the stored wall snapshots.
+    pub outline_points_per_lobe: usize,
+}
+
+/// Added mass χ of the body per `model`, kg. The displaced volume is the torpedo's: a cylinder
+/// of length L − 2R with hemispherical ends.
+pub fn added_mass(case: &Case) -> f64 {
+    let b = &case.body;
+    let rho = case.fluid.density;
+    let (len, r) = (b.length, b.outer_radius);
+    let displaced = PI * r * r * (len - 2.0 * r).max(0.0) + 4.0 / 3.0 * PI * r.powi(3);
+    match b.added_mass {
+        AddedMassModel::Daniel => (len / r).powf(-1.4) * rho * displaced,
+        AddedMassModel::Lamb => {
+            lamb_k1(len / (2.0 * r)) * rho * 4.0 / 3.0 * PI * (0.5 * len) * r * r
+        }
+        AddedMassModel::Coefficient => b.added_mass_coefficient * rho * displaced,
+        AddedMassModel::None => 0.0,
+    }
+}
+
+/// Lamb's axial added-mass coefficient k1 of a prolate spheroid of axis ratio a/b ≥ 1
+/// (Imlay 1961): e = sqrt(1 − (b/a)²), α0 = 2(1 − e²)/e³ (½ ln((1+e)/(1−e)) − e),
+/// k1 = α0/(2 − α0); the sphere's ½ as a/b → 1.
+pub fn lamb_k1(aspect: f64) -> f64 {
+    let e2 = 1.0 - 1.0 / (aspect * aspect);
+    if e2 < 1e-6 {
+        // Series about the sphere: k1 = ½ − (3/10) e² + O(e⁴)... keep the limit.
+        return 0.5 - 0.3 * e2;
+    }
+    let e = e2.sqrt();
+    let a0 = 2.0 * (1.0 - e2) / (e2 * e) * (0.5 * ((1.0 + e) / (1.0 - e)).ln() - e);
+    a0 / (2.0 - a0)
+}
+
+impl LumpedParams {
+    /// Translates a validated case.
+    pub fn from_case(case: &Case) -> Self {
+        let b = &case.body;
+        let n = &case.nozzle;
+        let l = &case.lumped;
+        let r = b.outer_radius;
+        LumpedParams {
+            body_mass: b.mass,
+            chamber_volume: b.chamber_volume,
+            added_mass: added_mass(case),
+            drag_coefficient: b.drag_coefficient,
+            reference_area: b.reference_area.unwrap_or(PI * r * r),
+            density: case.fluid.density,
+            nozzle_area: 0.25 * PI * n.diameter * n.diameter,
+            flow_coefficient: n.flow_coefficient,
+            volume_coefficient: l.volume_coefficient,
+            travel: l.attachment_travel.factor(),
+            rod_length: case.actuation.rod_length,
+            angular_velocity: case.actuation.angular_velocity,
+            time_step: case.time.step,
+            recovery: RecoveryLaw {
+                shape: l.recovery_shape,
+                clock: l.recovery_clock,
+                full_stroke: 2.0 * case.actuation.rod_length,
+                inflation_time: l.inflation_time,
+            },
+            radius: r,
+            attachment_angles: case.wall.attachment_angles_rad(),
+            fairlead: case.wall.fairlead,
+            outline_points_per_lobe: l.outline_points_per_lobe,
+        }
+    }
+}
+
+/// The prognostic state: plain data.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LumpedState {
+    /// Time, s.
+    pub time: f64,
+    /// Shell (attachment) contraction c, m.
+    pub contraction: f64,
+    /// Expelled volume V_e, m³.
+    pub expelled_volume: f64,
+    /// Body position x, m.
+    pub position: f64,
+    /// Body velocity U, m/s.
+    pub velocity: f64,
+}
+
+/// Quantities of the last step, kept for output.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct StepDiagnostics {
+    rod_contraction: f64,
+    flow_rate: f64,
+    thrust: f64,
+    drag: f64,
+    acceleration: f64,
+    taut: bool,
+}
+
+/// The lumped model: parameters, geometry, state and the diagnostics of the last step.
+#[derive(Debug, Clone)]
+pub struct LumpedModel {
+    params: LumpedParams,
+    geometry: LobeGeometry,
+    /// The state, public so that tests and checkpoints can read it.
+    pub state: LumpedState,
+    last: StepDiagnostics,
+    shape: LobeShape,
+}
+
+impl LumpedModel {
+    /// The robot at rest at t = 0.
+    pub fn new(params: LumpedParams) -> Result<Self, StepError> {
+        let geometry = LobeGeometry::new(params.radius, &params.attachment_angles, params.fairlead);
+        let shape = geometry.shape(0.0).map_err(|e| StepError {
+            message: e.to_string(),
+        })?;
+        Ok(LumpedModel {
+            params,
+            geometry,
+            state: LumpedState::default(),
+            last: StepDiagnostics {
+                taut: true,
+                ..Default::default()
+            },
+            shape,
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &LumpedParams {
+        &self.params
+    }
+
+    /// Expelled volume V_e = Cs c (A_0 − A_s(travel c)) at shell contraction `c`, with the
+    /// lobe shape.
+    pub fn expelled_volume(&self, c: f64) -> Result<(f64, LobeShape), StepError> {
+        let p = &self.params;
+        let shape = self.geometry.shape(p.travel * c).map_err(|e| StepError {
+            message: format!("lobe geometry at contraction {c:.6e} m: {e}"),
+        })?;
+        let v = p.volume_coefficient * c * (self.geometry.reference_area() - shape.area);
+        Ok((v, shape))
+    }
+
+    /// Rod angle at time t, rad.
+    fn rod_angle(&self, t: f64) -> f64 {
+        self.params.angular_velocity * t
+    }
+
+    /// Shell contraction the recovery law allows at the end of a step from `state` to t1.
+    fn shell_contraction(&self, t1: f64, dt: f64) -> f64 {
+        let law = &self.params.recovery;
+        match law.clock {
+            RecoveryClock::State => law.advance(self.state.contraction, dt),
+            RecoveryClock::Release => {
+                // Releases happen at α = π + 2π k, i.e. t = (k + ½) P.
+                let period = TAU / self.params.angular_velocity;
+                let k = (t1 / period - 0.5).floor();
+                if k < 0.0 {
+                    0.0
+                } else {
+                    law.since_release(t1 - (k + 0.5) * period)
+                }
+            }
+        }
+    }
+}
+
+impl Model for LumpedModel {
+    fn time(&self) -> f64 {
+        self.state.time
+    }
+
+    fn max_step(&self) -> f64 {
+        self.params.time_step
+    }
+
+    fn step(&mut self, dt: f64) -> Result<(), StepError> {
+        let p = &self.params;
+        let s = self.state;
+        let t1 = s.time + dt;
+        let c_rod = rod::contraction(p.rod_length, self.rod_angle(t1));
+        let c_shell = self.shell_contraction(t1, dt);
+        let c = c_rod.max(c_shell);
+        let (v1, shape) = self.expelled_volume(c)?;
+        let p = &self.params;
+        let q = (v1 - s.expelled_volume) / dt;
+        let u = s.velocity;
+        let thrust = if q > 0.0 {
+            p.density * q * (p.flow_coefficient * q / p.nozzle_area - u)
+        } else {
+            0.0
+        };
+        let drag = 0.5 * p.density * p.drag_coefficient * p.reference_area * u * u.abs();
+        let total_mass =
+            p.body_mass + p.density * (p.chamber_volume - s.expelled_volume) + p.added_mass;
+        let acceleration = (thrust - drag) / total_mass;
+        self.state = LumpedState {
+            time: t1,
+            contraction: c,
+            expelled_volume: v1,
+            position: s.position + dt * u,
+            velocity: u + dt * acceleration,
+        };
+        self.last = StepDiagnostics {
+            rod_contraction: c_rod,
+            flow_rate: q,
+            thrust,
+            drag,
+            acceleration,
+            taut: c_rod >= c_shell,
+        };
+        self.shape = shape;
+        Ok(())
+    }
+
+    fn channels(&self) -> Vec<Channel> {
+        let n = self.geometry.n_cables();
+        let ch = |path, units, width, description| Channel {
+            path,
+            units,
+            width,
+            flag: false,
+            description,
+        };
+        vec![
+            ch("body/position", "m", 1, "body position along +x"),
+            ch("body/velocity", "m/s", 1, "body velocity along +x"),
+            ch(
+                "body/acceleration",
+                "m/s^2",
+                1,
+                "body acceleration over the step ending at this time (explicit Euler)",
+            ),
+            ch(
+                "body/thrust",
+                "N",
+                1,
+                "jet thrust, eq. 6 (zero during refill)",
+            ),
+            ch("body/drag", "N", 1, "hydrodynamic drag ½ ρ Cd A_ref U|U|"),
+            ch(
+                "chamber/volume",
+                "m^3",
+                1,
+                "water in the chamber V_c0 − V_e",
+            ),
+            ch(
+                "chamber/expelled_volume",
+                "m^3",
+                1,
+                "expelled volume V_e = Cs c (A_0 − A_s)",
+            ),
+            ch(
+                "nozzle/velocity",
+                "m/s",
+                1,
+                "mean nozzle velocity Q/A_N (positive out; the lumped model does not say \
+                 where refill water enters)",
+            ),
+            ch(
+                "nozzle/flow_rate",
+                "m^3/s",
+                1,
+                "Q = dV_e/dt over the step (positive out, negative during refill)",
+            ),
+            ch(
+                "cables/contraction",
+                "m",
+                1,
+                "shell (attachment) contraction c = max(c_rod, c_shell)",
+            ),
+            ch(
+                "cables/rod_contraction",
+                "m",
+                1,
+                "rod contraction c_rod = 2 l sin(α/2)",
+            ),
+            Channel {
+                path: "cables/taut",
+                units: "1",
+                width: n,
+                flag: true,
+                description: "cable taut (rod holds the shell) rather than slack (shell lags)",
+            },
+            ch("rod/angle", "rad", 1, "rod angle α = w t"),
+            ch("rod/angular_velocity", "rad/s", 1, "rod angular velocity w"),
+        ]
+    }
+
+    fn record_into(&self, out: &mut Vec<f64>) {
+        let (s, d, p) = (&self.state, &self.last, &self.params);
+        out.extend_from_slice(&[
+            s.position,
+            s.velocity,
+            d.acceleration,
+            d.thrust,
+            d.drag,
+            p.chamber_volume - s.expelled_volume,
+            s.expelled_volume,
+            d.flow_rate / p.nozzle_area,
+            d.flow_rate,
+            s.contraction,
+            d.rod_contraction,
+        ]);
+        let taut = if d.taut { 1.0 } else { 0.0 };
+        out.extend(std::iter::repeat_n(taut, self.geometry.n_cables()));
+        out.extend_from_slice(&[self.rod_angle(s.time), p.angular_velocity]);
+    }
+
+    fn step_record(&self) -> StepRecord {
+        StepRecord {
+            time: self.state.time,
+            position: self.state.position,
+            velocity: self.state.velocity,
+            thrust: self.last.thrust,
+            expelled_volume: self.state.expelled_volume,
+            nozzle_flow_rate: self.last.flow_rate,
+            inflow_rate: 0.0,
+        }
+    }
+
+    fn outline_into(&self, out: &mut Vec<[f64; 2]>) {
+        self.geometry
+            .outline_into(&self.shape, self.params.outline_points_per_lobe, out);
+    }
+}
+
+/// Reference (undeformed) outline with the same point count as [`Model::outline_into`].
+pub fn reference_outline(model: &LumpedModel) -> Vec<[f64; 2]> {
+    let mut out = Vec::new();
+    let shape = model
+        .geometry
+        .shape(0.0)
+        .expect("the undeformed circle always has lobes");
+    model
+        .geometry
+        .outline_into(&shape, model.params.outline_points_per_lobe, &mut out);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lamb_coefficients_match_the_tabulated_values() {
+        for (aspect, k1) in [(2.0, 0.210), (2.5, 0.156), (2.625, 0.146), (3.0, 0.122)] {
+            assert!(
+                (lamb_k1(aspect) - k1).abs() < 1.5e-3,
+                "a/b {aspect}: {}",
+                lamb_k1(aspect)
+            );
+        }
+        assert!((lamb_k1(1.0 + 1e-9) - 0.5).abs() < 1e-6);
+    }
+}

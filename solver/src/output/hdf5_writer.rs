@@ -1,0 +1,497 @@
+//! The HDF5 result file (layout in DESIGN.md §2 and docs/case-format.md).
+//!
+//! Time series go into chunked, extensible datasets that grow as samples arrive; samples are
+//! buffered and written, and the file flushed, every few seconds of wall time, so a run that is
+//! killed keeps everything up to its last flush. The root `status` attribute says `running`
+//! until the writer is finished with `completed`, `failed` or `interrupted`.
+//!
+//! A run writes `result.h5.partial` and renames it when it ends: to `result.h5` when it
+//! completed (replacing an earlier result), to `result.failed.h5` when it failed or was
+//! interrupted, so that a failing run never replaces a good result.
+
+use super::summary::Status;
+use crate::simulation::Channel;
+use hdf5::types::VarLenUnicode;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// A result file could not be written.
+#[derive(Debug, thiserror::Error)]
+#[error("result file {}: {what}: {source}", path.display())]
+pub struct OutputError {
+    /// The file.
+    pub path: PathBuf,
+    /// What was being done.
+    pub what: String,
+    /// The HDF5 library's error.
+    pub source: hdf5::Error,
+}
+
+/// The file name of a completed run's result.
+pub const RESULT_FILE: &str = "result.h5";
+/// The file name of a failed or interrupted run's result.
+pub const FAILED_RESULT_FILE: &str = "result.failed.h5";
+const PARTIAL_RESULT_FILE: &str = "result.h5.partial";
+
+/// What identifies a run in its result file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunMeta {
+    /// `[case] name`.
+    pub case_name: String,
+    /// "lumped" | "ring".
+    pub model: String,
+    /// The analysis.
+    pub analysis: String,
+    /// softjet's version.
+    pub softjet_version: String,
+    /// `git describe` of the build, or "unknown".
+    pub git_commit: String,
+    /// The case file's text, verbatim.
+    pub case_toml: String,
+    /// The case with every default filled in.
+    pub resolved_toml: String,
+}
+
+struct Series {
+    dataset: hdf5::Dataset,
+    width: usize,
+    flag: bool,
+    pending: Vec<f64>,
+}
+
+struct Snapshots {
+    times: hdf5::Dataset,
+    nodes: hdf5::Dataset,
+    n_nodes: usize,
+    pending_times: Vec<f64>,
+    pending_nodes: Vec<f64>,
+    rows: usize,
+}
+
+/// Writes one run's result file incrementally.
+pub struct ResultWriter {
+    file: hdf5::File,
+    dir: PathBuf,
+    partial: PathBuf,
+    time: hdf5::Dataset,
+    pending_time: Vec<f64>,
+    series: Vec<Series>,
+    rows: usize,
+    snapshots: Option<Snapshots>,
+    last_flush: Instant,
+    flush_every: Duration,
+}
+
+const CHUNK_ROWS: usize = 1024;
+
+impl ResultWriter {
+    /// Creates `dir/result.h5.partial` with the metadata, the case and empty time series for
+    /// `channels`; with `reference_outline`, also the `/wall` group for outline snapshots.
+    pub fn create(
+        dir: &Path,
+        meta: &RunMeta,
+        channels: &[Channel],
+        reference_outline: Option<&[[f64; 2]]>,
+    ) -> Result<Self, OutputError> {
+        let partial = dir.join(PARTIAL_RESULT_FILE);
+        let err = |what: &str| {
+            let partial = partial.clone();
+            let what = what.to_string();
+            move |source| OutputError {
+                path: partial,
+                what,
+                source,
+            }
+        };
+        let file = hdf5::File::create(&partial).map_err(err("create"))?;
+        for (name, value) in [
+            ("softjet_version", meta.softjet_version.as_str()),
+            ("git_commit", meta.git_commit.as_str()),
+            ("created_utc", &utc_now()),
+            ("case_name", meta.case_name.as_str()),
+            ("model", meta.model.as_str()),
+            ("analysis", meta.analysis.as_str()),
+            ("status", Status::Running.as_str()),
+            ("message", ""),
+        ] {
+            set_str_attr(&file, name, value).map_err(err("write root attributes"))?;
+        }
+        let case = file.create_group("case").map_err(err("create /case"))?;
+        set_str_attr(&case, "toml", &meta.case_toml).map_err(err("write /case"))?;
+        set_str_attr(&case, "resolved_toml", &meta.resolved_toml).map_err(err("write /case"))?;
+
+        let time = new_series(&file, "time", 1, false).map_err(err("create /time"))?;
+        set_str_attr(&time, "units", "s").map_err(err("write /time"))?;
+        set_str_attr(&time, "description", "simulated time of each sample")
+            .map_err(err("write /time"))?;
+        let mut series = Vec::with_capacity(channels.len());
+        for c in channels {
+            let (group, name) = c.path.rsplit_once('/').unwrap_or(("", c.path));
+            let g = if group.is_empty() {
+                file.group("/")
+            } else {
+                file.group(group).or_else(|_| file.create_group(group))
+            }
+            .map_err(err(&format!("create group {group}")))?;
+            let dataset = new_series(&g, name, c.width, c.flag)
+                .map_err(err(&format!("create {}", c.path)))?;
+            set_str_attr(&dataset, "units", c.units).map_err(err(c.path))?;
+            set_str_attr(&dataset, "description", c.description).map_err(err(c.path))?;
+            series.push(Series {
+                dataset,
+                width: c.width,
+                flag: c.flag,
+                pending: Vec::new(),
+            });
+        }
+        let snapshots = match reference_outline {
+            None => None,
+            Some(nodes) => Some(create_wall(&file, nodes).map_err(err("create /wall"))?),
+        };
+        file.flush().map_err(err("flush"))?;
+        Ok(ResultWriter {
+            file,
+            dir: dir.to_path_buf(),
+            partial,
+            time,
+            pending_time: Vec::new(),
+            series,
+            rows: 0,
+            snapshots,
+            last_flush: Instant::now(),
+            flush_every: Duration::from_secs(2),
+        })
+    }
+
+    fn err(&self, what: &str) -> impl FnOnce(hdf5::Error) -> OutputError {
+        let path = self.partial.clone();
+        let what = what.to_string();
+        move |source| OutputError { path, what, source }
+    }
+
+    /// Appends a sample: `values` holds the channels' values in order.
+    pub fn append(&mut self, time: f64, values: &[f64]) -> Result<(), OutputError> {
+        let expected: usize = self.series.iter().map(|s| s.width).sum();
+        assert_eq!(values.len(), expected, "a sample must fill every channel");
+        self.pending_time.push(time);
+        let mut offset = 0;
+        for s in &mut self.series {
+            s.pending
+                .extend_from_slice(&values[offset..offset + s.width]);
+            offset += s.width;
+        }
+        if self.last_flush.elapsed() >= self.flush_every {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Appends a wall outline snapshot (as many nodes as the reference outline).
+    pub fn append_snapshot(&mut self, time: f64, nodes: &[[f64; 2]]) -> Result<(), OutputError> {
+        let s = self
+            .snapshots
+            .as_mut()
+            .expect("snapshots need a reference outline at creation");
+        assert_eq!(nodes.len(), s.n_nodes, "a snapshot must have every node");
+        s.pending_times.push(time);
+        s.pending_nodes.extend(nodes.iter().flatten());
+        Ok(())
+    }
+
+    /// Writes what is buffered and flushes the file.
+    pub fn flush(&mut self) -> Result<(), OutputError> {
+        let k = self.pending_time.len();
+        if k > 0 {
+            let (r0, r1) = (self.rows, self.rows + k);
+            self.time.resize(r1).map_err(self.err("resize /time"))?;
+            self.time
+                .write_slice(&self.pending_time[..], r0..r1)
+                .map_err(self.err("write /time"))?;
+            for s in &mut self.series {
+                let path = s.dataset.name();
+                let wrap = |what: &str| {
+                    let p = self.partial.clone();
+                    let what = format!("{what} {path}");
+                    move |source| OutputError {
+                        path: p,
+                        what,
+                        source,
+                    }
+                };
+                if s.width == 1 {
+                    s.dataset.resize(r1).map_err(wrap("resize"))?;
+                } else {
+                    s.dataset.resize((r1, s.width)).map_err(wrap("resize"))?;
+                }
+                write_rows(&s.dataset, &s.pending, r0, k, s.width, s.flag)
+                    .map_err(wrap("write"))?;
+                s.pending.clear();
+            }
+            self.rows = r1;
+            self.pending_time.clear();
+        }
+        if let Some(s) = &mut self.snapshots {
+            let m = s.pending_times.len();
+            if m > 0 {
+                let (r0, r1) = (s.rows, s.rows + m);
+                let partial = self.partial.clone();
+                let wrap = move |source| OutputError {
+                    path: partial,
+                    what: "write /wall snapshots".into(),
+                    source,
+                };
+                s.times.resize(r1).map_err(wrap)?;
+                let partial = self.partial.clone();
+                let wrap = move |source| OutputError {
+                    path: partial,
+                    what: "write /wall snapshots".into(),
+                    source,
+                };
+                (|| -> hdf5::Result<()> {
+                    s.times.write_slice(&s.pending_times[..], r0..r1)?;
+                    s.nodes.resize((r1, s.n_nodes, 2))?;
+                    let view = ndarray::ArrayView3::from_shape((m, s.n_nodes, 2), &s.pending_nodes)
+                        .expect("snapshot buffer holds whole snapshots");
+                    s.nodes.write_slice(view, (r0..r1, .., ..))
+                })()
+                .map_err(wrap)?;
+                s.rows = r1;
+                s.pending_times.clear();
+                s.pending_nodes.clear();
+            }
+        }
+        self.file.flush().map_err(self.err("flush"))?;
+        self.last_flush = Instant::now();
+        Ok(())
+    }
+
+    /// Writes the rest, the summary attributes and the final status, closes the file and gives
+    /// it its final name; returns that path.
+    pub fn finish(
+        mut self,
+        status: Status,
+        message: &str,
+        summary: &serde_json::Value,
+    ) -> Result<PathBuf, OutputError> {
+        self.flush()?;
+        let group = self
+            .file
+            .create_group("summary")
+            .map_err(self.err("create /summary"))?;
+        if let Some(map) = summary.as_object() {
+            for (key, value) in map {
+                write_json_attr(&group, key, value).map_err(self.err(&format!("summary {key}")))?;
+            }
+        }
+        set_str_attr(&self.file, "status", status.as_str()).map_err(self.err("write status"))?;
+        set_str_attr(&self.file, "message", message).map_err(self.err("write message"))?;
+        self.file.flush().map_err(self.err("flush"))?;
+        let ResultWriter {
+            file, dir, partial, ..
+        } = self;
+        file.close().map_err(|source| OutputError {
+            path: partial.clone(),
+            what: "close".into(),
+            source,
+        })?;
+        let target = match status {
+            Status::Completed => dir.join(RESULT_FILE),
+            _ => dir.join(FAILED_RESULT_FILE),
+        };
+        let renamed = std::fs::rename(&partial, &target);
+        if let Err(e) = renamed {
+            return Err(OutputError {
+                path: partial,
+                what: format!("rename to {}", target.display()),
+                source: hdf5::Error::from(e.to_string().as_str()),
+            });
+        }
+        if status == Status::Completed {
+            // A stale failure from an earlier attempt no longer describes this folder.
+            let _ = std::fs::remove_file(dir.join(FAILED_RESULT_FILE));
+        }
+        Ok(target)
+    }
+}
+
+fn new_series(
+    group: &hdf5::Group,
+    name: &str,
+    width: usize,
+    flag: bool,
+) -> hdf5::Result<hdf5::Dataset> {
+    let builder = group.new_dataset_builder();
+    match (width, flag) {
+        (1, false) => builder
+            .empty::<f64>()
+            .chunk(CHUNK_ROWS)
+            .shape(0..)
+            .create(name),
+        (1, true) => builder
+            .empty::<u8>()
+            .chunk(CHUNK_ROWS)
+            .shape(0..)
+            .create(name),
+        (w, false) => builder
+            .empty::<f64>()
+            .chunk((CHUNK_ROWS, w))
+            .shape((0.., w))
+            .create(name),
+        (w, true) => builder
+            .empty::<u8>()
+            .chunk((CHUNK_ROWS, w))
+            .shape((0.., w))
+            .create(name),
+    }
+}
+
+fn write_rows(
+    ds: &hdf5::Dataset,
+    values: &[f64],
+    r0: usize,
+    k: usize,
+    width: usize,
+    flag: bool,
+) -> hdf5::Result<()> {
+    let r1 = r0 + k;
+    if flag {
+        let bytes: Vec<u8> = values.iter().map(|&v| u8::from(v != 0.0)).collect();
+        if width == 1 {
+            ds.write_slice(&bytes[..], r0..r1)
+        } else {
+            let view = ndarray::ArrayView2::from_shape((k, width), &bytes[..]).expect("whole rows");
+            ds.write_slice(view, (r0..r1, ..))
+        }
+    } else if width == 1 {
+        ds.write_slice(values, r0..r1)
+    } else {
+        let view = ndarray::ArrayView2::from_shape((k, width), values).expect("whole rows");
+        ds.write_slice(view, (r0..r1, ..))
+    }
+}
+
+fn create_wall(file: &hdf5::File, reference: &[[f64; 2]]) -> hdf5::Result<Snapshots> {
+    let wall = file.create_group("wall")?;
+    let n = reference.len();
+    let flat: Vec<f64> = reference.iter().flatten().copied().collect();
+    let view = ndarray::ArrayView2::from_shape((n, 2), &flat[..]).expect("n x 2 nodes");
+    let reference_nodes = wall
+        .new_dataset_builder()
+        .with_data(view)
+        .create("reference_nodes")?;
+    set_str_attr(&reference_nodes, "units", "m")?;
+    set_str_attr(
+        &reference_nodes,
+        "description",
+        "undeformed wall outline in the cross-section (y, z), closed implicitly",
+    )?;
+    let times = wall
+        .new_dataset_builder()
+        .empty::<f64>()
+        .chunk(256)
+        .shape(0..)
+        .create("snapshot_time")?;
+    set_str_attr(&times, "units", "s")?;
+    set_str_attr(&times, "description", "time of each wall snapshot")?;
+    let nodes = wall
+        .new_dataset_builder()
+        .empty::<f64>()
+        .chunk((16, n, 2))
+        .shape((0.., n, 2))
+        .create("nodes")?;
+    set_str_attr(&nodes, "units", "m")?;
+    set_str_attr(
+        &nodes,
+        "description",
+        "deformed wall outline (y, z) at each snapshot time",
+    )?;
+    Ok(Snapshots {
+        times,
+        nodes,
+        n_nodes: n,
+        pending_times: Vec::new(),
+        pending_nodes: Vec::new(),
+        rows: 0,
+    })
+}
+
+/// Sets (or replaces) a scalar UTF-8 string attribute.
+pub(crate) fn set_str_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
+    let v: VarLenUnicode = value
+        .parse()
+        .map_err(|e| hdf5::Error::from(format!("attribute {name}: {e}").as_str()))?;
+    if loc.attr(name).is_ok() {
+        loc.delete_attr(name)?;
+    }
+    loc.new_attr::<VarLenUnicode>()
+        .shape(())
+        .create(name)?
+        .write_scalar(&v)
+}
+
+fn write_json_attr(loc: &hdf5::Location, key: &str, value: &serde_json::Value) -> hdf5::Result<()> {
+    use serde_json::Value;
+    match value {
+        Value::Null => loc
+            .new_attr::<f64>()
+            .shape(())
+            .create(key)?
+            .write_scalar(&f64::NAN),
+        Value::Bool(b) => loc
+            .new_attr::<u8>()
+            .shape(())
+            .create(key)?
+            .write_scalar(&u8::from(*b)),
+        Value::Number(n) => {
+            if let Some(i) = n.as_u64() {
+                loc.new_attr::<u64>()
+                    .shape(())
+                    .create(key)?
+                    .write_scalar(&i)
+            } else {
+                let x = n.as_f64().unwrap_or(f64::NAN);
+                loc.new_attr::<f64>()
+                    .shape(())
+                    .create(key)?
+                    .write_scalar(&x)
+            }
+        }
+        Value::String(s) => set_str_attr(loc, key, s),
+        Value::Array(items) => {
+            let xs: Vec<f64> = items
+                .iter()
+                .map(|v| v.as_f64().unwrap_or(f64::NAN))
+                .collect();
+            loc.new_attr::<f64>()
+                .shape(xs.len())
+                .create(key)?
+                .write_raw(&xs)
+        }
+        Value::Object(_) => set_str_attr(loc, key, &value.to_string()),
+    }
+}
+
+/// Now as ISO 8601 UTC, e.g. `2026-12-12T19:42:00Z`.
+fn utc_now() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs() as i64)
+        .unwrap_or(0);
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    // Civil date from days since 1970-01-01 (H. Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
+}

@@ -1,0 +1,7 @@
+//! Results: the HDF5 result file and the run summary.
+
+mod hdf5_writer;
+mod summary;
+
+pub use hdf5_writer::{OutputError, ResultWriter, RunMeta, FAILED_RESULT_FILE, RESULT_FILE};
+pub use summary::{Status, Summary, SwimSummary};

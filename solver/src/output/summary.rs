@@ -1,0 +1,107 @@
+//! The run summary: the stable JSON keys of DESIGN.md §2 (SI units, unit-suffixed names).
+
+use serde::Serialize;
+
+/// How a run ended, as written to the summary and the result file's `status` attribute.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Status {
+    /// Still running (only ever seen in a file whose writer was killed).
+    Running,
+    /// Reached the end time.
+    Completed,
+    /// The solver failed; the data up to the failure are kept.
+    Failed,
+    /// Stopped by the user (Ctrl-C); the data up to the stop are kept.
+    Interrupted,
+}
+
+impl Status {
+    /// The string stored in files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Running => "running",
+            Status::Completed => "completed",
+            Status::Failed => "failed",
+            Status::Interrupted => "interrupted",
+        }
+    }
+}
+
+/// The summary of a run. Keys may be added, never renamed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// Case name.
+    pub case: String,
+    /// "lumped" | "ring".
+    pub model: String,
+    /// "swim" | "static" | "free-inflation" | ...
+    pub analysis: String,
+    /// How the run ended.
+    pub status: Status,
+    /// Human-readable outcome ("" when completed without remarks).
+    pub message: String,
+    /// Simulated time reached, s.
+    pub simulated_time_s: f64,
+    /// Wall time of the time loop, s.
+    pub wall_time_s: f64,
+    /// Time steps taken.
+    pub steps: usize,
+    /// Swim analysis keys.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub swim: Option<SwimSummary>,
+}
+
+/// Keys of a swim analysis.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SwimSummary {
+    /// Cycle-averaged speed over the last half of the run, m/s.
+    pub mean_speed_m_per_s: f64,
+    /// Final position, m.
+    pub final_position_m: f64,
+    /// Completed rod revolutions.
+    pub cycles: usize,
+    /// Expelled volume per cycle (mean over the last half), m³.
+    pub expelled_volume_per_cycle_m3: f64,
+    /// Largest expelled volume, m³.
+    pub max_expelled_volume_m3: f64,
+    /// Expelled volume per cycle / (A_n D_n).
+    pub stroke_ratio: f64,
+    /// Largest thrust, N.
+    pub peak_thrust_n: f64,
+    /// Mean thrust over the last half, N.
+    pub mean_thrust_n: f64,
+    /// Relative mass (volume) balance error.
+    pub mass_balance_error: f64,
+    /// Relative energy balance error (coupled model only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub energy_balance_error: Option<f64>,
+    /// Start and end of the averaging window, s.
+    pub averaging_window_s: [f64; 2],
+}
+
+impl SwimSummary {
+    /// From the swim metrics of a run.
+    pub fn from_metrics(m: &crate::metrics::SwimMetrics) -> Self {
+        SwimSummary {
+            mean_speed_m_per_s: m.mean_speed,
+            final_position_m: m.final_position,
+            cycles: m.cycles,
+            expelled_volume_per_cycle_m3: m.expelled_volume_per_cycle,
+            max_expelled_volume_m3: m.max_expelled_volume,
+            stroke_ratio: m.stroke_ratio,
+            peak_thrust_n: m.peak_thrust,
+            mean_thrust_n: m.mean_thrust,
+            mass_balance_error: m.mass_balance_error,
+            energy_balance_error: None,
+            averaging_window_s: [m.window.0, m.window.1],
+        }
+    }
+}
+
+impl Summary {
+    /// The summary as one JSON object.
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::to_value(self).expect("a summary always serialises")
+    }
+}

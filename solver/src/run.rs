@@ -1,0 +1,200 @@
+//! Running a case end to end: model from the case, the time loop with its callbacks (NaN check,
+//! progress, interruption, samples, wall snapshots, the per-step record for the metrics), the
+//! result file and the summary.
+
+use crate::case::{LoadedCase, ModelKind};
+use crate::lumped::{self, LumpedModel, LumpedParams};
+use crate::metrics::swim_metrics;
+use crate::output::{OutputError, ResultWriter, RunMeta, Status, Summary, SwimSummary};
+use crate::simulation::{nan_check, Flow, Model, Outcome, Schedule, Simulation, StepRecord};
+use std::cell::RefCell;
+use std::f64::consts::{PI, TAU};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// How to run.
+pub struct RunOptions<'a> {
+    /// Folder of the result file (created if missing).
+    pub output_dir: PathBuf,
+    /// `git describe` of the build.
+    pub git_commit: String,
+    /// Set from outside (Ctrl-C) to stop the run cleanly.
+    pub interrupt: &'a AtomicBool,
+    /// Called every step with (simulated time, end time).
+    pub progress: Option<Box<dyn FnMut(f64, f64) + 'a>>,
+}
+
+/// What a run produced.
+#[derive(Debug, Clone)]
+pub struct RunReport {
+    /// The summary (also stored in the result file).
+    pub summary: Summary,
+    /// Where the result file ended up.
+    pub result_path: PathBuf,
+}
+
+/// A run that could not produce a result file at all.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The output folder could not be made.
+    #[error("cannot create output folder {}: {source}", path.display())]
+    OutputDir {
+        /// The folder.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// Writing the result file failed.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// The model could not be set up.
+    #[error("cannot set up the model: {0}")]
+    Setup(String),
+}
+
+/// Runs a validated case and writes `output_dir/result.h5` (or `result.failed.h5`).
+pub fn run_case(loaded: &LoadedCase, options: RunOptions<'_>) -> Result<RunReport, RunError> {
+    let case = &loaded.case;
+    match case.case.model {
+        ModelKind::Lumped => {
+            let params = LumpedParams::from_case(case);
+            let model = LumpedModel::new(params).map_err(|e| RunError::Setup(e.message))?;
+            let reference = lumped::reference_outline(&model);
+            let period = TAU / case.actuation.angular_velocity;
+            let d = case.nozzle.diameter;
+            let ad = 0.25 * PI * d * d * d;
+            run_model(loaded, options, model, Some(&reference), |h| {
+                SwimSummary::from_metrics(&swim_metrics(h, period, ad))
+            })
+        }
+        ModelKind::Ring => Err(RunError::Setup(
+            "the ring model is not available in this version".into(),
+        )),
+    }
+}
+
+fn run_model<M: Model>(
+    loaded: &LoadedCase,
+    options: RunOptions<'_>,
+    model: M,
+    reference_outline: Option<&[[f64; 2]]>,
+    swim: impl Fn(&[StepRecord]) -> SwimSummary,
+) -> Result<RunReport, RunError> {
+    let case = &loaded.case;
+    let dir = &options.output_dir;
+    std::fs::create_dir_all(dir).map_err(|source| RunError::OutputDir {
+        path: dir.clone(),
+        source,
+    })?;
+    let meta = RunMeta {
+        case_name: case.case.name.clone(),
+        model: case.case.model.as_str().into(),
+        analysis: case.case.analysis.as_str().into(),
+        softjet_version: env!("CARGO_PKG_VERSION").into(),
+        git_commit: options.git_commit.clone(),
+        case_toml: loaded.text.clone(),
+        resolved_toml: loaded.resolved_toml(),
+    };
+    let channels = model.channels();
+    let writer = RefCell::new(ResultWriter::create(
+        dir,
+        &meta,
+        &channels,
+        reference_outline,
+    )?);
+    let history = RefCell::new(Vec::<StepRecord>::with_capacity(
+        (case.time.end / case.time.step) as usize + 2,
+    ));
+    let end = case.time.end;
+    let interrupt = options.interrupt;
+    let mut progress = options.progress;
+
+    let mut sim = Simulation::new(model, end);
+    sim.add_callback(Schedule::EveryStep, nan_check());
+    sim.add_callback(Schedule::EveryStep, |m: &M, _| {
+        history.borrow_mut().push(m.step_record());
+        if let Some(p) = progress.as_mut() {
+            p(m.time(), end);
+        }
+        Ok(if interrupt.load(Ordering::Relaxed) {
+            Flow::Interrupt("interrupted by the user".into())
+        } else {
+            Flow::Continue
+        })
+    });
+    let writer_ref = &writer;
+    let mut sample = Vec::new();
+    sim.add_callback(
+        Schedule::TimeInterval(case.output.interval),
+        move |m: &M, _| {
+            sample.clear();
+            m.record_into(&mut sample);
+            writer_ref
+                .borrow_mut()
+                .append(m.time(), &sample)
+                .map_err(|e| crate::simulation::SimulationError::Callback(e.to_string()))?;
+            Ok(Flow::Continue)
+        },
+    );
+    if reference_outline.is_some() {
+        let mut nodes = Vec::new();
+        sim.add_callback(
+            Schedule::TimeInterval(case.output.snapshot_interval),
+            move |m: &M, _| {
+                nodes.clear();
+                m.outline_into(&mut nodes);
+                writer_ref
+                    .borrow_mut()
+                    .append_snapshot(m.time(), &nodes)
+                    .map_err(|e| crate::simulation::SimulationError::Callback(e.to_string()))?;
+                Ok(Flow::Continue)
+            },
+        );
+    }
+    let result = sim.run();
+    let simulated_time = sim.model.time();
+    drop(sim);
+
+    let history = history.into_inner();
+    let (status, message, steps, wall_time) = match &result {
+        Ok(info) => match &info.outcome {
+            Outcome::Completed => (Status::Completed, String::new(), info.steps, info.wall_time),
+            Outcome::Interrupted(reason) => (
+                Status::Interrupted,
+                reason.clone(),
+                info.steps,
+                info.wall_time,
+            ),
+        },
+        Err(e) => (
+            Status::Failed,
+            e.to_string(),
+            history.len().saturating_sub(1),
+            f64::NAN,
+        ),
+    };
+    let swim = (history.len() >= 2).then(|| swim(&history));
+    let summary = Summary {
+        case: case.case.name.clone(),
+        model: case.case.model.as_str().into(),
+        analysis: case.case.analysis.as_str().into(),
+        status,
+        message: message.clone(),
+        simulated_time_s: simulated_time,
+        wall_time_s: wall_time,
+        steps,
+        swim,
+    };
+    let result_path = writer
+        .into_inner()
+        .finish(status, &message, &summary.to_json())?;
+    Ok(RunReport {
+        summary,
+        result_path,
+    })
+}
+
+/// The default output folder of a case: `runs/<case name>` under `base`.
+pub fn default_output_dir(base: &Path, case_name: &str) -> PathBuf {
+    base.join("runs").join(case_name)
+}

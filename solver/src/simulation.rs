@@ -1,0 +1,362 @@
+//! The time loop: a short driver over a [`Model`] with callbacks on schedules.
+//!
+//! `Simulation::run` reads as its stages: call every callback due at the start, then repeat
+//! {choose the step so that it lands exactly on the next scheduled time or the stop time, step
+//! the model, call the callbacks that are due}. Stop time, NaN check, progress, output writers
+//! and interruption are all callbacks (after Oceananigans.jl's `Simulation`), so the loop itself
+//! knows nothing of them.
+
+use std::time::Instant;
+
+/// What a model stores per sample: one entry per time-series dataset.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Channel {
+    /// Path in the result file, e.g. `body/position`.
+    pub path: &'static str,
+    /// Units attribute, e.g. `m/s`.
+    pub units: &'static str,
+    /// Values per sample (1 for a scalar, n_cables for a per-cable quantity).
+    pub width: usize,
+    /// Stored as flags (0/1, `u8`) rather than `f64`.
+    pub flag: bool,
+    /// One sentence for the `description` attribute.
+    pub description: &'static str,
+}
+
+/// The quantities the swim metrics need, per step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepRecord {
+    /// Time at the end of the step, s.
+    pub time: f64,
+    /// Body position, m.
+    pub position: f64,
+    /// Body velocity, m/s.
+    pub velocity: f64,
+    /// Total thrust over the step, N.
+    pub thrust: f64,
+    /// Expelled volume (chamber volume below its rest value), m³.
+    pub expelled_volume: f64,
+    /// Volume flow out through the nozzle over the step, m³/s.
+    pub nozzle_flow_rate: f64,
+    /// Volume flow in through other paths (valve), m³/s.
+    pub inflow_rate: f64,
+}
+
+/// A model that the driver can advance.
+pub trait Model {
+    /// Current time, s.
+    fn time(&self) -> f64;
+    /// Largest step the model wants next, s.
+    fn max_step(&self) -> f64;
+    /// Advances by exactly `dt` (s); the driver has already shortened it to land on a
+    /// scheduled time.
+    fn step(&mut self, dt: f64) -> Result<(), StepError>;
+    /// The time-series datasets this model writes, in [`Model::record_into`] order.
+    fn channels(&self) -> Vec<Channel>;
+    /// Appends the current sample, channel after channel (flags as 0.0 / 1.0).
+    fn record_into(&self, out: &mut Vec<f64>);
+    /// What the swim metrics need of the current state.
+    fn step_record(&self) -> StepRecord;
+    /// The wall outline in the cross-section now, if the model has one, m.
+    fn outline_into(&self, _out: &mut Vec<[f64; 2]>) {}
+}
+
+/// A model step that failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{message}")]
+pub struct StepError {
+    /// What failed, with the numbers that diagnose it.
+    pub message: String,
+}
+
+/// When a callback is called.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Schedule {
+    /// After every step (and at the start).
+    EveryStep,
+    /// At t = 0, Δ, 2Δ, ...: steps are shortened to land on these times exactly.
+    TimeInterval(f64),
+}
+
+/// What a callback tells the driver.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Flow {
+    /// Go on.
+    Continue,
+    /// Stop now: the run ends as [`Outcome::Interrupted`] with this reason.
+    Interrupt(String),
+}
+
+/// Why a run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum SimulationError {
+    /// The model could not take a step.
+    #[error("solver failure at t = {time:.6} s after {steps} steps: {source}")]
+    Step {
+        /// Time at the start of the failed step, s.
+        time: f64,
+        /// Steps completed.
+        steps: usize,
+        /// The model's error.
+        source: StepError,
+    },
+    /// A state value became NaN or infinite.
+    #[error("non-finite value in `{channel}` at t = {time:.6} s after {steps} steps")]
+    NonFinite {
+        /// The offending dataset.
+        channel: String,
+        /// Time, s.
+        time: f64,
+        /// Steps completed.
+        steps: usize,
+    },
+    /// A callback (output, usually) failed.
+    #[error("{0}")]
+    Callback(String),
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    /// Reached the stop time.
+    Completed,
+    /// A callback stopped it (Ctrl-C, a stop condition); the reason.
+    Interrupted(String),
+}
+
+/// What a run did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunInfo {
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Steps taken.
+    pub steps: usize,
+    /// Simulated time reached, s.
+    pub simulated_time: f64,
+    /// Wall time of the loop, s.
+    pub wall_time: f64,
+}
+
+/// A callback: called with the model and the number of steps taken so far.
+pub type CallbackFn<'a, M> = Box<dyn FnMut(&M, usize) -> Result<Flow, SimulationError> + 'a>;
+
+struct Entry<'a, M> {
+    schedule: Schedule,
+    next_time: f64,
+    call: CallbackFn<'a, M>,
+}
+
+/// The driver: a model, a stop time and callbacks.
+pub struct Simulation<'a, M: Model> {
+    /// The model advanced.
+    pub model: M,
+    /// End of the run, s.
+    pub stop_time: f64,
+    callbacks: Vec<Entry<'a, M>>,
+}
+
+/// Relative slack for landing on a scheduled time instead of taking a sliver step after it.
+const LANDING_SLACK: f64 = 1e-9;
+
+impl<'a, M: Model> Simulation<'a, M> {
+    /// A simulation of `model` up to `stop_time`, with no callbacks yet.
+    pub fn new(model: M, stop_time: f64) -> Self {
+        Simulation {
+            model,
+            stop_time,
+            callbacks: Vec::new(),
+        }
+    }
+
+    /// Adds a callback on `schedule`.
+    pub fn add_callback(
+        &mut self,
+        schedule: Schedule,
+        call: impl FnMut(&M, usize) -> Result<Flow, SimulationError> + 'a,
+    ) {
+        if let Schedule::TimeInterval(dt) = schedule {
+            assert!(
+                dt > 0.0,
+                "a time-interval schedule needs a positive interval"
+            );
+        }
+        let next_time = self.model.time();
+        self.callbacks.push(Entry {
+            schedule,
+            next_time,
+            call: Box::new(call),
+        });
+    }
+
+    /// Runs to the stop time (or until a callback interrupts, or the model fails).
+    pub fn run(&mut self) -> Result<RunInfo, SimulationError> {
+        let start = Instant::now();
+        let mut steps = 0;
+        if let Some(reason) = self.call_due(steps, true)? {
+            return Ok(self.info(Outcome::Interrupted(reason), steps, start));
+        }
+        while self.model.time() < self.stop_time * (1.0 - LANDING_SLACK) {
+            let dt = self.next_step();
+            let time = self.model.time();
+            self.model
+                .step(dt)
+                .map_err(|source| SimulationError::Step {
+                    time,
+                    steps,
+                    source,
+                })?;
+            steps += 1;
+            if let Some(reason) = self.call_due(steps, false)? {
+                return Ok(self.info(Outcome::Interrupted(reason), steps, start));
+            }
+        }
+        Ok(self.info(Outcome::Completed, steps, start))
+    }
+
+    fn info(&self, outcome: Outcome, steps: usize, start: Instant) -> RunInfo {
+        RunInfo {
+            outcome,
+            steps,
+            simulated_time: self.model.time(),
+            wall_time: start.elapsed().as_secs_f64(),
+        }
+    }
+
+    /// The model's step, shortened to land on the next scheduled time or the stop time; a
+    /// step that would end just short of such a time is stretched onto it instead.
+    fn next_step(&self) -> f64 {
+        let t = self.model.time();
+        let mut target = self.stop_time;
+        for e in &self.callbacks {
+            if let Schedule::TimeInterval(_) = e.schedule {
+                target = target.min(e.next_time);
+            }
+        }
+        let dt = self.model.max_step();
+        let gap = target - t;
+        if gap <= dt * (1.0 + LANDING_SLACK) {
+            gap
+        } else {
+            dt
+        }
+    }
+
+    fn call_due(&mut self, steps: usize, first: bool) -> Result<Option<String>, SimulationError> {
+        let t = self.model.time();
+        let mut interrupt = None;
+        for e in &mut self.callbacks {
+            let due = match e.schedule {
+                Schedule::EveryStep => true,
+                Schedule::TimeInterval(dt) => {
+                    let due = first || t >= e.next_time - LANDING_SLACK * dt;
+                    if due {
+                        // Count in whole intervals so that long runs do not drift.
+                        let k = (t / dt + LANDING_SLACK).floor() + 1.0;
+                        e.next_time = k * dt;
+                    }
+                    due
+                }
+            };
+            if due {
+                if let Flow::Interrupt(reason) = (e.call)(&self.model, steps)? {
+                    interrupt.get_or_insert(reason);
+                }
+            }
+        }
+        Ok(interrupt)
+    }
+}
+
+/// A NaN/infinity check over a model's sample: the standard [`Schedule::EveryStep`] callback.
+pub fn nan_check<M: Model>() -> impl FnMut(&M, usize) -> Result<Flow, SimulationError> {
+    let mut buf = Vec::new();
+    let mut channels: Option<Vec<Channel>> = None;
+    move |model: &M, steps| {
+        buf.clear();
+        model.record_into(&mut buf);
+        if let Some(i) = buf.iter().position(|v| !v.is_finite()) {
+            let channels = channels.get_or_insert_with(|| model.channels());
+            let mut offset = 0;
+            let name = channels
+                .iter()
+                .find(|c| {
+                    offset += c.width;
+                    i < offset
+                })
+                .map(|c| c.path.to_string())
+                .unwrap_or_default();
+            return Err(SimulationError::NonFinite {
+                channel: name,
+                time: model.time(),
+                steps,
+            });
+        }
+        Ok(Flow::Continue)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// dx/dt = 1 with a fixed step: just counts.
+    struct Clock {
+        t: f64,
+        dt: f64,
+    }
+
+    impl Model for Clock {
+        fn time(&self) -> f64 {
+            self.t
+        }
+        fn max_step(&self) -> f64 {
+            self.dt
+        }
+        fn step(&mut self, dt: f64) -> Result<(), StepError> {
+            self.t += dt;
+            Ok(())
+        }
+        fn channels(&self) -> Vec<Channel> {
+            vec![]
+        }
+        fn record_into(&self, out: &mut Vec<f64>) {
+            out.push(self.t);
+        }
+        fn step_record(&self) -> StepRecord {
+            StepRecord::default()
+        }
+    }
+
+    #[test]
+    fn steps_land_exactly_on_output_times_and_the_end() {
+        let mut times = Vec::new();
+        let mut sim = Simulation::new(Clock { t: 0.0, dt: 0.03 }, 1.0);
+        sim.add_callback(Schedule::TimeInterval(0.1), |m: &Clock, _| {
+            times.push(m.t);
+            Ok(Flow::Continue)
+        });
+        let info = sim.run().unwrap();
+        assert_eq!(info.outcome, Outcome::Completed);
+        assert!((sim.model.t - 1.0).abs() < 1e-15);
+        drop(sim);
+        assert_eq!(times.len(), 11);
+        for (k, t) in times.iter().enumerate() {
+            assert!((t - 0.1 * k as f64).abs() < 1e-14, "sample {k} at {t}");
+        }
+    }
+
+    #[test]
+    fn a_callback_can_interrupt() {
+        let mut sim = Simulation::new(Clock { t: 0.0, dt: 0.01 }, 1.0);
+        sim.add_callback(Schedule::EveryStep, |m: &Clock, _| {
+            Ok(if m.t > 0.5 {
+                Flow::Interrupt("enough".into())
+            } else {
+                Flow::Continue
+            })
+        });
+        let info = sim.run().unwrap();
+        assert_eq!(info.outcome, Outcome::Interrupted("enough".into()));
+        assert!(info.simulated_time > 0.5 && info.simulated_time < 0.52);
+    }
+}
