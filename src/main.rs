@@ -77,6 +77,13 @@ fn bad_input(error: impl Into<anyhow::Error>) -> Failure {
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
 fn main() -> ExitCode {
+    // Behave like other command-line tools when stdout is closed early (`softjet check | head`):
+    // end quietly on SIGPIPE instead of panicking on a failed print.
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of SIGPIPE before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Check { case, json } => check(&case, json),
@@ -105,10 +112,15 @@ fn check(path: &Path, json: bool) -> Result<ExitCode, Failure> {
         let out = serde_json::json!({ "valid": true, "derived": derived, "case": resolved });
         println!("{out}");
     } else {
+        println!("# {} is valid.", path.display());
+        let c = &loaded.case;
+        let d = c.nozzle.diameter;
         println!(
-            "# {} is valid. Resolved case (every default filled in):\n",
-            path.display()
+            "# stroke ratio of the nominal {:.1} ml stroke: L/D = {:.1}",
+            1e6 * c.body.max_expelled_volume,
+            c.body.max_expelled_volume / (0.25 * std::f64::consts::PI * d * d * d)
         );
+        println!("# Resolved case (every default filled in):\n");
         println!("{}", loaded.resolved_toml());
         println!("# Derived quantities");
         if let Some(map) = derived.as_object() {

@@ -39,7 +39,7 @@ impl<'a> SpanTree<'a> {
             line,
             column,
             key,
-            message: err.message().trim().to_string(),
+            message: plain_types(err.message().trim()),
         }
     }
 
@@ -92,6 +92,14 @@ impl<'a> SpanTree<'a> {
     }
 }
 
+/// serde names Rust types; a case-file author thinks in TOML's.
+fn plain_types(message: &str) -> String {
+    message
+        .replace("expected f64", "expected a number")
+        .replace("expected usize", "expected a non-negative integer")
+        .replace("expected a string", "expected a quoted string")
+}
+
 /// Splits `name[3]` into `("name", Some(3))`.
 fn split_index(part: &str) -> (&str, Option<usize>) {
     if let Some(open) = part.find('[') {
@@ -137,11 +145,13 @@ fn path_at_offset(table: &DeTable, offset: usize, path: &mut String) {
             }
         }
     }
-    if let Some((_, name, _)) = nearest {
+    // A table's span covers its `[header]` only, so an error in its body lands here too.
+    if let Some((_, name, inner)) = nearest {
         if !path.is_empty() {
             path.push('.');
         }
         path.push_str(name);
+        path_at_offset(inner, offset, path);
     }
 }
 

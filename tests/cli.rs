@@ -1,0 +1,357 @@
+//! The command line as a user meets it: real case files, exit codes, messages, result files.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn softjet(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_softjet"))
+        .args(args)
+        .output()
+        .expect("the softjet binary runs")
+}
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A scratch folder unique to one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("softjet-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// test1.toml with `edit` applied, written into `dir`.
+fn edited_case(dir: &Path, edit: impl Fn(String) -> String) -> PathBuf {
+    let text = std::fs::read_to_string(repo().join("cases/serchi2013/test1.toml")).unwrap();
+    let path = dir.join("case.toml");
+    std::fs::write(&path, edit(text)).unwrap();
+    path
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Runs `check` on an edited test1 and asserts exit code 2 with `needles` in the message.
+fn assert_rejected(name: &str, edit: impl Fn(String) -> String, needles: &[&str]) {
+    let dir = scratch(name);
+    let path = edited_case(&dir, edit);
+    for command in ["check", "run"] {
+        let out = softjet(&[command, path.to_str().unwrap()]);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{name} ({command}): {err}");
+        for needle in needles {
+            assert!(
+                err.contains(needle),
+                "{name} ({command}): {needle:?} not in:\n{err}"
+            );
+        }
+        assert!(!err.contains("panicked"), "{name}: {err}");
+    }
+    assert!(
+        !dir.join("runs").exists() && std::fs::read_dir(&dir).unwrap().count() == 1,
+        "{name}: a rejected case must write nothing"
+    );
+}
+
+#[test]
+fn malformed_toml_is_placed() {
+    assert_rejected(
+        "malformed",
+        |t| t.replace("length = 0.02\n", "length = = 0.02\n"),
+        &["case.toml:29:10", "TOML syntax error"],
+    );
+}
+
+#[test]
+fn unknown_key_is_named() {
+    assert_rejected(
+        "unknown",
+        |t| t.replace("[nozzle]\n", "[nozzle]\ndiametre = 0.03\n"),
+        &["case.toml:29:1: nozzle.diametre:", "unknown field"],
+    );
+}
+
+#[test]
+fn wrong_type_is_named() {
+    assert_rejected(
+        "wrong-type",
+        |t| t.replace("diameter = 0.03\n", "diameter = \"thirty\"\n"),
+        &["case.toml:30:12: nozzle.diameter:", "expected a number"],
+    );
+}
+
+#[test]
+fn negative_diameter_is_named() {
+    assert_rejected(
+        "negative",
+        |t| t.replace("diameter = 0.03\n", "diameter = -0.03\n"),
+        &["case.toml:30:12: nozzle.diameter: must be positive"],
+    );
+}
+
+#[test]
+fn nozzle_wider_than_the_body_is_named() {
+    assert_rejected(
+        "wide",
+        |t| t.replace("diameter = 0.03\n", "diameter = 0.09\n"),
+        &["case.toml:30:12: nozzle.diameter:", "wider than the body"],
+    );
+}
+
+#[test]
+fn every_problem_is_reported_at_once() {
+    assert_rejected(
+        "several",
+        |t| {
+            t.replace("diameter = 0.03\n", "diameter = -0.03\n")
+                .replace("step = 1.0e-3\n", "step = 0.5\n")
+                .replace("cables = 4", "attachment_angles_deg = [0.0, 90.0, 90.0]")
+        },
+        &[
+            "4 problems",
+            "nozzle.diameter",
+            "time.step",
+            "output.interval",
+            "wall.attachment_angles_deg[2]",
+        ],
+    );
+}
+
+#[test]
+fn a_stroke_the_geometry_cannot_take_is_rejected() {
+    assert_rejected(
+        "stroke",
+        |t| t.replace("rod_length = 0.014", "rod_length = 0.040"),
+        &["actuation.rod_length", "fairlead"],
+    );
+}
+
+#[test]
+fn a_missing_file_is_bad_input() {
+    let out = softjet(&["run", "no/such/case.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("cannot read case file no/such/case.toml"));
+}
+
+#[test]
+fn check_prints_the_papers_stroke_ratios() {
+    for (test, ratio) in [(1, "4.7"), (3, "4.7"), (5, "15.9")] {
+        let path = repo().join(format!("cases/serchi2013/test{test}.toml"));
+        let out = softjet(&["check", path.to_str().unwrap()]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let text = String::from_utf8_lossy(&out.stdout);
+        let needle = format!("stroke ratio of the nominal 100.0 ml stroke: L/D = {ratio}");
+        assert!(
+            text.contains(&needle),
+            "test {test}: {needle:?} not in\n{text}"
+        );
+    }
+}
+
+#[test]
+fn every_bundled_case_validates() {
+    let mut n = 0;
+    let mut stack = vec![repo().join("cases")];
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if path.extension().is_some_and(|e| e == "toml") {
+                let out = softjet(&["check", "--json", path.to_str().unwrap()]);
+                assert!(out.status.success(), "{}: {}", path.display(), stderr(&out));
+                let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+                assert_eq!(v["valid"], true);
+                n += 1;
+            }
+        }
+    }
+    assert!(n >= 6, "expected the six Table II cases, found {n}");
+}
+
+#[test]
+fn run_json_prints_one_object_with_the_swim_keys() {
+    let dir = scratch("run-json");
+    let path = edited_case(&dir, |t| t.replace("end = 40.0", "end = 5.0"));
+    let out_dir = dir.join("out");
+    let out = softjet(&[
+        "run",
+        path.to_str().unwrap(),
+        "-o",
+        out_dir.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(
+        text.trim().lines().count(),
+        1,
+        "exactly one JSON line: {text}"
+    );
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for key in [
+        "case",
+        "model",
+        "analysis",
+        "status",
+        "message",
+        "simulated_time_s",
+        "wall_time_s",
+        "steps",
+        "mean_speed_m_per_s",
+        "final_position_m",
+        "cycles",
+        "expelled_volume_per_cycle_m3",
+        "max_expelled_volume_m3",
+        "stroke_ratio",
+        "peak_thrust_n",
+        "mean_thrust_n",
+        "mass_balance_error",
+    ] {
+        assert!(v.get(key).is_some(), "summary lacks {key}: {v}");
+    }
+    assert_eq!(v["status"], "completed");
+    assert_eq!(v["model"], "lumped");
+    assert_eq!(v["steps"], 5000);
+    assert!(v["mean_speed_m_per_s"].as_f64().unwrap() > 0.0);
+    assert!(v["mass_balance_error"].as_f64().unwrap() < 1e-10);
+    assert!(out_dir.join("result.h5").is_file());
+    assert!(out_dir.join("summary.json").is_file());
+    assert!(!out_dir.join("result.h5.partial").exists());
+}
+
+#[test]
+fn a_failed_run_keeps_its_data_and_an_earlier_result() {
+    // A NaN after a while: Cd = 1e308 makes the drag overflow to infinity once the body moves.
+    let dir = scratch("failed");
+    let out_dir = dir.join("out");
+    let good = edited_case(&dir, |t| t.replace("end = 40.0", "end = 2.0"));
+    let out = softjet(&[
+        "run",
+        good.to_str().unwrap(),
+        "-o",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let before = std::fs::read(out_dir.join("result.h5")).unwrap();
+    let bad = edited_case(&dir, |t| {
+        t.replace("end = 40.0", "end = 2.0")
+            .replace("drag_coefficient = 0.8", "drag_coefficient = 1e308")
+    });
+    let out = softjet(&[
+        "run",
+        bad.to_str().unwrap(),
+        "-o",
+        out_dir.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["status"], "failed");
+    assert!(v["message"].as_str().unwrap().contains("non-finite"), "{v}");
+    assert_eq!(std::fs::read(out_dir.join("result.h5")).unwrap(), before);
+    assert!(out_dir.join("result.failed.h5").is_file());
+}
+
+fn str_attr(loc: &hdf5::Location, name: &str) -> String {
+    loc.attr(name)
+        .unwrap()
+        .read_scalar::<hdf5::types::VarLenUnicode>()
+        .unwrap()
+        .to_string()
+}
+
+#[test]
+fn the_result_file_has_the_documented_layout_and_units() {
+    let dir = scratch("layout");
+    let path = edited_case(&dir, |t| t.replace("end = 40.0", "end = 3.0"));
+    let out_dir = dir.join("out");
+    let out = softjet(&["run", path.to_str().unwrap(), "-o", out_dir.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let file = hdf5::File::open(out_dir.join("result.h5")).unwrap();
+    assert_eq!(str_attr(&file, "status"), "completed");
+    assert_eq!(str_attr(&file, "model"), "lumped");
+    assert_eq!(str_attr(&file, "case_name"), "serchi2013-test1");
+    for key in ["softjet_version", "git_commit", "created_utc", "analysis"] {
+        assert!(!str_attr(&file, key).is_empty(), "{key}");
+    }
+    let case = file.group("case").unwrap();
+    assert_eq!(str_attr(&case, "toml"), std::fs::read_to_string(&path).unwrap());
+    assert!(str_attr(&case, "resolved_toml").contains("added_mass = \"daniel\""));
+    let n = file.dataset("time").unwrap().shape()[0];
+    assert_eq!(n, 301);
+    for (name, units) in [
+        ("time", "s"),
+        ("body/position", "m"),
+        ("body/velocity", "m/s"),
+        ("body/acceleration", "m/s^2"),
+        ("body/thrust", "N"),
+        ("body/drag", "N"),
+        ("chamber/volume", "m^3"),
+        ("chamber/expelled_volume", "m^3"),
+        ("nozzle/velocity", "m/s"),
+        ("nozzle/flow_rate", "m^3/s"),
+        ("cables/contraction", "m"),
+        ("cables/taut", "1"),
+        ("rod/angle", "rad"),
+        ("rod/angular_velocity", "rad/s"),
+        ("wall/reference_nodes", "m"),
+        ("wall/snapshot_time", "s"),
+        ("wall/nodes", "m"),
+    ] {
+        let ds = file.dataset(name).unwrap_or_else(|_| panic!("{name} missing"));
+        assert_eq!(str_attr(&ds, "units"), units, "{name}");
+        if !name.starts_with("wall/") {
+            assert_eq!(ds.shape()[0], n, "{name} shares /time");
+        }
+    }
+    assert_eq!(file.dataset("cables/taut").unwrap().shape(), vec![n, 4]);
+    let nodes = file.dataset("wall/nodes").unwrap().shape();
+    assert_eq!(nodes, vec![61, 96, 2]);
+    let speed: f64 = file
+        .group("summary")
+        .unwrap()
+        .attr("mean_speed_m_per_s")
+        .unwrap()
+        .read_scalar()
+        .unwrap();
+    assert!(speed > 0.0);
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_keeps_a_readable_file_marked_interrupted() {
+    let dir = scratch("interrupt");
+    let path = edited_case(&dir, |t| t.replace("end = 40.0", "end = 20000.0"));
+    let out_dir = dir.join("out");
+    let child = Command::new(env!("CARGO_BIN_EXE_softjet"))
+        .args(["run", path.to_str().unwrap(), "-o", out_dir.to_str().unwrap(), "--json"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until the run is under way (its partial file exists), then interrupt it.
+    let partial = out_dir.join("result.h5.partial");
+    let start = std::time::Instant::now();
+    while !partial.exists() && start.elapsed().as_secs() < 30 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    // SAFETY: sending SIGINT to our own child process.
+    unsafe {
+        libc::kill(child.id() as i32, libc::SIGINT);
+    }
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["status"], "interrupted");
+    let t = v["simulated_time_s"].as_f64().unwrap();
+    assert!(t > 0.0 && t < 20000.0, "{t}");
+    let file = hdf5::File::open(out_dir.join("result.failed.h5")).unwrap();
+    assert_eq!(str_attr(&file, "status"), "interrupted");
+    assert!(file.dataset("time").unwrap().shape()[0] > 10);
+    assert!(!out_dir.join("result.h5").exists());
+}
