@@ -269,7 +269,12 @@ fn the_result_file_has_the_documented_layout_and_units() {
     let dir = scratch("layout");
     let path = edited_case(&dir, |t| t.replace("end = 40.0", "end = 3.0"));
     let out_dir = dir.join("out");
-    let out = softjet(&["run", path.to_str().unwrap(), "-o", out_dir.to_str().unwrap()]);
+    let out = softjet(&[
+        "run",
+        path.to_str().unwrap(),
+        "-o",
+        out_dir.to_str().unwrap(),
+    ]);
     assert!(out.status.success(), "{}", stderr(&out));
     let file = hdf5::File::open(out_dir.join("result.h5")).unwrap();
     assert_eq!(str_attr(&file, "status"), "completed");
@@ -279,7 +284,10 @@ fn the_result_file_has_the_documented_layout_and_units() {
         assert!(!str_attr(&file, key).is_empty(), "{key}");
     }
     let case = file.group("case").unwrap();
-    assert_eq!(str_attr(&case, "toml"), std::fs::read_to_string(&path).unwrap());
+    assert_eq!(
+        str_attr(&case, "toml"),
+        std::fs::read_to_string(&path).unwrap()
+    );
     assert!(str_attr(&case, "resolved_toml").contains("added_mass = \"daniel\""));
     let n = file.dataset("time").unwrap().shape()[0];
     assert_eq!(n, 301);
@@ -302,7 +310,9 @@ fn the_result_file_has_the_documented_layout_and_units() {
         ("wall/snapshot_time", "s"),
         ("wall/nodes", "m"),
     ] {
-        let ds = file.dataset(name).unwrap_or_else(|_| panic!("{name} missing"));
+        let ds = file
+            .dataset(name)
+            .unwrap_or_else(|_| panic!("{name} missing"));
         assert_eq!(str_attr(&ds, "units"), units, "{name}");
         if !name.starts_with("wall/") {
             assert_eq!(ds.shape()[0], n, "{name} shares /time");
@@ -328,7 +338,13 @@ fn ctrl_c_keeps_a_readable_file_marked_interrupted() {
     let path = edited_case(&dir, |t| t.replace("end = 40.0", "end = 20000.0"));
     let out_dir = dir.join("out");
     let child = Command::new(env!("CARGO_BIN_EXE_softjet"))
-        .args(["run", path.to_str().unwrap(), "-o", out_dir.to_str().unwrap(), "--json"])
+        .args([
+            "run",
+            path.to_str().unwrap(),
+            "-o",
+            out_dir.to_str().unwrap(),
+            "--json",
+        ])
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()

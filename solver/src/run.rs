@@ -198,3 +198,32 @@ fn run_model<M: Model>(
 pub fn default_output_dir(base: &Path, case_name: &str) -> PathBuf {
     base.join("runs").join(case_name)
 }
+
+/// Runs the lumped swim of `case` in memory (no result file) and returns its swim metrics:
+/// for studies and tests that sweep parameters.
+pub fn lumped_swim_metrics(
+    case: &crate::case::Case,
+) -> Result<crate::metrics::SwimMetrics, crate::simulation::SimulationError> {
+    let model = LumpedModel::new(LumpedParams::from_case(case)).map_err(|source| {
+        crate::simulation::SimulationError::Step {
+            time: 0.0,
+            steps: 0,
+            source,
+        }
+    })?;
+    let mut history = Vec::with_capacity((case.time.end / case.time.step) as usize + 2);
+    let mut sim = Simulation::new(model, case.time.end);
+    sim.add_callback(Schedule::EveryStep, nan_check());
+    sim.add_callback(Schedule::EveryStep, |m: &LumpedModel, _| {
+        history.push(m.step_record());
+        Ok(Flow::Continue)
+    });
+    sim.run()?;
+    drop(sim);
+    let d = case.nozzle.diameter;
+    Ok(swim_metrics(
+        &history,
+        TAU / case.actuation.angular_velocity,
+        0.25 * PI * d * d * d,
+    ))
+}
