@@ -49,6 +49,9 @@ enum Command {
         /// Print exactly one JSON object (the summary) on stdout; everything else on stderr.
         #[arg(long)]
         json: bool,
+        /// Print where the wall time went (model stages, output), on stderr.
+        #[arg(long)]
+        timings: bool,
     },
 }
 
@@ -87,7 +90,12 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Check { case, json } => check(&case, json),
-        Command::Run { case, output, json } => run(&case, output, json),
+        Command::Run {
+            case,
+            output,
+            json,
+            timings,
+        } => run(&case, output, json, timings),
     };
     match result {
         Ok(code) => code,
@@ -175,7 +183,12 @@ fn round_sig(x: f64, digits: i32) -> f64 {
     (x * scale).round() / scale
 }
 
-fn run(path: &Path, output: Option<PathBuf>, json: bool) -> Result<ExitCode, Failure> {
+fn run(
+    path: &Path,
+    output: Option<PathBuf>,
+    json: bool,
+    timings: bool,
+) -> Result<ExitCode, Failure> {
     let loaded = load(path)?;
     let dir =
         output.unwrap_or_else(|| run::default_output_dir(Path::new("."), &loaded.case.case.name));
@@ -215,6 +228,16 @@ fn run(path: &Path, output: Option<PathBuf>, json: bool) -> Result<ExitCode, Fai
     let summary_path = dir.join("summary.json");
     std::fs::write(&summary_path, format!("{summary_json:#}\n"))
         .with_context(|| format!("cannot write {}", summary_path.display()))?;
+    if timings {
+        eprintln!("wall time by stage (s):");
+        for (stage, seconds) in &report.summary.timings_s {
+            eprintln!("  {stage:<24} {seconds:>10.4}");
+        }
+        eprintln!(
+            "  {:<24} {:>10.4}",
+            "total loop", report.summary.wall_time_s
+        );
+    }
     if json {
         println!("{summary_json}");
     } else {

@@ -110,8 +110,8 @@ fn run_model<M: Model>(
     let mut progress = options.progress;
 
     let mut sim = Simulation::new(model, end);
-    sim.add_callback(Schedule::EveryStep, nan_check());
-    sim.add_callback(Schedule::EveryStep, |m: &M, _| {
+    sim.add_callback("nan_check", Schedule::EveryStep, nan_check());
+    sim.add_callback("record_and_progress", Schedule::EveryStep, |m: &M, _| {
         history.borrow_mut().push(m.step_record());
         if let Some(p) = progress.as_mut() {
             p(m.time(), end);
@@ -125,6 +125,7 @@ fn run_model<M: Model>(
     let writer_ref = &writer;
     let mut sample = Vec::new();
     sim.add_callback(
+        "output",
         Schedule::TimeInterval(case.output.interval),
         move |m: &M, _| {
             sample.clear();
@@ -139,6 +140,7 @@ fn run_model<M: Model>(
     if reference_outline.is_some() {
         let mut nodes = Vec::new();
         sim.add_callback(
+            "output",
             Schedule::TimeInterval(case.output.snapshot_interval),
             move |m: &M, _| {
                 nodes.clear();
@@ -153,6 +155,10 @@ fn run_model<M: Model>(
     }
     let result = sim.run();
     let simulated_time = sim.model.time();
+    let timings = match &result {
+        Ok(info) => info.timings.clone(),
+        Err(_) => sim.timings(),
+    };
     drop(sim);
 
     let history = history.into_inner();
@@ -184,6 +190,7 @@ fn run_model<M: Model>(
         wall_time_s: wall_time,
         steps,
         swim,
+        timings_s: timings.into_iter().collect(),
     };
     let result_path = writer
         .into_inner()
@@ -213,8 +220,8 @@ pub fn lumped_swim_metrics(
     })?;
     let mut history = Vec::with_capacity((case.time.end / case.time.step) as usize + 2);
     let mut sim = Simulation::new(model, case.time.end);
-    sim.add_callback(Schedule::EveryStep, nan_check());
-    sim.add_callback(Schedule::EveryStep, |m: &LumpedModel, _| {
+    sim.add_callback("nan_check", Schedule::EveryStep, nan_check());
+    sim.add_callback("record", Schedule::EveryStep, |m: &LumpedModel, _| {
         history.push(m.step_record());
         Ok(Flow::Continue)
     });

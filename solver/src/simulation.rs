@@ -59,6 +59,11 @@ pub trait Model {
     fn step_record(&self) -> StepRecord;
     /// The wall outline in the cross-section now, if the model has one, m.
     fn outline_into(&self, _out: &mut Vec<[f64; 2]>) {}
+    /// Wall time the model spent in its own stages so far (e.g. assembly, factorisation,
+    /// solve), s; the driver adds the time of the step as a whole and of each callback.
+    fn stage_times(&self) -> Vec<(&'static str, f64)> {
+        Vec::new()
+    }
 }
 
 /// A model step that failed.
@@ -135,15 +140,20 @@ pub struct RunInfo {
     pub simulated_time: f64,
     /// Wall time of the loop, s.
     pub wall_time: f64,
+    /// Where the wall time went, s: `step` (the model's steps as a whole), the model's own
+    /// stages (`step/<stage>`), and each callback by name.
+    pub timings: Vec<(String, f64)>,
 }
 
 /// A callback: called with the model and the number of steps taken so far.
 pub type CallbackFn<'a, M> = Box<dyn FnMut(&M, usize) -> Result<Flow, SimulationError> + 'a>;
 
 struct Entry<'a, M> {
+    name: &'static str,
     schedule: Schedule,
     next_time: f64,
     call: CallbackFn<'a, M>,
+    seconds: f64,
 }
 
 /// The driver: a model, a stop time and callbacks.
@@ -153,6 +163,7 @@ pub struct Simulation<'a, M: Model> {
     /// End of the run, s.
     pub stop_time: f64,
     callbacks: Vec<Entry<'a, M>>,
+    step_seconds: f64,
 }
 
 /// Relative slack for landing on a scheduled time instead of taking a sliver step after it.
@@ -165,12 +176,14 @@ impl<'a, M: Model> Simulation<'a, M> {
             model,
             stop_time,
             callbacks: Vec::new(),
+            step_seconds: 0.0,
         }
     }
 
-    /// Adds a callback on `schedule`.
+    /// Adds a callback named `name` (its wall time is reported under that name) on `schedule`.
     pub fn add_callback(
         &mut self,
+        name: &'static str,
         schedule: Schedule,
         call: impl FnMut(&M, usize) -> Result<Flow, SimulationError> + 'a,
     ) {
@@ -182,9 +195,11 @@ impl<'a, M: Model> Simulation<'a, M> {
         }
         let next_time = self.model.time();
         self.callbacks.push(Entry {
+            name,
             schedule,
             next_time,
             call: Box::new(call),
+            seconds: 0.0,
         });
     }
 
@@ -198,6 +213,7 @@ impl<'a, M: Model> Simulation<'a, M> {
         while self.model.time() < self.stop_time * (1.0 - LANDING_SLACK) {
             let dt = self.next_step();
             let time = self.model.time();
+            let clock = Instant::now();
             self.model
                 .step(dt)
                 .map_err(|source| SimulationError::Step {
@@ -205,6 +221,7 @@ impl<'a, M: Model> Simulation<'a, M> {
                     steps,
                     source,
                 })?;
+            self.step_seconds += clock.elapsed().as_secs_f64();
             steps += 1;
             if let Some(reason) = self.call_due(steps, false)? {
                 return Ok(self.info(Outcome::Interrupted(reason), steps, start));
@@ -214,12 +231,28 @@ impl<'a, M: Model> Simulation<'a, M> {
     }
 
     fn info(&self, outcome: Outcome, steps: usize, start: Instant) -> RunInfo {
+        let mut timings = vec![("step".to_string(), self.step_seconds)];
+        for (stage, seconds) in self.model.stage_times() {
+            timings.push((format!("step/{stage}"), seconds));
+        }
+        for e in &self.callbacks {
+            match timings.iter_mut().find(|(n, _)| n == e.name) {
+                Some((_, s)) => *s += e.seconds,
+                None => timings.push((e.name.to_string(), e.seconds)),
+            }
+        }
         RunInfo {
             outcome,
             steps,
             simulated_time: self.model.time(),
             wall_time: start.elapsed().as_secs_f64(),
+            timings,
         }
+    }
+
+    /// Wall time so far by stage, as [`RunInfo::timings`] (for a run that failed).
+    pub fn timings(&self) -> Vec<(String, f64)> {
+        self.info(Outcome::Completed, 0, Instant::now()).timings
     }
 
     /// The model's step, shortened to land on the next scheduled time or the stop time; a
@@ -258,7 +291,10 @@ impl<'a, M: Model> Simulation<'a, M> {
                 }
             };
             if due {
-                if let Flow::Interrupt(reason) = (e.call)(&self.model, steps)? {
+                let clock = Instant::now();
+                let flow = (e.call)(&self.model, steps);
+                e.seconds += clock.elapsed().as_secs_f64();
+                if let Flow::Interrupt(reason) = flow? {
                     interrupt.get_or_insert(reason);
                 }
             }
@@ -331,7 +367,7 @@ mod tests {
     fn steps_land_exactly_on_output_times_and_the_end() {
         let mut times = Vec::new();
         let mut sim = Simulation::new(Clock { t: 0.0, dt: 0.03 }, 1.0);
-        sim.add_callback(Schedule::TimeInterval(0.1), |m: &Clock, _| {
+        sim.add_callback("sample", Schedule::TimeInterval(0.1), |m: &Clock, _| {
             times.push(m.t);
             Ok(Flow::Continue)
         });
@@ -348,7 +384,7 @@ mod tests {
     #[test]
     fn a_callback_can_interrupt() {
         let mut sim = Simulation::new(Clock { t: 0.0, dt: 0.01 }, 1.0);
-        sim.add_callback(Schedule::EveryStep, |m: &Clock, _| {
+        sim.add_callback("stop", Schedule::EveryStep, |m: &Clock, _| {
             Ok(if m.t > 0.5 {
                 Flow::Interrupt("enough".into())
             } else {

@@ -283,6 +283,17 @@ impl ResultWriter {
                 write_json_attr(&group, key, value).map_err(self.err(&format!("summary {key}")))?;
             }
         }
+        if let Some(stages) = summary.get("timings_s").and_then(|t| t.as_object()) {
+            let group = self
+                .file
+                .create_group("timings")
+                .map_err(self.err("create /timings"))?;
+            set_str_attr(&group, "units", "s").map_err(self.err("write /timings"))?;
+            for (stage, seconds) in stages {
+                write_json_attr(&group, stage, seconds)
+                    .map_err(self.err(&format!("timings {stage}")))?;
+            }
+        }
         set_str_attr(&self.file, "status", status.as_str()).map_err(self.err("write status"))?;
         set_str_attr(&self.file, "message", message).map_err(self.err("write message"))?;
         self.file.flush().map_err(self.err("flush"))?;

@@ -50,6 +50,9 @@ pub struct Summary {
     /// Swim analysis keys.
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub swim: Option<SwimSummary>,
+    /// Wall time by stage, s (`step`, `step/<model stage>`, and each callback by name);
+    /// `softjet run --timings` prints it.
+    pub timings_s: std::collections::BTreeMap<String, f64>,
 }
 
 /// Keys of a swim analysis.
