@@ -3,3 +3,6 @@
 //! Module map (each folder is one piece of the physics, see `docs/physics.md`):
 //! `case` (schema, validation), `rod` (rod kinematics), `lumped` (the paper's model),
 //! `output` (HDF5 writer and summary), `simulation` (drivers).
+
+pub mod body;
+pub mod fluid;
