@@ -4,6 +4,7 @@
 //!
 //! ```text
 //! ẏ_{n+1} ≈ [ (1+2ω)/(1+ω) y_{n+1} − (1+ω) y_n + ω²/(1+ω) y_{n−1} ] / h_n
+//!         = [ a0 (y_{n+1} − y_n) − a2 (y_n − y_{n−1}) ] / h_n      (evaluated in this form)
 //! ```
 //!
 //! started by one implicit-Euler (BDF1) step, whose O(h²) local error keeps the global order 2.
@@ -129,22 +130,24 @@ impl Bdf2 {
             "state length must equal the system dimension"
         );
         assert!(step > 0.0, "time step must be positive");
-        // ẏ = a0/h y + hist, with hist built from the old states.
+        // ẏ = [a0 (y − y_n) − a2 (y_n − y_{n−1})]/h (a0 + a1 + a2 = 0): written with
+        // differences of states, so ẏ carries round-off relative to the increments, not to the
+        // states (V_c ≈ 4e-4 m³ moves 1e-7 m³ per step; the other form loses 3 digits there).
         let (a0, hist): (f64, Vec<f64>) = match previous {
-            None => (1.0, state.iter().map(|v| -v / step).collect()),
+            None => (1.0, vec![0.0; n]),
             Some(prev) => {
                 let w = step / prev.step;
                 let a0 = (1.0 + 2.0 * w) / (1.0 + w);
-                let a1 = -(1.0 + w);
                 let a2 = w * w / (1.0 + w);
                 let hist = state
                     .iter()
                     .zip(prev.state)
-                    .map(|(yn, ynm1)| (a1 * yn + a2 * ynm1) / step)
+                    .map(|(yn, ynm1)| -a2 * (yn - ynm1) / step)
                     .collect();
                 (a0, hist)
             }
         };
+        let old: Vec<f64> = state.to_vec();
         // Predictor: linear extrapolation when the previous state is known.
         let mut y: Vec<f64> = match previous {
             None => state.to_vec(),
@@ -162,7 +165,7 @@ impl Bdf2 {
         let mut worst_unknown = 0;
         for iteration in 1..=params.max_iterations {
             for i in 0..n {
-                self.ydot[i] = c * y[i] + hist[i];
+                self.ydot[i] = c * (y[i] - old[i]) + hist[i];
             }
             system.residual_jacobian_into(
                 time,
@@ -179,12 +182,29 @@ impl Bdf2 {
                     equation,
                 });
             }
-            let jacobian = &self.d_y + &self.d_ydot * c;
-            let rhs = DVector::from_iterator(n, self.residual.iter().map(|r| -r));
-            let delta = jacobian
+            // Equilibrate: columns by the unknowns' scales, rows by their largest entry. The
+            // entries span ~15 decades (valve conductance vs. body mass), and without this the
+            // LU's backward error shows up in the exactly-linear mass balance.
+            let mut jacobian = &self.d_y + &self.d_ydot * c;
+            for j in 0..n {
+                let s = system.scale(j);
+                jacobian.column_mut(j).scale_mut(s);
+            }
+            let mut rhs = DVector::from_iterator(n, self.residual.iter().map(|r| -r));
+            for i in 0..n {
+                let row_max = jacobian.row(i).amax();
+                if row_max > 0.0 {
+                    jacobian.row_mut(i).scale_mut(1.0 / row_max);
+                    rhs[i] /= row_max;
+                }
+            }
+            let mut delta = jacobian
                 .lu()
                 .solve(&rhs)
                 .ok_or(NewtonError::SingularJacobian { time, iteration })?;
+            for j in 0..n {
+                delta[j] *= system.scale(j);
+            }
             update_norm = 0.0;
             for i in 0..n {
                 y[i] += delta[i];
@@ -197,7 +217,7 @@ impl Bdf2 {
             }
             if update_norm <= params.tolerance {
                 for i in 0..n {
-                    self.ydot[i] = c * y[i] + hist[i];
+                    self.ydot[i] = c * (y[i] - old[i]) + hist[i];
                 }
                 state.copy_from_slice(&y);
                 return Ok((

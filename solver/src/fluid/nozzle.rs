@@ -365,7 +365,9 @@ impl Nozzle {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fluid::bdf::{Bdf2, DaeSystem, History, NewtonParams};
     use crate::fluid::central_difference;
+    use nalgebra::DMatrix;
 
     fn nozzle(params: NozzleParams) -> Nozzle {
         Nozzle::try_new(params, WaterParams::default()).unwrap()
@@ -493,5 +495,93 @@ mod tests {
         let FluidError::InvalidParams { problems, .. } = err;
         let fields: Vec<_> = problems.iter().map(|p| p.0).collect();
         assert_eq!(fields, vec!["length", "outlet_end_correction"]);
+    }
+
+    /// The nozzle column alone under a constant chamber pressure, exit at ambient.
+    struct ImpulsiveStart {
+        nozzle: Nozzle,
+        pressure: f64,
+    }
+
+    impl DaeSystem for ImpulsiveStart {
+        fn dimension(&self) -> usize {
+            1
+        }
+        fn residual_jacobian_into(
+            &self,
+            _t: f64,
+            y: &[f64],
+            yd: &[f64],
+            r: &mut [f64],
+            dy: &mut DMatrix<f64>,
+            dyd: &mut DMatrix<f64>,
+        ) {
+            let n = self
+                .nozzle
+                .momentum_residual(y[0], yd[0], self.pressure, 0.0);
+            r[0] = n.value;
+            dy[(0, 0)] = n.d_flow;
+            dyd[(0, 0)] = n.d_flow_rate;
+        }
+        fn scale(&self, _i: usize) -> f64 {
+            1e-4
+        }
+    }
+
+    /// Max over t ∈ (0, 3τ] of |u − u∞ tanh(t/τ)|/u∞ for `steps_per_tau` steps per τ.
+    fn impulsive_start_error(steps_per_tau: usize) -> (f64, f64, f64) {
+        let f = 0.02;
+        let system = ImpulsiveStart {
+            nozzle: nozzle(NozzleParams {
+                friction: FrictionModel::ConstantDarcy(f),
+                regularisation_velocity: 0.0,
+                ..NozzleParams::default()
+            }),
+            pressure: 500.0,
+        };
+        let n = &system.nozzle;
+        // ρ L_eff du/dt = Δp − K ½ρu²  ⇒  u = u∞ tanh(t/τ), u∞ = sqrt(2Δp/(ρK)), τ = ρ L_eff u∞/Δp.
+        let k = 1.5 + f * 0.020 / 0.030;
+        let u_inf = (2.0 * system.pressure / (1000.0 * k)).sqrt();
+        let tau = 1000.0 * n.effective_length() * u_inf / system.pressure;
+        let h = tau / steps_per_tau as f64;
+        let mut bdf = Bdf2::new(1);
+        let mut y = vec![0.0];
+        let mut prev: Option<Vec<f64>> = None;
+        let mut worst = 0.0_f64;
+        for k in 1..=3 * steps_per_tau {
+            let old = y.clone();
+            let history = prev.as_ref().map(|s| History { state: s, step: h });
+            bdf.step(
+                &system,
+                k as f64 * h,
+                h,
+                &mut y,
+                history,
+                &NewtonParams::default(),
+            )
+            .unwrap();
+            prev = Some(old);
+            let exact = u_inf * (k as f64 * h / tau).tanh();
+            worst = worst.max((n.velocity(y[0]) - exact).abs() / u_inf);
+        }
+        (worst, u_inf, tau)
+    }
+
+    #[test]
+    fn impulsive_start_matches_tanh_and_converges_at_second_order() {
+        let mut previous: Option<f64> = None;
+        for steps in [25, 50, 100, 200, 400] {
+            let (e, u_inf, tau) = impulsive_start_error(steps);
+            let order = previous.map(|p| (p / e).log2());
+            println!("u∞ = {u_inf:.6} m/s, τ = {tau:.6} s, τ/dt = {steps}: max |u − u∞ tanh(t/τ)|/u∞ = {e:.3e}, observed order {order:?}");
+            if let Some(order) = order {
+                assert!((order - 2.0).abs() < 0.15, "order {order}");
+            }
+            if steps >= 50 {
+                assert!(e < 1e-3, "error {e} at τ/dt = {steps}");
+            }
+            previous = Some(e);
+        }
     }
 }

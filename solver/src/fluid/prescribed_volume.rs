@@ -1,1 +1,783 @@
-//! placeholder
+//! Prescribed-volume analysis: the chamber volume follows a programme V_c(t); nozzle, valve,
+//! vortex over-pressure and body respond.
+//!
+//! Unknowns (all at the new time level, one Newton per step):
+//!
+//! ```text
+//! y = [Q_n, Q_v, y_valve, p_c, p_o, S, x, U, W_n, W_v, V_c]
+//! ```
+//!
+//! with S = ∫Q_n/A_n dt (stroke, for the formation time), W_n = ∫Q_n dt and W_v = ∫Q_v dt
+//! (volumes through nozzle and valve). Residuals: nozzle momentum (`nozzle`), valve flow and
+//! opening (`valve`), chamber mass balance dV_c/dt − Q_v + Q_n (`chamber`), over-pressure and
+//! stroke (`vortex`), dx/dt − U, body momentum (`crate::body`), dW_n/dt − Q_n, dW_v/dt − Q_v,
+//! and V_c − V_prog(t) = 0. V_c is an unknown (pinned to the programme) so that its rate is the
+//! integrator's own difference of the programme, exactly as a structural V_c(q) would be in the
+//! coupled model; the programme's analytic rate is only reported.
+//!
+//! Time integration: BDF2 ([`super::bdf`]) with a fixed step (first step BDF1). Since the mass
+//! balance, the volume counters and the programme residual are linear, the discrete balance
+//! (V_c − V_c(0)) − (W_v − W_n) = 0 holds to round-off at every step; it is reported relative to
+//! the programme's volume swing.
+//!
+//! Exit pressure in the nozzle momentum: ambient (0) by default, because the nozzle's outlet end
+//! correction already carries the inertia of the outer fluid the over-pressure model describes
+//! (see `docs/physics-fluid.md`); `overpressure_loads_nozzle` feeds p_o into it instead.
+//!
+//! Pulses: a pulse starts when outflow begins after a period without outflow ([`PulseState`]);
+//! per-pulse integrals run from one pulse start to the next (or to the end of the run).
+
+use super::bdf::{Bdf2, DaeSystem, History, NewtonError, NewtonParams};
+use super::chamber::mass_balance_residual;
+use super::nozzle::{Nozzle, NozzleParams};
+use super::valve::{Valve, ValveParams};
+use super::vortex::{PulseEvent, PulseState, Vortex, VortexParams};
+use super::{FluidError, ParamProblem, WaterParams};
+use crate::body::{Body, BodyInputs, BodyParams};
+use nalgebra::DMatrix;
+use thiserror::Error;
+
+/// A chamber-volume programme V_c(t) (m³) with its rate (m³/s).
+pub trait VolumeProgramme {
+    fn volume(&self, time: f64) -> f64;
+    fn volume_rate(&self, time: f64) -> f64;
+}
+
+/// V_c(t) = V_full − ½ V_e,max (1 − cos(2π t/T)): expulsion in the first half-period, refill in
+/// the second, from rest.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SinusoidalVolume {
+    /// Full chamber volume V_full (m³).
+    pub full_volume: f64,
+    /// Maximum expelled volume V_e,max (m³); 100 ml for the robot (Table I).
+    pub max_expelled_volume: f64,
+    /// Pulsation period T (s); 1.67 s and 1.18 s for the paper's two rates.
+    pub period: f64,
+}
+
+impl VolumeProgramme for SinusoidalVolume {
+    fn volume(&self, time: f64) -> f64 {
+        let w = 2.0 * std::f64::consts::PI / self.period;
+        self.full_volume - 0.5 * self.max_expelled_volume * (1.0 - (w * time).cos())
+    }
+    fn volume_rate(&self, time: f64) -> f64 {
+        let w = 2.0 * std::f64::consts::PI / self.period;
+        -0.5 * self.max_expelled_volume * w * (w * time).sin()
+    }
+}
+
+/// Piecewise-linear table V_c(t_i) (held constant outside the table), e.g. a lumped model's
+/// V_e(t) mapped to V_full − V_e.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TabulatedVolume {
+    times: Vec<f64>,
+    volumes: Vec<f64>,
+}
+
+impl TabulatedVolume {
+    /// Times must be strictly increasing and finite, volumes finite and > 0, at least 2 rows.
+    pub fn try_new(times: Vec<f64>, volumes: Vec<f64>) -> Result<Self, FluidError> {
+        let mut problems: Vec<ParamProblem> = Vec::new();
+        if times.len() != volumes.len() || times.len() < 2 {
+            problems.push((
+                "times",
+                format!(
+                    "need >= 2 rows of equal length, got {} times and {} volumes",
+                    times.len(),
+                    volumes.len()
+                ),
+            ));
+        }
+        if let Some(i) = times
+            .windows(2)
+            .position(|w| w[1] <= w[0] || !w[1].is_finite() || w[0].is_nan())
+        {
+            problems.push((
+                "times",
+                format!(
+                    "must be finite and strictly increasing, row {} is {} after {}",
+                    i + 1,
+                    times[i + 1],
+                    times[i]
+                ),
+            ));
+        }
+        if let Some(i) = volumes.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+            problems.push((
+                "volumes",
+                format!("must be finite and > 0, row {i} is {}", volumes[i]),
+            ));
+        }
+        super::check("tabulated volume", problems)?;
+        Ok(Self { times, volumes })
+    }
+
+    fn segment(&self, time: f64) -> usize {
+        let i = self.times.partition_point(|t| *t <= time);
+        i.clamp(1, self.times.len() - 1) - 1
+    }
+}
+
+impl VolumeProgramme for TabulatedVolume {
+    fn volume(&self, time: f64) -> f64 {
+        let (t, v) = (&self.times, &self.volumes);
+        if time <= t[0] {
+            return v[0];
+        }
+        if time >= t[t.len() - 1] {
+            return v[v.len() - 1];
+        }
+        let i = self.segment(time);
+        v[i] + (v[i + 1] - v[i]) * (time - t[i]) / (t[i + 1] - t[i])
+    }
+    fn volume_rate(&self, time: f64) -> f64 {
+        let t = &self.times;
+        if time < t[0] || time >= t[t.len() - 1] {
+            return 0.0;
+        }
+        let i = self.segment(time);
+        (self.volumes[i + 1] - self.volumes[i]) / (t[i + 1] - t[i])
+    }
+}
+
+/// A programme given by a closure returning (V_c, dV_c/dt).
+pub struct FnVolume<F: Fn(f64) -> (f64, f64)>(pub F);
+
+impl<F: Fn(f64) -> (f64, f64)> VolumeProgramme for FnVolume<F> {
+    fn volume(&self, time: f64) -> f64 {
+        (self.0)(time).0
+    }
+    fn volume_rate(&self, time: f64) -> f64 {
+        (self.0)(time).1
+    }
+}
+
+/// Physics of the prescribed-volume run.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PrescribedVolumeModel {
+    pub water: WaterParams,
+    pub nozzle: NozzleParams,
+    pub valve: ValveParams,
+    pub vortex: VortexParams,
+    pub body: BodyParams,
+}
+
+/// Run parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PrescribedVolumeParams {
+    /// End time (s). Default 6.68 (four 1.67 s pulses). Valid: > 0.
+    pub end_time: f64,
+    /// Fixed time step (s); the last step is shortened to land on `end_time`. Default 1e-3.
+    /// Valid: > 0.
+    pub time_step: f64,
+    pub newton: NewtonParams,
+    /// Feed p_o into the nozzle's exit pressure (see module docs). Default false.
+    pub overpressure_loads_nozzle: bool,
+}
+
+impl Default for PrescribedVolumeParams {
+    fn default() -> Self {
+        Self {
+            end_time: 4.0 * 1.67,
+            time_step: 1e-3,
+            newton: NewtonParams::default(),
+            overpressure_loads_nozzle: false,
+        }
+    }
+}
+
+impl PrescribedVolumeParams {
+    pub fn validate(&self) -> Vec<ParamProblem> {
+        let mut p = Vec::new();
+        super::positive(&mut p, "end_time", self.end_time);
+        super::positive(&mut p, "time_step", self.time_step);
+        super::positive(&mut p, "newton.tolerance", self.newton.tolerance);
+        if self.newton.max_iterations == 0 {
+            p.push(("newton.max_iterations", "must be >= 1".into()));
+        }
+        p
+    }
+}
+
+/// Errors of the prescribed-volume run.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum PrescribedVolumeError {
+    #[error(transparent)]
+    InvalidParams(#[from] FluidError),
+    #[error("step {step} failed: {source}")]
+    Step { step: usize, source: NewtonError },
+}
+
+/// Time series, one entry per time level (incl. t = 0). SI units; forces along +x.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TimeSeries {
+    pub time: Vec<f64>,
+    pub position: Vec<f64>,
+    pub velocity: Vec<f64>,
+    pub acceleration: Vec<f64>,
+    pub jet_thrust: Vec<f64>,
+    pub overpressure_thrust: Vec<f64>,
+    pub column_reaction: Vec<f64>,
+    pub backflow_thrust: Vec<f64>,
+    pub ram_drag: Vec<f64>,
+    pub drag: Vec<f64>,
+    pub added_mass_variation: Vec<f64>,
+    pub net_force: Vec<f64>,
+    pub chamber_pressure: Vec<f64>,
+    pub chamber_volume: Vec<f64>,
+    /// The programme's analytic rate (the integrator uses its own difference of V_c).
+    pub chamber_volume_rate: Vec<f64>,
+    pub nozzle_velocity: Vec<f64>,
+    pub nozzle_flow: Vec<f64>,
+    pub valve_opening: Vec<f64>,
+    pub valve_flow: Vec<f64>,
+    pub overpressure: Vec<f64>,
+    pub formation_time: Vec<f64>,
+    /// (V_c − V_c(0)) − (W_v − W_n) (m³): the discrete mass-balance defect.
+    pub mass_balance_defect: Vec<f64>,
+}
+
+/// Integrals over one pulse (from its start to the next pulse's start), trapezoidal rule.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PulseIntegrals {
+    pub start_time: f64,
+    pub end_time: f64,
+    /// ∫ ρ Q⁺Q/A dt (N s).
+    pub jet_impulse: f64,
+    /// ∫ A p_o dt (N s).
+    pub overpressure_impulse: f64,
+    /// ∫ ρ(L+δ_in) dQ/dt dt (N s), ≈ 0 over a pulse that starts and ends at rest.
+    pub column_impulse: f64,
+    /// ∫ net force dt (N s).
+    pub net_impulse: f64,
+    /// ∫ max(Q_n, 0) dt (m³).
+    pub volume_out: f64,
+    /// ∫ max(Q_v, 0) dt (m³).
+    pub refill_valve: f64,
+    /// ∫ max(−Q_n, 0) dt (m³).
+    pub refill_nozzle: f64,
+    /// Largest t* reached in the pulse (−).
+    pub max_formation_time: f64,
+}
+
+impl PulseIntegrals {
+    /// Fraction of the refill that came backwards through the nozzle.
+    pub fn nozzle_refill_fraction(&self) -> f64 {
+        self.refill_nozzle / (self.refill_nozzle + self.refill_valve)
+    }
+}
+
+/// Run statistics.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PrescribedVolumeInfo {
+    pub steps: usize,
+    pub newton_iterations: usize,
+    pub max_newton_iterations: usize,
+    /// max_n |(V_c − V_c(0)) − (W_v − W_n)| / max_n |V_c − V_c(0)| (−).
+    pub mass_balance_error: f64,
+}
+
+/// Everything a run returns.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PrescribedVolumeResult {
+    pub series: TimeSeries,
+    pub pulses: Vec<PulseIntegrals>,
+    pub info: PrescribedVolumeInfo,
+}
+
+const QN: usize = 0;
+const QV: usize = 1;
+const Y: usize = 2;
+const PC: usize = 3;
+const PO: usize = 4;
+const S: usize = 5;
+const X: usize = 6;
+const U: usize = 7;
+const WN: usize = 8;
+const WV: usize = 9;
+const V: usize = 10;
+const N: usize = 11;
+const SCALES: [f64; N] = [
+    1e-4, 1e-4, 1.0, 100.0, 10.0, 0.1, 0.1, 0.1, 1e-4, 1e-4, 1e-4,
+];
+
+/// The components bound together; the pulse state is the only thing that changes between steps.
+struct Components {
+    nozzle: Nozzle,
+    valve: Valve,
+    vortex: Vortex,
+    body: Body,
+}
+
+struct System<'a, P: VolumeProgramme> {
+    c: &'a Components,
+    programme: &'a P,
+    pulse: PulseState,
+    overpressure_loads_nozzle: bool,
+}
+
+impl<P: VolumeProgramme> System<'_, P> {
+    fn body_inputs(y: &[f64], yd: &[f64]) -> BodyInputs {
+        BodyInputs {
+            velocity: y[U],
+            acceleration: yd[U],
+            nozzle_flow: y[QN],
+            nozzle_flow_rate: yd[QN],
+            valve_flow: y[QV],
+            chamber_volume: y[V],
+            chamber_volume_rate: yd[V],
+            overpressure: y[PO],
+        }
+    }
+}
+
+impl<P: VolumeProgramme> DaeSystem for System<'_, P> {
+    fn dimension(&self) -> usize {
+        N
+    }
+
+    fn residual_jacobian_into(
+        &self,
+        t: f64,
+        y: &[f64],
+        yd: &[f64],
+        r: &mut [f64],
+        jy: &mut DMatrix<f64>,
+        jyd: &mut DMatrix<f64>,
+    ) {
+        jy.fill(0.0);
+        jyd.fill(0.0);
+        let c = self.c;
+        let exit_pressure = if self.overpressure_loads_nozzle {
+            y[PO]
+        } else {
+            0.0
+        };
+
+        let n = c
+            .nozzle
+            .momentum_residual(y[QN], yd[QN], y[PC], exit_pressure);
+        r[0] = n.value;
+        jy[(0, QN)] = n.d_flow;
+        jyd[(0, QN)] = n.d_flow_rate;
+        jy[(0, PC)] = n.d_chamber_pressure;
+        if self.overpressure_loads_nozzle {
+            jy[(0, PO)] = n.d_exit_pressure;
+        }
+
+        let vf = c.valve.flow_residual(y[QV], y[Y], y[PC]);
+        r[1] = vf.value;
+        jy[(1, QV)] = vf.d_valve_flow;
+        jy[(1, Y)] = vf.d_opening;
+        jy[(1, PC)] = vf.d_chamber_pressure;
+
+        let vo = c.valve.opening_residual(y[Y], yd[Y], y[PC]);
+        r[2] = vo.value;
+        jy[(2, Y)] = vo.d_opening;
+        jyd[(2, Y)] = vo.d_opening_rate;
+        jy[(2, PC)] = vo.d_chamber_pressure;
+
+        let ch = mass_balance_residual(yd[V], y[QV], y[QN]);
+        r[3] = ch.value;
+        jyd[(3, V)] = ch.d_volume_rate;
+        jy[(3, QV)] = ch.d_valve_flow;
+        jy[(3, QN)] = ch.d_nozzle_flow;
+
+        let o = c
+            .vortex
+            .overpressure_residual(y[PO], y[QN], yd[QN], y[S], &self.pulse);
+        r[4] = o.value;
+        jy[(4, PO)] = o.d_overpressure;
+        jy[(4, QN)] = o.d_flow;
+        jyd[(4, QN)] = o.d_flow_rate;
+        jy[(4, S)] = o.d_stroke;
+
+        let s = c.vortex.stroke_residual(yd[S], y[QN]);
+        r[5] = s.value;
+        jyd[(5, S)] = s.d_stroke_rate;
+        jy[(5, QN)] = s.d_flow;
+
+        r[6] = yd[X] - y[U];
+        jyd[(6, X)] = 1.0;
+        jy[(6, U)] = -1.0;
+
+        let b = c.body.momentum_residual(&Self::body_inputs(y, yd));
+        r[7] = b.value;
+        jy[(7, U)] = b.d_velocity;
+        jyd[(7, U)] = b.d_acceleration;
+        jy[(7, QN)] = b.d_nozzle_flow;
+        jyd[(7, QN)] = b.d_nozzle_flow_rate;
+        jy[(7, QV)] = b.d_valve_flow;
+        jy[(7, V)] = b.d_chamber_volume;
+        jyd[(7, V)] = b.d_chamber_volume_rate;
+        jy[(7, PO)] = b.d_overpressure;
+
+        r[8] = yd[WN] - y[QN];
+        jyd[(8, WN)] = 1.0;
+        jy[(8, QN)] = -1.0;
+        r[9] = yd[WV] - y[QV];
+        jyd[(9, WV)] = 1.0;
+        jy[(9, QV)] = -1.0;
+
+        r[10] = y[V] - self.programme.volume(t);
+        jy[(10, V)] = 1.0;
+    }
+
+    fn scale(&self, i: usize) -> f64 {
+        SCALES[i]
+    }
+}
+
+/// Runs the prescribed-volume analysis from rest (Q_n = Q_v = U = x = 0, valve closed) at t = 0.
+pub fn run_prescribed_volume(
+    model: &PrescribedVolumeModel,
+    programme: &impl VolumeProgramme,
+    params: &PrescribedVolumeParams,
+) -> Result<PrescribedVolumeResult, PrescribedVolumeError> {
+    super::check("prescribed-volume run", params.validate())?;
+    let nozzle = Nozzle::try_new(model.nozzle, model.water)?;
+    let valve = Valve::try_new(model.valve, model.water)?;
+    let vortex = Vortex::try_new(model.vortex, model.water, nozzle.diameter())?;
+    let body = Body::try_new(
+        model.body,
+        model.water,
+        nozzle.area(),
+        nozzle.internal_column_length(),
+    )?;
+    let components = Components {
+        nozzle,
+        valve,
+        vortex,
+        body,
+    };
+    let mut system = System {
+        c: &components,
+        programme,
+        pulse: PulseState::default(),
+        overpressure_loads_nozzle: params.overpressure_loads_nozzle,
+    };
+
+    let mut y = [0.0; N];
+    y[V] = programme.volume(0.0);
+    let v0 = y[V];
+    let mut series = TimeSeries::default();
+    let mut pulse_starts: Vec<usize> = Vec::new();
+    let mut info = PrescribedVolumeInfo::default();
+    record(&mut series, &system, 0.0, &y, &[0.0; N], v0);
+
+    let mut bdf = Bdf2::new(N);
+    let mut previous: Option<([f64; N], f64)> = None;
+    let mut t = 0.0;
+    let mut step = 0;
+    while t < params.end_time * (1.0 - 1e-14) {
+        let h = params.time_step.min(params.end_time - t);
+        let t_new = if h == params.end_time - t {
+            params.end_time
+        } else {
+            t + h
+        };
+        let old = y;
+        components.vortex.begin_step(
+            &mut system.pulse,
+            y[S],
+            components.nozzle.velocity(y[QN]),
+            t,
+        );
+        let history = previous.as_ref().map(|(s, hp)| History {
+            state: s,
+            step: *hp,
+        });
+        let (ydot, step_info) = bdf
+            .step(&system, t_new, t_new - t, &mut y, history, &params.newton)
+            .map_err(|source| PrescribedVolumeError::Step { step, source })?;
+        let ydot: [f64; N] = ydot.try_into().expect("dimension N");
+        step += 1;
+        info.newton_iterations += step_info.iterations;
+        info.max_newton_iterations = info.max_newton_iterations.max(step_info.iterations);
+        record(&mut series, &system, t_new, &y, &ydot, v0);
+        if components
+            .vortex
+            .end_step(&mut system.pulse, components.nozzle.velocity(y[QN]))
+            == PulseEvent::Started
+        {
+            pulse_starts.push(step - 1);
+        }
+        previous = Some((old, t_new - t));
+        t = t_new;
+    }
+    info.steps = step;
+    let swing = series
+        .chamber_volume
+        .iter()
+        .fold(0.0_f64, |m, v| m.max((v - v0).abs()));
+    let defect = series
+        .mass_balance_defect
+        .iter()
+        .fold(0.0_f64, |m, d| m.max(d.abs()));
+    info.mass_balance_error = if swing > 0.0 { defect / swing } else { defect };
+    let pulses = pulse_integrals(&series, &pulse_starts);
+    Ok(PrescribedVolumeResult {
+        series,
+        pulses,
+        info,
+    })
+}
+
+fn record<P: VolumeProgramme>(
+    s: &mut TimeSeries,
+    system: &System<'_, P>,
+    t: f64,
+    y: &[f64; N],
+    yd: &[f64; N],
+    v0: f64,
+) {
+    let c = system.c;
+    let f = c.body.forces(&System::<P>::body_inputs(y, yd));
+    s.time.push(t);
+    s.position.push(y[X]);
+    s.velocity.push(y[U]);
+    s.acceleration.push(yd[U]);
+    s.jet_thrust.push(f.jet_thrust);
+    s.overpressure_thrust.push(f.overpressure_thrust);
+    s.column_reaction.push(f.column_reaction);
+    s.backflow_thrust.push(f.backflow_thrust);
+    s.ram_drag.push(f.ram_drag);
+    s.drag.push(f.drag);
+    s.added_mass_variation.push(f.added_mass_variation);
+    s.net_force.push(f.net);
+    s.chamber_pressure.push(y[PC]);
+    s.chamber_volume.push(y[V]);
+    s.chamber_volume_rate.push(system.programme.volume_rate(t));
+    s.nozzle_velocity.push(c.nozzle.velocity(y[QN]));
+    s.nozzle_flow.push(y[QN]);
+    s.valve_opening.push(y[Y]);
+    s.valve_flow.push(y[QV]);
+    s.overpressure.push(y[PO]);
+    s.formation_time
+        .push(c.vortex.formation_time(y[S], &system.pulse));
+    s.mass_balance_defect.push((y[V] - v0) - (y[WV] - y[WN]));
+}
+
+fn pulse_integrals(s: &TimeSeries, starts: &[usize]) -> Vec<PulseIntegrals> {
+    let last = s.time.len() - 1;
+    let trapezoid = |f: &dyn Fn(usize) -> f64, a: usize, b: usize| -> f64 {
+        (a..b)
+            .map(|i| 0.5 * (f(i) + f(i + 1)) * (s.time[i + 1] - s.time[i]))
+            .sum()
+    };
+    starts
+        .iter()
+        .enumerate()
+        .map(|(k, &a)| {
+            let b = starts.get(k + 1).copied().unwrap_or(last);
+            PulseIntegrals {
+                start_time: s.time[a],
+                end_time: s.time[b],
+                jet_impulse: trapezoid(&|i| s.jet_thrust[i], a, b),
+                overpressure_impulse: trapezoid(&|i| s.overpressure_thrust[i], a, b),
+                column_impulse: trapezoid(&|i| s.column_reaction[i], a, b),
+                net_impulse: trapezoid(&|i| s.net_force[i], a, b),
+                volume_out: trapezoid(&|i| s.nozzle_flow[i].max(0.0), a, b),
+                refill_valve: trapezoid(&|i| s.valve_flow[i].max(0.0), a, b),
+                refill_nozzle: trapezoid(&|i| (-s.nozzle_flow[i]).max(0.0), a, b),
+                max_formation_time: s.formation_time[a..=b]
+                    .iter()
+                    .fold(0.0_f64, |m, v| m.max(*v)),
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fluid::nozzle::NozzleParams;
+
+    fn nozzle_1() -> NozzleParams {
+        NozzleParams::default()
+    }
+
+    fn nozzle_3() -> NozzleParams {
+        NozzleParams {
+            length: 0.060,
+            diameter: 0.020,
+            ..NozzleParams::default()
+        }
+    }
+
+    fn sinusoid(period: f64) -> SinusoidalVolume {
+        SinusoidalVolume {
+            full_volume: 4.2e-4,
+            max_expelled_volume: 1.0e-4,
+            period,
+        }
+    }
+
+    fn run(nozzle: NozzleParams, period: f64, pulses: f64, dt: f64) -> PrescribedVolumeResult {
+        let model = PrescribedVolumeModel {
+            nozzle,
+            ..PrescribedVolumeModel::default()
+        };
+        let params = PrescribedVolumeParams {
+            end_time: pulses * period,
+            time_step: dt,
+            ..PrescribedVolumeParams::default()
+        };
+        run_prescribed_volume(&model, &sinusoid(period), &params).unwrap()
+    }
+
+    #[test]
+    fn mass_balance_holds_to_round_off() {
+        let r = run(nozzle_1(), 1.18, 3.0, 1e-3);
+        println!(
+            "steps {}, Newton iterations {} (max {} per step), mass balance error {:.3e}",
+            r.info.steps,
+            r.info.newton_iterations,
+            r.info.max_newton_iterations,
+            r.info.mass_balance_error
+        );
+        assert!(
+            r.info.mass_balance_error < 1e-12,
+            "{}",
+            r.info.mass_balance_error
+        );
+        // The volume actually moved, through both paths.
+        let p = r.pulses[1];
+        assert!(
+            p.volume_out > 0.9e-4 && p.refill_valve > 1e-6 && p.refill_nozzle > 1e-6,
+            "{p:?}"
+        );
+    }
+
+    /// Table for docs/validation-fluid.md: Nozzle-1 vs Nozzle-3 at T = 1.67 s and 1.18 s.
+    #[test]
+    fn nozzle_and_rate_table() {
+        println!("| nozzle | T (s) | L/D | max t* | jet impulse (mN s) | over-pressure impulse (mN s) | I_o/I_jet | net impulse (mN s) | volume out (ml) | refill valve (ml) | refill nozzle (ml) | nozzle share | peak p_c (Pa) | min p_c (Pa) | U end (mm/s) |");
+        println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
+        let mut benefit = [[0.0; 2]; 2];
+        let mut share = [[0.0; 2]; 2];
+        for (i, (name, nozzle)) in [("Nozzle-1", nozzle_1()), ("Nozzle-3", nozzle_3())]
+            .into_iter()
+            .enumerate()
+        {
+            for (j, period) in [1.67, 1.18].into_iter().enumerate() {
+                let r = run(nozzle, period, 4.0, period / 1670.0);
+                assert!(r.info.mass_balance_error < 1e-12);
+                assert!(r.pulses.len() >= 4, "{} pulses", r.pulses.len());
+                // Third pulse: past the start-up from rest, complete.
+                let p = r.pulses[2];
+                let a = 0.25 * std::f64::consts::PI * nozzle.diameter * nozzle.diameter;
+                let pmax = r
+                    .series
+                    .chamber_pressure
+                    .iter()
+                    .fold(f64::MIN, |m, v| m.max(*v));
+                let pmin = r
+                    .series
+                    .chamber_pressure
+                    .iter()
+                    .fold(f64::MAX, |m, v| m.min(*v));
+                benefit[i][j] = p.overpressure_impulse / p.jet_impulse;
+                share[i][j] = p.nozzle_refill_fraction();
+                println!(
+                    "| {name} | {period} | {:.2} | {:.2} | {:.3} | {:.4} | {:.4} | {:.3} | {:.2} | {:.2} | {:.2} | {:.3} | {:.0} | {:.0} | {:.1} |",
+                    p.volume_out / (a * nozzle.diameter),
+                    p.max_formation_time,
+                    1e3 * p.jet_impulse,
+                    1e3 * p.overpressure_impulse,
+                    benefit[i][j],
+                    1e3 * p.net_impulse,
+                    1e6 * p.volume_out,
+                    1e6 * p.refill_valve,
+                    1e6 * p.refill_nozzle,
+                    share[i][j],
+                    pmax,
+                    pmin,
+                    1e3 * r.series.velocity.last().unwrap(),
+                );
+                // The expelled volume is the programme's 100 ml up to the leakage.
+                assert!(
+                    (p.volume_out - 1e-4).abs() < 0.05e-4,
+                    "volume out {}",
+                    p.volume_out
+                );
+            }
+        }
+        for (n1, n3) in benefit[0].iter().zip(&benefit[1]) {
+            assert!(
+                n1 > n3,
+                "over-pressure benefit Nozzle-1 {n1} vs Nozzle-3 {n3}"
+            );
+        }
+        for (i, s) in share.iter().enumerate() {
+            println!(
+                "nozzle {i}: refill share through the nozzle {:.4} (T 1.67 s) -> {:.4} (T 1.18 s)",
+                s[0], s[1]
+            );
+            assert!(
+                (s[1] - s[0]).abs() > 1e-3,
+                "refill split does not change with rate: {s:?}"
+            );
+        }
+    }
+
+    /// dt-refinement of one 1.18 s pulse of Nozzle-1 against T/dt = 25600. The switches of the
+    /// model (outflow indicator over u_th/2 = 5 mm/s, about 2.5 ms at the start of the
+    /// sinusoid; pinch-off over ±0.2 t*, about 12 ms) must be resolved before the order shows.
+    #[test]
+    fn time_step_convergence_is_second_order() {
+        let period = 1.18;
+        let reference = run(nozzle_1(), period, 1.0, period / 25600.0);
+        let mut errors = Vec::new();
+        for n in [400.0, 800.0, 1600.0, 3200.0, 6400.0] {
+            let r = run(nozzle_1(), period, 1.0, period / n);
+            let e_u = (r.series.velocity.last().unwrap()
+                - reference.series.velocity.last().unwrap())
+            .abs();
+            let e_x = (r.series.position.last().unwrap()
+                - reference.series.position.last().unwrap())
+            .abs();
+            errors.push((n, e_u, e_x));
+        }
+        for w in errors.windows(2) {
+            let order_u = (w[0].1 / w[1].1).log2();
+            let order_x = (w[0].2 / w[1].2).log2();
+            println!("T/dt {} -> {}: |ΔU| {:.3e} -> {:.3e} (order {order_u:.2}), |Δx| {:.3e} -> {:.3e} (order {order_x:.2})", w[0].0, w[1].0, w[0].1, w[1].1, w[0].2, w[1].2);
+            if w[0].0 >= 800.0 {
+                assert!(
+                    order_x > 1.8 && order_u > 1.8,
+                    "orders U {order_u}, x {order_x}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn tabulated_and_closure_programmes_match_the_sinusoid() {
+        let sin = sinusoid(1.18);
+        let times: Vec<f64> = (0..=2360).map(|i| i as f64 * 5e-4).collect();
+        let volumes: Vec<f64> = times.iter().map(|t| sin.volume(*t)).collect();
+        let table = TabulatedVolume::try_new(times, volumes).unwrap();
+        let closure = FnVolume(|t| (sin.volume(t), sin.volume_rate(t)));
+        let params = PrescribedVolumeParams {
+            end_time: 1.18,
+            time_step: 1e-3,
+            ..PrescribedVolumeParams::default()
+        };
+        let model = PrescribedVolumeModel::default();
+        let a = run_prescribed_volume(&model, &sin, &params).unwrap();
+        let b = run_prescribed_volume(&model, &table, &params).unwrap();
+        let c = run_prescribed_volume(&model, &closure, &params).unwrap();
+        assert_eq!(a.series, c.series);
+        let du = (a.series.velocity.last().unwrap() - b.series.velocity.last().unwrap()).abs();
+        println!("table vs analytic sinusoid: |ΔU(T)| = {du:.3e} m/s");
+        assert!(
+            du < 1e-3
+                * a.series
+                    .velocity
+                    .iter()
+                    .fold(0.0_f64, |m, v| m.max(v.abs()))
+        );
+        assert!(TabulatedVolume::try_new(vec![0.0, 0.0], vec![1.0, 1.0]).is_err());
+    }
+}

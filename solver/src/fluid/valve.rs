@@ -255,7 +255,9 @@ fn softplus(x: f64, w: f64) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fluid::bdf::{Bdf2, DaeSystem, History, NewtonParams};
     use crate::fluid::central_difference;
+    use nalgebra::DMatrix;
 
     fn valve() -> Valve {
         Valve::try_new(ValveParams::default(), WaterParams::default()).unwrap()
@@ -400,5 +402,76 @@ mod tests {
             .unwrap_err()
         );
         assert!(shown.contains("time_constant"), "{shown}");
+    }
+
+    /// The opening lag alone under a constant chamber pressure.
+    struct Lag {
+        valve: Valve,
+        chamber_pressure: f64,
+    }
+
+    impl DaeSystem for Lag {
+        fn dimension(&self) -> usize {
+            1
+        }
+        fn residual_jacobian_into(
+            &self,
+            _t: f64,
+            y: &[f64],
+            yd: &[f64],
+            r: &mut [f64],
+            dy: &mut DMatrix<f64>,
+            dyd: &mut DMatrix<f64>,
+        ) {
+            let o = self
+                .valve
+                .opening_residual(y[0], yd[0], self.chamber_pressure);
+            r[0] = o.value;
+            dy[(0, 0)] = o.d_opening;
+            dyd[(0, 0)] = o.d_opening_rate;
+        }
+        fn scale(&self, _i: usize) -> f64 {
+            1.0
+        }
+    }
+
+    #[test]
+    fn opening_follows_the_first_order_lag() {
+        // A suction step well past full opening: y* = 1, y(t) = 1 − e^{−t/τ}; 63.2 % at τ.
+        let lag = Lag {
+            valve: valve(),
+            chamber_pressure: -1000.0,
+        };
+        let tau = lag.valve.params.time_constant;
+        assert!((lag.valve.target_opening(1000.0).0 - 1.0).abs() < 1e-15);
+        let steps_per_tau = 1000;
+        let h = tau / steps_per_tau as f64;
+        let mut bdf = Bdf2::new(1);
+        let mut y = vec![0.0];
+        let mut prev: Option<Vec<f64>> = None;
+        let mut worst = 0.0_f64;
+        let mut at_tau = 0.0;
+        for k in 1..=3 * steps_per_tau {
+            let old = y.clone();
+            let history = prev.as_ref().map(|s| History { state: s, step: h });
+            bdf.step(
+                &lag,
+                k as f64 * h,
+                h,
+                &mut y,
+                history,
+                &NewtonParams::default(),
+            )
+            .unwrap();
+            prev = Some(old);
+            let t = k as f64 * h;
+            worst = worst.max((y[0] - (1.0 - (-t / tau).exp())).abs());
+            if k == steps_per_tau {
+                at_tau = y[0];
+            }
+        }
+        println!("τ = {tau} s: y(τ) = {at_tau:.6} (1 − 1/e = {:.6}), max |y − (1 − e^(−t/τ))| = {worst:.2e} over 3τ", 1.0 - (-1.0f64).exp());
+        assert!((at_tau - (1.0 - (-1.0f64).exp())).abs() < 1e-5);
+        assert!(worst < 1e-5);
     }
 }

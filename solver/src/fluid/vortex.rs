@@ -13,7 +13,7 @@
 //! ```text
 //! p_o = [ C ρ D du/dt + (κ − 1) ρ u² ] · g(t*) · h(u)
 //! g(t*) = ½ (1 − tanh((t* − F)/w_F))          ring-formation window, pinch-off at t* = F
-//! h(u)  = ½ (1 + tanh((u + 2 u_th)/u_th))      outflow indicator (≈ 1 for u ≥ 0, 0 in backflow)
+//! h(u)  = ½ (1 + tanh((u − 2u_th)/(u_th/2)))  outflow indicator: 3.4e-4 at u = 0, 1 − 3.4e-4 at 4u_th
 //! ```
 //!
 //! - added-mass term C ρ D du/dt: the potential-flow pressure needed to accelerate the fluid
@@ -26,13 +26,20 @@
 //!   Krueger & Gharib 2003 [A; κ ≈ 1.3–1.4 at L/D = 2 is R]; κ = 1 switches it off (default).
 //! - F = 4 (Gharib, Rambod & Shariff 1998) [A]; w_F = 0.1 smooths the switch for Newton (the
 //!   jump of the window happens over ±0.2 in t*, a few per cent of a stroke).
+//! - h keeps p_o off in backflow and vanishes (to 3.4e-4) at u = 0, where the formation count
+//!   is reset: p_o = core·g·h then does not jump when t* is reset (a jump would make the time
+//!   integration first order), and its width u_th/2 is wide enough to be resolved by
+//!   millisecond steps at the robot's exit accelerations (~2 m/s²: 2.5 ms). Cost: the first
+//!   2u_th of exit velocity carry no over-pressure, i.e. the added-mass start impulse is
+//!   C ρ D A (u_0 − 2u_th), 2–4 % less for the robot's 0.5–1 m/s jets.
 //! - the whole term is switchable (`enabled`), since tube nozzles may have none (Moslemi) and
 //!   parallel exits without radial velocity have none (Krieg & Mohseni 2013) [A].
 //!
-//! Pulse bookkeeping: a pulse starts when outflow begins after a period without outflow (u at
-//! or below `pulse_threshold_velocity` at the end of the previous step); t* counts from the
-//! beginning of the step in which the outflow starts, and is frozen at the pinch-off side for
-//! the rest of the pulse. The stroke is carried as the cumulative state S = ∫u dt (never
+//! Pulse bookkeeping: a pulse starts when outflow (u > `pulse_threshold_velocity`) begins after
+//! a period without outflow (u at or below the threshold); t* counts from the last time level
+//! with u ≤ 0 before it (the end of the backflow or of the rest between pulses), so the stroke
+//! of the whole outflow counts. A pulse that rises out of a slow forward leak without passing
+//! through zero keeps counting from the last zero (documented limitation). The stroke is carried as the cumulative state S = ∫u dt (never
 //! reset, so the integrator history stays valid); the pulse start stores S_start and
 //! t* = (S − S_start)/D. All of this is [`PulseState`], plain data.
 
@@ -52,8 +59,8 @@ pub struct VortexParams {
     pub formation_impulse_ratio: f64,
     /// Width w_F of the pinch-off switch in formation-time units (−). Default 0.1. Valid: ≥ 0.
     pub pinch_off_width: f64,
-    /// u_th (m/s): outflow indicator width and pulse-detection threshold. Default 0.01 m/s
-    /// (1–2 % of the jet speeds of the robot). Valid: > 0.
+    /// u_th (m/s): pulse-detection threshold and scale of the outflow indicator h (centre
+    /// 2u_th, half-width u_th/2). Default 0.01 m/s (1–2 % of the robot's jet speeds). Valid: > 0.
     pub pulse_threshold_velocity: f64,
 }
 
@@ -206,7 +213,7 @@ impl Vortex {
         let a = flow_rate / self.area;
         let (g, dg) = self.formation_window(self.formation_time(stroke, pulse));
         let uth = p.pulse_threshold_velocity;
-        let (h, dh) = smooth_step(u + 2.0 * uth, uth);
+        let (h, dh) = smooth_step(u - 2.0 * uth, 0.5 * uth);
         let c = p.exit_added_mass_coefficient * rho * self.diameter;
         let k = (p.formation_impulse_ratio - 1.0) * rho;
         let core = c * a + k * u * u;
@@ -245,10 +252,12 @@ impl Vortex {
         }
     }
 
-    /// Call before a step: while no pulse is under way, a pulse that starts in this step counts
-    /// its stroke from here.
-    pub fn begin_step(&self, pulse: &mut PulseState, stroke: f64, time: f64) {
-        if !pulse.in_pulse {
+    /// Call before a step with the state at its beginning: while no pulse is under way and
+    /// there is no outflow (u ≤ 0), a pulse that starts later counts its stroke from here. The
+    /// formation count therefore starts at the last zero of the exit velocity before the pulse
+    /// (error O(u̇ h²) in the stroke), not at the threshold crossing (which would be O(u_th h)).
+    pub fn begin_step(&self, pulse: &mut PulseState, stroke: f64, velocity: f64, time: f64) {
+        if !pulse.in_pulse && velocity <= 0.0 {
             pulse.stroke_at_start = stroke;
             pulse.start_time = time;
         }
@@ -386,7 +395,8 @@ mod tests {
                 "slug {slug} vs {closed_slug}"
             );
             let c = 2.0 / (3.0 * PI);
-            let closed_gain = c * D * U0 / (U0 * U0 * (prog.t_p + 0.75 * prog.t_r));
+            let u_lost = 2.0 * free.params.pulse_threshold_velocity;
+            let closed_gain = c * D * (U0 - u_lost) / (U0 * U0 * (prog.t_p + 0.75 * prog.t_r));
             if ld <= 3.0 {
                 // Start and stop impulses cancel inside the formation window.
                 assert!((r_free - 1.0).abs() < 1e-4, "L/D {ld}: {r_free}");
@@ -475,12 +485,15 @@ mod tests {
     fn pulses_reset_formation_time() {
         let v = vortex(VortexParams::default());
         let mut pulse = PulseState::default();
-        v.begin_step(&mut pulse, 0.0, 0.0);
+        v.begin_step(&mut pulse, 0.0, 0.0, 0.0);
+        assert_eq!(v.end_step(&mut pulse, 0.005), PulseEvent::None);
+        // Slow start below the threshold: the count keeps its origin.
+        v.begin_step(&mut pulse, 0.0001, 0.005, 0.01);
         assert_eq!(v.end_step(&mut pulse, 0.5), PulseEvent::Started);
-        v.begin_step(&mut pulse, 0.12, 0.1);
+        v.begin_step(&mut pulse, 0.12, 0.5, 0.1);
         assert!((v.formation_time(0.12, &pulse) - 4.0).abs() < 1e-12);
         assert_eq!(v.end_step(&mut pulse, -0.1), PulseEvent::Ended);
-        v.begin_step(&mut pulse, 0.11, 0.5);
+        v.begin_step(&mut pulse, 0.11, -0.1, 0.5);
         assert_eq!(v.end_step(&mut pulse, 0.2), PulseEvent::Started);
         assert_eq!(pulse.count, 2);
         assert!((v.formation_time(0.14, &pulse) - 1.0).abs() < 1e-12);
