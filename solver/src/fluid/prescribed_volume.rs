@@ -256,8 +256,14 @@ pub struct PulseIntegrals {
     pub refill_valve: f64,
     /// ∫ max(−Q_n, 0) dt (m³).
     pub refill_nozzle: f64,
+    /// ∫ max(−Q_v, 0) dt (m³): outflow through the valve while the chamber is pressurised
+    /// (leakage, or a lagging flap still open when the expulsion starts).
+    pub leakage_out: f64,
     /// Largest t* reached in the pulse (−).
     pub max_formation_time: f64,
+    /// V_c(end) − V_c(start) (m³); the window runs between pulse detections, not exactly over a
+    /// programme period.
+    pub volume_change: f64,
 }
 
 impl PulseIntegrals {
@@ -580,6 +586,8 @@ fn pulse_integrals(s: &TimeSeries, starts: &[usize]) -> Vec<PulseIntegrals> {
                 volume_out: trapezoid(&|i| s.nozzle_flow[i].max(0.0), a, b),
                 refill_valve: trapezoid(&|i| s.valve_flow[i].max(0.0), a, b),
                 refill_nozzle: trapezoid(&|i| (-s.nozzle_flow[i]).max(0.0), a, b),
+                leakage_out: trapezoid(&|i| (-s.valve_flow[i]).max(0.0), a, b),
+                volume_change: s.chamber_volume[b] - s.chamber_volume[a],
                 max_formation_time: s.formation_time[a..=b]
                     .iter()
                     .fold(0.0_f64, |m, v| m.max(*v)),
@@ -592,6 +600,7 @@ fn pulse_integrals(s: &TimeSeries, starts: &[usize]) -> Vec<PulseIntegrals> {
 mod tests {
     use super::*;
     use crate::fluid::nozzle::NozzleParams;
+    use crate::fluid::valve::ValveParams;
 
     fn nozzle_1() -> NozzleParams {
         NozzleParams::default()
@@ -614,8 +623,19 @@ mod tests {
     }
 
     fn run(nozzle: NozzleParams, period: f64, pulses: f64, dt: f64) -> PrescribedVolumeResult {
+        run_with(nozzle, ValveParams::default(), period, pulses, dt)
+    }
+
+    fn run_with(
+        nozzle: NozzleParams,
+        valve: ValveParams,
+        period: f64,
+        pulses: f64,
+        dt: f64,
+    ) -> PrescribedVolumeResult {
         let model = PrescribedVolumeModel {
             nozzle,
+            valve,
             ..PrescribedVolumeModel::default()
         };
         let params = PrescribedVolumeParams {
@@ -624,6 +644,110 @@ mod tests {
             ..PrescribedVolumeParams::default()
         };
         run_prescribed_volume(&model, &sinusoid(period), &params).unwrap()
+    }
+
+    /// The assembled Jacobians of the driver's system against central differences, with the
+    /// over-pressure fed into the nozzle so that every coupling block is non-zero.
+    #[test]
+    fn assembled_jacobians_match_finite_differences() {
+        let model = PrescribedVolumeModel {
+            vortex: VortexParams {
+                formation_impulse_ratio: 1.2,
+                ..VortexParams::default()
+            },
+            body: BodyParams {
+                backflow_momentum_recovery: 0.3,
+                flow_regularisation: 1e-7,
+                ..BodyParams::default()
+            },
+            ..PrescribedVolumeModel::default()
+        };
+        let nozzle = Nozzle::try_new(model.nozzle, model.water).unwrap();
+        let components = Components {
+            valve: Valve::try_new(model.valve, model.water).unwrap(),
+            vortex: Vortex::try_new(model.vortex, model.water, nozzle.diameter()).unwrap(),
+            body: Body::try_new(
+                model.body,
+                model.water,
+                nozzle.area(),
+                nozzle.internal_column_length(),
+            )
+            .unwrap(),
+            nozzle,
+        };
+        let programme = sinusoid(1.18);
+        let system = System {
+            c: &components,
+            programme: &programme,
+            pulse: PulseState {
+                in_pulse: true,
+                stroke_at_start: 0.01,
+                ..PulseState::default()
+            },
+            overpressure_loads_nozzle: true,
+        };
+        let states: [[f64; N]; 2] = [
+            [
+                2e-4, 1e-6, 0.1, 150.0, 12.0, 0.12, 0.3, 0.05, 1e-4, 1e-6, 3.6e-4,
+            ],
+            [
+                -6e-5, 1.2e-4, 0.6, -60.0, -1.0, 0.14, 0.5, 0.08, 1.0e-4, 3e-5, 3.8e-4,
+            ],
+        ];
+        let rates: [[f64; N]; 2] = [
+            [1e-3, 0.0, -2.0, 0.0, 0.0, 0.3, 0.05, 0.2, 2e-4, 1e-6, -2e-4],
+            [
+                -5e-4, 2e-4, 3.0, 0.0, 0.0, -0.1, 0.08, -0.1, -6e-5, 1.2e-4, 1.5e-4,
+            ],
+        ];
+        let mut r = [0.0; N];
+        let (mut jy, mut jyd) = (DMatrix::zeros(N, N), DMatrix::zeros(N, N));
+        let (mut dummy_y, mut dummy_yd) = (DMatrix::zeros(N, N), DMatrix::zeros(N, N));
+        for (y, yd) in states.iter().zip(&rates) {
+            system.residual_jacobian_into(0.3, y, yd, &mut r, &mut jy, &mut jyd);
+            for j in 0..N {
+                for (which, analytic) in [(0, &jy), (1, &jyd)] {
+                    let h = 1e-6 * SCALES[j];
+                    let (mut plus, mut minus) = ([0.0; N], [0.0; N]);
+                    let (mut yp, mut ym, mut ydp, mut ydm) = (*y, *y, *yd, *yd);
+                    if which == 0 {
+                        yp[j] += h;
+                        ym[j] -= h;
+                    } else {
+                        ydp[j] += h;
+                        ydm[j] -= h;
+                    }
+                    system.residual_jacobian_into(
+                        0.3,
+                        &yp,
+                        &ydp,
+                        &mut plus,
+                        &mut dummy_y,
+                        &mut dummy_yd,
+                    );
+                    system.residual_jacobian_into(
+                        0.3,
+                        &ym,
+                        &ydm,
+                        &mut minus,
+                        &mut dummy_y,
+                        &mut dummy_yd,
+                    );
+                    for i in 0..N {
+                        let fd = (plus[i] - minus[i]) / (2.0 * h);
+                        let a = analytic[(i, j)];
+                        let row_scale = (0..N)
+                            .map(|k| (jy[(i, k)] * SCALES[k]).abs())
+                            .fold(0.0, f64::max);
+                        assert!(
+                            (a - fd).abs() * SCALES[j] <= 1e-6 * row_scale + 1e-14,
+                            "d r{i}/d {}{j}: analytic {a:e} vs fd {fd:e}",
+                            if which == 0 { "y" } else { "ẏ" }
+                        );
+                    }
+                }
+            }
+        }
     }
 
     #[test]
@@ -654,14 +778,20 @@ mod tests {
     fn nozzle_and_rate_table() {
         println!("| nozzle | T (s) | L/D | max t* | jet impulse (mN s) | over-pressure impulse (mN s) | I_o/I_jet | net impulse (mN s) | volume out (ml) | refill valve (ml) | refill nozzle (ml) | nozzle share | peak p_c (Pa) | min p_c (Pa) | U end (mm/s) |");
         println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
-        let mut benefit = [[0.0; 2]; 2];
-        let mut share = [[0.0; 2]; 2];
-        for (i, (name, nozzle)) in [("Nozzle-1", nozzle_1()), ("Nozzle-3", nozzle_3())]
-            .into_iter()
-            .enumerate()
-        {
+        let mut benefit = [[0.0; 2]; 3];
+        let mut share = [[0.0; 2]; 3];
+        let slow_valve = ValveParams {
+            time_constant: 0.2,
+            ..ValveParams::default()
+        };
+        let rows = [
+            ("Nozzle-1", nozzle_1(), ValveParams::default()),
+            ("Nozzle-3", nozzle_3(), ValveParams::default()),
+            ("Nozzle-1, valve τ = 0.2 s", nozzle_1(), slow_valve),
+        ];
+        for (i, (name, nozzle, valve)) in rows.into_iter().enumerate() {
             for (j, period) in [1.67, 1.18].into_iter().enumerate() {
-                let r = run(nozzle, period, 4.0, period / 1670.0);
+                let r = run_with(nozzle, valve, period, 4.0, period / 1670.0);
                 assert!(r.info.mass_balance_error < 1e-12);
                 assert!(r.pulses.len() >= 4, "{} pulses", r.pulses.len());
                 // Third pulse: past the start-up from rest, complete.
@@ -695,9 +825,15 @@ mod tests {
                     pmin,
                     1e3 * r.series.velocity.last().unwrap(),
                 );
-                // The expelled volume is the programme's 100 ml up to the leakage.
+                // Over a pulse, out − in = −ΔV_c (trapezoidal sums of the same samples), and
+                // at least the programme's 100 ml left the chamber (through the nozzle, more
+                // when valve inflow runs straight through the decelerating column; a lagging
+                // flap lets some out through the valve).
+                let balance = p.volume_out + p.leakage_out - p.refill_nozzle - p.refill_valve
+                    + p.volume_change;
+                assert!(balance.abs() < 1e-12 * 1e-4, "pulse balance {balance}");
                 assert!(
-                    (p.volume_out - 1e-4).abs() < 0.05e-4,
+                    p.volume_out + p.leakage_out > 0.99e-4,
                     "volume out {}",
                     p.volume_out
                 );

@@ -42,11 +42,13 @@ use super::{check, non_negative, positive, FluidError, ParamProblem, WaterParams
 /// Check-valve parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ValveParams {
-    /// Cracking pressure Δp_crack (Pa): below it the flap stays shut. Default 20 Pa (a soft
+    /// Cracking pressure Δp_crack (Pa): below it the flap stays shut. Default 10 Pa (a soft
     /// flap held by its own light pre-stress; free parameter). Valid: ≥ 0.
     pub cracking_pressure: f64,
-    /// Pressure difference Δp_open (Pa) at which the flap is fully open. Default 500 Pa (free
-    /// parameter). Valid: > cracking_pressure.
+    /// Pressure difference Δp_open (Pa) at which the flap is fully open. Default 100 Pa (free
+    /// parameter: an EcoFlex flap a few mm thick and a few cm long bends fully open under
+    /// ~1e2 Pa; the refill suctions of the prescribed-volume runs are 50–300 Pa). Valid: >
+    /// cracking_pressure.
     pub full_open_pressure: f64,
     /// Open area at full opening A_max (m²). Default 4.0e-4 (4 cm², comparable with the
     /// nozzle's 3.1–7.1 cm²; the crescent's area is not given in the paper). Valid: > 0.
@@ -68,8 +70,8 @@ pub struct ValveParams {
 impl Default for ValveParams {
     fn default() -> Self {
         Self {
-            cracking_pressure: 20.0,
-            full_open_pressure: 500.0,
+            cracking_pressure: 10.0,
+            full_open_pressure: 100.0,
             max_area: 4.0e-4,
             leakage_area: 1.0e-6,
             discharge_coefficient: 0.62,
