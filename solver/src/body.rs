@@ -19,11 +19,13 @@
 //! Q⁺, Q⁻ are the (smoothly regularised) positive parts of Q_n and −Q_n, Q_v⁺ of Q_v. Leakage
 //! out of the valve leaves sideways with the body's own axial velocity and carries no thrust.
 //!
-//! Backflow: the ingested water comes from the wake at rest (ground frame), drawn from all
-//! directions like a sink; its momentum influx through the exit plane is cancelled by the
-//! suction acting on the body around the inlet (the ideal reverse-sprinkler balance), so only
-//! the ram drag remains: β = 0 (default). β = ½ is the naive inlet-plane estimate (influx ρAu²
-//! against the plane suction −½ρu² A). Documented as a modelling choice, not a measured one.
+//! Backflow: the ingested water comes from the wake, at −U in the body frame, and ends at rest
+//! in the chamber (its jet momentum is given back to the chamber wall when it stops). The net
+//! force is then the Lagally force of a sink in the stream, −ρ|Q_n|U: the suction of the
+//! converging inflow on the rear of the body cancels the momentum influx through the exit plane
+//! (the ideal reverse-sprinkler balance), and only the ram drag remains: β = 0 (default).
+//! β = ½ is the naive estimate that only the inlet-plane suction −½ρu² A acts. A documented
+//! modelling choice, not a measured one.
 //!
 //! Added mass: k from Lamb's prolate spheroid (semi-axes a = L/2 > b = D/2, Imlay 1961 form)
 //! ```text

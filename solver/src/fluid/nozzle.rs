@@ -466,7 +466,7 @@ mod tests {
             assert!(e_out < 1e-12 && e_in < 1e-12);
         }
         // Laminar limit with the blended friction: Poiseuille + minor losses, closed form of
-        // K ½ρu² + 32 μ L u/D² = Δp at Re ≈ 245, where the tanh blend still gives the Blasius
+        // K ½ρu² + 32 μ L u/D² = Δp at Re ≈ 230, where the tanh blend still gives the Blasius
         // branch a weight of 1.1e-6; the friction drop is 11 % of Δp, so expect ~1e-7.
         let n = nozzle(NozzleParams {
             regularisation_velocity: 0.0,
