@@ -326,6 +326,16 @@ impl Nozzle {
         }
     }
 
+    /// Split of the loss power Q Δp_loss(Q) ≥ 0 (W) into the kinetic-energy flux the jet takes
+    /// away, exit_loss ½ρu² Q for outflow, and the rest, dissipated in the nozzle and (for
+    /// backflow) in the chamber: (jet_energy_flux, dissipation).
+    pub fn loss_power(&self, flow: f64) -> (f64, f64) {
+        let total = flow * self.loss(flow).0;
+        let u = flow / self.area;
+        let jet = self.params.exit_loss * 0.5 * self.water.density * u * u * flow.max(0.0);
+        (jet, total - jet)
+    }
+
     /// Steady flow Q (m³/s) under a pressure difference p_c − p_e (Pa): solves Δp_loss(Q) = Δp
     /// by safeguarded Newton (Δp_loss is strictly increasing).
     pub fn steady_flow(&self, pressure_difference: f64) -> f64 {

@@ -235,6 +235,20 @@ pub struct TimeSeries {
     pub formation_time: Vec<f64>,
     /// (V_c − V_c(0)) − (W_v − W_n) (m³): the discrete mass-balance defect.
     pub mass_balance_defect: Vec<f64>,
+    /// Sum of the thrust terms: jet + over-pressure + column reaction + backflow (N).
+    pub thrust: Vec<f64>,
+    /// V_c(0) − V_c (m³).
+    pub expelled_volume: Vec<f64>,
+    /// Power the chamber wall delivers to the water, −p_c dV_c/dt (W).
+    pub chamber_power: Vec<f64>,
+    /// Kinetic energy of the nozzle column, ½ I Q_n² (J).
+    pub column_energy: Vec<f64>,
+    /// Kinetic-energy flux carried away by the jet (W), see `Nozzle::loss_power`.
+    pub jet_energy_flux: Vec<f64>,
+    /// Power dissipated in nozzle, chamber (backflow) and valve (W).
+    pub dissipation_rate: Vec<f64>,
+    /// Work rate against the exit pressure, p_e Q_n (W); 0 unless p_o loads the nozzle.
+    pub exit_work_rate: Vec<f64>,
 }
 
 /// Integrals over one pulse (from its start to the next pulse's start), trapezoidal rule.
@@ -264,6 +278,10 @@ pub struct PulseIntegrals {
     /// V_c(end) − V_c(start) (m³); the window runs between pulse detections, not exactly over a
     /// programme period.
     pub volume_change: f64,
+    /// Slug circulation Γ_U = ½ ∫ max(u, 0)² dt (m²/s).
+    pub circulation: f64,
+    /// Slug energy E_U = ½ρA ∫ max(u, 0)³ dt (J).
+    pub slug_energy: f64,
 }
 
 impl PulseIntegrals {
@@ -281,6 +299,9 @@ pub struct PrescribedVolumeInfo {
     pub max_newton_iterations: usize,
     /// max_n |(V_c − V_c(0)) − (W_v − W_n)| / max_n |V_c − V_c(0)| (−).
     pub mass_balance_error: f64,
+    /// |∫P_chamber dt − ΔE_column − ∫(jet + dissipation + exit work) dt| / ∫|P_chamber| dt
+    /// (trapezoidal sums; −): the fluid energy balance, closing at the integrator's O(h²).
+    pub energy_balance_error: f64,
 }
 
 /// Everything a run returns.
@@ -521,6 +542,7 @@ pub fn run_prescribed_volume(
         .iter()
         .fold(0.0_f64, |m, d| m.max(d.abs()));
     info.mass_balance_error = if swing > 0.0 { defect / swing } else { defect };
+    info.energy_balance_error = energy_balance_error(&series);
     let pulses = pulse_integrals(&series, &pulse_starts);
     Ok(PrescribedVolumeResult {
         series,
@@ -562,6 +584,41 @@ fn record<P: VolumeProgramme>(
     s.formation_time
         .push(c.vortex.formation_time(y[S], &system.pulse));
     s.mass_balance_defect.push((y[V] - v0) - (y[WV] - y[WN]));
+    s.thrust
+        .push(f.jet_thrust + f.overpressure_thrust + f.column_reaction + f.backflow_thrust);
+    s.expelled_volume.push(v0 - y[V]);
+    s.chamber_power.push(-y[PC] * yd[V]);
+    s.column_energy
+        .push(0.5 * c.nozzle.inertance() * y[QN] * y[QN]);
+    let (jet, nozzle_dissipation) = c.nozzle.loss_power(y[QN]);
+    s.jet_energy_flux.push(jet);
+    s.dissipation_rate
+        .push(nozzle_dissipation + c.valve.dissipation(y[Y], y[PC]));
+    let exit_pressure = if system.overpressure_loads_nozzle {
+        y[PO]
+    } else {
+        0.0
+    };
+    s.exit_work_rate.push(exit_pressure * y[QN]);
+}
+
+fn energy_balance_error(s: &TimeSeries) -> f64 {
+    let n = s.time.len();
+    let (mut input, mut input_abs, mut output) = (0.0, 0.0, 0.0);
+    for i in 0..n - 1 {
+        let dt = s.time[i + 1] - s.time[i];
+        let p = |k: usize| s.chamber_power[k];
+        let out = |k: usize| s.jet_energy_flux[k] + s.dissipation_rate[k] + s.exit_work_rate[k];
+        input += 0.5 * (p(i) + p(i + 1)) * dt;
+        input_abs += 0.5 * (p(i).abs() + p(i + 1).abs()) * dt;
+        output += 0.5 * (out(i) + out(i + 1)) * dt;
+    }
+    let stored = s.column_energy[n - 1] - s.column_energy[0];
+    if input_abs > 0.0 {
+        (input - stored - output).abs() / input_abs
+    } else {
+        0.0
+    }
 }
 
 fn pulse_integrals(s: &TimeSeries, starts: &[usize]) -> Vec<PulseIntegrals> {
@@ -588,6 +645,8 @@ fn pulse_integrals(s: &TimeSeries, starts: &[usize]) -> Vec<PulseIntegrals> {
                 refill_nozzle: trapezoid(&|i| (-s.nozzle_flow[i]).max(0.0), a, b),
                 leakage_out: trapezoid(&|i| (-s.valve_flow[i]).max(0.0), a, b),
                 volume_change: s.chamber_volume[b] - s.chamber_volume[a],
+                circulation: trapezoid(&|i| 0.5 * s.nozzle_velocity[i].max(0.0).powi(2), a, b),
+                slug_energy: trapezoid(&|i| s.jet_energy_flux[i], a, b),
                 max_formation_time: s.formation_time[a..=b]
                     .iter()
                     .fold(0.0_f64, |m, v| m.max(*v)),
@@ -604,6 +663,13 @@ mod tests {
 
     fn nozzle_1() -> NozzleParams {
         NozzleParams::default()
+    }
+
+    fn nozzle_2() -> NozzleParams {
+        NozzleParams {
+            length: 0.060,
+            ..NozzleParams::default()
+        }
     }
 
     fn nozzle_3() -> NozzleParams {
@@ -773,13 +839,31 @@ mod tests {
         );
     }
 
+    /// The fluid energy balance −p_c dV_c/dt = d(½IQ²)/dt + jet flux + dissipation closes at
+    /// the integrator's second order (it is an identity of the continuous equations).
+    #[test]
+    fn energy_balance_closes_at_second_order() {
+        let mut previous: Option<f64> = None;
+        for n in [800.0, 1600.0, 3200.0] {
+            let r = run(nozzle_1(), 1.18, 1.0, 1.18 / n);
+            let e = r.info.energy_balance_error;
+            let order = previous.map(|p| (p / e).log2());
+            println!("T/dt {n}: energy balance error {e:.3e}, observed order {order:?}");
+            if let Some(order) = order {
+                assert!(order > 1.8, "order {order}");
+            }
+            previous = Some(e);
+        }
+        assert!(previous.unwrap() < 1e-4);
+    }
+
     /// Table for docs/validation-fluid.md: Nozzle-1 vs Nozzle-3 at T = 1.67 s and 1.18 s.
     #[test]
     fn nozzle_and_rate_table() {
         println!("| nozzle | T (s) | L/D | max t* | jet impulse (mN s) | over-pressure impulse (mN s) | I_o/I_jet | net impulse (mN s) | volume out (ml) | refill valve (ml) | refill nozzle (ml) | nozzle share | peak p_c (Pa) | min p_c (Pa) | U end (mm/s) |");
         println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
-        let mut benefit = [[0.0; 2]; 3];
-        let mut share = [[0.0; 2]; 3];
+        let mut benefit = [[0.0; 2]; 4];
+        let mut share = [[0.0; 2]; 4];
         let slow_valve = ValveParams {
             time_constant: 0.2,
             ..ValveParams::default()
@@ -788,6 +872,7 @@ mod tests {
             ("Nozzle-1", nozzle_1(), ValveParams::default()),
             ("Nozzle-3", nozzle_3(), ValveParams::default()),
             ("Nozzle-1, valve τ = 0.2 s", nozzle_1(), slow_valve),
+            ("Nozzle-2", nozzle_2(), ValveParams::default()),
         ];
         for (i, (name, nozzle, valve)) in rows.into_iter().enumerate() {
             for (j, period) in [1.67, 1.18].into_iter().enumerate() {

@@ -205,6 +205,12 @@ impl Valve {
         (q, dq_da * self.params.max_area, -dq_ddp)
     }
 
+    /// Power dissipated by the orifice, Q_v Δp ≥ 0 (W), at opening y and chamber pressure p_c.
+    pub fn dissipation(&self, opening: f64, chamber_pressure: f64) -> f64 {
+        let (q, _, _) = self.flow(opening, chamber_pressure);
+        q * (self.ambient_pressure - chamber_pressure)
+    }
+
     /// Flow residual, see the module docs.
     pub fn flow_residual(
         &self,
