@@ -173,6 +173,36 @@ pub struct PrescribedVolumeParams {
     pub newton: NewtonParams,
     /// Feed p_o into the nozzle's exit pressure (see module docs). Default false.
     pub overpressure_loads_nozzle: bool,
+    /// Adaptive steps; `None` (default) keeps the fixed `time_step`, which is then the first
+    /// step of the adaptive run.
+    pub step_control: Option<StepControl>,
+}
+
+/// Local-error control of the BDF2 step.
+///
+/// The local error of variable-step BDF2 is −(1+ω)²/(6ω(1+2ω)) h³ y''' (ω = h_n/h_{n−1}); y''' is
+/// estimated by the third divided difference of the last four time levels. A step is accepted
+/// when max_i |err_i|/(tol (s_i + |y_i|)) ≤ 1 over the differential unknowns (Q_n, valve
+/// opening, S, x, U, W_n, W_v; s_i their typical magnitudes), and the next
+/// step is h·clamp(0.9 e^(−1/3), 0.2, 2). A Newton failure retries with h/4.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepControl {
+    /// Relative tolerance tol (−). Default 1e-5. Valid: > 0.
+    pub tolerance: f64,
+    /// Smallest step (s) before the run fails. Default 1e-7. Valid: > 0.
+    pub min_step: f64,
+    /// Largest step (s). Default 0.01. Valid: ≥ min_step.
+    pub max_step: f64,
+}
+
+impl Default for StepControl {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-5,
+            min_step: 1e-7,
+            max_step: 0.01,
+        }
+    }
 }
 
 impl Default for PrescribedVolumeParams {
@@ -182,6 +212,7 @@ impl Default for PrescribedVolumeParams {
             time_step: 1e-3,
             newton: NewtonParams::default(),
             overpressure_loads_nozzle: false,
+            step_control: None,
         }
     }
 }
@@ -195,6 +226,16 @@ impl PrescribedVolumeParams {
         if self.newton.max_iterations == 0 {
             p.push(("newton.max_iterations", "must be >= 1".into()));
         }
+        if let Some(c) = &self.step_control {
+            super::positive(&mut p, "step_control.tolerance", c.tolerance);
+            super::positive(&mut p, "step_control.min_step", c.min_step);
+            if c.max_step < c.min_step || c.max_step.is_nan() {
+                p.push((
+                    "step_control.max_step",
+                    format!("must be >= min_step ({}), got {}", c.min_step, c.max_step),
+                ));
+            }
+        }
         p
     }
 }
@@ -206,6 +247,12 @@ pub enum PrescribedVolumeError {
     InvalidParams(#[from] FluidError),
     #[error("step {step} failed: {source}")]
     Step { step: usize, source: NewtonError },
+    #[error("step control needs a step below min_step {min_step} s at t = {time} s (last error: {reason})")]
+    StepTooSmall {
+        time: f64,
+        min_step: f64,
+        reason: String,
+    },
 }
 
 /// Time series, one entry per time level (incl. t = 0). SI units; forces along +x.
@@ -294,7 +341,10 @@ impl PulseIntegrals {
 /// Run statistics.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PrescribedVolumeInfo {
+    /// Accepted steps.
     pub steps: usize,
+    /// Steps rejected by the step control (error too large or Newton failure).
+    pub rejected_steps: usize,
     pub newton_iterations: usize,
     pub max_newton_iterations: usize,
     /// max_n |(V_c − V_c(0)) − (W_v − W_n)| / max_n |V_c − V_c(0)| (−).
@@ -324,6 +374,10 @@ const WN: usize = 8;
 const WV: usize = 9;
 const V: usize = 10;
 const N: usize = 11;
+/// Unknowns that carry their own dynamics; the algebraic ones (Q_v, p_c, p_o, V_c) are left out
+/// of the error test, as usual for DAEs: p_c and p_o are of index 2 and follow second
+/// differences of the programme, and V_c is pinned exactly.
+const DIFFERENTIAL: [usize; 7] = [QN, Y, S, X, U, WN, WV];
 const SCALES: [f64; N] = [
     1e-4, 1e-4, 1.0, 100.0, 10.0, 0.1, 0.1, 0.1, 1e-4, 1e-4, 1e-4,
 ];
@@ -493,34 +547,80 @@ pub fn run_prescribed_volume(
     record(&mut series, &system, 0.0, &y, &[0.0; N], v0);
 
     let mut bdf = Bdf2::new(N);
+    // The last two accepted levels before the current one: (state, time).
     let mut previous: Option<([f64; N], f64)> = None;
+    let mut before_previous: Option<([f64; N], f64)> = None;
     let mut t = 0.0;
     let mut step = 0;
+    let mut h = params.time_step;
     while t < params.end_time * (1.0 - 1e-14) {
-        let h = params.time_step.min(params.end_time - t);
-        let t_new = if h == params.end_time - t {
+        if let Some(c) = &params.step_control {
+            h = h.clamp(c.min_step, c.max_step);
+        }
+        let remaining = params.end_time - t;
+        let t_new = if h >= remaining * (1.0 - 1e-12) {
             params.end_time
         } else {
             t + h
         };
+        let h_step = t_new - t;
         let old = y;
+        let old_pulse = system.pulse;
         components.vortex.begin_step(
             &mut system.pulse,
             y[S],
             components.nozzle.velocity(y[QN]),
             t,
         );
-        let history = previous.as_ref().map(|(s, hp)| History {
+        let history = previous.as_ref().map(|(s, tp)| History {
             state: s,
-            step: *hp,
+            step: t - tp,
         });
-        let (ydot, step_info) = bdf
-            .step(&system, t_new, t_new - t, &mut y, history, &params.newton)
-            .map_err(|source| PrescribedVolumeError::Step { step, source })?;
-        let ydot: [f64; N] = ydot.try_into().expect("dimension N");
-        step += 1;
+        let result = bdf.step(&system, t_new, h_step, &mut y, history, &params.newton);
+        let (ydot, step_info) = match (result, &params.step_control) {
+            (Ok((ydot, step_info)), _) => {
+                (<[f64; N]>::try_from(ydot).expect("dimension N"), step_info)
+            }
+            (Err(source), None) => return Err(PrescribedVolumeError::Step { step, source }),
+            (Err(source), Some(c)) => {
+                y = old;
+                system.pulse = old_pulse;
+                info.rejected_steps += 1;
+                h = 0.25 * h_step;
+                if h < c.min_step {
+                    return Err(PrescribedVolumeError::StepTooSmall {
+                        time: t,
+                        min_step: c.min_step,
+                        reason: source.to_string(),
+                    });
+                }
+                continue;
+            }
+        };
         info.newton_iterations += step_info.iterations;
         info.max_newton_iterations = info.max_newton_iterations.max(step_info.iterations);
+        if let (Some(c), Some((y1, t1)), Some((y0, t0))) =
+            (&params.step_control, &previous, &before_previous)
+        {
+            let e = local_error_norm([y0, y1, &old, &y], [*t0, *t1, t, t_new], c.tolerance);
+            let factor = (0.9 * e.powf(-1.0 / 3.0)).clamp(0.2, 2.0);
+            if e > 1.0 {
+                y = old;
+                system.pulse = old_pulse;
+                info.rejected_steps += 1;
+                h = h_step * factor;
+                if h < c.min_step {
+                    return Err(PrescribedVolumeError::StepTooSmall {
+                        time: t,
+                        min_step: c.min_step,
+                        reason: format!("local error norm {e:.3e}"),
+                    });
+                }
+                continue;
+            }
+            h = h_step * factor;
+        }
+        step += 1;
         record(&mut series, &system, t_new, &y, &ydot, v0);
         if components
             .vortex
@@ -529,7 +629,8 @@ pub fn run_prescribed_volume(
         {
             pulse_starts.push(step - 1);
         }
-        previous = Some((old, t_new - t));
+        before_previous = previous;
+        previous = Some((old, t));
         t = t_new;
     }
     info.steps = step;
@@ -600,6 +701,28 @@ fn record<P: VolumeProgramme>(
         0.0
     };
     s.exit_work_rate.push(exit_pressure * y[QN]);
+}
+
+/// max_i |C h³ y'''_i| / (tol (s_i + |y_i|)) with y''' = 6 × the third divided difference of
+/// the four levels, C the variable-step BDF2 error constant (see [`StepControl`]).
+fn local_error_norm(levels: [&[f64; N]; 4], times: [f64; 4], tolerance: f64) -> f64 {
+    let [t0, t1, t2, t3] = times;
+    let h = t3 - t2;
+    let w = h / (t2 - t1);
+    let constant = (1.0 + w) * (1.0 + w) / (6.0 * w * (1.0 + 2.0 * w));
+    let mut norm = 0.0_f64;
+    for i in DIFFERENTIAL {
+        let [a, b, c, d] = levels.map(|l| l[i]);
+        let ab = (b - a) / (t1 - t0);
+        let bc = (c - b) / (t2 - t1);
+        let cd = (d - c) / (t3 - t2);
+        let abc = (bc - ab) / (t2 - t0);
+        let bcd = (cd - bc) / (t3 - t1);
+        let third = 6.0 * (bcd - abc) / (t3 - t0);
+        let err = constant * h * h * h * third;
+        norm = norm.max(err.abs() / (tolerance * (SCALES[i] + d.abs())));
+    }
+    norm
 }
 
 fn energy_balance_error(s: &TimeSeries) -> f64 {
@@ -855,6 +978,56 @@ mod tests {
             previous = Some(e);
         }
         assert!(previous.unwrap() < 1e-4);
+    }
+
+    /// Step control: the global error follows the tolerance. (It is not cheaper than the fixed
+    /// step for this smooth programme: about 1.5 attempts per accepted step at the switches;
+    /// see docs/validation-fluid.md.)
+    #[test]
+    fn step_control_meets_tolerances() {
+        let period = 1.18;
+        let reference = run(nozzle_1(), period, 1.0, period / 25600.0);
+        let u_ref = *reference.series.velocity.last().unwrap();
+        let mut errors = Vec::new();
+        for tolerance in [1e-4, 1e-5, 1e-6] {
+            let model = PrescribedVolumeModel::default();
+            let params = PrescribedVolumeParams {
+                end_time: period,
+                time_step: 1e-4,
+                step_control: Some(StepControl {
+                    tolerance,
+                    ..StepControl::default()
+                }),
+                ..PrescribedVolumeParams::default()
+            };
+            let r = run_prescribed_volume(&model, &sinusoid(period), &params).unwrap();
+            let e = (r.series.velocity.last().unwrap() - u_ref).abs();
+            assert_eq!(*r.series.time.last().unwrap(), period);
+            assert!(r.info.mass_balance_error < 1e-12);
+            println!(
+                "tol {tolerance:e}: {} steps ({} rejected), |ΔU(T)| = {e:.3e} m/s",
+                r.info.steps, r.info.rejected_steps
+            );
+            errors.push((tolerance, e, r.info.steps));
+        }
+        for w in errors.windows(2) {
+            let ratio = w[0].1 / w[1].1;
+            // Error per unit step ∝ tol with BDF2: global error ∝ tol^(2/3)·… ≥ 10^(2/3) ≈ 4.6 per
+            // decade in the asymptotic regime; ask for 3.
+            assert!(
+                ratio > 3.0,
+                "tol {} -> {}: error ratio {ratio}",
+                w[0].0,
+                w[1].0
+            );
+        }
+        // The global error stays within 20 local tolerances of U's scale (0.1 m/s + |U|).
+        for &(tolerance, e, _) in &errors {
+            assert!(
+                e < 20.0 * tolerance * (0.1 + u_ref.abs()),
+                "tol {tolerance}: error {e}"
+            );
+        }
     }
 
     /// Table for docs/validation-fluid.md: Nozzle-1 vs Nozzle-3 at T = 1.67 s and 1.18 s.
