@@ -15,7 +15,8 @@
 //! integrator's own difference of the programme, exactly as a structural V_c(q) would be in the
 //! coupled model; the programme's analytic rate is only reported.
 //!
-//! Time integration: BDF2 ([`super::bdf`]) with a fixed step (first step BDF1). Since the mass
+//! Time integration: BDF2 ([`super::bdf`]) with a fixed step (first step BDF1) or optional
+//! local-error control ([`StepControl`]). Since the mass
 //! balance, the volume counters and the programme residual are linear, the discrete balance
 //! (V_c − V_c(0)) − (W_v − W_n) = 0 holds to round-off at every step; it is reported relative to
 //! the programme's volume swing.

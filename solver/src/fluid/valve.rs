@@ -62,6 +62,9 @@ pub struct ValveParams {
     /// Critical Reynolds number of the laminar blend (−). Default 150 [R, Simscape isothermal
     /// liquid orifices]. Valid: > 0.
     pub critical_reynolds: f64,
+    /// Ambient pressure outside the valve p_amb (gauge, Pa). Default 0 (the ambient at the body;
+    /// the side-wall valve sees the free stream's surface pressure, which is not modelled).
+    pub ambient_pressure: f64,
     /// Rounding w of the opening ramp's corners (Pa). Default 0.5 Pa (the closed area at half the
     /// default cracking pressure is then e^-20 of A_max). Valid: ≥ 0.
     pub opening_smoothing: f64,
@@ -77,6 +80,7 @@ impl Default for ValveParams {
             discharge_coefficient: 0.62,
             time_constant: 0.030,
             critical_reynolds: 150.0,
+            ambient_pressure: 0.0,
             opening_smoothing: 0.5,
         }
     }
@@ -108,6 +112,12 @@ impl ValveParams {
         positive(&mut p, "time_constant", self.time_constant);
         positive(&mut p, "critical_reynolds", self.critical_reynolds);
         non_negative(&mut p, "opening_smoothing", self.opening_smoothing);
+        if !self.ambient_pressure.is_finite() {
+            p.push((
+                "ambient_pressure",
+                format!("must be finite, got {}", self.ambient_pressure),
+            ));
+        }
         p
     }
 }
@@ -142,8 +152,6 @@ pub struct Valve {
     params: ValveParams,
     water: WaterParams,
     laminar_pressure: f64,
-    /// Ambient pressure at the valve (gauge, Pa); 0 unless the caller sets a local value.
-    pub ambient_pressure: f64,
 }
 
 impl Valve {
@@ -159,7 +167,6 @@ impl Valve {
             params,
             water,
             laminar_pressure: 0.5 * rho * u_cr * u_cr,
-            ambient_pressure: 0.0,
         })
     }
 
@@ -200,7 +207,7 @@ impl Valve {
 
     /// Valve flow at opening y with chamber pressure p_c: (Q_v, ∂Q_v/∂y, ∂Q_v/∂p_c).
     pub fn flow(&self, opening: f64, chamber_pressure: f64) -> (f64, f64, f64) {
-        let dp = self.ambient_pressure - chamber_pressure;
+        let dp = self.params.ambient_pressure - chamber_pressure;
         let (q, dq_da, dq_ddp) = self.orifice_flow(self.area(opening), dp);
         (q, dq_da * self.params.max_area, -dq_ddp)
     }
@@ -208,7 +215,7 @@ impl Valve {
     /// Power dissipated by the orifice, Q_v Δp ≥ 0 (W), at opening y and chamber pressure p_c.
     pub fn dissipation(&self, opening: f64, chamber_pressure: f64) -> f64 {
         let (q, _, _) = self.flow(opening, chamber_pressure);
-        q * (self.ambient_pressure - chamber_pressure)
+        q * (self.params.ambient_pressure - chamber_pressure)
     }
 
     /// Flow residual, see the module docs.
@@ -234,7 +241,8 @@ impl Valve {
         opening_rate: f64,
         chamber_pressure: f64,
     ) -> ValveOpeningResidual {
-        let (target, dtarget) = self.target_opening(self.ambient_pressure - chamber_pressure);
+        let (target, dtarget) =
+            self.target_opening(self.params.ambient_pressure - chamber_pressure);
         ValveOpeningResidual {
             value: self.params.time_constant * opening_rate - (target - opening),
             d_opening: 1.0,
