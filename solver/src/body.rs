@@ -558,4 +558,98 @@ mod tests {
         assert_eq!(f.jet_thrust, 0.0);
         assert!((f.ram_drag - 1000.0 * 0.1 * 2e-4).abs() < 1e-12);
     }
+
+    /// Body under a constant jet (no valve flow, chamber volume constant):
+    /// m U̇ = T − c U|U|, U(0) = 0  ⇒  U = U_t tanh(t/τ), x = U_t τ ln cosh(t/τ),
+    /// U_t = sqrt(T/c), τ = m/sqrt(T c).
+    struct ConstantJet {
+        body: Body,
+        inputs: BodyInputs,
+    }
+
+    impl crate::fluid::bdf::DaeSystem for ConstantJet {
+        fn dimension(&self) -> usize {
+            2
+        }
+        fn residual_jacobian_into(
+            &self,
+            _t: f64,
+            y: &[f64],
+            yd: &[f64],
+            r: &mut [f64],
+            dy: &mut nalgebra::DMatrix<f64>,
+            dyd: &mut nalgebra::DMatrix<f64>,
+        ) {
+            dy.fill(0.0);
+            dyd.fill(0.0);
+            r[0] = yd[0] - y[1];
+            dyd[(0, 0)] = 1.0;
+            dy[(0, 1)] = -1.0;
+            let b = self.body.momentum_residual(&BodyInputs {
+                velocity: y[1],
+                acceleration: yd[1],
+                ..self.inputs
+            });
+            r[1] = b.value;
+            dy[(1, 1)] = b.d_velocity;
+            dyd[(1, 1)] = b.d_acceleration;
+        }
+        fn scale(&self, _i: usize) -> f64 {
+            0.1
+        }
+    }
+
+    #[test]
+    fn constant_jet_reaches_the_closed_form_terminal_speed() {
+        use crate::fluid::bdf::{Bdf2, History, NewtonParams};
+        let area = 7.0686e-4;
+        let body =
+            Body::try_new(BodyParams::default(), WaterParams::default(), area, 0.032).unwrap();
+        let q = 2e-4;
+        let inputs = BodyInputs {
+            nozzle_flow: q,
+            chamber_volume: 4.2e-4,
+            ..BodyInputs::default()
+        };
+        let forces = body.forces(&inputs);
+        let thrust = 1000.0 * q * q / area;
+        assert!((forces.jet_thrust - thrust).abs() < 1e-9 * thrust);
+        let c = 0.5 * 1000.0 * 0.8 * std::f64::consts::PI * 0.04 * 0.04;
+        let m = forces.total_mass;
+        assert!((m - (0.55 + 0.42 + body.added_mass(4.2e-4))).abs() < 1e-12);
+        let (u_t, tau) = ((thrust / c).sqrt(), m / (thrust * c).sqrt());
+        let system = ConstantJet { body, inputs };
+        let mut previous: Option<f64> = None;
+        for steps_per_tau in [20, 40, 80] {
+            let h = tau / steps_per_tau as f64;
+            let mut bdf = Bdf2::new(2);
+            let mut y = vec![0.0, 0.0];
+            let mut prev: Option<Vec<f64>> = None;
+            let mut worst = 0.0_f64;
+            for k in 1..=3 * steps_per_tau {
+                let old = y.clone();
+                let history = prev.as_ref().map(|s| History { state: s, step: h });
+                bdf.step(
+                    &system,
+                    k as f64 * h,
+                    h,
+                    &mut y,
+                    history,
+                    &NewtonParams::default(),
+                )
+                .unwrap();
+                prev = Some(old);
+                let t = k as f64 * h;
+                worst = worst.max((y[1] - u_t * (t / tau).tanh()).abs() / u_t);
+                worst = worst.max((y[0] - u_t * tau * (t / tau).cosh().ln()).abs() / (u_t * tau));
+            }
+            let order = previous.map(|p| (p / worst).log2());
+            println!("U_t = {u_t:.5} m/s, τ = {tau:.4} s, τ/dt = {steps_per_tau}: max rel. error (U, x) {worst:.3e}, order {order:?}");
+            if let Some(order) = order {
+                assert!((order - 2.0).abs() < 0.15, "order {order}");
+            }
+            previous = Some(worst);
+        }
+        assert!(previous.unwrap() < 1e-3);
+    }
 }
