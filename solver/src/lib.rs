@@ -2,10 +2,13 @@
 //!
 //! Module map (each module is one piece of the physics, see `docs/physics.md`):
 //! [`case`] (schema, validation), [`rod`] (rod kinematics), [`lumped`] (the paper's model),
-//! [`simulation`] (the time-loop driver), [`metrics`] (swim metrics), [`output`] (HDF5 writer
-//! and summary), [`run`] (a case end to end).
+//! [`fluid`] (chamber, nozzle, valve, vortex, prescribed-volume driver), [`body`] (swimming
+//! dynamics), [`simulation`] (the time-loop driver), [`metrics`] (swim metrics), [`output`]
+//! (HDF5 writer and summary), [`run`] (a case end to end).
 
+pub mod body;
 pub mod case;
+pub mod fluid;
 pub mod lumped;
 pub mod metrics;
 pub mod output;

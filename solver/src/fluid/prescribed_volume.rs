@@ -1,0 +1,1178 @@
+//! Prescribed-volume analysis: the chamber volume follows a programme V_c(t); nozzle, valve,
+//! vortex over-pressure and body respond.
+//!
+//! Unknowns (all at the new time level, one Newton per step):
+//!
+//! ```text
+//! y = [Q_n, Q_v, y_valve, p_c, p_o, S, x, U, W_n, W_v, V_c]
+//! ```
+//!
+//! with S = ∫Q_n/A_n dt (stroke, for the formation time), W_n = ∫Q_n dt and W_v = ∫Q_v dt
+//! (volumes through nozzle and valve). Residuals: nozzle momentum (`nozzle`), valve flow and
+//! opening (`valve`), chamber mass balance dV_c/dt − Q_v + Q_n (`chamber`), over-pressure and
+//! stroke (`vortex`), dx/dt − U, body momentum (`crate::body`), dW_n/dt − Q_n, dW_v/dt − Q_v,
+//! and V_c − V_prog(t) = 0. V_c is an unknown (pinned to the programme) so that its rate is the
+//! integrator's own difference of the programme, exactly as a structural V_c(q) would be in the
+//! coupled model; the programme's analytic rate is only reported.
+//!
+//! Time integration: BDF2 ([`super::bdf`]) with a fixed step (first step BDF1) or optional
+//! local-error control ([`StepControl`]). Since the mass
+//! balance, the volume counters and the programme residual are linear, the discrete balance
+//! (V_c − V_c(0)) − (W_v − W_n) = 0 holds to round-off at every step; it is reported relative to
+//! the programme's volume swing.
+//!
+//! Exit pressure in the nozzle momentum: ambient (0) by default, because the nozzle's outlet end
+//! correction already carries the inertia of the outer fluid the over-pressure model describes
+//! (see `docs/physics-fluid.md`); `overpressure_loads_nozzle` feeds p_o into it instead.
+//!
+//! Pulses: a pulse starts when outflow begins after a period without outflow ([`PulseState`]);
+//! per-pulse integrals run from one pulse start to the next (or to the end of the run).
+
+use super::bdf::{Bdf2, DaeSystem, History, NewtonError, NewtonParams};
+use super::chamber::mass_balance_residual;
+use super::nozzle::{Nozzle, NozzleParams};
+use super::valve::{Valve, ValveParams};
+use super::vortex::{PulseEvent, PulseState, Vortex, VortexParams};
+use super::{FluidError, ParamProblem, WaterParams};
+use crate::body::{Body, BodyInputs, BodyParams};
+use nalgebra::DMatrix;
+use thiserror::Error;
+
+/// A chamber-volume programme V_c(t) (m³) with its rate (m³/s).
+pub trait VolumeProgramme {
+    fn volume(&self, time: f64) -> f64;
+    fn volume_rate(&self, time: f64) -> f64;
+}
+
+/// V_c(t) = V_full − ½ V_e,max (1 − cos(2π t/T)): expulsion in the first half-period, refill in
+/// the second, from rest.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SinusoidalVolume {
+    /// Full chamber volume V_full (m³).
+    pub full_volume: f64,
+    /// Maximum expelled volume V_e,max (m³); 100 ml for the robot (Table I).
+    pub max_expelled_volume: f64,
+    /// Pulsation period T (s); 1.67 s and 1.18 s for the paper's two rates.
+    pub period: f64,
+}
+
+impl VolumeProgramme for SinusoidalVolume {
+    fn volume(&self, time: f64) -> f64 {
+        let w = 2.0 * std::f64::consts::PI / self.period;
+        self.full_volume - 0.5 * self.max_expelled_volume * (1.0 - (w * time).cos())
+    }
+    fn volume_rate(&self, time: f64) -> f64 {
+        let w = 2.0 * std::f64::consts::PI / self.period;
+        -0.5 * self.max_expelled_volume * w * (w * time).sin()
+    }
+}
+
+/// Piecewise-linear table V_c(t_i) (held constant outside the table), e.g. a lumped model's
+/// V_e(t) mapped to V_full − V_e.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TabulatedVolume {
+    times: Vec<f64>,
+    volumes: Vec<f64>,
+}
+
+impl TabulatedVolume {
+    /// Times must be strictly increasing and finite, volumes finite and > 0, at least 2 rows.
+    pub fn try_new(times: Vec<f64>, volumes: Vec<f64>) -> Result<Self, FluidError> {
+        let mut problems: Vec<ParamProblem> = Vec::new();
+        if times.len() != volumes.len() || times.len() < 2 {
+            problems.push((
+                "times",
+                format!(
+                    "need >= 2 rows of equal length, got {} times and {} volumes",
+                    times.len(),
+                    volumes.len()
+                ),
+            ));
+        }
+        if let Some(i) = times
+            .windows(2)
+            .position(|w| w[1] <= w[0] || !w[1].is_finite() || w[0].is_nan())
+        {
+            problems.push((
+                "times",
+                format!(
+                    "must be finite and strictly increasing, row {} is {} after {}",
+                    i + 1,
+                    times[i + 1],
+                    times[i]
+                ),
+            ));
+        }
+        if let Some(i) = volumes.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+            problems.push((
+                "volumes",
+                format!("must be finite and > 0, row {i} is {}", volumes[i]),
+            ));
+        }
+        super::check("tabulated volume", problems)?;
+        Ok(Self { times, volumes })
+    }
+
+    fn segment(&self, time: f64) -> usize {
+        let i = self.times.partition_point(|t| *t <= time);
+        i.clamp(1, self.times.len() - 1) - 1
+    }
+}
+
+impl VolumeProgramme for TabulatedVolume {
+    fn volume(&self, time: f64) -> f64 {
+        let (t, v) = (&self.times, &self.volumes);
+        if time <= t[0] {
+            return v[0];
+        }
+        if time >= t[t.len() - 1] {
+            return v[v.len() - 1];
+        }
+        let i = self.segment(time);
+        v[i] + (v[i + 1] - v[i]) * (time - t[i]) / (t[i + 1] - t[i])
+    }
+    fn volume_rate(&self, time: f64) -> f64 {
+        let t = &self.times;
+        if time < t[0] || time >= t[t.len() - 1] {
+            return 0.0;
+        }
+        let i = self.segment(time);
+        (self.volumes[i + 1] - self.volumes[i]) / (t[i + 1] - t[i])
+    }
+}
+
+/// A programme given by a closure returning (V_c, dV_c/dt).
+pub struct FnVolume<F: Fn(f64) -> (f64, f64)>(pub F);
+
+impl<F: Fn(f64) -> (f64, f64)> VolumeProgramme for FnVolume<F> {
+    fn volume(&self, time: f64) -> f64 {
+        (self.0)(time).0
+    }
+    fn volume_rate(&self, time: f64) -> f64 {
+        (self.0)(time).1
+    }
+}
+
+/// Physics of the prescribed-volume run.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PrescribedVolumeModel {
+    pub water: WaterParams,
+    pub nozzle: NozzleParams,
+    pub valve: ValveParams,
+    pub vortex: VortexParams,
+    pub body: BodyParams,
+}
+
+/// Run parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PrescribedVolumeParams {
+    /// End time (s). Default 6.68 (four 1.67 s pulses). Valid: > 0.
+    pub end_time: f64,
+    /// Fixed time step (s); the last step is shortened to land on `end_time`. Default 1e-3.
+    /// Valid: > 0.
+    pub time_step: f64,
+    pub newton: NewtonParams,
+    /// Feed p_o into the nozzle's exit pressure (see module docs). Default false.
+    pub overpressure_loads_nozzle: bool,
+    /// Adaptive steps; `None` (default) keeps the fixed `time_step`, which is then the first
+    /// step of the adaptive run.
+    pub step_control: Option<StepControl>,
+}
+
+/// Local-error control of the BDF2 step.
+///
+/// The local error of variable-step BDF2 is −(1+ω)²/(6ω(1+2ω)) h³ y''' (ω = h_n/h_{n−1}); y''' is
+/// estimated by the third divided difference of the last four time levels. A step is accepted
+/// when max_i |err_i|/(tol (s_i + |y_i|)) ≤ 1 over the differential unknowns (Q_n, valve
+/// opening, S, x, U, W_n, W_v; s_i their typical magnitudes), and the next
+/// step is h·clamp(0.9 e^(−1/3), 0.2, 2). A Newton failure retries with h/4.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepControl {
+    /// Relative tolerance tol (−). Default 1e-5. Valid: > 0.
+    pub tolerance: f64,
+    /// Smallest step (s) before the run fails. Default 1e-7. Valid: > 0.
+    pub min_step: f64,
+    /// Largest step (s). Default 0.01. Valid: ≥ min_step.
+    pub max_step: f64,
+}
+
+impl Default for StepControl {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-5,
+            min_step: 1e-7,
+            max_step: 0.01,
+        }
+    }
+}
+
+impl Default for PrescribedVolumeParams {
+    fn default() -> Self {
+        Self {
+            end_time: 4.0 * 1.67,
+            time_step: 1e-3,
+            newton: NewtonParams::default(),
+            overpressure_loads_nozzle: false,
+            step_control: None,
+        }
+    }
+}
+
+impl PrescribedVolumeParams {
+    pub fn validate(&self) -> Vec<ParamProblem> {
+        let mut p = Vec::new();
+        super::positive(&mut p, "end_time", self.end_time);
+        super::positive(&mut p, "time_step", self.time_step);
+        super::positive(&mut p, "newton.tolerance", self.newton.tolerance);
+        if self.newton.max_iterations == 0 {
+            p.push(("newton.max_iterations", "must be >= 1".into()));
+        }
+        if let Some(c) = &self.step_control {
+            super::positive(&mut p, "step_control.tolerance", c.tolerance);
+            super::positive(&mut p, "step_control.min_step", c.min_step);
+            if c.max_step < c.min_step || c.max_step.is_nan() {
+                p.push((
+                    "step_control.max_step",
+                    format!("must be >= min_step ({}), got {}", c.min_step, c.max_step),
+                ));
+            }
+        }
+        p
+    }
+}
+
+/// Errors of the prescribed-volume run.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum PrescribedVolumeError {
+    #[error(transparent)]
+    InvalidParams(#[from] FluidError),
+    #[error("step {step} failed: {source}")]
+    Step { step: usize, source: NewtonError },
+    #[error("step control needs a step below min_step {min_step} s at t = {time} s (last error: {reason})")]
+    StepTooSmall {
+        time: f64,
+        min_step: f64,
+        reason: String,
+    },
+}
+
+/// Time series, one entry per time level (incl. t = 0). SI units; forces along +x.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TimeSeries {
+    pub time: Vec<f64>,
+    pub position: Vec<f64>,
+    pub velocity: Vec<f64>,
+    pub acceleration: Vec<f64>,
+    pub jet_thrust: Vec<f64>,
+    pub overpressure_thrust: Vec<f64>,
+    pub column_reaction: Vec<f64>,
+    pub backflow_thrust: Vec<f64>,
+    pub ram_drag: Vec<f64>,
+    pub drag: Vec<f64>,
+    pub added_mass_variation: Vec<f64>,
+    pub net_force: Vec<f64>,
+    pub chamber_pressure: Vec<f64>,
+    pub chamber_volume: Vec<f64>,
+    /// The programme's analytic rate (the integrator uses its own difference of V_c).
+    pub chamber_volume_rate: Vec<f64>,
+    pub nozzle_velocity: Vec<f64>,
+    pub nozzle_flow: Vec<f64>,
+    pub valve_opening: Vec<f64>,
+    pub valve_flow: Vec<f64>,
+    pub overpressure: Vec<f64>,
+    pub formation_time: Vec<f64>,
+    /// (V_c − V_c(0)) − (W_v − W_n) (m³): the discrete mass-balance defect.
+    pub mass_balance_defect: Vec<f64>,
+    /// Sum of the thrust terms: jet + over-pressure + column reaction + backflow (N).
+    pub thrust: Vec<f64>,
+    /// V_c(0) − V_c (m³).
+    pub expelled_volume: Vec<f64>,
+    /// Power the chamber wall delivers to the water, −p_c dV_c/dt (W).
+    pub chamber_power: Vec<f64>,
+    /// Kinetic energy of the nozzle column, ½ I Q_n² (J).
+    pub column_energy: Vec<f64>,
+    /// Kinetic-energy flux carried away by the jet (W), see `Nozzle::loss_power`.
+    pub jet_energy_flux: Vec<f64>,
+    /// Power dissipated in nozzle, chamber (backflow) and valve (W).
+    pub dissipation_rate: Vec<f64>,
+    /// Work rate against the exit pressure, p_e Q_n (W); 0 unless p_o loads the nozzle.
+    pub exit_work_rate: Vec<f64>,
+}
+
+/// Integrals over one pulse (from its start to the next pulse's start), trapezoidal rule.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PulseIntegrals {
+    pub start_time: f64,
+    pub end_time: f64,
+    /// ∫ ρ Q⁺Q/A dt (N s).
+    pub jet_impulse: f64,
+    /// ∫ A p_o dt (N s).
+    pub overpressure_impulse: f64,
+    /// ∫ ρ(L+δ_in) dQ/dt dt (N s), ≈ 0 over a pulse that starts and ends at rest.
+    pub column_impulse: f64,
+    /// ∫ net force dt (N s).
+    pub net_impulse: f64,
+    /// ∫ max(Q_n, 0) dt (m³).
+    pub volume_out: f64,
+    /// ∫ max(Q_v, 0) dt (m³).
+    pub refill_valve: f64,
+    /// ∫ max(−Q_n, 0) dt (m³).
+    pub refill_nozzle: f64,
+    /// ∫ max(−Q_v, 0) dt (m³): outflow through the valve while the chamber is pressurised
+    /// (leakage, or a lagging flap still open when the expulsion starts).
+    pub leakage_out: f64,
+    /// Largest t* reached in the pulse (−).
+    pub max_formation_time: f64,
+    /// V_c(end) − V_c(start) (m³); the window runs between pulse detections, not exactly over a
+    /// programme period.
+    pub volume_change: f64,
+    /// Slug circulation Γ_U = ½ ∫ max(u, 0)² dt (m²/s).
+    pub circulation: f64,
+    /// Slug energy E_U = ½ρA ∫ max(u, 0)³ dt (J).
+    pub slug_energy: f64,
+}
+
+impl PulseIntegrals {
+    /// Fraction of the refill that came backwards through the nozzle.
+    pub fn nozzle_refill_fraction(&self) -> f64 {
+        self.refill_nozzle / (self.refill_nozzle + self.refill_valve)
+    }
+}
+
+/// Run statistics.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PrescribedVolumeInfo {
+    /// Accepted steps.
+    pub steps: usize,
+    /// Steps rejected by the step control (error too large or Newton failure).
+    pub rejected_steps: usize,
+    pub newton_iterations: usize,
+    pub max_newton_iterations: usize,
+    /// max_n |(V_c − V_c(0)) − (W_v − W_n)| / max_n |V_c − V_c(0)| (−).
+    pub mass_balance_error: f64,
+    /// |∫P_chamber dt − ΔE_column − ∫(jet + dissipation + exit work) dt| / ∫|P_chamber| dt
+    /// (trapezoidal sums; −): the fluid energy balance, closing at the integrator's O(h²).
+    pub energy_balance_error: f64,
+}
+
+/// Everything a run returns.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PrescribedVolumeResult {
+    pub series: TimeSeries,
+    pub pulses: Vec<PulseIntegrals>,
+    pub info: PrescribedVolumeInfo,
+}
+
+const QN: usize = 0;
+const QV: usize = 1;
+const Y: usize = 2;
+const PC: usize = 3;
+const PO: usize = 4;
+const S: usize = 5;
+const X: usize = 6;
+const U: usize = 7;
+const WN: usize = 8;
+const WV: usize = 9;
+const V: usize = 10;
+const N: usize = 11;
+/// Unknowns that carry their own dynamics; the algebraic ones (Q_v, p_c, p_o, V_c) are left out
+/// of the error test, as usual for DAEs: p_c and p_o are of index 2 and follow second
+/// differences of the programme, and V_c is pinned exactly.
+const DIFFERENTIAL: [usize; 7] = [QN, Y, S, X, U, WN, WV];
+const SCALES: [f64; N] = [
+    1e-4, 1e-4, 1.0, 100.0, 10.0, 0.1, 0.1, 0.1, 1e-4, 1e-4, 1e-4,
+];
+
+/// The components bound together; the pulse state is the only thing that changes between steps.
+struct Components {
+    nozzle: Nozzle,
+    valve: Valve,
+    vortex: Vortex,
+    body: Body,
+}
+
+struct System<'a, P: VolumeProgramme> {
+    c: &'a Components,
+    programme: &'a P,
+    pulse: PulseState,
+    overpressure_loads_nozzle: bool,
+}
+
+impl<P: VolumeProgramme> System<'_, P> {
+    fn body_inputs(y: &[f64], yd: &[f64]) -> BodyInputs {
+        BodyInputs {
+            velocity: y[U],
+            acceleration: yd[U],
+            nozzle_flow: y[QN],
+            nozzle_flow_rate: yd[QN],
+            valve_flow: y[QV],
+            chamber_volume: y[V],
+            chamber_volume_rate: yd[V],
+            overpressure: y[PO],
+        }
+    }
+}
+
+impl<P: VolumeProgramme> DaeSystem for System<'_, P> {
+    fn dimension(&self) -> usize {
+        N
+    }
+
+    fn residual_jacobian_into(
+        &self,
+        t: f64,
+        y: &[f64],
+        yd: &[f64],
+        r: &mut [f64],
+        jy: &mut DMatrix<f64>,
+        jyd: &mut DMatrix<f64>,
+    ) {
+        jy.fill(0.0);
+        jyd.fill(0.0);
+        let c = self.c;
+        let exit_pressure = if self.overpressure_loads_nozzle {
+            y[PO]
+        } else {
+            0.0
+        };
+
+        let n = c
+            .nozzle
+            .momentum_residual(y[QN], yd[QN], y[PC], exit_pressure);
+        r[0] = n.value;
+        jy[(0, QN)] = n.d_flow;
+        jyd[(0, QN)] = n.d_flow_rate;
+        jy[(0, PC)] = n.d_chamber_pressure;
+        if self.overpressure_loads_nozzle {
+            jy[(0, PO)] = n.d_exit_pressure;
+        }
+
+        let vf = c.valve.flow_residual(y[QV], y[Y], y[PC]);
+        r[1] = vf.value;
+        jy[(1, QV)] = vf.d_valve_flow;
+        jy[(1, Y)] = vf.d_opening;
+        jy[(1, PC)] = vf.d_chamber_pressure;
+
+        let vo = c.valve.opening_residual(y[Y], yd[Y], y[PC]);
+        r[2] = vo.value;
+        jy[(2, Y)] = vo.d_opening;
+        jyd[(2, Y)] = vo.d_opening_rate;
+        jy[(2, PC)] = vo.d_chamber_pressure;
+
+        let ch = mass_balance_residual(yd[V], y[QV], y[QN]);
+        r[3] = ch.value;
+        jyd[(3, V)] = ch.d_volume_rate;
+        jy[(3, QV)] = ch.d_valve_flow;
+        jy[(3, QN)] = ch.d_nozzle_flow;
+
+        let o = c
+            .vortex
+            .overpressure_residual(y[PO], y[QN], yd[QN], y[S], &self.pulse);
+        r[4] = o.value;
+        jy[(4, PO)] = o.d_overpressure;
+        jy[(4, QN)] = o.d_flow;
+        jyd[(4, QN)] = o.d_flow_rate;
+        jy[(4, S)] = o.d_stroke;
+
+        let s = c.vortex.stroke_residual(yd[S], y[QN]);
+        r[5] = s.value;
+        jyd[(5, S)] = s.d_stroke_rate;
+        jy[(5, QN)] = s.d_flow;
+
+        r[6] = yd[X] - y[U];
+        jyd[(6, X)] = 1.0;
+        jy[(6, U)] = -1.0;
+
+        let b = c.body.momentum_residual(&Self::body_inputs(y, yd));
+        r[7] = b.value;
+        jy[(7, U)] = b.d_velocity;
+        jyd[(7, U)] = b.d_acceleration;
+        jy[(7, QN)] = b.d_nozzle_flow;
+        jyd[(7, QN)] = b.d_nozzle_flow_rate;
+        jy[(7, QV)] = b.d_valve_flow;
+        jy[(7, V)] = b.d_chamber_volume;
+        jyd[(7, V)] = b.d_chamber_volume_rate;
+        jy[(7, PO)] = b.d_overpressure;
+
+        r[8] = yd[WN] - y[QN];
+        jyd[(8, WN)] = 1.0;
+        jy[(8, QN)] = -1.0;
+        r[9] = yd[WV] - y[QV];
+        jyd[(9, WV)] = 1.0;
+        jy[(9, QV)] = -1.0;
+
+        r[10] = y[V] - self.programme.volume(t);
+        jy[(10, V)] = 1.0;
+    }
+
+    fn scale(&self, i: usize) -> f64 {
+        SCALES[i]
+    }
+}
+
+/// Runs the prescribed-volume analysis from rest (Q_n = Q_v = U = x = 0, valve closed) at t = 0.
+pub fn run_prescribed_volume(
+    model: &PrescribedVolumeModel,
+    programme: &impl VolumeProgramme,
+    params: &PrescribedVolumeParams,
+) -> Result<PrescribedVolumeResult, PrescribedVolumeError> {
+    super::check("prescribed-volume run", params.validate())?;
+    let nozzle = Nozzle::try_new(model.nozzle, model.water)?;
+    let valve = Valve::try_new(model.valve, model.water)?;
+    let vortex = Vortex::try_new(model.vortex, model.water, nozzle.diameter())?;
+    let body = Body::try_new(
+        model.body,
+        model.water,
+        nozzle.area(),
+        nozzle.internal_column_length(),
+    )?;
+    let components = Components {
+        nozzle,
+        valve,
+        vortex,
+        body,
+    };
+    let mut system = System {
+        c: &components,
+        programme,
+        pulse: PulseState::default(),
+        overpressure_loads_nozzle: params.overpressure_loads_nozzle,
+    };
+
+    let mut y = [0.0; N];
+    y[V] = programme.volume(0.0);
+    let v0 = y[V];
+    let mut series = TimeSeries::default();
+    let mut pulse_starts: Vec<usize> = Vec::new();
+    let mut info = PrescribedVolumeInfo::default();
+    record(&mut series, &system, 0.0, &y, &[0.0; N], v0);
+
+    let mut bdf = Bdf2::new(N);
+    // The last two accepted levels before the current one: (state, time).
+    let mut previous: Option<([f64; N], f64)> = None;
+    let mut before_previous: Option<([f64; N], f64)> = None;
+    let mut t = 0.0;
+    let mut step = 0;
+    let mut h = params.time_step;
+    while t < params.end_time * (1.0 - 1e-14) {
+        if let Some(c) = &params.step_control {
+            h = h.clamp(c.min_step, c.max_step);
+        }
+        let remaining = params.end_time - t;
+        let t_new = if h >= remaining * (1.0 - 1e-12) {
+            params.end_time
+        } else {
+            t + h
+        };
+        let h_step = t_new - t;
+        let old = y;
+        let old_pulse = system.pulse;
+        components.vortex.begin_step(
+            &mut system.pulse,
+            y[S],
+            components.nozzle.velocity(y[QN]),
+            t,
+        );
+        let history = previous.as_ref().map(|(s, tp)| History {
+            state: s,
+            step: t - tp,
+        });
+        let result = bdf.step(&system, t_new, h_step, &mut y, history, &params.newton);
+        let (ydot, step_info) = match (result, &params.step_control) {
+            (Ok((ydot, step_info)), _) => {
+                (<[f64; N]>::try_from(ydot).expect("dimension N"), step_info)
+            }
+            (Err(source), None) => return Err(PrescribedVolumeError::Step { step, source }),
+            (Err(source), Some(c)) => {
+                y = old;
+                system.pulse = old_pulse;
+                info.rejected_steps += 1;
+                h = 0.25 * h_step;
+                if h < c.min_step {
+                    return Err(PrescribedVolumeError::StepTooSmall {
+                        time: t,
+                        min_step: c.min_step,
+                        reason: source.to_string(),
+                    });
+                }
+                continue;
+            }
+        };
+        info.newton_iterations += step_info.iterations;
+        info.max_newton_iterations = info.max_newton_iterations.max(step_info.iterations);
+        if let (Some(c), Some((y1, t1)), Some((y0, t0))) =
+            (&params.step_control, &previous, &before_previous)
+        {
+            let e = local_error_norm([y0, y1, &old, &y], [*t0, *t1, t, t_new], c.tolerance);
+            let factor = (0.9 * e.powf(-1.0 / 3.0)).clamp(0.2, 2.0);
+            if e > 1.0 {
+                y = old;
+                system.pulse = old_pulse;
+                info.rejected_steps += 1;
+                h = h_step * factor;
+                if h < c.min_step {
+                    return Err(PrescribedVolumeError::StepTooSmall {
+                        time: t,
+                        min_step: c.min_step,
+                        reason: format!("local error norm {e:.3e}"),
+                    });
+                }
+                continue;
+            }
+            h = h_step * factor;
+        }
+        step += 1;
+        record(&mut series, &system, t_new, &y, &ydot, v0);
+        if components
+            .vortex
+            .end_step(&mut system.pulse, components.nozzle.velocity(y[QN]))
+            == PulseEvent::Started
+        {
+            pulse_starts.push(step - 1);
+        }
+        before_previous = previous;
+        previous = Some((old, t));
+        t = t_new;
+    }
+    info.steps = step;
+    let swing = series
+        .chamber_volume
+        .iter()
+        .fold(0.0_f64, |m, v| m.max((v - v0).abs()));
+    let defect = series
+        .mass_balance_defect
+        .iter()
+        .fold(0.0_f64, |m, d| m.max(d.abs()));
+    info.mass_balance_error = if swing > 0.0 { defect / swing } else { defect };
+    info.energy_balance_error = energy_balance_error(&series);
+    let pulses = pulse_integrals(&series, &pulse_starts);
+    Ok(PrescribedVolumeResult {
+        series,
+        pulses,
+        info,
+    })
+}
+
+fn record<P: VolumeProgramme>(
+    s: &mut TimeSeries,
+    system: &System<'_, P>,
+    t: f64,
+    y: &[f64; N],
+    yd: &[f64; N],
+    v0: f64,
+) {
+    let c = system.c;
+    let f = c.body.forces(&System::<P>::body_inputs(y, yd));
+    s.time.push(t);
+    s.position.push(y[X]);
+    s.velocity.push(y[U]);
+    s.acceleration.push(yd[U]);
+    s.jet_thrust.push(f.jet_thrust);
+    s.overpressure_thrust.push(f.overpressure_thrust);
+    s.column_reaction.push(f.column_reaction);
+    s.backflow_thrust.push(f.backflow_thrust);
+    s.ram_drag.push(f.ram_drag);
+    s.drag.push(f.drag);
+    s.added_mass_variation.push(f.added_mass_variation);
+    s.net_force.push(f.net);
+    s.chamber_pressure.push(y[PC]);
+    s.chamber_volume.push(y[V]);
+    s.chamber_volume_rate.push(system.programme.volume_rate(t));
+    s.nozzle_velocity.push(c.nozzle.velocity(y[QN]));
+    s.nozzle_flow.push(y[QN]);
+    s.valve_opening.push(y[Y]);
+    s.valve_flow.push(y[QV]);
+    s.overpressure.push(y[PO]);
+    s.formation_time
+        .push(c.vortex.formation_time(y[S], &system.pulse));
+    s.mass_balance_defect.push((y[V] - v0) - (y[WV] - y[WN]));
+    s.thrust
+        .push(f.jet_thrust + f.overpressure_thrust + f.column_reaction + f.backflow_thrust);
+    s.expelled_volume.push(v0 - y[V]);
+    s.chamber_power.push(-y[PC] * yd[V]);
+    s.column_energy
+        .push(0.5 * c.nozzle.inertance() * y[QN] * y[QN]);
+    let (jet, nozzle_dissipation) = c.nozzle.loss_power(y[QN]);
+    s.jet_energy_flux.push(jet);
+    s.dissipation_rate
+        .push(nozzle_dissipation + c.valve.dissipation(y[Y], y[PC]));
+    let exit_pressure = if system.overpressure_loads_nozzle {
+        y[PO]
+    } else {
+        0.0
+    };
+    s.exit_work_rate.push(exit_pressure * y[QN]);
+}
+
+/// max_i |C h³ y'''_i| / (tol (s_i + |y_i|)) with y''' = 6 × the third divided difference of
+/// the four levels, C the variable-step BDF2 error constant (see [`StepControl`]).
+fn local_error_norm(levels: [&[f64; N]; 4], times: [f64; 4], tolerance: f64) -> f64 {
+    let [t0, t1, t2, t3] = times;
+    let h = t3 - t2;
+    let w = h / (t2 - t1);
+    let constant = (1.0 + w) * (1.0 + w) / (6.0 * w * (1.0 + 2.0 * w));
+    let mut norm = 0.0_f64;
+    for i in DIFFERENTIAL {
+        let [a, b, c, d] = levels.map(|l| l[i]);
+        let ab = (b - a) / (t1 - t0);
+        let bc = (c - b) / (t2 - t1);
+        let cd = (d - c) / (t3 - t2);
+        let abc = (bc - ab) / (t2 - t0);
+        let bcd = (cd - bc) / (t3 - t1);
+        let third = 6.0 * (bcd - abc) / (t3 - t0);
+        let err = constant * h * h * h * third;
+        norm = norm.max(err.abs() / (tolerance * (SCALES[i] + d.abs())));
+    }
+    norm
+}
+
+fn energy_balance_error(s: &TimeSeries) -> f64 {
+    let n = s.time.len();
+    let (mut input, mut input_abs, mut output) = (0.0, 0.0, 0.0);
+    for i in 0..n - 1 {
+        let dt = s.time[i + 1] - s.time[i];
+        let p = |k: usize| s.chamber_power[k];
+        let out = |k: usize| s.jet_energy_flux[k] + s.dissipation_rate[k] + s.exit_work_rate[k];
+        input += 0.5 * (p(i) + p(i + 1)) * dt;
+        input_abs += 0.5 * (p(i).abs() + p(i + 1).abs()) * dt;
+        output += 0.5 * (out(i) + out(i + 1)) * dt;
+    }
+    let stored = s.column_energy[n - 1] - s.column_energy[0];
+    if input_abs > 0.0 {
+        (input - stored - output).abs() / input_abs
+    } else {
+        0.0
+    }
+}
+
+fn pulse_integrals(s: &TimeSeries, starts: &[usize]) -> Vec<PulseIntegrals> {
+    let last = s.time.len() - 1;
+    let trapezoid = |f: &dyn Fn(usize) -> f64, a: usize, b: usize| -> f64 {
+        (a..b)
+            .map(|i| 0.5 * (f(i) + f(i + 1)) * (s.time[i + 1] - s.time[i]))
+            .sum()
+    };
+    starts
+        .iter()
+        .enumerate()
+        .map(|(k, &a)| {
+            let b = starts.get(k + 1).copied().unwrap_or(last);
+            PulseIntegrals {
+                start_time: s.time[a],
+                end_time: s.time[b],
+                jet_impulse: trapezoid(&|i| s.jet_thrust[i], a, b),
+                overpressure_impulse: trapezoid(&|i| s.overpressure_thrust[i], a, b),
+                column_impulse: trapezoid(&|i| s.column_reaction[i], a, b),
+                net_impulse: trapezoid(&|i| s.net_force[i], a, b),
+                volume_out: trapezoid(&|i| s.nozzle_flow[i].max(0.0), a, b),
+                refill_valve: trapezoid(&|i| s.valve_flow[i].max(0.0), a, b),
+                refill_nozzle: trapezoid(&|i| (-s.nozzle_flow[i]).max(0.0), a, b),
+                leakage_out: trapezoid(&|i| (-s.valve_flow[i]).max(0.0), a, b),
+                volume_change: s.chamber_volume[b] - s.chamber_volume[a],
+                circulation: trapezoid(&|i| 0.5 * s.nozzle_velocity[i].max(0.0).powi(2), a, b),
+                slug_energy: trapezoid(&|i| s.jet_energy_flux[i], a, b),
+                max_formation_time: s.formation_time[a..=b]
+                    .iter()
+                    .fold(0.0_f64, |m, v| m.max(*v)),
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fluid::nozzle::NozzleParams;
+    use crate::fluid::valve::ValveParams;
+
+    fn nozzle_1() -> NozzleParams {
+        NozzleParams::default()
+    }
+
+    fn nozzle_2() -> NozzleParams {
+        NozzleParams {
+            length: 0.060,
+            ..NozzleParams::default()
+        }
+    }
+
+    fn nozzle_3() -> NozzleParams {
+        NozzleParams {
+            length: 0.060,
+            diameter: 0.020,
+            ..NozzleParams::default()
+        }
+    }
+
+    fn sinusoid(period: f64) -> SinusoidalVolume {
+        SinusoidalVolume {
+            full_volume: 4.2e-4,
+            max_expelled_volume: 1.0e-4,
+            period,
+        }
+    }
+
+    fn run(nozzle: NozzleParams, period: f64, pulses: f64, dt: f64) -> PrescribedVolumeResult {
+        run_with(nozzle, ValveParams::default(), period, pulses, dt)
+    }
+
+    fn run_with(
+        nozzle: NozzleParams,
+        valve: ValveParams,
+        period: f64,
+        pulses: f64,
+        dt: f64,
+    ) -> PrescribedVolumeResult {
+        let model = PrescribedVolumeModel {
+            nozzle,
+            valve,
+            ..PrescribedVolumeModel::default()
+        };
+        let params = PrescribedVolumeParams {
+            end_time: pulses * period,
+            time_step: dt,
+            ..PrescribedVolumeParams::default()
+        };
+        run_prescribed_volume(&model, &sinusoid(period), &params).unwrap()
+    }
+
+    /// The assembled Jacobians of the driver's system against central differences, with the
+    /// over-pressure fed into the nozzle so that every coupling block is non-zero.
+    #[test]
+    fn assembled_jacobians_match_finite_differences() {
+        let model = PrescribedVolumeModel {
+            vortex: VortexParams {
+                formation_impulse_ratio: 1.2,
+                ..VortexParams::default()
+            },
+            body: BodyParams {
+                backflow_momentum_recovery: 0.3,
+                flow_regularisation: 1e-7,
+                ..BodyParams::default()
+            },
+            ..PrescribedVolumeModel::default()
+        };
+        let nozzle = Nozzle::try_new(model.nozzle, model.water).unwrap();
+        let components = Components {
+            valve: Valve::try_new(model.valve, model.water).unwrap(),
+            vortex: Vortex::try_new(model.vortex, model.water, nozzle.diameter()).unwrap(),
+            body: Body::try_new(
+                model.body,
+                model.water,
+                nozzle.area(),
+                nozzle.internal_column_length(),
+            )
+            .unwrap(),
+            nozzle,
+        };
+        let programme = sinusoid(1.18);
+        let system = System {
+            c: &components,
+            programme: &programme,
+            pulse: PulseState {
+                in_pulse: true,
+                stroke_at_start: 0.01,
+                ..PulseState::default()
+            },
+            overpressure_loads_nozzle: true,
+        };
+        let states: [[f64; N]; 2] = [
+            [
+                2e-4, 1e-6, 0.1, 150.0, 12.0, 0.12, 0.3, 0.05, 1e-4, 1e-6, 3.6e-4,
+            ],
+            [
+                -6e-5, 1.2e-4, 0.6, -60.0, -1.0, 0.14, 0.5, 0.08, 1.0e-4, 3e-5, 3.8e-4,
+            ],
+        ];
+        let rates: [[f64; N]; 2] = [
+            [1e-3, 0.0, -2.0, 0.0, 0.0, 0.3, 0.05, 0.2, 2e-4, 1e-6, -2e-4],
+            [
+                -5e-4, 2e-4, 3.0, 0.0, 0.0, -0.1, 0.08, -0.1, -6e-5, 1.2e-4, 1.5e-4,
+            ],
+        ];
+        let mut r = [0.0; N];
+        let (mut jy, mut jyd) = (DMatrix::zeros(N, N), DMatrix::zeros(N, N));
+        let (mut dummy_y, mut dummy_yd) = (DMatrix::zeros(N, N), DMatrix::zeros(N, N));
+        for (y, yd) in states.iter().zip(&rates) {
+            system.residual_jacobian_into(0.3, y, yd, &mut r, &mut jy, &mut jyd);
+            for j in 0..N {
+                for (which, analytic) in [(0, &jy), (1, &jyd)] {
+                    let h = 1e-6 * SCALES[j];
+                    let (mut plus, mut minus) = ([0.0; N], [0.0; N]);
+                    let (mut yp, mut ym, mut ydp, mut ydm) = (*y, *y, *yd, *yd);
+                    if which == 0 {
+                        yp[j] += h;
+                        ym[j] -= h;
+                    } else {
+                        ydp[j] += h;
+                        ydm[j] -= h;
+                    }
+                    system.residual_jacobian_into(
+                        0.3,
+                        &yp,
+                        &ydp,
+                        &mut plus,
+                        &mut dummy_y,
+                        &mut dummy_yd,
+                    );
+                    system.residual_jacobian_into(
+                        0.3,
+                        &ym,
+                        &ydm,
+                        &mut minus,
+                        &mut dummy_y,
+                        &mut dummy_yd,
+                    );
+                    for i in 0..N {
+                        let fd = (plus[i] - minus[i]) / (2.0 * h);
+                        let a = analytic[(i, j)];
+                        let row_scale = (0..N)
+                            .map(|k| (jy[(i, k)] * SCALES[k]).abs())
+                            .fold(0.0, f64::max);
+                        assert!(
+                            (a - fd).abs() * SCALES[j] <= 1e-6 * row_scale + 1e-14,
+                            "d r{i}/d {}{j}: analytic {a:e} vs fd {fd:e}",
+                            if which == 0 { "y" } else { "ẏ" }
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn mass_balance_holds_to_round_off() {
+        let r = run(nozzle_1(), 1.18, 3.0, 1e-3);
+        println!(
+            "steps {}, Newton iterations {} (max {} per step), mass balance error {:.3e}",
+            r.info.steps,
+            r.info.newton_iterations,
+            r.info.max_newton_iterations,
+            r.info.mass_balance_error
+        );
+        assert!(
+            r.info.mass_balance_error < 1e-12,
+            "{}",
+            r.info.mass_balance_error
+        );
+        // The volume actually moved, through both paths.
+        let p = r.pulses[1];
+        assert!(
+            p.volume_out > 0.9e-4 && p.refill_valve > 1e-6 && p.refill_nozzle > 1e-6,
+            "{p:?}"
+        );
+    }
+
+    /// The fluid energy balance −p_c dV_c/dt = d(½IQ²)/dt + jet flux + dissipation closes at
+    /// the integrator's second order (it is an identity of the continuous equations).
+    #[test]
+    fn energy_balance_closes_at_second_order() {
+        let mut previous: Option<f64> = None;
+        for n in [800.0, 1600.0, 3200.0] {
+            let r = run(nozzle_1(), 1.18, 1.0, 1.18 / n);
+            let e = r.info.energy_balance_error;
+            let order = previous.map(|p| (p / e).log2());
+            println!("T/dt {n}: energy balance error {e:.3e}, observed order {order:?}");
+            if let Some(order) = order {
+                assert!(order > 1.8, "order {order}");
+            }
+            previous = Some(e);
+        }
+        assert!(previous.unwrap() < 1e-4);
+    }
+
+    /// Step control: the global error follows the tolerance. (It is not cheaper than the fixed
+    /// step for this smooth programme: about 1.5 attempts per accepted step at the switches;
+    /// see docs/validation-fluid.md.)
+    #[test]
+    fn step_control_meets_tolerances() {
+        let period = 1.18;
+        let reference = run(nozzle_1(), period, 1.0, period / 25600.0);
+        let u_ref = *reference.series.velocity.last().unwrap();
+        let mut errors = Vec::new();
+        for tolerance in [1e-4, 1e-5, 1e-6] {
+            let model = PrescribedVolumeModel::default();
+            let params = PrescribedVolumeParams {
+                end_time: period,
+                time_step: 1e-4,
+                step_control: Some(StepControl {
+                    tolerance,
+                    ..StepControl::default()
+                }),
+                ..PrescribedVolumeParams::default()
+            };
+            let r = run_prescribed_volume(&model, &sinusoid(period), &params).unwrap();
+            let e = (r.series.velocity.last().unwrap() - u_ref).abs();
+            assert_eq!(*r.series.time.last().unwrap(), period);
+            assert!(r.info.mass_balance_error < 1e-12);
+            println!(
+                "tol {tolerance:e}: {} steps ({} rejected), |ΔU(T)| = {e:.3e} m/s",
+                r.info.steps, r.info.rejected_steps
+            );
+            errors.push((tolerance, e, r.info.steps));
+        }
+        for w in errors.windows(2) {
+            let ratio = w[0].1 / w[1].1;
+            // Error per unit step ∝ tol with BDF2: global error ∝ tol^(2/3)·… ≥ 10^(2/3) ≈ 4.6 per
+            // decade in the asymptotic regime; ask for 3.
+            assert!(
+                ratio > 3.0,
+                "tol {} -> {}: error ratio {ratio}",
+                w[0].0,
+                w[1].0
+            );
+        }
+        // The global error stays within 20 local tolerances of U's scale (0.1 m/s + |U|).
+        for &(tolerance, e, _) in &errors {
+            assert!(
+                e < 20.0 * tolerance * (0.1 + u_ref.abs()),
+                "tol {tolerance}: error {e}"
+            );
+        }
+    }
+
+    /// Table for docs/validation-fluid.md: Nozzle-1 vs Nozzle-3 at T = 1.67 s and 1.18 s.
+    #[test]
+    fn nozzle_and_rate_table() {
+        println!("| nozzle | T (s) | L/D | max t* | jet impulse (mN s) | over-pressure impulse (mN s) | I_o/I_jet | net impulse (mN s) | volume out (ml) | refill valve (ml) | refill nozzle (ml) | nozzle share | peak p_c (Pa) | min p_c (Pa) | U end (mm/s) |");
+        println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
+        let mut benefit = [[0.0; 2]; 4];
+        let mut share = [[0.0; 2]; 4];
+        let slow_valve = ValveParams {
+            time_constant: 0.2,
+            ..ValveParams::default()
+        };
+        let rows = [
+            ("Nozzle-1", nozzle_1(), ValveParams::default()),
+            ("Nozzle-3", nozzle_3(), ValveParams::default()),
+            ("Nozzle-1, valve τ = 0.2 s", nozzle_1(), slow_valve),
+            ("Nozzle-2", nozzle_2(), ValveParams::default()),
+        ];
+        for (i, (name, nozzle, valve)) in rows.into_iter().enumerate() {
+            for (j, period) in [1.67, 1.18].into_iter().enumerate() {
+                let r = run_with(nozzle, valve, period, 4.0, period / 1670.0);
+                assert!(r.info.mass_balance_error < 1e-12);
+                assert!(r.pulses.len() >= 4, "{} pulses", r.pulses.len());
+                // Third pulse: past the start-up from rest, complete.
+                let p = r.pulses[2];
+                let a = 0.25 * std::f64::consts::PI * nozzle.diameter * nozzle.diameter;
+                let pmax = r
+                    .series
+                    .chamber_pressure
+                    .iter()
+                    .fold(f64::MIN, |m, v| m.max(*v));
+                let pmin = r
+                    .series
+                    .chamber_pressure
+                    .iter()
+                    .fold(f64::MAX, |m, v| m.min(*v));
+                benefit[i][j] = p.overpressure_impulse / p.jet_impulse;
+                share[i][j] = p.nozzle_refill_fraction();
+                println!(
+                    "| {name} | {period} | {:.2} | {:.2} | {:.3} | {:.4} | {:.4} | {:.3} | {:.2} | {:.2} | {:.2} | {:.3} | {:.0} | {:.0} | {:.1} |",
+                    p.volume_out / (a * nozzle.diameter),
+                    p.max_formation_time,
+                    1e3 * p.jet_impulse,
+                    1e3 * p.overpressure_impulse,
+                    benefit[i][j],
+                    1e3 * p.net_impulse,
+                    1e6 * p.volume_out,
+                    1e6 * p.refill_valve,
+                    1e6 * p.refill_nozzle,
+                    share[i][j],
+                    pmax,
+                    pmin,
+                    1e3 * r.series.velocity.last().unwrap(),
+                );
+                // Over a pulse, out − in = −ΔV_c (trapezoidal sums of the same samples), and
+                // at least the programme's 100 ml left the chamber (through the nozzle, more
+                // when valve inflow runs straight through the decelerating column; a lagging
+                // flap lets some out through the valve).
+                let balance = p.volume_out + p.leakage_out - p.refill_nozzle - p.refill_valve
+                    + p.volume_change;
+                assert!(balance.abs() < 1e-12 * 1e-4, "pulse balance {balance}");
+                assert!(
+                    p.volume_out + p.leakage_out > 0.99e-4,
+                    "volume out {}",
+                    p.volume_out
+                );
+            }
+        }
+        for (n1, n3) in benefit[0].iter().zip(&benefit[1]) {
+            assert!(
+                n1 > n3,
+                "over-pressure benefit Nozzle-1 {n1} vs Nozzle-3 {n3}"
+            );
+        }
+        for (i, s) in share.iter().enumerate() {
+            println!(
+                "nozzle {i}: refill share through the nozzle {:.4} (T 1.67 s) -> {:.4} (T 1.18 s)",
+                s[0], s[1]
+            );
+            assert!(
+                (s[1] - s[0]).abs() > 1e-3,
+                "refill split does not change with rate: {s:?}"
+            );
+        }
+    }
+
+    /// dt-refinement of one 1.18 s pulse of Nozzle-1 against T/dt = 25600. The switches of the
+    /// model (outflow indicator over u_th/2 = 5 mm/s, about 2.5 ms at the start of the
+    /// sinusoid; pinch-off over ±0.2 t*, about 12 ms) must be resolved before the order shows.
+    #[test]
+    fn time_step_convergence_is_second_order() {
+        let period = 1.18;
+        let reference = run(nozzle_1(), period, 1.0, period / 25600.0);
+        let mut errors = Vec::new();
+        for n in [400.0, 800.0, 1600.0, 3200.0, 6400.0] {
+            let r = run(nozzle_1(), period, 1.0, period / n);
+            let e_u = (r.series.velocity.last().unwrap()
+                - reference.series.velocity.last().unwrap())
+            .abs();
+            let e_x = (r.series.position.last().unwrap()
+                - reference.series.position.last().unwrap())
+            .abs();
+            errors.push((n, e_u, e_x));
+        }
+        for w in errors.windows(2) {
+            let order_u = (w[0].1 / w[1].1).log2();
+            let order_x = (w[0].2 / w[1].2).log2();
+            println!("T/dt {} -> {}: |ΔU| {:.3e} -> {:.3e} (order {order_u:.2}), |Δx| {:.3e} -> {:.3e} (order {order_x:.2})", w[0].0, w[1].0, w[0].1, w[1].1, w[0].2, w[1].2);
+            if w[0].0 >= 800.0 {
+                assert!(
+                    order_x > 1.8 && order_u > 1.8,
+                    "orders U {order_u}, x {order_x}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn tabulated_and_closure_programmes_match_the_sinusoid() {
+        let sin = sinusoid(1.18);
+        let times: Vec<f64> = (0..=2360).map(|i| i as f64 * 5e-4).collect();
+        let volumes: Vec<f64> = times.iter().map(|t| sin.volume(*t)).collect();
+        let table = TabulatedVolume::try_new(times, volumes).unwrap();
+        let closure = FnVolume(|t| (sin.volume(t), sin.volume_rate(t)));
+        let params = PrescribedVolumeParams {
+            end_time: 1.18,
+            time_step: 1e-3,
+            ..PrescribedVolumeParams::default()
+        };
+        let model = PrescribedVolumeModel::default();
+        let a = run_prescribed_volume(&model, &sin, &params).unwrap();
+        let b = run_prescribed_volume(&model, &table, &params).unwrap();
+        let c = run_prescribed_volume(&model, &closure, &params).unwrap();
+        assert_eq!(a.series, c.series);
+        let du = (a.series.velocity.last().unwrap() - b.series.velocity.last().unwrap()).abs();
+        println!("table vs analytic sinusoid: |ΔU(T)| = {du:.3e} m/s");
+        assert!(
+            du < 1e-3
+                * a.series
+                    .velocity
+                    .iter()
+                    .fold(0.0_f64, |m, v| m.max(v.abs()))
+        );
+        assert!(TabulatedVolume::try_new(vec![0.0, 0.0], vec![1.0, 1.0]).is_err());
+    }
+}
