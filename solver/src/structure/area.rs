@@ -1,0 +1,146 @@
+//! Area enclosed by a wall surface, its exact gradient and Hessian, and the follower pressure.
+//!
+//! The surface at signed offset `z` along the inward section normal passes through
+//! `p_i = x_i + z n(ψ_i)` (see `ring`); the enclosed area is the shoelace sum over the ring's
+//! elements `A = Σ_e ½ p_i × p_j` (`a × b = a_x b_y − a_y b_x`), positive for the
+//! counter-clockwise ring. Per element (pair of nodes) with `J = ∂(p_i, p_j)/∂q_e`:
+//! `∂A_e/∂p_i = ½(p_{j,y}, −p_{j,x})`, `∂A_e/∂p_j = ½(−p_{i,y}, p_{i,x})`,
+//! `∂p/∂θ = −z t`, `∂²p/∂θ² = −z n`, so
+//! `∇A_e = Jᵀ ∂A_e/∂p` and `∇²A_e = Jᵀ (∂²A_e/∂p²) J + Σ_node (∂A_e/∂p · ∂²p/∂θ²) e_θ e_θᵀ`
+//! with the only non-zero `∂²A_e/∂p_{i,x}∂p_{j,y} = ½`, `∂²A_e/∂p_{i,y}∂p_{j,x} = −½`.
+//!
+//! A uniform chamber pressure `p` (Pa, positive pushing the inner surface outwards) acting on
+//! the deformed inner surface is a follower load with potential `−p A(q)` (A of the inner
+//! surface `z = +h/2`, per width `w_eff` of the slice times `w_eff`: the kernel's `scale` is
+//! `−p w_eff`). Its generalised force `p w ∂A/∂q` is work-conjugate to the area, and its
+//! tangent `−p w ∂²A/∂q²` is symmetric.
+
+// Kernels index B[k][a], C[i][j] as in the formulas; iterators would hide the algebra.
+#![allow(clippy::needless_range_loop)]
+
+use super::assembly::{ElementKernel, KernelError};
+use super::ring::RingModel;
+
+/// `scale · A(q)` of the surface at offset `z` as an [`ElementKernel`] on the ring unknowns.
+pub struct SurfaceAreaKernel<'a> {
+    pub ring: &'a RingModel,
+    /// Signed offset of the surface along the inward normal (m): `+h/2` inner, 0 mid, `−h/2` outer.
+    pub offset: f64,
+    /// Factor multiplying the area (1 for the area itself, `−p w_eff` for a chamber pressure).
+    pub scale: f64,
+}
+
+impl<'a> SurfaceAreaKernel<'a> {
+    /// Kernel of the inner-surface area itself (energy = A in m²).
+    pub fn inner_area(ring: &'a RingModel) -> Self {
+        Self {
+            ring,
+            offset: 0.5 * ring.section.thickness,
+            scale: 1.0,
+        }
+    }
+
+    /// Follower chamber pressure `pressure` (Pa) on the inner surface of the slice.
+    pub fn chamber_pressure(ring: &'a RingModel, pressure: f64) -> Self {
+        Self {
+            ring,
+            offset: 0.5 * ring.section.thickness,
+            scale: -pressure * ring.section.width,
+        }
+    }
+
+    /// Surface points, their θ-derivatives and second θ-derivatives for element `e`.
+    fn points(&self, element: usize, q: &[f64]) -> [[[f64; 2]; 3]; 2] {
+        let [i, j] = self.ring.mesh.elements[element];
+        let z = self.offset;
+        let mut out = [[[0.0; 2]; 3]; 2];
+        for (slot, (node, base)) in [(i, 0usize), (j, 3usize)].into_iter().enumerate() {
+            let psi = self.ring.node_tangent_angles[node] + q[base + 2];
+            let (s, c) = psi.sin_cos();
+            out[slot][0] = [q[base] - z * s, q[base + 1] + z * c];
+            out[slot][1] = [-z * c, -z * s];
+            out[slot][2] = [z * s, -z * c];
+        }
+        out
+    }
+}
+
+impl ElementKernel for SurfaceAreaKernel<'_> {
+    fn n_elements(&self) -> usize {
+        self.ring.n_elements()
+    }
+
+    fn n_local_dofs(&self) -> usize {
+        6
+    }
+
+    fn local_dofs_into(&self, element: usize, dofs: &mut [usize]) {
+        let [i, j] = self.ring.mesh.elements[element];
+        dofs.copy_from_slice(&[3 * i, 3 * i + 1, 3 * i + 2, 3 * j, 3 * j + 1, 3 * j + 2]);
+    }
+
+    fn energy(&self, element: usize, local_state: &[f64]) -> Result<f64, KernelError> {
+        let [[pi, _, _], [pj, _, _]] = self.points(element, local_state);
+        Ok(self.scale * 0.5 * (pi[0] * pj[1] - pi[1] * pj[0]))
+    }
+
+    fn internal_force_into(
+        &self,
+        element: usize,
+        local_state: &[f64],
+        force: &mut [f64],
+    ) -> Result<(), KernelError> {
+        let [[pi, dpi, _], [pj, dpj, _]] = self.points(element, local_state);
+        let ga = [0.5 * pj[1], -0.5 * pj[0]];
+        let gb = [-0.5 * pi[1], 0.5 * pi[0]];
+        let s = self.scale;
+        force[0] = s * ga[0];
+        force[1] = s * ga[1];
+        force[2] = s * (ga[0] * dpi[0] + ga[1] * dpi[1]);
+        force[3] = s * gb[0];
+        force[4] = s * gb[1];
+        force[5] = s * (gb[0] * dpj[0] + gb[1] * dpj[1]);
+        Ok(())
+    }
+
+    fn stiffness_into(
+        &self,
+        element: usize,
+        local_state: &[f64],
+        stiffness: &mut [f64],
+    ) -> Result<(), KernelError> {
+        let [[pi, dpi, ddpi], [pj, dpj, ddpj]] = self.points(element, local_state);
+        // J: rows p_i.x, p_i.y, p_j.x, p_j.y; columns the 6 local unknowns.
+        let mut jac = [[0.0; 6]; 4];
+        jac[0][0] = 1.0;
+        jac[1][1] = 1.0;
+        jac[0][2] = dpi[0];
+        jac[1][2] = dpi[1];
+        jac[2][3] = 1.0;
+        jac[3][4] = 1.0;
+        jac[2][5] = dpj[0];
+        jac[3][5] = dpj[1];
+        let mut hp = [[0.0; 4]; 4];
+        hp[0][3] = 0.5;
+        hp[3][0] = 0.5;
+        hp[1][2] = -0.5;
+        hp[2][1] = -0.5;
+        let s = self.scale;
+        for a in 0..6 {
+            for b in 0..6 {
+                let mut value = 0.0;
+                for r in 0..4 {
+                    for c in 0..4 {
+                        value += jac[r][a] * hp[r][c] * jac[c][b];
+                    }
+                }
+                stiffness[a * 6 + b] = s * value;
+            }
+        }
+        let ga = [0.5 * pj[1], -0.5 * pj[0]];
+        let gb = [-0.5 * pi[1], 0.5 * pi[0]];
+        stiffness[2 * 6 + 2] += s * (ga[0] * ddpi[0] + ga[1] * ddpi[1]);
+        stiffness[5 * 6 + 5] += s * (gb[0] * ddpj[0] + gb[1] * ddpj[1]);
+        Ok(())
+    }
+}

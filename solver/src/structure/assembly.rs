@@ -1,0 +1,293 @@
+//! Element kernels and the global assembler.
+//!
+//! Every contribution to the ring's equations (beam elements, the pressure/area functional,
+//! cables, gauge constraints, inertia) is an [`ElementKernel`]: a set of "elements", each acting
+//! on a fixed number of global unknowns, that fills local buffers with its energy, its force
+//! (the gradient of the energy, or a non-potential force such as inertia or viscosity) and its
+//! tangent `∂force/∂state` (row-major, `n_local × n_local`). The residual of the global system
+//! is the sum of the kernel forces; Newton solves `K δ = −r`.
+//!
+//! [`SparseAssembler`] builds the sparsity pattern once from the kernels' element dof lists
+//! (entries of inactive cables stay in the pattern as explicit zeros), stores for every local
+//! entry its slot in the value array, and refills values each Newton iteration; the sparse LU
+//! symbolic factorisation is computed on the first factorisation and reused afterwards. The
+//! assembler knows no physics. Assembly is serial: for rings of at most a few hundred elements a
+//! kernel evaluation costs well under a microsecond and the LU dominates, so rayon does not pay.
+
+use faer::linalg::solvers::Solve;
+use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use faer::Mat;
+
+/// A kernel refused a state (e.g. a fibre stretch that is not positive).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum KernelError {
+    #[error(
+        "element {element}: fibre stretch {stretch} is not positive (wall folded through itself)"
+    )]
+    NonPositiveStretch { element: usize, stretch: f64 },
+    #[error(
+        "element {element}: cable attachment coincides with the fairlead (distance {distance} m)"
+    )]
+    CableAtFairlead { element: usize, distance: f64 },
+    #[error("element {element}: non-finite value in the kernel")]
+    NonFinite { element: usize },
+}
+
+/// One contribution to the global residual and tangent (see the module docs).
+pub trait ElementKernel {
+    /// Number of elements of this kernel.
+    fn n_elements(&self) -> usize;
+    /// Number of global unknowns each element acts on.
+    fn n_local_dofs(&self) -> usize;
+    /// Global unknown indices of `element`, in local order.
+    fn local_dofs_into(&self, element: usize, dofs: &mut [usize]);
+    /// Energy of the element (the potential whose gradient the force is; 0 for kernels that
+    /// are not potential, such as inertia and viscosity).
+    fn energy(&self, element: usize, local_state: &[f64]) -> Result<f64, KernelError>;
+    /// Fills `force` (length `n_local`) with the element's contribution to the residual.
+    fn internal_force_into(
+        &self,
+        element: usize,
+        local_state: &[f64],
+        force: &mut [f64],
+    ) -> Result<(), KernelError>;
+    /// Fills `stiffness` (row-major `n_local × n_local`) with `∂force/∂local_state`.
+    fn stiffness_into(
+        &self,
+        element: usize,
+        local_state: &[f64],
+        stiffness: &mut [f64],
+    ) -> Result<(), KernelError>;
+}
+
+/// Sum of all kernel energies at `state`.
+pub fn total_energy(kernels: &[&dyn ElementKernel], state: &[f64]) -> Result<f64, KernelError> {
+    let mut total = 0.0;
+    for kernel in kernels {
+        let n = kernel.n_local_dofs();
+        let mut dofs = vec![0; n];
+        let mut local = vec![0.0; n];
+        for e in 0..kernel.n_elements() {
+            kernel.local_dofs_into(e, &mut dofs);
+            gather(state, &dofs, &mut local);
+            total += kernel.energy(e, &local)?;
+        }
+    }
+    Ok(total)
+}
+
+/// Global residual (sum of kernel forces) at `state`, written into `residual`.
+pub fn assemble_residual_into(
+    kernels: &[&dyn ElementKernel],
+    state: &[f64],
+    residual: &mut [f64],
+) -> Result<(), KernelError> {
+    residual.iter_mut().for_each(|r| *r = 0.0);
+    for kernel in kernels {
+        let n = kernel.n_local_dofs();
+        let mut dofs = vec![0; n];
+        let mut local = vec![0.0; n];
+        let mut force = vec![0.0; n];
+        for e in 0..kernel.n_elements() {
+            kernel.local_dofs_into(e, &mut dofs);
+            gather(state, &dofs, &mut local);
+            kernel.internal_force_into(e, &local, &mut force)?;
+            for (a, &da) in dofs.iter().enumerate() {
+                residual[da] += force[a];
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Dense global tangent (for eigenvalue analyses and tests), `n_dofs × n_dofs`.
+pub fn assemble_dense_tangent(
+    kernels: &[&dyn ElementKernel],
+    state: &[f64],
+) -> Result<nalgebra::DMatrix<f64>, KernelError> {
+    let n_dofs = state.len();
+    let mut k_global = nalgebra::DMatrix::zeros(n_dofs, n_dofs);
+    for kernel in kernels {
+        let n = kernel.n_local_dofs();
+        let mut dofs = vec![0; n];
+        let mut local = vec![0.0; n];
+        let mut k_local = vec![0.0; n * n];
+        for e in 0..kernel.n_elements() {
+            kernel.local_dofs_into(e, &mut dofs);
+            gather(state, &dofs, &mut local);
+            kernel.stiffness_into(e, &local, &mut k_local)?;
+            for a in 0..n {
+                for b in 0..n {
+                    k_global[(dofs[a], dofs[b])] += k_local[a * n + b];
+                }
+            }
+        }
+    }
+    Ok(k_global)
+}
+
+fn gather(state: &[f64], dofs: &[usize], local: &mut [f64]) {
+    for (l, &d) in local.iter_mut().zip(dofs) {
+        *l = state[d];
+    }
+}
+
+/// Why a linear solve failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LinearSolveError {
+    #[error("kernel failed during assembly: {0}")]
+    Kernel(#[from] KernelError),
+    #[error("sparse LU failed: {message}")]
+    Factorisation { message: String },
+    #[error("tangent is singular: the solution of the Newton system is not finite")]
+    Singular,
+}
+
+/// Sparse assembler with a fixed pattern and a reused symbolic LU (see the module docs).
+pub struct SparseAssembler {
+    n_dofs: usize,
+    symbolic: SymbolicSparseColMat<usize>,
+    values: Vec<f64>,
+    /// For kernel `k`, element `e`, local entry `(a, b)`: slot in `values`.
+    slots: Vec<Vec<usize>>,
+    symbolic_lu: Option<SymbolicLu<usize>>,
+}
+
+impl SparseAssembler {
+    /// Builds the pattern of all kernels on `n_dofs` unknowns (every diagonal entry included).
+    pub fn new(n_dofs: usize, kernels: &[&dyn ElementKernel]) -> Self {
+        let mut columns: Vec<Vec<usize>> = (0..n_dofs).map(|j| vec![j]).collect();
+        for kernel in kernels {
+            let n = kernel.n_local_dofs();
+            let mut dofs = vec![0; n];
+            for e in 0..kernel.n_elements() {
+                kernel.local_dofs_into(e, &mut dofs);
+                for &col in &dofs {
+                    for &row in &dofs {
+                        columns[col].push(row);
+                    }
+                }
+            }
+        }
+        let mut col_ptr = Vec::with_capacity(n_dofs + 1);
+        let mut row_idx = Vec::new();
+        col_ptr.push(0);
+        for column in &mut columns {
+            column.sort_unstable();
+            column.dedup();
+            row_idx.extend_from_slice(column);
+            col_ptr.push(row_idx.len());
+        }
+        let mut slots = Vec::with_capacity(kernels.len());
+        for kernel in kernels {
+            let n = kernel.n_local_dofs();
+            let mut dofs = vec![0; n];
+            let mut kernel_slots = Vec::with_capacity(kernel.n_elements() * n * n);
+            for e in 0..kernel.n_elements() {
+                kernel.local_dofs_into(e, &mut dofs);
+                for &row in &dofs {
+                    for &col in &dofs {
+                        let column = &row_idx[col_ptr[col]..col_ptr[col + 1]];
+                        let offset = column
+                            .binary_search(&row)
+                            .expect("pattern holds every local entry");
+                        kernel_slots.push(col_ptr[col] + offset);
+                    }
+                }
+            }
+            slots.push(kernel_slots);
+        }
+        let nnz = row_idx.len();
+        let symbolic = SymbolicSparseColMat::new_checked(n_dofs, n_dofs, col_ptr, None, row_idx);
+        Self {
+            n_dofs,
+            symbolic,
+            values: vec![0.0; nnz],
+            slots,
+            symbolic_lu: None,
+        }
+    }
+
+    /// Number of unknowns.
+    pub fn n_dofs(&self) -> usize {
+        self.n_dofs
+    }
+
+    /// Number of stored entries of the pattern.
+    pub fn nnz(&self) -> usize {
+        self.values.len()
+    }
+
+    /// Refills residual and tangent values at `state`. `kernels` must be the list (same order)
+    /// the pattern was built from.
+    pub fn assemble(
+        &mut self,
+        kernels: &[&dyn ElementKernel],
+        state: &[f64],
+        residual: &mut [f64],
+    ) -> Result<(), KernelError> {
+        assert_eq!(
+            kernels.len(),
+            self.slots.len(),
+            "assemble with the kernels of the pattern"
+        );
+        assert_eq!(
+            state.len(),
+            self.n_dofs,
+            "state length must match the pattern"
+        );
+        self.values.iter_mut().for_each(|v| *v = 0.0);
+        residual.iter_mut().for_each(|r| *r = 0.0);
+        for (k, kernel) in kernels.iter().enumerate() {
+            let n = kernel.n_local_dofs();
+            let mut dofs = vec![0; n];
+            let mut local = vec![0.0; n];
+            let mut force = vec![0.0; n];
+            let mut k_local = vec![0.0; n * n];
+            for e in 0..kernel.n_elements() {
+                kernel.local_dofs_into(e, &mut dofs);
+                gather(state, &dofs, &mut local);
+                kernel.internal_force_into(e, &local, &mut force)?;
+                kernel.stiffness_into(e, &local, &mut k_local)?;
+                for (a, &da) in dofs.iter().enumerate() {
+                    residual[da] += force[a];
+                }
+                let slots = &self.slots[k][e * n * n..(e + 1) * n * n];
+                for (slot, value) in slots.iter().zip(&k_local) {
+                    self.values[*slot] += value;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Solves `K x = rhs` with the last assembled tangent, `rhs` overwritten by `x`.
+    pub fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolveError> {
+        let matrix = SparseColMat::new(self.symbolic.clone(), self.values.clone());
+        if self.symbolic_lu.is_none() {
+            let symbolic = SymbolicLu::try_new(matrix.symbolic()).map_err(|e| {
+                LinearSolveError::Factorisation {
+                    message: format!("{e:?}"),
+                }
+            })?;
+            self.symbolic_lu = Some(symbolic);
+        }
+        let symbolic = self.symbolic_lu.clone().expect("set above");
+        let lu = Lu::try_new_with_symbolic(symbolic, matrix.as_ref()).map_err(|e| {
+            LinearSolveError::Factorisation {
+                message: format!("{e:?}"),
+            }
+        })?;
+        let mut x = Mat::<f64>::from_fn(rhs.len(), 1, |i, _| rhs[i]);
+        lu.solve_in_place(x.as_mut());
+        for (i, r) in rhs.iter_mut().enumerate() {
+            *r = x[(i, 0)];
+        }
+        if rhs.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(LinearSolveError::Singular)
+        }
+    }
+}

@@ -1,0 +1,182 @@
+//! The discretised ring: reference geometry, unknowns and geometric queries.
+//!
+//! Unknowns of node `i` are `q[3i..3i+3] = (x_i, y_i, θ_i)`: current position (m) and the
+//! rotation of the section from its reference orientation (rad, counter-clockwise positive).
+//! The section at node `i` has director angle `ψ_i = φ_i + θ_i`, `φ_i = a_i + π/2` the reference
+//! tangent angle of the counter-clockwise circle at node angle `a_i`; tangent
+//! `t = (cos ψ, sin ψ)`, inward normal `n = (−sin ψ, cos ψ)`. A surface of the wall at signed
+//! offset `z` along `n` (inner surface `z = +h/2`, outer `z = −h/2`) passes through
+//! `p_i = x_i + z n_i`; the surfaces are the polygons through these points.
+
+use softjet_mesh::RingMesh;
+
+use super::section::{SectionLaw, WallMaterial, WallSection};
+
+/// Reference geometry of one 2-node element.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ElementGeometry {
+    /// Reference chord length L₀ (m).
+    pub length: f64,
+    /// Reference chord angle φ₀ (rad).
+    pub chord_angle: f64,
+}
+
+/// A ring of beam elements with its material and section.
+#[derive(Debug, Clone)]
+pub struct RingModel {
+    pub mesh: RingMesh,
+    pub material: WallMaterial,
+    pub section: WallSection,
+    /// Reference tangent angle φ_i of every node (rad).
+    pub node_tangent_angles: Vec<f64>,
+    pub elements: Vec<ElementGeometry>,
+    pub section_law: SectionLaw,
+}
+
+impl RingModel {
+    /// Builds the model on `mesh` (reference curvature κ₀ = 1/R_m in the section law).
+    pub fn new(mesh: RingMesh, material: WallMaterial, section: WallSection) -> Self {
+        let node_tangent_angles = mesh
+            .node_angles_rad
+            .iter()
+            .map(|a| a + std::f64::consts::FRAC_PI_2)
+            .collect();
+        let elements = mesh
+            .elements
+            .iter()
+            .map(|&[i, j]| {
+                let (a, b) = (mesh.nodes[i], mesh.nodes[j]);
+                let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+                // For the inscribed polygon the chord direction is exactly the mean of the two
+                // node tangent angles; taking it so keeps ψ continuous (no 2π jumps).
+                let gap = (mesh.node_angles_rad[j] - mesh.node_angles_rad[i])
+                    .rem_euclid(std::f64::consts::TAU);
+                let chord_angle = mesh.node_angles_rad[i] + 0.5 * gap + std::f64::consts::FRAC_PI_2;
+                ElementGeometry {
+                    length: dx.hypot(dy),
+                    chord_angle,
+                }
+            })
+            .collect();
+        let section_law = SectionLaw::new(material, section, 1.0 / mesh.mid_radius);
+        Self {
+            mesh,
+            material,
+            section,
+            node_tangent_angles,
+            elements,
+            section_law,
+        }
+    }
+
+    pub fn n_nodes(&self) -> usize {
+        self.mesh.n_nodes()
+    }
+
+    pub fn n_elements(&self) -> usize {
+        self.mesh.n_elements()
+    }
+
+    /// Number of ring unknowns (3 per node).
+    pub fn n_dofs(&self) -> usize {
+        3 * self.n_nodes()
+    }
+
+    /// Reference state: nodes on the circle, zero rotations.
+    pub fn reference_state(&self) -> Vec<f64> {
+        let mut q = Vec::with_capacity(self.n_dofs());
+        for p in &self.mesh.nodes {
+            q.extend_from_slice(&[p[0], p[1], 0.0]);
+        }
+        q
+    }
+
+    /// Position of node `i` in state `q`.
+    pub fn node_position(&self, q: &[f64], i: usize) -> [f64; 2] {
+        [q[3 * i], q[3 * i + 1]]
+    }
+
+    /// Points of the wall surface at signed offset `z` (m) along the inward section normal.
+    pub fn surface_points(&self, q: &[f64], z: f64) -> Vec<[f64; 2]> {
+        (0..self.n_nodes())
+            .map(|i| {
+                let psi = self.node_tangent_angles[i] + q[3 * i + 2];
+                [q[3 * i] - z * psi.sin(), q[3 * i + 1] + z * psi.cos()]
+            })
+            .collect()
+    }
+
+    /// Lumped mass per node (kg) and rotary inertia per node (kg m²): half of each adjacent
+    /// element, `ρ h w L₀/2` and `ρ h³/12 w L₀/2`.
+    pub fn lumped_masses(&self) -> Vec<[f64; 2]> {
+        let rho = self.material.density;
+        let (h, w) = (self.section.thickness, self.section.width);
+        let mut masses = vec![[0.0; 2]; self.n_nodes()];
+        for (e, &[i, j]) in self.mesh.elements.iter().enumerate() {
+            let half = 0.5 * self.elements[e].length;
+            for node in [i, j] {
+                masses[node][0] += rho * h * w * half;
+                masses[node][1] += rho * h.powi(3) / 12.0 * w * half;
+            }
+        }
+        masses
+    }
+
+    /// Nodes midway (in reference angle) between neighbouring attachments, one per gap in
+    /// counter-clockwise order from each attachment (order of the attachment list). Falls back
+    /// to the nearest node when the midpoint is not a node.
+    pub fn midway_nodes(&self) -> Vec<usize> {
+        let n = self.n_nodes();
+        let attachments = &self.mesh.attachment_nodes;
+        let mut sorted: Vec<usize> = attachments.clone();
+        sorted.sort_unstable();
+        attachments
+            .iter()
+            .map(|&a| {
+                let k = sorted.iter().position(|&s| s == a).expect("in list");
+                let next = sorted[(k + 1) % sorted.len()];
+                let gap = if next > a { next - a } else { next + n - a };
+                (a + gap / 2) % n
+            })
+            .collect()
+    }
+}
+
+/// Signed area of a closed polygon (shoelace), positive for counter-clockwise order.
+pub fn polygon_area(points: &[[f64; 2]]) -> f64 {
+    let n = points.len();
+    0.5 * (0..n)
+        .map(|i| {
+            let (a, b) = (points[i], points[(i + 1) % n]);
+            a[0] * b[1] - a[1] * b[0]
+        })
+        .sum::<f64>()
+}
+
+/// First pair of non-adjacent polygon edges `(i, j)` (edge `i` from point `i` to `i + 1`)
+/// that intersect, if any.
+pub fn first_self_intersection(points: &[[f64; 2]]) -> Option<(usize, usize)> {
+    let n = points.len();
+    for i in 0..n {
+        let (a, b) = (points[i], points[(i + 1) % n]);
+        for j in (i + 2)..n {
+            if i == 0 && j == n - 1 {
+                continue;
+            }
+            let (c, d) = (points[j], points[(j + 1) % n]);
+            if segments_intersect(a, b, c, d) {
+                return Some((i, j));
+            }
+        }
+    }
+    None
+}
+
+fn segments_intersect(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
+    let orient = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
+        (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+    };
+    let (d1, d2) = (orient(c, d, a), orient(c, d, b));
+    let (d3, d4) = (orient(a, b, c), orient(a, b, d));
+    d1 * d2 < 0.0 && d3 * d4 < 0.0
+}

@@ -1,0 +1,549 @@
+//! Static equilibrium of the ring under cables, chamber pressure and dead point loads.
+//!
+//! Unknowns: ring `q` (`3 n_nodes`), cable tensions `T` (`n_cables`), gauge multipliers (3).
+//! Equations: stationarity of `ℒ = Π_int(q) − p w A_inner(q) − F·x + cables + gauge` (see
+//! `cables`, `area`, `constraints`). Loads are applied along a load factor `λ ∈ (0, 1]`
+//! (contraction `λc`, pressure `λp`, forces `λF`, prescribed tensions `λT`): steps start at
+//! `1/initial_steps`, grow ×1.5 after an easy step (≤ 6 Newton iterations), and are halved when
+//! Newton fails (no convergence, a fibre stretch through zero, a singular tangent) down to
+//! `min_step`; then [`StaticError::NoConvergence`] reports where. Each Newton step backtracks
+//! (halves) when the trial state is refused by a kernel. At each load level the cable active set
+//! is iterated until no taut cable has `T < −tension_tolerance` and no slack cable has
+//! `g < −gap_tolerance`. After each converged step the inner and outer wall surfaces are checked
+//! for self-intersection ([`StaticError::SelfContact`]).
+//!
+//! Gauge: without constraint cables all three rigid motions are fixed; with cables only the
+//! rotation about the (first) fairlead, since taut cables fix the translations.
+
+use super::area::SurfaceAreaKernel;
+use super::assembly::{ElementKernel, KernelError, LinearSolveError, SparseAssembler};
+use super::beam::WallKernel;
+use super::constraints::{GaugeKernel, NodalForce, NodalForceKernel};
+use super::ring::{first_self_intersection, polygon_area, RingModel};
+use crate::cables::{Cable, CableKernel, CableMode, CableState};
+
+/// Loads of a static analysis (all at load factor 1).
+#[derive(Debug, Clone, Default)]
+pub struct StaticLoads {
+    pub cables: Vec<Cable>,
+    /// Cable contraction c (m) for constraint cables.
+    pub contraction: f64,
+    /// Prescribed tensions (N), one per cable, instead of the contraction constraint.
+    pub cable_tensions: Option<Vec<f64>>,
+    /// Uniform chamber pressure on the inner surface (Pa, positive outwards).
+    pub chamber_pressure: f64,
+    /// Dead nodal forces (N).
+    pub nodal_forces: Vec<NodalForce>,
+}
+
+/// Parameters of the static solver.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StaticParams {
+    pub initial_steps: usize,
+    /// Smallest load-factor step before giving up.
+    pub min_step: f64,
+    pub max_step: f64,
+    pub max_newton_iterations: usize,
+    /// Newton converges when the correction is below `correction_tolerance · R_m` in positions
+    /// and `correction_tolerance` in rotations.
+    pub correction_tolerance: f64,
+    pub max_active_set_changes: usize,
+    /// Release a taut cable when `T < −tension_tolerance` (N).
+    pub tension_tolerance: f64,
+    /// Engage a slack cable when `g < −gap_tolerance · R_m`.
+    pub gap_tolerance: f64,
+    pub check_self_contact: bool,
+}
+
+impl Default for StaticParams {
+    fn default() -> Self {
+        Self {
+            initial_steps: 10,
+            min_step: 1e-4,
+            max_step: 0.25,
+            max_newton_iterations: 30,
+            correction_tolerance: 1e-10,
+            max_active_set_changes: 20,
+            tension_tolerance: 1e-12,
+            gap_tolerance: 1e-12,
+            check_self_contact: true,
+        }
+    }
+}
+
+/// What the static solver did.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StaticInfo {
+    pub load_steps: usize,
+    pub rejected_steps: usize,
+    pub newton_iterations: usize,
+    pub active_set_changes: usize,
+    /// Largest |gauge multiplier| at the solution (N; zero up to round-off for
+    /// self-equilibrated loads).
+    pub max_gauge_reaction: f64,
+}
+
+/// A static solution.
+#[derive(Debug, Clone)]
+pub struct StaticSolution {
+    /// Ring state `q`.
+    pub state: Vec<f64>,
+    /// Area enclosed by the inner surface, per slice (m², not times width).
+    pub enclosed_area: f64,
+    /// The same at the reference state (m²).
+    pub reference_area: f64,
+    /// Inward radial displacement (towards the mesh centre) of each cable's attachment (m).
+    pub attachment_inward_displacement: Vec<f64>,
+    /// Outward radial displacement of the node midway between each attachment and the next
+    /// counter-clockwise (m).
+    pub midway_outward_displacement: Vec<f64>,
+    pub cables: Vec<CableState>,
+    pub info: StaticInfo,
+}
+
+/// Why a static analysis failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StaticError {
+    #[error(
+        "the wall cannot follow: no equilibrium at load factor {load_factor} (last converged \
+         {converged_load_factor}, step {step} < minimum {min_step}): {reason}"
+    )]
+    NoConvergence {
+        load_factor: f64,
+        converged_load_factor: f64,
+        step: f64,
+        min_step: f64,
+        reason: String,
+    },
+    #[error(
+        "{surface} wall surface touches itself at load factor {load_factor} (contraction \
+         {contraction} m): edges {edges:?} intersect"
+    )]
+    SelfContact {
+        surface: &'static str,
+        load_factor: f64,
+        contraction: f64,
+        edges: (usize, usize),
+    },
+    #[error(
+        "cable active set did not settle after {changes} changes at load factor {load_factor}"
+    )]
+    ActiveSetCycling { changes: usize, load_factor: f64 },
+    #[error("invalid static problem: {0}")]
+    Invalid(String),
+}
+
+/// One Newton failure (turned into a step cut).
+#[derive(Debug)]
+enum NewtonFailure {
+    Kernel(KernelError),
+    Linear(LinearSolveError),
+    NoConvergence { iterations: usize, correction: f64 },
+}
+
+impl std::fmt::Display for NewtonFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Kernel(e) => write!(f, "{e}"),
+            Self::Linear(e) => write!(f, "{e}"),
+            Self::NoConvergence { iterations, correction } => write!(
+                f,
+                "Newton did not converge in {iterations} iterations (last relative correction {correction:e})"
+            ),
+        }
+    }
+}
+
+/// Static solver holding the problem, the scratch and the sparse pattern.
+pub struct StaticSolver<'a> {
+    ring: &'a RingModel,
+    loads: &'a StaticLoads,
+    params: StaticParams,
+    n_ring: usize,
+    n_total: usize,
+    gauge_active: [bool; 3],
+    fairlead: [f64; 2],
+    assembler: SparseAssembler,
+}
+
+impl<'a> StaticSolver<'a> {
+    pub fn try_new(
+        ring: &'a RingModel,
+        loads: &'a StaticLoads,
+        params: StaticParams,
+    ) -> Result<Self, StaticError> {
+        for (i, c) in loads.cables.iter().enumerate() {
+            if c.attachment_node >= ring.n_nodes() {
+                return Err(StaticError::Invalid(format!(
+                    "cable {i} attached to node {} of a ring with {} nodes",
+                    c.attachment_node,
+                    ring.n_nodes()
+                )));
+            }
+        }
+        if let Some(t) = &loads.cable_tensions {
+            if t.len() != loads.cables.len() {
+                return Err(StaticError::Invalid(format!(
+                    "{} prescribed tensions for {} cables",
+                    t.len(),
+                    loads.cables.len()
+                )));
+            }
+        }
+        let n_ring = ring.n_dofs();
+        let n_total = n_ring + loads.cables.len() + 3;
+        let constrained = loads.cable_tensions.is_none() && !loads.cables.is_empty();
+        let gauge_active = if constrained {
+            [false, false, true]
+        } else {
+            [true; 3]
+        };
+        let fairlead = loads.cables.first().map_or([0.0, 0.0], |c| c.fairlead);
+        let mut solver = Self {
+            ring,
+            loads,
+            params,
+            n_ring,
+            n_total,
+            gauge_active,
+            fairlead,
+            assembler: SparseAssembler::new(0, &[]),
+        };
+        let modes = vec![CableMode::Slack; loads.cables.len()];
+        let assembler = {
+            let kernels = solver.kernels(1.0, &modes);
+            let refs: Vec<&dyn ElementKernel> = kernels.iter().map(|k| k.as_ref()).collect();
+            SparseAssembler::new(n_total, &refs)
+        };
+        solver.assembler = assembler;
+        Ok(solver)
+    }
+
+    fn kernels(&self, load_factor: f64, modes: &[CableMode]) -> Vec<Box<dyn ElementKernel + 'a>> {
+        let ring = self.ring;
+        let loads = self.loads;
+        vec![
+            Box::new(WallKernel::elastic(ring)),
+            Box::new(SurfaceAreaKernel::chamber_pressure(
+                ring,
+                load_factor * loads.chamber_pressure,
+            )),
+            Box::new(CableKernel {
+                cables: &loads.cables,
+                contraction: load_factor * loads.contraction,
+                modes: modes.to_vec(),
+                tension_offset: self.n_ring,
+            }),
+            Box::new(GaugeKernel {
+                ring,
+                active: self.gauge_active,
+                centre: self.fairlead,
+                multiplier_offset: self.n_ring + loads.cables.len(),
+            }),
+            Box::new(NodalForceKernel {
+                forces: &loads.nodal_forces,
+                factor: load_factor,
+            }),
+        ]
+    }
+
+    fn modes_for(&self, load_factor: f64, taut: &[bool]) -> Vec<CableMode> {
+        match &self.loads.cable_tensions {
+            Some(t) => t
+                .iter()
+                .map(|&ti| CableMode::PrescribedTension(load_factor * ti))
+                .collect(),
+            None => taut
+                .iter()
+                .map(|&t| if t { CableMode::Taut } else { CableMode::Slack })
+                .collect(),
+        }
+    }
+
+    /// Newton at fixed load factor and cable modes; returns iterations.
+    fn newton(
+        &mut self,
+        x: &mut [f64],
+        load_factor: f64,
+        modes: &[CableMode],
+    ) -> Result<usize, NewtonFailure> {
+        let kernels = self.kernels(load_factor, modes);
+        let refs: Vec<&dyn ElementKernel> = kernels.iter().map(|k| k.as_ref()).collect();
+        let r_m = self.ring.mesh.mid_radius;
+        let mut residual = vec![0.0; self.n_total];
+        let mut correction = f64::INFINITY;
+        for iteration in 1..=self.params.max_newton_iterations {
+            self.assembler
+                .assemble(&refs, x, &mut residual)
+                .map_err(NewtonFailure::Kernel)?;
+            let mut delta: Vec<f64> = residual.iter().map(|r| -r).collect();
+            self.assembler
+                .solve_in_place(&mut delta)
+                .map_err(NewtonFailure::Linear)?;
+            correction = (0..self.ring.n_nodes())
+                .map(|i| {
+                    let pos = delta[3 * i].abs().max(delta[3 * i + 1].abs()) / r_m;
+                    pos.max(delta[3 * i + 2].abs())
+                })
+                .fold(0.0, f64::max);
+            // Backtrack when a kernel refuses the trial state (fibre through zero).
+            let mut alpha = 1.0;
+            let mut trial = x.to_vec();
+            loop {
+                for (t, (xi, di)) in trial.iter_mut().zip(x.iter().zip(&delta)) {
+                    *t = xi + alpha * di;
+                }
+                if crate::structure::assembly::assemble_residual_into(&refs, &trial, &mut residual)
+                    .is_ok()
+                {
+                    break;
+                }
+                alpha *= 0.5;
+                if alpha < 1e-3 {
+                    return Err(NewtonFailure::NoConvergence {
+                        iterations: iteration,
+                        correction,
+                    });
+                }
+            }
+            x.copy_from_slice(&trial);
+            if correction <= self.params.correction_tolerance && alpha == 1.0 {
+                return Ok(iteration);
+            }
+        }
+        Err(NewtonFailure::NoConvergence {
+            iterations: self.params.max_newton_iterations,
+            correction,
+        })
+    }
+
+    /// Solves from the reference state.
+    pub fn solve(&mut self) -> Result<StaticSolution, StaticError> {
+        let mut x = vec![0.0; self.n_total];
+        x[..self.n_ring].copy_from_slice(&self.ring.reference_state());
+        self.solve_from(&mut x, 0.0)
+    }
+
+    /// Continues from `x` (full unknown vector, equilibrium at `start_load_factor`) to 1.
+    pub fn solve_from(
+        &mut self,
+        x: &mut [f64],
+        start_load_factor: f64,
+    ) -> Result<StaticSolution, StaticError> {
+        let n_cables = self.loads.cables.len();
+        let mut info = StaticInfo::default();
+        // Every constraint cable starts taut: at zero contraction `g = 0, T = 0` satisfies the
+        // complementarity, and the active-set check releases whatever pushes.
+        let mut taut = vec![true; n_cables];
+        let mut converged = start_load_factor;
+        let mut step = (1.0 / self.params.initial_steps as f64).min(self.params.max_step);
+        while converged < 1.0 {
+            let target = (converged + step).min(1.0);
+            let mut trial = x.to_vec();
+            match self.solve_level(&mut trial, target, &mut taut, &mut info) {
+                Ok(iterations) => {
+                    x.copy_from_slice(&trial);
+                    converged = target;
+                    info.load_steps += 1;
+                    if self.params.check_self_contact {
+                        self.check_contact(x, converged)?;
+                    }
+                    if iterations <= 6 {
+                        step = (step * 1.5).min(self.params.max_step);
+                    }
+                }
+                Err(LevelFailure::Cycling(changes)) => {
+                    return Err(StaticError::ActiveSetCycling {
+                        changes,
+                        load_factor: target,
+                    })
+                }
+                Err(LevelFailure::Newton(reason)) => {
+                    info.rejected_steps += 1;
+                    step *= 0.5;
+                    if step < self.params.min_step {
+                        return Err(StaticError::NoConvergence {
+                            load_factor: target,
+                            converged_load_factor: converged,
+                            step,
+                            min_step: self.params.min_step,
+                            reason: reason.to_string(),
+                        });
+                    }
+                }
+            }
+        }
+        Ok(self.solution(x, &taut, info))
+    }
+
+    fn solve_level(
+        &mut self,
+        x: &mut [f64],
+        load_factor: f64,
+        taut: &mut [bool],
+        info: &mut StaticInfo,
+    ) -> Result<usize, LevelFailure> {
+        let mut iterations = 0;
+        let mut changes = 0;
+        loop {
+            let modes = self.modes_for(load_factor, taut);
+            iterations += self
+                .newton(x, load_factor, &modes)
+                .map_err(LevelFailure::Newton)?;
+            if self.loads.cable_tensions.is_some() {
+                break;
+            }
+            let kernel = CableKernel {
+                cables: &self.loads.cables,
+                contraction: load_factor * self.loads.contraction,
+                modes: modes.clone(),
+                tension_offset: self.n_ring,
+            };
+            let r_m = self.ring.mesh.mid_radius;
+            let mut changed = false;
+            for (i, cable) in self.loads.cables.iter().enumerate() {
+                let tension = x[self.n_ring + i];
+                let gap = kernel.gap(i, self.ring.node_position(x, cable.attachment_node));
+                if taut[i] && tension < -self.params.tension_tolerance {
+                    taut[i] = false;
+                    x[self.n_ring + i] = 0.0;
+                    changed = true;
+                } else if !taut[i] && gap < -self.params.gap_tolerance * r_m {
+                    taut[i] = true;
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+            changes += 1;
+            info.active_set_changes += 1;
+            if changes > self.params.max_active_set_changes {
+                return Err(LevelFailure::Cycling(changes));
+            }
+        }
+        info.newton_iterations += iterations;
+        Ok(iterations)
+    }
+
+    fn check_contact(&self, x: &[f64], load_factor: f64) -> Result<(), StaticError> {
+        let h = self.ring.section.thickness;
+        for (surface, z) in [("inner", 0.5 * h), ("outer", -0.5 * h)] {
+            let points = self.ring.surface_points(x, z);
+            if let Some(edges) = first_self_intersection(&points) {
+                return Err(StaticError::SelfContact {
+                    surface,
+                    load_factor,
+                    contraction: load_factor * self.loads.contraction,
+                    edges,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn solution(&self, x: &[f64], taut: &[bool], mut info: StaticInfo) -> StaticSolution {
+        let ring = self.ring;
+        let q = &x[..self.n_ring];
+        let h = ring.section.thickness;
+        let reference = ring.reference_state();
+        let radial = |node: usize| {
+            let x0 = ring.mesh.nodes[node];
+            let r0 = x0[0].hypot(x0[1]);
+            let p = ring.node_position(q, node);
+            ((p[0] - x0[0]) * x0[0] + (p[1] - x0[1]) * x0[1]) / r0
+        };
+        let attachment_inward_displacement = self
+            .loads
+            .cables
+            .iter()
+            .map(|c| -radial(c.attachment_node))
+            .collect();
+        let midway_outward_displacement = ring.midway_nodes().into_iter().map(radial).collect();
+        let modes = self.modes_for(1.0, &vec![false; self.loads.cables.len()]);
+        let kernel = CableKernel {
+            cables: &self.loads.cables,
+            contraction: self.loads.contraction,
+            modes,
+            tension_offset: self.n_ring,
+        };
+        let cables = self
+            .loads
+            .cables
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let tension = x[self.n_ring + i];
+                let gap = kernel.gap(i, ring.node_position(q, c.attachment_node));
+                CableState {
+                    tension,
+                    gap,
+                    taut: self.loads.cable_tensions.is_some() || taut[i],
+                }
+            })
+            .collect();
+        info.max_gauge_reaction = x[self.n_ring + self.loads.cables.len()..]
+            .iter()
+            .fold(0.0, |m: f64, v| m.max(v.abs()));
+        StaticSolution {
+            state: q.to_vec(),
+            enclosed_area: polygon_area(&ring.surface_points(q, 0.5 * h)),
+            reference_area: polygon_area(&ring.surface_points(&reference, 0.5 * h)),
+            attachment_inward_displacement,
+            midway_outward_displacement,
+            cables,
+            info,
+        }
+    }
+
+    /// Number of unknowns (ring, tensions, gauge).
+    pub fn n_unknowns(&self) -> usize {
+        self.n_total
+    }
+}
+
+enum LevelFailure {
+    Newton(NewtonFailure),
+    Cycling(usize),
+}
+
+/// Convenience: static solution of `loads` on `ring` from the reference state.
+pub fn solve_static(
+    ring: &RingModel,
+    loads: &StaticLoads,
+    params: StaticParams,
+) -> Result<StaticSolution, StaticError> {
+    StaticSolver::try_new(ring, loads, params)?.solve()
+}
+
+/// Static contraction sweep: solutions at each contraction of `contractions` (increasing, m),
+/// each continued from the previous one.
+pub fn contraction_sweep(
+    ring: &RingModel,
+    cables: &[Cable],
+    contractions: &[f64],
+    params: StaticParams,
+) -> Result<Vec<StaticSolution>, StaticError> {
+    let mut out = Vec::with_capacity(contractions.len());
+    let mut previous: Option<(Vec<f64>, f64)> = None;
+    for &c in contractions {
+        let loads = StaticLoads {
+            cables: cables.to_vec(),
+            contraction: c,
+            ..Default::default()
+        };
+        let mut solver = StaticSolver::try_new(ring, &loads, params)?;
+        let (mut x, start) = match previous.take() {
+            Some((x, c_prev)) if c > 0.0 => (x, c_prev / c),
+            _ => {
+                let mut x = vec![0.0; solver.n_unknowns()];
+                x[..ring.n_dofs()].copy_from_slice(&ring.reference_state());
+                (x, 0.0)
+            }
+        };
+        let solution = solver.solve_from(&mut x, start)?;
+        previous = Some((x, c));
+        out.push(solution);
+    }
+    Ok(out)
+}
