@@ -32,6 +32,9 @@ pub struct StaticLoads {
     pub cable_tensions: Option<Vec<f64>>,
     /// Uniform chamber pressure on the inner surface (Pa, positive outwards).
     pub chamber_pressure: f64,
+    /// Surface the pressure acts on, as a signed offset along the inward normal (m); `None`
+    /// is the inner surface `+h/2` (the chamber), `Some(0.0)` the mid-surface.
+    pub pressure_surface_offset: Option<f64>,
     /// Dead nodal forces (N).
     pub nodal_forces: Vec<NodalForce>,
 }

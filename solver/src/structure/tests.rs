@@ -456,3 +456,216 @@ fn robot_ring_four_loads_against_thin_and_corrected_forms() {
     );
     assert!((curved_ratio - 1.0).abs() > 1e-3 && (curved_ratio - 1.0).abs() < 0.05);
 }
+
+fn robot_cables(model: &RingModel, fairlead: [f64; 2]) -> Vec<Cable> {
+    model
+        .mesh
+        .attachment_nodes
+        .iter()
+        .map(|&a| Cable::taut_at_reference(a, model.mesh.nodes[a], fairlead))
+        .collect()
+}
+
+/// The contraction sweep table of docs/validation-ring.md:
+/// `cargo test -p softjet-solver --lib --release robot_contraction_sweep_table -- --ignored --nocapture`
+#[test]
+#[ignore = "prints the validation table (about a second)"]
+fn robot_contraction_sweep_table() {
+    let model = robot_ring(128, WallMaterial::ecoflex_00_30());
+    let cables = robot_cables(&model, [0.0, 0.0]);
+    let contractions: Vec<f64> = (0..=14).map(|k| 0.002 * k as f64).collect();
+    let result = contraction_sweep(&model, &cables, &contractions, StaticParams::default());
+    println!("| c (mm) | A_inner (mm²) | A/A₀ | attachment inward (mm) | midway outward (mm) | T (mN, per mm width) | Newton its |");
+    println!("|---|---|---|---|---|---|---|");
+    match result {
+        Ok(solutions) => print_rows(&contractions, &solutions),
+        Err(e) => println!("sweep stopped: {e}"),
+    }
+}
+
+fn print_rows(contractions: &[f64], solutions: &[StaticSolution]) {
+    for (c, s) in contractions.iter().zip(solutions) {
+        println!(
+            "| {:.1} | {:.1} | {:.4} | {:.3} | {:.3} | {:.4} | {} |",
+            c * 1e3,
+            s.enclosed_area * 1e6,
+            s.enclosed_area / s.reference_area,
+            s.attachment_inward_displacement[0] * 1e3,
+            s.midway_outward_displacement[0] * 1e3,
+            s.cables[0].tension * 1e3 * 1e-3,
+            s.info.newton_iterations
+        );
+    }
+}
+
+#[test]
+fn follower_pressure_buckling_matches_three_ei_over_r_cubed() {
+    let r = 0.0375;
+    let model = ring(r, r / 100.0, &[], 64, linear_material(48e3, 0.49));
+    let ei = model.section_law.small_strain_stiffness()[2];
+    let q_cr = 3.0 * ei / r.powi(3);
+    let mut results = Vec::new();
+    for (name, offset) in [
+        ("mid-surface", 0.0),
+        ("inner surface", 0.5 * model.section.thickness),
+    ] {
+        let info = modal::buckling_pressure(
+            &model,
+            modal::BucklingParams {
+                stable_pressure: 0.0,
+                unstable_pressure: 2.0 * q_cr,
+                relative_tolerance: 1e-6,
+                max_bisections: 60,
+                surface_offset: offset,
+            },
+        )
+        .unwrap();
+        let ratio = info.critical_pressure / q_cr;
+        println!(
+            "{name}: p_cr = {:.6e} Pa, 3EI/R³ = {q_cr:.6e} Pa, ratio {ratio:.5} ({} bisections)",
+            info.critical_pressure, info.bisections
+        );
+        results.push(ratio);
+    }
+    assert!(
+        (results[0] - 1.0).abs() < 0.02,
+        "mid-surface ratio {}",
+        results[0]
+    );
+    // On the inner surface (radius R − h/2) the same force needs R/(R − h/2) more pressure.
+    assert!(
+        (results[1] - 1.0).abs() < 0.02,
+        "inner-surface ratio {}",
+        results[1]
+    );
+}
+
+#[test]
+fn thin_ring_n2_frequency_matches_inextensional_formula() {
+    let r = 0.0375;
+    let h = 0.02 * r;
+    let mut errors = Vec::new();
+    for n in [32, 64, 128] {
+        let model = ring(r, h, &[], n, linear_material(48e3, 0.49));
+        let ei = model.section_law.small_strain_stiffness()[2];
+        let m = model.material.density * h * model.section.width;
+        let omega_formula = 2.0 * 3.0 / 5f64.sqrt() * (ei / (m * r.powi(4))).sqrt();
+        let values = modal::squared_natural_frequencies(&model, &model.reference_state()).unwrap();
+        let rigid_scale = values[5];
+        // Three rigid modes, then the degenerate n = 2 pair.
+        assert!(values[..3].iter().all(|v| v.abs() < 1e-8 * rigid_scale));
+        let omega = values[3].sqrt();
+        let omega_pair = values[4].sqrt();
+        let error = omega / omega_formula - 1.0;
+        println!(
+            "n {n:4}: ω₂ = {omega:.6} rad/s (pair {omega_pair:.6}), formula {omega_formula:.6}, \
+             relative error {error:.3e}"
+        );
+        assert!((omega_pair / omega - 1.0).abs() < 1e-8);
+        errors.push(error.abs());
+    }
+    println!("observed order {:.3}", observed_order(&errors));
+    assert!(errors[2] < 0.01, "{}", errors[2]);
+}
+
+#[test]
+fn robot_contraction_to_28_mm_is_symmetric_monotone_and_invariant() {
+    let contractions = [0.0, 0.007, 0.014, 0.021, 0.028];
+    let solve = |attachments: &[f64]| {
+        let model = ring(
+            0.0375,
+            0.005,
+            attachments,
+            64,
+            WallMaterial::ecoflex_00_30(),
+        );
+        let cables = robot_cables(&model, [0.0, 0.0]);
+        contraction_sweep(&model, &cables, &contractions, StaticParams::default()).unwrap()
+    };
+    let base: Vec<f64> = (0..4).map(|k| PI / 4.0 + k as f64 * PI / 2.0).collect();
+    let solutions = solve(&base);
+    let mut previous_area = f64::INFINITY;
+    for (c, s) in contractions.iter().zip(&solutions) {
+        assert!(s.enclosed_area < previous_area);
+        previous_area = s.enclosed_area;
+        let t0 = s.cables[0].tension;
+        for cable in &s.cables {
+            assert!(cable.taut && cable.gap.abs() < 1e-12);
+            assert!(
+                (cable.tension - t0).abs() <= 1e-8 * t0.abs() + 1e-12,
+                "c {c}: tensions {:?}",
+                s.cables.iter().map(|c| c.tension).collect::<Vec<_>>()
+            );
+        }
+        for u in &s.attachment_inward_displacement {
+            assert!((u - c).abs() < 1e-10, "inward {u} vs contraction {c}");
+        }
+    }
+    let last = solutions.last().unwrap();
+    println!(
+        "c = 28 mm: A/A₀ = {:.4}, T = {:.4} N per m width",
+        last.enclosed_area / last.reference_area,
+        last.cables[0].tension
+    );
+    // Far past linear: the area drops to about a fifth (see the table in validation-ring.md).
+    assert!((0.15..0.25).contains(&(last.enclosed_area / last.reference_area)));
+    // Rotating the whole ring (cables at 0°, 90°, ...) and renumbering the cables.
+    let rotated: Vec<f64> = base.iter().map(|a| a + 0.3).collect();
+    let renumbered = [base[2], base[0], base[3], base[1]];
+    for other in [solve(&rotated), solve(&renumbered)] {
+        let s = other.last().unwrap();
+        assert!((s.enclosed_area / last.enclosed_area - 1.0).abs() < 1e-9);
+        assert!((s.cables[1].tension / last.cables[1].tension - 1.0).abs() < 1e-8);
+    }
+}
+
+#[test]
+fn cables_that_would_have_to_push_are_released() {
+    // Cables at 0°, 90°, 180°, 270° with an off-centre fairlead; cables 0 and 2 are 20 mm
+    // longer, so after a 10 mm contraction they are 10 mm longer than the attachment's
+    // reference distance. Starting from all taut, they would have to push the ovalised wall
+    // outwards (T < 0): the active set releases them and leaves a positive gap.
+    let model = ring(
+        0.0375,
+        0.005,
+        &[0.0, PI / 2.0, PI, 1.5 * PI],
+        64,
+        WallMaterial::ecoflex_00_30(),
+    );
+    let mut cables = robot_cables(&model, [0.002, -0.001]);
+    cables[0].rest_length += 0.02;
+    cables[2].rest_length += 0.02;
+    let loads = StaticLoads {
+        cables,
+        contraction: 0.01,
+        ..Default::default()
+    };
+    let solution = solve_static(&model, &loads, StaticParams::default()).unwrap();
+    for (i, c) in solution.cables.iter().enumerate() {
+        println!(
+            "cable {i}: T {:.4e} N, gap {:.4e} m, taut {}",
+            c.tension, c.gap, c.taut
+        );
+        assert!(c.tension >= 0.0 && c.gap >= -1e-12 && c.tension * c.gap.abs() < 1e-12);
+    }
+    assert!(!solution.cables[0].taut && solution.cables[0].gap > 1e-4);
+    assert!(!solution.cables[2].taut && solution.cables[2].gap > 1e-4);
+    assert!(solution.cables[1].taut && solution.cables[3].taut);
+    assert!(solution.cables[1].tension > 0.0);
+    assert!(solution.info.active_set_changes >= 1);
+}
+
+#[test]
+fn two_cables_pulled_to_the_centre_report_self_contact() {
+    // Opposed cables at 0° and 180°: the inner surfaces meet at the fairlead when
+    // c > R_m − h/2 = 35 mm; the solver must stop with a typed error, not overlap.
+    let model = ring(0.0375, 0.005, &[0.0, PI], 64, WallMaterial::ecoflex_00_30());
+    let loads = StaticLoads {
+        cables: robot_cables(&model, [0.0, 0.0]),
+        contraction: 0.0365,
+        ..Default::default()
+    };
+    let error = solve_static(&model, &loads, StaticParams::default()).unwrap_err();
+    println!("{error}");
+    assert!(matches!(error, StaticError::SelfContact { .. }), "{error}");
+}
