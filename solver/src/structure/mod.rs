@@ -15,13 +15,14 @@
 //! Files: [`section`] (materials and section laws), [`beam`] (element kinematics and kernel),
 //! [`area`] (enclosed area, exact gradient and Hessian, follower pressure), [`constraints`]
 //! (gauge constraints and dead loads), [`assembly`] (kernel trait, sparse assembler),
-//! [`ring`] (discretised ring and geometric queries), [`statics`], `dynamics`, [`modal`].
+//! [`ring`] (discretised ring and geometric queries), [`statics`], [`dynamics`], [`modal`].
 //! The cables are in `crate::cables`. Derivations: docs/physics-ring.md.
 
 pub mod area;
 pub mod assembly;
 pub mod beam;
 pub mod constraints;
+pub mod dynamics;
 pub mod modal;
 pub mod ring;
 pub mod section;

@@ -25,6 +25,14 @@ use super::statics::{solve_static, StaticError, StaticLoads, StaticParams};
 
 /// Sorted `ω²` (rad²/s²) of the elastic ring about state `q` (all `3 n_nodes` modes).
 pub fn squared_natural_frequencies(ring: &RingModel, q: &[f64]) -> Result<Vec<f64>, KernelError> {
+    Ok(natural_modes(ring, q)?
+        .into_iter()
+        .map(|(w2, _)| w2)
+        .collect())
+}
+
+/// Sorted `(ω², φ)` pairs of the elastic ring about `q`, `φ` mass-normalised (`φᵀ M φ = 1`).
+pub fn natural_modes(ring: &RingModel, q: &[f64]) -> Result<Vec<(f64, Vec<f64>)>, KernelError> {
     let wall = WallKernel::elastic(ring);
     let k = assemble_dense_tangent(&[&wall], q)?;
     let masses = ring.lumped_masses();
@@ -38,9 +46,17 @@ pub fn squared_natural_frequencies(ring: &RingModel, q: &[f64]) -> Result<Vec<f6
     let a = DMatrix::from_fn(n, n, |i, j| {
         0.5 * (k[(i, j)] + k[(j, i)]) * inv_sqrt[i] * inv_sqrt[j]
     });
-    let mut values: Vec<f64> = SymmetricEigen::new(a).eigenvalues.iter().copied().collect();
-    values.sort_by(f64::total_cmp);
-    Ok(values)
+    let eigen = SymmetricEigen::new(a);
+    let mut modes: Vec<(f64, Vec<f64>)> = (0..n)
+        .map(|m| {
+            let shape = (0..n)
+                .map(|i| eigen.eigenvectors[(i, m)] * inv_sqrt[i])
+                .collect();
+            (eigen.eigenvalues[m], shape)
+        })
+        .collect();
+    modes.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(modes)
 }
 
 /// Parameters of the buckling search.

@@ -669,3 +669,166 @@ fn two_cables_pulled_to_the_centre_report_self_contact() {
     println!("{error}");
     assert!(matches!(error, StaticError::SelfContact { .. }), "{error}");
 }
+
+#[test]
+fn undamped_free_vibration_keeps_energy_to_second_order_over_100_periods() {
+    let mut material = WallMaterial::ecoflex_00_30();
+    material.viscosity = 0.0;
+    let model = robot_ring(32, material);
+    let modes = modal::natural_modes(&model, &model.reference_state()).unwrap();
+    let (omega2, shape) = &modes[3];
+    let period = 2.0 * PI / omega2.sqrt();
+    // Velocity along the n = 2 mode, amplitude giving about 10 % of R radial motion.
+    let scale = 0.1 * model.mesh.mid_radius * omega2.sqrt()
+        / shape.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut drifts = Vec::new();
+    for steps_per_period in [20usize, 40] {
+        let no_contraction = |_t: f64| 0.0;
+        let no_pressure = |_t: f64| 0.0;
+        let loads = dynamics::DynamicLoads {
+            cables: Vec::new(),
+            contraction: &no_contraction,
+            chamber_pressure: &no_pressure,
+        };
+        let params = dynamics::DynamicParams {
+            time_step: period / steps_per_period as f64,
+            end_time: 100.0 * period,
+            check_self_contact: false,
+            ..Default::default()
+        };
+        let mut solver = dynamics::DynamicWallSolver::try_new(&model, &loads, params).unwrap();
+        let initial = dynamics::WallState {
+            time: 0.0,
+            position: model.reference_state(),
+            velocity: shape.iter().map(|v| v * scale).collect(),
+            acceleration: vec![0.0; model.n_dofs()],
+        };
+        let result = solver.run_from(initial).unwrap();
+        let e0 = result.samples[0].kinetic_energy + result.samples[0].elastic_energy;
+        let deviation = result
+            .samples
+            .iter()
+            .map(|s| (s.kinetic_energy + s.elastic_energy - e0).abs() / e0)
+            .fold(0.0, f64::max);
+        let last = result.samples.last().unwrap();
+        let final_drift = (last.kinetic_energy + last.elastic_energy - e0).abs() / e0;
+        let max_elastic = result
+            .samples
+            .iter()
+            .map(|s| s.elastic_energy)
+            .fold(0.0, f64::max);
+        println!(
+            "{steps_per_period} steps/period (T = {period:.4} s, {} steps): max |ΔE|/E₀ = \
+             {deviation:.3e}, at the end {final_drift:.3e}, max elastic/E₀ {:.3}, mean Newton \
+             {:.2}",
+            result.info.steps,
+            max_elastic / e0,
+            result.info.newton_iterations as f64 / result.info.steps as f64
+        );
+        // The motion really is large: the energy swaps between kinetic and elastic.
+        assert!(max_elastic / e0 > 0.9);
+        drifts.push(deviation);
+    }
+    let order = (drifts[0] / drifts[1]).log2();
+    println!("observed order of the energy error {order:.3}");
+    assert!(drifts[1] < 1e-2, "{}", drifts[1]);
+    assert!((1.6..2.6).contains(&order), "order {order}");
+}
+
+#[test]
+fn fast_release_slackens_the_cables_and_the_next_pull_retightens_them() {
+    let model = robot_ring(48, WallMaterial::ecoflex_00_30());
+    let cables = robot_cables(&model, [0.0, 0.0]);
+    // Pull to 10 mm in 0.3 s, hold, release in 20 ms at 0.5 s (much faster than the wall's
+    // ~0.3 s n = 2 period), wait, pull again from 0.8 s.
+    let programme = |t: f64| {
+        let ramp = |t: f64, t0: f64, duration: f64| ((t - t0) / duration).clamp(0.0, 1.0);
+        let smooth = |s: f64| s * s * (3.0 - 2.0 * s);
+        0.010 * (smooth(ramp(t, 0.0, 0.3)) - smooth(ramp(t, 0.5, 0.02)) + smooth(ramp(t, 0.8, 0.3)))
+    };
+    let no_pressure = |_t: f64| 0.0;
+    let loads = dynamics::DynamicLoads {
+        cables,
+        contraction: &programme,
+        chamber_pressure: &no_pressure,
+    };
+    let params = dynamics::DynamicParams {
+        time_step: 1e-3,
+        end_time: 1.1,
+        snapshot_every: 100,
+        ..Default::default()
+    };
+    let result = dynamics::run_dynamic_wall(&model, &loads, params).unwrap();
+    let at = |t: f64| {
+        result
+            .samples
+            .iter()
+            .min_by(|a, b| (a.time - t).abs().total_cmp(&(b.time - t).abs()))
+            .unwrap()
+    };
+    for t in [0.2, 0.45, 0.51, 0.55, 0.7, 0.9, 1.05] {
+        let s = at(t);
+        println!(
+            "t {:.3} s: c {:.2} mm, A/A₀ {:.4}, T {:.4} N/m, gap {:.3} mm, taut {:?}",
+            s.time,
+            s.contraction * 1e3,
+            s.enclosed_area / result.samples[0].enclosed_area,
+            s.tensions[0],
+            s.gaps[0] * 1e3,
+            s.taut
+        );
+    }
+    let first_slack = result
+        .samples
+        .iter()
+        .find(|s| s.time > 0.45 && !s.taut[0])
+        .unwrap();
+    let retaut = result
+        .samples
+        .iter()
+        .find(|s| s.time > first_slack.time && s.taut[0])
+        .unwrap();
+    println!(
+        "first slack at {:.3} s, taut again at {:.3} s; halved steps {}, active-set changes {}, \
+         energy balance error {:.2e}, snapshots {}",
+        first_slack.time,
+        retaut.time,
+        result.info.halved_steps,
+        result.info.active_set_changes,
+        result.info.max_relative_energy_balance_error,
+        result.snapshots.len()
+    );
+    assert!(at(0.2).taut.iter().all(|&t| t) && at(0.2).tensions[0] > 0.0);
+    assert!(at(0.45).taut.iter().all(|&t| t));
+    assert!(
+        (0.5..0.52).contains(&first_slack.time),
+        "{}",
+        first_slack.time
+    );
+    assert!(at(0.55).taut.iter().all(|&t| !t) && at(0.55).gaps[0] > 1e-4);
+    // The wall springs back past its reference shape and is caught by the cables (c = 0 there),
+    // so cables re-engage briefly before the second pull.
+    assert!(retaut.time > first_slack.time);
+    let pulling_again = result
+        .samples
+        .iter()
+        .find(|s| s.time > 0.8 && s.taut.iter().all(|&t| t) && s.tensions[0] > 1e-3)
+        .unwrap();
+    println!(
+        "all taut and pulling again from {:.3} s",
+        pulling_again.time
+    );
+    assert!(pulling_again.time < 0.85);
+    for t in [0.9, 1.05] {
+        assert!(at(t).taut.iter().all(|&t| t) && at(t).tensions.iter().all(|&x| x > 1.0));
+    }
+    // Complementarity at every sample.
+    for s in &result.samples {
+        for i in 0..4 {
+            assert!(s.tensions[i] >= 0.0 && s.gaps[i] >= -1e-9);
+            assert!(!s.taut[i] || s.gaps[i].abs() < 1e-9);
+        }
+    }
+    assert!(result.info.max_relative_energy_balance_error < 2e-3);
+    assert_eq!(result.snapshots.len(), 12);
+}

@@ -1,0 +1,739 @@
+//! Time integration of the wall alone under a cable contraction programme and a chamber
+//! pressure history ("dynamic-wall").
+//!
+//! Semi-discrete equations (per slice): `M q̈ + f_int(q) + f_visc(q, q̇) − p(t) w ∂A/∂q +
+//! Σ_taut T_i ∂d_i/∂q = 0` with the tension-only cable complementarity of `crate::cables`
+//! enforced at every step, `M` the lumped mass (translational `ρ h w L`, rotary
+//! `ρ h³/12 w L`), `f_visc` the Kelvin-Voigt section forces.
+//!
+//! Integrator: Newmark with `β = 1/4, γ = 1/2` by default (trapezoidal rule / average
+//! acceleration: second order, unconditionally stable for linear problems, no numerical
+//! dissipation; for the nonlinear wall it is not exactly energy conserving, its energy error
+//! stays bounded and of order `Δt²`, see the test). `γ > 1/2` with `β = (γ + 1/2)²/4` adds
+//! numerical damping of high modes. Per step the unknown is `q_{n+1}`:
+//! `a_{n+1} = (q_{n+1} − q*)/(β Δt²)`, `q* = q_n + Δt v_n + Δt²(1/2 − β) a_n`;
+//! `v_{n+1} = v* + γ/(β Δt) (q_{n+1} − q*)`, `v* = v_n + Δt(1 − γ) a_n`.
+//! Newton on `[q_{n+1}, T_{n+1}]` with the sparse pattern and symbolic LU built once; cable
+//! active set as in the statics (release `T < 0`, engage `g < 0`, re-solve the step); a step
+//! that fails is retried as two half steps (up to `max_step_halvings` deep).
+//! The initial acceleration solves `M a₀ = −f_int(q₀) − f_visc(q₀, v₀) + p w ∂A/∂q` (cables
+//! carry no tension at `t = 0`).
+//!
+//! Energies reported per sample: kinetic `½ vᵀ M v`, elastic `Σ Π_e`, dissipated
+//! `∫ f_visc·dq`, cable work `∫ F_cable·dq` and pressure work `∫ p w ∂A/∂q·dq`, each summed
+//! per step as `½ (f_n + f_{n+1})·(q_{n+1} − q_n)`, the split of the trapezoidal rule's exact
+//! discrete identity `ΔK = ½ (M a_n + M a_{n+1})·Δq`; so the balance below is violated only by
+//! the elastic term (`½ (f_n + f_{n+1})·Δq` vs `ΔU`, O(Δt³) per step) and by Newton tolerance: `kinetic + elastic + dissipated − cable − pressure =
+//! initial kinetic + elastic`.
+
+use super::area::SurfaceAreaKernel;
+use super::assembly::{
+    assemble_residual_into, total_energy, ElementKernel, KernelError, SparseAssembler,
+};
+use super::beam::{ViscousVelocity, WallKernel};
+use super::ring::{first_self_intersection, polygon_area, RingModel};
+use crate::cables::{Cable, CableKernel, CableMode};
+
+/// Prognostic state of the wall (plain data).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WallState {
+    /// Time (s).
+    pub time: f64,
+    /// Ring unknowns `q` (m, rad).
+    pub position: Vec<f64>,
+    /// `q̇` (m/s, rad/s).
+    pub velocity: Vec<f64>,
+    /// `q̈` (m/s², rad/s²).
+    pub acceleration: Vec<f64>,
+}
+
+/// Loading programme of a dynamic-wall run.
+pub struct DynamicLoads<'a> {
+    pub cables: Vec<Cable>,
+    /// Cable contraction c(t) (m).
+    pub contraction: &'a dyn Fn(f64) -> f64,
+    /// Chamber pressure p(t) on the inner surface (Pa, positive outwards).
+    pub chamber_pressure: &'a dyn Fn(f64) -> f64,
+}
+
+/// Parameters of the dynamic-wall integrator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DynamicParams {
+    /// Time step Δt (s).
+    pub time_step: f64,
+    /// End time (s).
+    pub end_time: f64,
+    pub beta: f64,
+    pub gamma: f64,
+    pub max_newton_iterations: usize,
+    /// Newton converges when the correction is below this times `R_m` (positions) and this
+    /// (rotations).
+    pub correction_tolerance: f64,
+    pub max_active_set_changes: usize,
+    pub max_step_halvings: usize,
+    /// Store node coordinates every this many steps (0: never).
+    pub snapshot_every: usize,
+    pub check_self_contact: bool,
+}
+
+impl Default for DynamicParams {
+    fn default() -> Self {
+        Self {
+            time_step: 1e-3,
+            end_time: 1.0,
+            beta: 0.25,
+            gamma: 0.5,
+            max_newton_iterations: 25,
+            correction_tolerance: 1e-10,
+            max_active_set_changes: 10,
+            max_step_halvings: 6,
+            snapshot_every: 0,
+            check_self_contact: true,
+        }
+    }
+}
+
+/// One output sample (after each step).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DynamicSample {
+    pub time: f64,
+    pub contraction: f64,
+    pub chamber_pressure: f64,
+    /// Inner-surface area per slice (m²).
+    pub enclosed_area: f64,
+    pub tensions: Vec<f64>,
+    pub gaps: Vec<f64>,
+    pub taut: Vec<bool>,
+    pub kinetic_energy: f64,
+    pub elastic_energy: f64,
+    pub dissipated_energy: f64,
+    pub cable_work: f64,
+    pub pressure_work: f64,
+    pub newton_iterations: usize,
+}
+
+/// Node coordinates at one time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshot {
+    pub time: f64,
+    pub nodes: Vec<[f64; 2]>,
+}
+
+/// What the integrator did.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DynamicInfo {
+    pub steps: usize,
+    pub halved_steps: usize,
+    pub newton_iterations: usize,
+    pub active_set_changes: usize,
+    /// Largest |energy balance residual| relative to the largest energy seen.
+    pub max_relative_energy_balance_error: f64,
+}
+
+/// A dynamic-wall result.
+#[derive(Debug, Clone)]
+pub struct DynamicResult {
+    pub samples: Vec<DynamicSample>,
+    pub snapshots: Vec<Snapshot>,
+    pub final_state: WallState,
+    pub info: DynamicInfo,
+}
+
+/// Why a dynamic-wall run failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DynamicError {
+    #[error(
+        "the wall cannot follow at t = {time} s: no convergence with Δt = {time_step} s after \
+         {halvings} halvings ({reason})"
+    )]
+    NoConvergence {
+        time: f64,
+        time_step: f64,
+        halvings: usize,
+        reason: String,
+    },
+    #[error("cable active set did not settle at t = {time} s after {changes} changes")]
+    ActiveSetCycling { time: f64, changes: usize },
+    #[error("{surface} wall surface touches itself at t = {time} s: edges {edges:?} intersect")]
+    SelfContact {
+        time: f64,
+        surface: &'static str,
+        edges: (usize, usize),
+    },
+    #[error("invalid dynamic problem: {0}")]
+    Invalid(String),
+}
+
+/// Lumped inertia `M (q − q*)/(β Δt²)` on the ring unknowns.
+struct InertiaKernel<'a> {
+    masses: &'a [f64],
+    predictor: &'a [f64],
+    factor: f64,
+}
+
+impl ElementKernel for InertiaKernel<'_> {
+    fn n_elements(&self) -> usize {
+        self.masses.len()
+    }
+    fn n_local_dofs(&self) -> usize {
+        1
+    }
+    fn local_dofs_into(&self, element: usize, dofs: &mut [usize]) {
+        dofs[0] = element;
+    }
+    fn energy(&self, _element: usize, _local: &[f64]) -> Result<f64, KernelError> {
+        Ok(0.0)
+    }
+    fn internal_force_into(
+        &self,
+        element: usize,
+        local: &[f64],
+        force: &mut [f64],
+    ) -> Result<(), KernelError> {
+        force[0] = self.masses[element] * self.factor * (local[0] - self.predictor[element]);
+        Ok(())
+    }
+    fn stiffness_into(
+        &self,
+        element: usize,
+        _local: &[f64],
+        stiffness: &mut [f64],
+    ) -> Result<(), KernelError> {
+        stiffness[0] = self.masses[element] * self.factor;
+        Ok(())
+    }
+}
+
+/// Work and dissipation accumulated over the run (J per slice).
+#[derive(Debug, Clone, Copy, Default)]
+struct EnergyLedger {
+    dissipated: f64,
+    cable_work: f64,
+    pressure_work: f64,
+}
+
+enum StepFailure {
+    Newton(String),
+    Cycling(usize),
+}
+
+/// The dynamic-wall integrator: problem, scratch, and the fixed sparse pattern.
+pub struct DynamicWallSolver<'a> {
+    ring: &'a RingModel,
+    loads: &'a DynamicLoads<'a>,
+    params: DynamicParams,
+    masses: Vec<f64>,
+    n_ring: usize,
+    assembler: SparseAssembler,
+}
+
+impl<'a> DynamicWallSolver<'a> {
+    pub fn try_new(
+        ring: &'a RingModel,
+        loads: &'a DynamicLoads<'a>,
+        params: DynamicParams,
+    ) -> Result<Self, DynamicError> {
+        if !(params.time_step > 0.0 && params.end_time > 0.0) {
+            return Err(DynamicError::Invalid(format!(
+                "time step {} s and end time {} s must be positive",
+                params.time_step, params.end_time
+            )));
+        }
+        if !(params.gamma >= 0.5 && params.beta >= 0.25 * (params.gamma + 0.5).powi(2) - 1e-14) {
+            return Err(DynamicError::Invalid(format!(
+                "Newmark β = {}, γ = {} is not unconditionally stable (need γ ≥ 1/2, β ≥ (γ + 1/2)²/4)",
+                params.beta, params.gamma
+            )));
+        }
+        for (i, c) in loads.cables.iter().enumerate() {
+            if c.attachment_node >= ring.n_nodes() {
+                return Err(DynamicError::Invalid(format!(
+                    "cable {i} attached to node {} of a ring with {} nodes",
+                    c.attachment_node,
+                    ring.n_nodes()
+                )));
+            }
+        }
+        let masses: Vec<f64> = ring
+            .lumped_masses()
+            .iter()
+            .flat_map(|m| [m[0], m[0], m[1]])
+            .collect();
+        let n_ring = ring.n_dofs();
+        let zero = vec![0.0; n_ring];
+        let wall = WallKernel {
+            ring,
+            viscous: Some(ViscousVelocity {
+                velocity_offset: zero.clone(),
+                state_offset: zero.clone(),
+                rate: 1.0,
+            }),
+        };
+        let pressure = SurfaceAreaKernel::chamber_pressure(ring, 0.0);
+        let cables = CableKernel {
+            cables: &loads.cables,
+            contraction: 0.0,
+            modes: vec![CableMode::Slack; loads.cables.len()],
+            tension_offset: n_ring,
+        };
+        let inertia = InertiaKernel {
+            masses: &masses,
+            predictor: &zero,
+            factor: 1.0,
+        };
+        let kernels: [&dyn ElementKernel; 4] = [&wall, &pressure, &cables, &inertia];
+        let assembler = SparseAssembler::new(n_ring + loads.cables.len(), &kernels);
+        Ok(Self {
+            ring,
+            loads,
+            params,
+            masses,
+            n_ring,
+            assembler,
+        })
+    }
+
+    /// Runs from rest in the reference configuration.
+    pub fn run(&mut self) -> Result<DynamicResult, DynamicError> {
+        let initial = WallState {
+            time: 0.0,
+            position: self.ring.reference_state(),
+            velocity: vec![0.0; self.n_ring],
+            acceleration: vec![0.0; self.n_ring],
+        };
+        self.run_from(initial)
+    }
+
+    /// Runs from `initial` (its acceleration is recomputed) to `end_time`.
+    pub fn run_from(&mut self, mut state: WallState) -> Result<DynamicResult, DynamicError> {
+        let ring = self.ring;
+        let n_cables = self.loads.cables.len();
+        state.acceleration = self.initial_acceleration(&state)?;
+        let mut tensions = vec![0.0; n_cables];
+        let mut taut = vec![true; n_cables];
+        let mut info = DynamicInfo::default();
+        let mut samples = Vec::new();
+        let mut snapshots = Vec::new();
+        let initial_energy = self.kinetic(&state.velocity) + self.elastic(&state.position)?;
+        let mut sample = self.sample(&state, &tensions, &taut, 0.0, 0.0, 0.0, 0, None)?;
+        samples.push(sample.clone());
+        if self.params.snapshot_every > 0 {
+            snapshots.push(self.snapshot(&state));
+        }
+        let mut energy_scale = initial_energy.abs();
+        let mut ledger = EnergyLedger::default();
+        let n_steps = (self.params.end_time / self.params.time_step - 1e-9).ceil() as usize;
+        for step in 1..=n_steps {
+            let t_end = (step as f64 * self.params.time_step).min(self.params.end_time);
+            let dt = t_end - state.time;
+            let iterations = self.advance(
+                &mut state,
+                &mut tensions,
+                &mut taut,
+                dt,
+                0,
+                &mut ledger,
+                &mut info,
+            )?;
+            info.steps += 1;
+            info.newton_iterations += iterations;
+            let h = ring.section.thickness;
+            let area1 = polygon_area(&ring.surface_points(&state.position, 0.5 * h));
+            let (dissipated, cable_work, pressure_work) =
+                (ledger.dissipated, ledger.cable_work, ledger.pressure_work);
+            sample = self.sample(
+                &state,
+                &tensions,
+                &taut,
+                dissipated,
+                cable_work,
+                pressure_work,
+                iterations,
+                Some(area1),
+            )?;
+            let balance = sample.kinetic_energy + sample.elastic_energy + dissipated
+                - cable_work
+                - pressure_work
+                - initial_energy;
+            energy_scale = energy_scale
+                .max(sample.kinetic_energy + sample.elastic_energy)
+                .max(cable_work.abs());
+            if energy_scale > 0.0 {
+                info.max_relative_energy_balance_error = info
+                    .max_relative_energy_balance_error
+                    .max(balance.abs() / energy_scale);
+            }
+            samples.push(sample.clone());
+            if self.params.snapshot_every > 0 && step % self.params.snapshot_every == 0 {
+                snapshots.push(self.snapshot(&state));
+            }
+            if self.params.check_self_contact {
+                for (surface, z) in [("inner", 0.5 * h), ("outer", -0.5 * h)] {
+                    if let Some(edges) =
+                        first_self_intersection(&ring.surface_points(&state.position, z))
+                    {
+                        return Err(DynamicError::SelfContact {
+                            time: state.time,
+                            surface,
+                            edges,
+                        });
+                    }
+                }
+            }
+        }
+        Ok(DynamicResult {
+            samples,
+            snapshots,
+            final_state: state,
+            info,
+        })
+    }
+
+    fn snapshot(&self, state: &WallState) -> Snapshot {
+        Snapshot {
+            time: state.time,
+            nodes: (0..self.ring.n_nodes())
+                .map(|i| self.ring.node_position(&state.position, i))
+                .collect(),
+        }
+    }
+
+    fn kinetic(&self, v: &[f64]) -> f64 {
+        0.5 * v
+            .iter()
+            .zip(&self.masses)
+            .map(|(vi, m)| m * vi * vi)
+            .sum::<f64>()
+    }
+
+    fn elastic(&self, q: &[f64]) -> Result<f64, DynamicError> {
+        total_energy(&[&WallKernel::elastic(self.ring)], q)
+            .map_err(|e| DynamicError::Invalid(format!("elastic energy: {e}")))
+    }
+
+    /// Viscous force `f_visc(q, v)` (the wall force with viscosity minus the elastic one).
+    fn viscous_force(&self, q: &[f64], v: &[f64]) -> Result<Vec<f64>, KernelError> {
+        let viscous = WallKernel {
+            ring: self.ring,
+            viscous: Some(ViscousVelocity {
+                velocity_offset: v.to_vec(),
+                state_offset: q.to_vec(),
+                rate: 0.0,
+            }),
+        };
+        let mut total = vec![0.0; self.n_ring];
+        let mut elastic = vec![0.0; self.n_ring];
+        assemble_residual_into(&[&viscous], q, &mut total)?;
+        assemble_residual_into(&[&WallKernel::elastic(self.ring)], q, &mut elastic)?;
+        Ok(total.iter().zip(&elastic).map(|(t, e)| t - e).collect())
+    }
+
+    /// Work increments over one step, each as `½ (f_n + f_{n+1})·(q_{n+1} − q_n)`: the form
+    /// in which the trapezoidal rule's discrete energy identity
+    /// `ΔK = ½ (M a_n + M a_{n+1})·Δq` splits exactly by force.
+    fn ledger_increment(
+        &self,
+        a: &WallState,
+        b: &WallState,
+        tensions_a: &[f64],
+        tensions_b: &[f64],
+        ledger: &mut EnergyLedger,
+    ) -> Result<(), KernelError> {
+        let dq: Vec<f64> = b
+            .position
+            .iter()
+            .zip(&a.position)
+            .map(|(x1, x0)| x1 - x0)
+            .collect();
+        let dot = |f: &[f64]| f.iter().zip(&dq).map(|(fi, di)| fi * di).sum::<f64>();
+        let fa = self.viscous_force(&a.position, &a.velocity)?;
+        let fb = self.viscous_force(&b.position, &b.velocity)?;
+        ledger.dissipated += 0.5 * (dot(&fa) + dot(&fb));
+        let pressure_force = |s: &WallState| -> Result<Vec<f64>, KernelError> {
+            let kernel = SurfaceAreaKernel::chamber_pressure(
+                self.ring,
+                (self.loads.chamber_pressure)(s.time),
+            );
+            let mut f = vec![0.0; self.n_ring];
+            assemble_residual_into(&[&kernel], &s.position, &mut f)?;
+            Ok(f)
+        };
+        // The kernel's force is −p w ∂A/∂q; the work done on the wall is its negative.
+        ledger.pressure_work -= 0.5 * (dot(&pressure_force(a)?) + dot(&pressure_force(b)?));
+        ledger.cable_work += self.cable_work_increment(a, b, tensions_a, tensions_b);
+        Ok(())
+    }
+
+    /// `½ (F_n + F_{n+1})·(x_{n+1} − x_n)` with the cable force `T (O − x)/|O − x|`.
+    fn cable_work_increment(
+        &self,
+        a: &WallState,
+        b: &WallState,
+        tensions_a: &[f64],
+        tensions_b: &[f64],
+    ) -> f64 {
+        let force = |s: &WallState, t: f64, cable: &Cable| {
+            let x = self.ring.node_position(&s.position, cable.attachment_node);
+            let r = [cable.fairlead[0] - x[0], cable.fairlead[1] - x[1]];
+            let d = r[0].hypot(r[1]);
+            [t * r[0] / d, t * r[1] / d]
+        };
+        self.loads
+            .cables
+            .iter()
+            .enumerate()
+            .map(|(i, cable)| {
+                let fa = force(a, tensions_a[i], cable);
+                let fb = force(b, tensions_b[i], cable);
+                let xa = self.ring.node_position(&a.position, cable.attachment_node);
+                let xb = self.ring.node_position(&b.position, cable.attachment_node);
+                0.5 * ((fa[0] + fb[0]) * (xb[0] - xa[0]) + (fa[1] + fb[1]) * (xb[1] - xa[1]))
+            })
+            .sum()
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn sample(
+        &self,
+        state: &WallState,
+        tensions: &[f64],
+        taut: &[bool],
+        dissipated: f64,
+        cable_work: f64,
+        pressure_work: f64,
+        iterations: usize,
+        area: Option<f64>,
+    ) -> Result<DynamicSample, DynamicError> {
+        let contraction = (self.loads.contraction)(state.time);
+        let h = self.ring.section.thickness;
+        let kernel = CableKernel {
+            cables: &self.loads.cables,
+            contraction,
+            modes: vec![CableMode::Slack; self.loads.cables.len()],
+            tension_offset: self.n_ring,
+        };
+        let gaps = self
+            .loads
+            .cables
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                kernel.gap(
+                    i,
+                    self.ring.node_position(&state.position, c.attachment_node),
+                )
+            })
+            .collect();
+        Ok(DynamicSample {
+            time: state.time,
+            contraction,
+            chamber_pressure: (self.loads.chamber_pressure)(state.time),
+            enclosed_area: area.unwrap_or_else(|| {
+                polygon_area(&self.ring.surface_points(&state.position, 0.5 * h))
+            }),
+            tensions: tensions.to_vec(),
+            gaps,
+            taut: taut.to_vec(),
+            kinetic_energy: self.kinetic(&state.velocity),
+            elastic_energy: self.elastic(&state.position)?,
+            dissipated_energy: dissipated,
+            cable_work,
+            pressure_work,
+            newton_iterations: iterations,
+        })
+    }
+
+    fn initial_acceleration(&self, state: &WallState) -> Result<Vec<f64>, DynamicError> {
+        let ring = self.ring;
+        let wall = WallKernel {
+            ring,
+            viscous: Some(ViscousVelocity {
+                velocity_offset: state.velocity.clone(),
+                state_offset: state.position.clone(),
+                rate: 0.0,
+            }),
+        };
+        let pressure =
+            SurfaceAreaKernel::chamber_pressure(ring, (self.loads.chamber_pressure)(state.time));
+        let mut r = vec![0.0; self.n_ring];
+        assemble_residual_into(&[&wall, &pressure], &state.position, &mut r)
+            .map_err(|e| DynamicError::Invalid(format!("initial state refused: {e}")))?;
+        Ok(r.iter().zip(&self.masses).map(|(ri, m)| -ri / m).collect())
+    }
+
+    /// One step of size `dt` (halved recursively on failure); returns Newton iterations.
+    #[allow(clippy::too_many_arguments)]
+    fn advance(
+        &mut self,
+        state: &mut WallState,
+        tensions: &mut [f64],
+        taut: &mut [bool],
+        dt: f64,
+        depth: usize,
+        ledger: &mut EnergyLedger,
+        info: &mut DynamicInfo,
+    ) -> Result<usize, DynamicError> {
+        let mut trial = state.clone();
+        let mut trial_tensions = tensions.to_vec();
+        let mut trial_taut = taut.to_vec();
+        match self.try_step(&mut trial, &mut trial_tensions, &mut trial_taut, dt, info) {
+            Ok(iterations) => {
+                self.ledger_increment(state, &trial, tensions, &trial_tensions, ledger)
+                    .map_err(|e| DynamicError::Invalid(format!("energy bookkeeping: {e}")))?;
+                *state = trial;
+                tensions.copy_from_slice(&trial_tensions);
+                taut.copy_from_slice(&trial_taut);
+                Ok(iterations)
+            }
+            Err(StepFailure::Cycling(changes)) if depth >= self.params.max_step_halvings => {
+                Err(DynamicError::ActiveSetCycling {
+                    time: state.time + dt,
+                    changes,
+                })
+            }
+            Err(StepFailure::Newton(reason)) if depth >= self.params.max_step_halvings => {
+                Err(DynamicError::NoConvergence {
+                    time: state.time,
+                    time_step: dt,
+                    halvings: depth,
+                    reason,
+                })
+            }
+            Err(_) => {
+                info.halved_steps += 1;
+                let a = self.advance(state, tensions, taut, 0.5 * dt, depth + 1, ledger, info)?;
+                let b = self.advance(state, tensions, taut, 0.5 * dt, depth + 1, ledger, info)?;
+                Ok(a + b)
+            }
+        }
+    }
+
+    fn try_step(
+        &mut self,
+        state: &mut WallState,
+        tensions: &mut [f64],
+        taut: &mut [bool],
+        dt: f64,
+        info: &mut DynamicInfo,
+    ) -> Result<usize, StepFailure> {
+        let (beta, gamma) = (self.params.beta, self.params.gamma);
+        let n = self.n_ring;
+        let q_star: Vec<f64> = (0..n)
+            .map(|k| {
+                state.position[k]
+                    + dt * state.velocity[k]
+                    + dt * dt * (0.5 - beta) * state.acceleration[k]
+            })
+            .collect();
+        let v_star: Vec<f64> = (0..n)
+            .map(|k| state.velocity[k] + dt * (1.0 - gamma) * state.acceleration[k])
+            .collect();
+        let time = state.time + dt;
+        let contraction = (self.loads.contraction)(time);
+        let pressure = (self.loads.chamber_pressure)(time);
+        let rate = gamma / (beta * dt);
+        let wall = WallKernel {
+            ring: self.ring,
+            viscous: (self.ring.material.viscosity > 0.0).then(|| ViscousVelocity {
+                velocity_offset: v_star.clone(),
+                state_offset: q_star.clone(),
+                rate,
+            }),
+        };
+        let pressure_kernel = SurfaceAreaKernel::chamber_pressure(self.ring, pressure);
+        let inertia = InertiaKernel {
+            masses: &self.masses,
+            predictor: &q_star,
+            factor: 1.0 / (beta * dt * dt),
+        };
+        // Predictor: the previous position (the cable constraints hold there).
+        let mut x: Vec<f64> = state.position.clone();
+        x.extend_from_slice(tensions);
+        let r_m = self.ring.mesh.mid_radius;
+        let mut total_iterations = 0;
+        let mut changes = 0;
+        loop {
+            let modes: Vec<CableMode> = taut
+                .iter()
+                .map(|&t| if t { CableMode::Taut } else { CableMode::Slack })
+                .collect();
+            let cables = CableKernel {
+                cables: &self.loads.cables,
+                contraction,
+                modes,
+                tension_offset: n,
+            };
+            let kernels: [&dyn ElementKernel; 4] = [&wall, &pressure_kernel, &cables, &inertia];
+            let mut residual = vec![0.0; x.len()];
+            let mut converged = false;
+            for _ in 0..self.params.max_newton_iterations {
+                total_iterations += 1;
+                self.assembler
+                    .assemble(&kernels, &x, &mut residual)
+                    .map_err(|e| StepFailure::Newton(e.to_string()))?;
+                let mut delta: Vec<f64> = residual.iter().map(|r| -r).collect();
+                self.assembler
+                    .solve_in_place(&mut delta)
+                    .map_err(|e| StepFailure::Newton(e.to_string()))?;
+                let correction = (0..self.ring.n_nodes())
+                    .map(|i| {
+                        (delta[3 * i].abs().max(delta[3 * i + 1].abs()) / r_m)
+                            .max(delta[3 * i + 2].abs())
+                    })
+                    .fold(0.0, f64::max);
+                for (xi, di) in x.iter_mut().zip(&delta) {
+                    *xi += di;
+                }
+                if correction <= self.params.correction_tolerance {
+                    converged = true;
+                    break;
+                }
+            }
+            if !converged {
+                return Err(StepFailure::Newton(format!(
+                    "Newton did not converge in {} iterations",
+                    self.params.max_newton_iterations
+                )));
+            }
+            let mut changed = false;
+            for (i, cable) in self.loads.cables.iter().enumerate() {
+                let gap = cables.gap(i, self.ring.node_position(&x, cable.attachment_node));
+                if taut[i] && x[n + i] < 0.0 {
+                    taut[i] = false;
+                    x[n + i] = 0.0;
+                    changed = true;
+                } else if !taut[i] && gap < -1e-12 * r_m {
+                    taut[i] = true;
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+            changes += 1;
+            info.active_set_changes += 1;
+            if changes > self.params.max_active_set_changes {
+                return Err(StepFailure::Cycling(changes));
+            }
+        }
+        let factor = 1.0 / (beta * dt * dt);
+        for k in 0..n {
+            let a_new = factor * (x[k] - q_star[k]);
+            state.velocity[k] = v_star[k] + gamma * dt * a_new;
+            state.acceleration[k] = a_new;
+            state.position[k] = x[k];
+        }
+        tensions.copy_from_slice(&x[n..]);
+        state.time = time;
+        Ok(total_iterations)
+    }
+}
+
+/// Convenience: a dynamic-wall run from rest in the reference configuration.
+pub fn run_dynamic_wall(
+    ring: &RingModel,
+    loads: &DynamicLoads<'_>,
+    params: DynamicParams,
+) -> Result<DynamicResult, DynamicError> {
+    DynamicWallSolver::try_new(ring, loads, params)?.run()
+}
