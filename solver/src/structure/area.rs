@@ -144,3 +144,21 @@ impl ElementKernel for SurfaceAreaKernel<'_> {
         Ok(())
     }
 }
+
+/// Area enclosed by the inner surface (`z = +h/2`) at ring state `q` (m², per slice).
+pub fn inner_area(ring: &RingModel, q: &[f64]) -> f64 {
+    super::ring::polygon_area(&ring.surface_points(q, 0.5 * ring.section.thickness))
+}
+
+/// Exact gradient `∂A_inner/∂q` (m² per unit of each unknown) into `gradient` (`3 n_nodes`).
+pub fn inner_area_gradient_into(ring: &RingModel, q: &[f64], gradient: &mut [f64]) {
+    super::assembly::assemble_residual_into(&[&SurfaceAreaKernel::inner_area(ring)], q, gradient)
+        .expect("the area kernel accepts every state");
+}
+
+/// Exact Hessian `∂²A_inner/∂q²` (dense, for analysis and tests; the sparse form is the
+/// kernel's stiffness in any [`super::assembly::SparseAssembler`]).
+pub fn inner_area_hessian(ring: &RingModel, q: &[f64]) -> nalgebra::DMatrix<f64> {
+    super::assembly::assemble_dense_tangent(&[&SurfaceAreaKernel::inner_area(ring)], q)
+        .expect("the area kernel accepts every state")
+}

@@ -204,6 +204,26 @@ fn cable_terms_match_finite_differences() {
     let (fe, ke) = finite_difference_check(&[&kernel], &state, &ring_steps(&model, 4), true);
     println!("cables: force {fe:.2e}, tangent {ke:.2e}");
     assert!(fe < 1e-8 && ke < 1e-8, "force {fe:e} tangent {ke:e}");
+    // Gauge multipliers and dead loads on the same footing.
+    let mut state = q.clone();
+    state.extend_from_slice(&[0.2, -0.4, 0.9]);
+    let gauge = constraints::GaugeKernel {
+        ring: &model,
+        active: [true, false, true],
+        centre: [0.001, 0.0],
+        multiplier_offset: model.n_dofs(),
+    };
+    let forces = [NodalForce {
+        node: 3,
+        force: [0.3, -0.2],
+    }];
+    let dead = constraints::NodalForceKernel {
+        forces: &forces,
+        factor: 0.7,
+    };
+    let (fe, ke) = finite_difference_check(&[&gauge, &dead], &state, &ring_steps(&model, 3), true);
+    println!("gauge and dead loads: force {fe:.2e}, tangent {ke:.2e}");
+    assert!(fe < 1e-8 && ke < 1e-8, "force {fe:e} tangent {ke:e}");
 }
 
 #[test]
@@ -471,6 +491,20 @@ fn robot_cables(model: &RingModel, fairlead: [f64; 2]) -> Vec<Cable> {
 #[test]
 #[ignore = "prints the validation table (about a second)"]
 fn robot_contraction_sweep_table() {
+    for n in [64, 128, 256] {
+        let model = robot_ring(n, WallMaterial::ecoflex_00_30());
+        let cables = robot_cables(&model, [0.0, 0.0]);
+        let s =
+            contraction_sweep(&model, &cables, &[0.014, 0.028], StaticParams::default()).unwrap();
+        println!(
+            "{n} elements: A(14 mm) = {:.3} mm², A(28 mm) = {:.3} mm², A₀ = {:.3} mm², \
+             T(28 mm) = {:.5} N/m",
+            s[0].enclosed_area * 1e6,
+            s[1].enclosed_area * 1e6,
+            s[1].reference_area * 1e6,
+            s[1].cables[0].tension
+        );
+    }
     let model = robot_ring(128, WallMaterial::ecoflex_00_30());
     let cables = robot_cables(&model, [0.0, 0.0]);
     let contractions: Vec<f64> = (0..=14).map(|k| 0.002 * k as f64).collect();
@@ -831,4 +865,73 @@ fn fast_release_slackens_the_cables_and_the_next_pull_retightens_them() {
     }
     assert!(result.info.max_relative_energy_balance_error < 2e-3);
     assert_eq!(result.snapshots.len(), 12);
+}
+
+#[test]
+fn prescribed_small_cable_tensions_act_as_radial_point_loads() {
+    // Four cables to the centre with equal prescribed tension on the thin ring: the same
+    // inward displacement as four dead radial loads (the directions differ by O(u/R)).
+    let r = 0.0375;
+    let h = r / 100.0;
+    let material = linear_material(48e3, 0.49);
+    let angles: Vec<f64> = (0..4).map(|k| PI / 2.0 * k as f64).collect();
+    let model = ring(r, h, &angles, 128, material);
+    let ei = model.section_law.small_strain_stiffness()[2];
+    let p = 1e-5 * ei / (r * r);
+    let loads = StaticLoads {
+        cables: robot_cables(&model, [0.0, 0.0]),
+        cable_tensions: Some(vec![p; 4]),
+        ..Default::default()
+    };
+    let solution = solve_static(&model, &loads, StaticParams::default()).unwrap();
+    let dead = n_load_case(4, 128, h, material).inward;
+    let cable = solution.attachment_inward_displacement[0] / p;
+    println!("prescribed tension: {cable:.6e} m/N, dead radial loads {dead:.6e} m/N");
+    assert!((cable / dead - 1.0).abs() < 1e-4);
+    assert!(solution
+        .cables
+        .iter()
+        .all(|c| (c.tension - p).abs() < 1e-12 * p));
+}
+
+#[test]
+fn damped_wall_under_a_pressure_pulse_closes_its_energy_balance() {
+    let model = robot_ring(32, WallMaterial::ecoflex_00_30());
+    let pulse = |t: f64| {
+        if t < 0.05 {
+            200.0 * (PI * t / 0.05).sin()
+        } else {
+            0.0
+        }
+    };
+    let no_contraction = |_t: f64| 0.0;
+    let loads = dynamics::DynamicLoads {
+        cables: Vec::new(),
+        contraction: &no_contraction,
+        chamber_pressure: &pulse,
+    };
+    let params = dynamics::DynamicParams {
+        time_step: 1e-3,
+        end_time: 0.4,
+        ..Default::default()
+    };
+    let result = dynamics::run_dynamic_wall(&model, &loads, params).unwrap();
+    let last = result.samples.last().unwrap();
+    let peak_area = result
+        .samples
+        .iter()
+        .map(|s| s.enclosed_area)
+        .fold(0.0, f64::max);
+    println!(
+        "pressure work {:.4e} J, dissipated {:.4e} J, final K+U {:.3e} J, peak A/A₀ {:.4}, \
+         balance error {:.2e}",
+        last.pressure_work,
+        last.dissipated_energy,
+        last.kinetic_energy + last.elastic_energy,
+        peak_area / result.samples[0].enclosed_area,
+        result.info.max_relative_energy_balance_error
+    );
+    assert!(last.pressure_work > 0.0 && peak_area > result.samples[0].enclosed_area);
+    assert!(last.dissipated_energy > 0.5 * last.pressure_work);
+    assert!(result.info.max_relative_energy_balance_error < 2e-3);
 }
