@@ -532,17 +532,15 @@ fn print_rows(contractions: &[f64], solutions: &[StaticSolution]) {
     }
 }
 
-#[test]
-fn follower_pressure_buckling_matches_three_ei_over_r_cubed() {
+/// Critical follower pressure / (3EI/R³) on the thin ring (h/R = 0.01) with `n` elements,
+/// for the pressure on the mid-surface and on the inner surface.
+fn buckling_ratios(n: usize) -> [f64; 2] {
     let r = 0.0375;
-    let model = ring(r, r / 100.0, &[], 64, linear_material(48e3, 0.49));
+    let model = ring(r, r / 100.0, &[], n, linear_material(48e3, 0.49));
     let ei = model.section_law.small_strain_stiffness()[2];
     let q_cr = 3.0 * ei / r.powi(3);
-    let mut results = Vec::new();
-    for (name, offset) in [
-        ("mid-surface", 0.0),
-        ("inner surface", 0.5 * model.section.thickness),
-    ] {
+    let mut out = [0.0; 2];
+    for (k, offset) in [0.0, 0.5 * model.section.thickness].into_iter().enumerate() {
         let info = modal::buckling_pressure(
             &model,
             modal::BucklingParams {
@@ -554,24 +552,40 @@ fn follower_pressure_buckling_matches_three_ei_over_r_cubed() {
             },
         )
         .unwrap();
-        let ratio = info.critical_pressure / q_cr;
+        out[k] = info.critical_pressure / q_cr;
         println!(
-            "{name}: p_cr = {:.6e} Pa, 3EI/R³ = {q_cr:.6e} Pa, ratio {ratio:.5} ({} bisections)",
-            info.critical_pressure, info.bisections
+            "n {n}, pressure on z = {offset:.2e} m: p_cr = {:.6e} Pa, 3EI/R³ = {q_cr:.6e} Pa, \
+             ratio {:.5} ({} bisections)",
+            info.critical_pressure, out[k], info.bisections
         );
-        results.push(ratio);
     }
-    assert!(
-        (results[0] - 1.0).abs() < 0.02,
-        "mid-surface ratio {}",
-        results[0]
-    );
-    // On the inner surface (radius R − h/2) the same force needs R/(R − h/2) more pressure.
-    assert!(
-        (results[1] - 1.0).abs() < 0.02,
-        "inner-surface ratio {}",
-        results[1]
-    );
+    out
+}
+
+#[test]
+fn follower_pressure_buckling_matches_three_ei_over_r_cubed() {
+    let coarse = buckling_ratios(32);
+    let fine = buckling_ratios(64);
+    for k in 0..2 {
+        assert!((fine[k] - 1.0).abs() < 0.02, "ratio {}", fine[k]);
+        let reduction = (coarse[k] - 1.0) / (fine[k] - 1.0);
+        println!("error reduction 32 -> 64 elements: {reduction:.3}");
+        assert!(reduction > 2.5, "reduction {reduction}");
+    }
+}
+
+/// Three-mesh study of the buckling pressure (dense eigenproblems, about 10 s):
+/// `cargo test -p softjet-solver --lib buckling_mesh_study -- --ignored --nocapture`
+#[test]
+#[ignore = "three-mesh study for validation-ring.md (dense 384 x 384 eigenproblems)"]
+fn buckling_mesh_study() {
+    let ratios: Vec<[f64; 2]> = [32, 64, 128].into_iter().map(buckling_ratios).collect();
+    for k in 0..2 {
+        let (d1, d2) = (ratios[0][k] - ratios[1][k], ratios[1][k] - ratios[2][k]);
+        let order = (d1 / d2).log2();
+        let limit = ratios[2][k] - d2 / (2f64.powf(order) - 1.0);
+        println!("surface {k}: three-mesh order {order:.3}, extrapolated ratio {limit:.5}");
+    }
 }
 
 #[test]
