@@ -147,8 +147,8 @@ pub enum LinearSolveError {
 /// Sparse assembler with a fixed pattern and a reused symbolic LU (see the module docs).
 pub struct SparseAssembler {
     n_dofs: usize,
-    symbolic: SymbolicSparseColMat<usize>,
-    values: Vec<f64>,
+    /// The tangent: pattern fixed at construction, values refilled by `assemble`.
+    matrix: SparseColMat<usize, f64>,
     /// For kernel `k`, element `e`, local entry `(a, b)`: slot in `values`.
     slots: Vec<Vec<usize>>,
     symbolic_lu: Option<SymbolicLu<usize>>,
@@ -202,8 +202,7 @@ impl SparseAssembler {
         let symbolic = SymbolicSparseColMat::new_checked(n_dofs, n_dofs, col_ptr, None, row_idx);
         Self {
             n_dofs,
-            symbolic,
-            values: vec![0.0; nnz],
+            matrix: SparseColMat::new(symbolic, vec![0.0; nnz]),
             slots,
             symbolic_lu: None,
         }
@@ -216,7 +215,7 @@ impl SparseAssembler {
 
     /// Number of stored entries of the pattern.
     pub fn nnz(&self) -> usize {
-        self.values.len()
+        self.matrix.val().len()
     }
 
     /// Refills residual and tangent values at `state`. `kernels` must be the list (same order)
@@ -237,7 +236,8 @@ impl SparseAssembler {
             self.n_dofs,
             "state length must match the pattern"
         );
-        self.values.iter_mut().for_each(|v| *v = 0.0);
+        let values = self.matrix.val_mut();
+        values.iter_mut().for_each(|v| *v = 0.0);
         residual.iter_mut().for_each(|r| *r = 0.0);
         for (k, kernel) in kernels.iter().enumerate() {
             let n = kernel.n_local_dofs();
@@ -255,7 +255,7 @@ impl SparseAssembler {
                 }
                 let slots = &self.slots[k][e * n * n..(e + 1) * n * n];
                 for (slot, value) in slots.iter().zip(&k_local) {
-                    self.values[*slot] += value;
+                    values[*slot] += value;
                 }
             }
         }
@@ -264,9 +264,8 @@ impl SparseAssembler {
 
     /// Solves `K x = rhs` with the last assembled tangent, `rhs` overwritten by `x`.
     pub fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolveError> {
-        let matrix = SparseColMat::new(self.symbolic.clone(), self.values.clone());
         if self.symbolic_lu.is_none() {
-            let symbolic = SymbolicLu::try_new(matrix.symbolic()).map_err(|e| {
+            let symbolic = SymbolicLu::try_new(self.matrix.symbolic()).map_err(|e| {
                 LinearSolveError::Factorisation {
                     message: format!("{e:?}"),
                 }
@@ -274,7 +273,7 @@ impl SparseAssembler {
             self.symbolic_lu = Some(symbolic);
         }
         let symbolic = self.symbolic_lu.clone().expect("set above");
-        let lu = Lu::try_new_with_symbolic(symbolic, matrix.as_ref()).map_err(|e| {
+        let lu = Lu::try_new_with_symbolic(symbolic, self.matrix.as_ref()).map_err(|e| {
             LinearSolveError::Factorisation {
                 message: format!("{e:?}"),
             }

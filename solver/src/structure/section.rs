@@ -22,6 +22,10 @@
 //! integrated with Gauss-Legendre points over `z ∈ [−h/2, h/2]`. Shear stays linear (the
 //! Reissner shear strain is small in a thin wall). The inner (chamber) surface is `z = +h/2`.
 //!
+//! Yeoh (optional): the same integration with `W = C₁₀ J + C₂₀ J²`, `J = I₁ − 3 = (λ − 1/λ)²`
+//! (neo-Hookean is `C₁₀ = μ/2, C₂₀ = 0`; small-strain μ = 2C₁₀). EcoFlex 00-30 fit:
+//! C₁₀ ≈ 7.2 kPa, C₂₀ ≈ 0.35 kPa (docs/physics-data.md).
+//!
 //! Kelvin-Voigt damping: section viscous forces `σ_v = τ C₀ ė`, `C₀` the small-strain section
 //! stiffness and `τ = η / E` (η the Kelvin-Voigt viscosity of the material, Pa s; E its
 //! small-strain Young's modulus, `3μ` for neo-Hookean). In 1D this is `σ = E ε + η ε̇`.
@@ -40,6 +44,14 @@ pub enum MaterialModel {
     NeoHookean {
         /// Shear modulus μ (Pa).
         shear_modulus: f64,
+    },
+    /// Incompressible Yeoh `W = C₁₀(I₁ − 3) + C₂₀(I₁ − 3)²` in plane strain, integrated through
+    /// the thickness (neo-Hookean is `C₁₀ = μ/2, C₂₀ = 0`).
+    Yeoh {
+        /// C₁₀ (Pa).
+        c10: f64,
+        /// C₂₀ (Pa).
+        c20: f64,
     },
 }
 
@@ -70,6 +82,7 @@ impl WallMaterial {
         match self.model {
             MaterialModel::LinearElastic { youngs_modulus, .. } => youngs_modulus,
             MaterialModel::NeoHookean { shear_modulus } => 3.0 * shear_modulus,
+            MaterialModel::Yeoh { c10, .. } => 6.0 * c10,
         }
     }
 
@@ -81,6 +94,7 @@ impl WallMaterial {
                 poisson_ratio: nu,
             } => (e / (1.0 - nu * nu), e / (2.0 * (1.0 + nu))),
             MaterialModel::NeoHookean { shear_modulus } => (4.0 * shear_modulus, shear_modulus),
+            MaterialModel::Yeoh { c10, .. } => (8.0 * c10, 2.0 * c10),
         }
     }
 }
@@ -187,38 +201,58 @@ impl SectionLaw {
                 })
             }
             MaterialModel::NeoHookean { shear_modulus: mu } => {
-                let w = self.section.width;
-                let k0 = self.reference_curvature;
-                let gas = self.small_strain[1];
-                let (mut energy, mut n, mut m) = (0.0, 0.0, 0.0);
-                let (mut c_ee, mut c_ek, mut c_kk) = (0.0, 0.0, 0.0);
-                for &(z, wz) in &self.gauss_points {
-                    let j = 1.0 - z * k0;
-                    let lambda = (1.0 + eps - z * (k0 + kap)) / j;
-                    if lambda <= 0.0 || !lambda.is_finite() {
-                        return Err(lambda);
-                    }
-                    let inv = 1.0 / lambda;
-                    let s = mu * (lambda - inv.powi(3));
-                    let ds = mu * (1.0 + 3.0 * inv.powi(4));
-                    energy += wz * 0.5 * mu * (lambda - inv).powi(2) * j;
-                    n += wz * s;
-                    m -= wz * s * z;
-                    c_ee += wz * ds / j;
-                    c_ek -= wz * ds * z / j;
-                    c_kk += wz * ds * z * z / j;
-                }
-                Ok(SectionResponse {
-                    energy: w * energy + 0.5 * gas * gam * gam,
-                    stress: [w * n, gas * gam, w * m],
-                    tangent: [
-                        [w * c_ee, 0.0, w * c_ek],
-                        [0.0, gas, 0.0],
-                        [w * c_ek, 0.0, w * c_kk],
-                    ],
-                })
+                self.evaluate_fibres(strain, 0.5 * mu, 0.0)
             }
+            MaterialModel::Yeoh { c10, c20 } => self.evaluate_fibres(strain, c10, c20),
         }
+    }
+
+    /// Through-thickness integration of the plane-strain incompressible Yeoh fibre law, with
+    /// `J = I₁ − 3 = (λ − 1/λ)²`, `W = C₁₀ J + C₂₀ J²`, `S = W'(J) J'(λ)`,
+    /// `S' = W''(J) J'² + W'(J) J''`, `J' = 2(λ − λ⁻¹)(1 + λ⁻²)`,
+    /// `J'' = 2[(1 + λ⁻²)² − 2(λ − λ⁻¹)λ⁻³]`.
+    fn evaluate_fibres(
+        &self,
+        strain: [f64; 3],
+        c10: f64,
+        c20: f64,
+    ) -> Result<SectionResponse, f64> {
+        let [eps, gam, kap] = strain;
+        let w = self.section.width;
+        let k0 = self.reference_curvature;
+        let gas = self.small_strain[1];
+        let (mut energy, mut n, mut m) = (0.0, 0.0, 0.0);
+        let (mut c_ee, mut c_ek, mut c_kk) = (0.0, 0.0, 0.0);
+        for &(z, wz) in &self.gauss_points {
+            let j = 1.0 - z * k0;
+            let lambda = (1.0 + eps - z * (k0 + kap)) / j;
+            if lambda <= 0.0 || !lambda.is_finite() {
+                return Err(lambda);
+            }
+            let inv = 1.0 / lambda;
+            let stretch_gap = lambda - inv;
+            let invariant = stretch_gap * stretch_gap;
+            let d_invariant = 2.0 * stretch_gap * (1.0 + inv * inv);
+            let dd_invariant = 2.0 * ((1.0 + inv * inv).powi(2) - 2.0 * stretch_gap * inv.powi(3));
+            let dw = c10 + 2.0 * c20 * invariant;
+            let s = dw * d_invariant;
+            let ds = 2.0 * c20 * d_invariant * d_invariant + dw * dd_invariant;
+            energy += wz * (c10 * invariant + c20 * invariant * invariant) * j;
+            n += wz * s;
+            m -= wz * s * z;
+            c_ee += wz * ds / j;
+            c_ek -= wz * ds * z / j;
+            c_kk += wz * ds * z * z / j;
+        }
+        Ok(SectionResponse {
+            energy: w * energy + 0.5 * gas * gam * gam,
+            stress: [w * n, gas * gam, w * m],
+            tangent: [
+                [w * c_ee, 0.0, w * c_ek],
+                [0.0, gas, 0.0],
+                [w * c_ek, 0.0, w * c_kk],
+            ],
+        })
     }
 }
 
@@ -273,6 +307,64 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn yeoh_section_matches_finite_differences_and_reduces_to_neo_hookean() {
+        let section = WallSection::new(5e-3, 0.03);
+        let material = |model| WallMaterial {
+            model,
+            density: 1070.0,
+            viscosity: 0.0,
+        };
+        let yeoh = SectionLaw::new(
+            material(MaterialModel::Yeoh {
+                c10: 7.2e3,
+                c20: 0.35e3,
+            }),
+            section,
+            1.0 / 0.0375,
+        );
+        let strain = [0.3, 0.01, -80.0];
+        let r = yeoh.evaluate(strain).unwrap();
+        for k in 0..3 {
+            let step = [1e-6, 1e-6, 1e-4][k];
+            let (mut plus, mut minus) = (strain, strain);
+            plus[k] += step;
+            minus[k] -= step;
+            let (rp, rm) = (yeoh.evaluate(plus).unwrap(), yeoh.evaluate(minus).unwrap());
+            let fd = (rp.energy - rm.energy) / (2.0 * step);
+            assert!(
+                (fd - r.stress[k]).abs() <= 1e-7 * r.stress[k].abs().max(1e-3),
+                "stress {k}"
+            );
+            for i in 0..3 {
+                let fd = (rp.stress[i] - rm.stress[i]) / (2.0 * step);
+                let scale = r.tangent[i][i].abs().max(r.tangent[k][k].abs());
+                assert!(
+                    (fd - r.tangent[i][k]).abs() <= 1e-6 * scale,
+                    "tangent {i}{k}"
+                );
+            }
+        }
+        let as_yeoh = SectionLaw::new(
+            material(MaterialModel::Yeoh { c10: 8e3, c20: 0.0 }),
+            section,
+            1.0 / 0.0375,
+        );
+        let neo = SectionLaw::new(
+            material(MaterialModel::NeoHookean {
+                shear_modulus: 16e3,
+            }),
+            section,
+            1.0 / 0.0375,
+        );
+        let (a, b) = (
+            as_yeoh.evaluate(strain).unwrap(),
+            neo.evaluate(strain).unwrap(),
+        );
+        assert!((a.energy - b.energy).abs() < 1e-12 * b.energy.abs());
+        assert!((a.stress[2] - b.stress[2]).abs() < 1e-12 * b.stress[2].abs());
     }
 
     fn neo_hookean_law() -> SectionLaw {
