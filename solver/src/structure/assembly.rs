@@ -59,6 +59,18 @@ pub trait ElementKernel {
         local_state: &[f64],
         stiffness: &mut [f64],
     ) -> Result<(), KernelError>;
+    /// Both at once (what the assembler calls); kernels override it to share the constitutive
+    /// evaluation.
+    fn force_and_stiffness_into(
+        &self,
+        element: usize,
+        local_state: &[f64],
+        force: &mut [f64],
+        stiffness: &mut [f64],
+    ) -> Result<(), KernelError> {
+        self.internal_force_into(element, local_state, force)?;
+        self.stiffness_into(element, local_state, stiffness)
+    }
 }
 
 /// Sum of all kernel energies at `state`.
@@ -248,8 +260,7 @@ impl SparseAssembler {
             for e in 0..kernel.n_elements() {
                 kernel.local_dofs_into(e, &mut dofs);
                 gather(state, &dofs, &mut local);
-                kernel.internal_force_into(e, &local, &mut force)?;
-                kernel.stiffness_into(e, &local, &mut k_local)?;
+                kernel.force_and_stiffness_into(e, &local, &mut force, &mut k_local)?;
                 for (a, &da) in dofs.iter().enumerate() {
                     residual[da] += force[a];
                 }

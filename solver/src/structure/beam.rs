@@ -193,24 +193,7 @@ impl ElementKernel for WallKernel<'_> {
         local_state: &[f64],
         force: &mut [f64],
     ) -> Result<(), KernelError> {
-        let g = self.ring.elements[element];
-        let k = element_strains(g.length, g.chord_angle, local_state);
-        let response = self
-            .ring
-            .section_law
-            .evaluate(k.strain)
-            .map_err(|stretch| KernelError::NonPositiveStretch { element, stretch })?;
-        let mut sigma = response.stress;
-        if let Some((v, _)) = self.local_velocity(element, local_state) {
-            let sv = self.viscous_stress(&k, &v);
-            for i in 0..3 {
-                sigma[i] += sv[i];
-            }
-        }
-        for (a, f) in force.iter_mut().enumerate() {
-            *f = g.length * (0..3).map(|i| k.b[i][a] * sigma[i]).sum::<f64>();
-        }
-        Ok(())
+        self.evaluate(element, local_state, Some(force), None)
     }
 
     fn stiffness_into(
@@ -218,6 +201,29 @@ impl ElementKernel for WallKernel<'_> {
         element: usize,
         local_state: &[f64],
         stiffness: &mut [f64],
+    ) -> Result<(), KernelError> {
+        self.evaluate(element, local_state, None, Some(stiffness))
+    }
+
+    fn force_and_stiffness_into(
+        &self,
+        element: usize,
+        local_state: &[f64],
+        force: &mut [f64],
+        stiffness: &mut [f64],
+    ) -> Result<(), KernelError> {
+        self.evaluate(element, local_state, Some(force), Some(stiffness))
+    }
+}
+
+impl WallKernel<'_> {
+    /// Force and/or tangent of `element` from one kinematic and constitutive evaluation.
+    fn evaluate(
+        &self,
+        element: usize,
+        local_state: &[f64],
+        force: Option<&mut [f64]>,
+        stiffness: Option<&mut [f64]>,
     ) -> Result<(), KernelError> {
         let g = self.ring.elements[element];
         let k = element_strains(g.length, g.chord_angle, local_state);
@@ -235,6 +241,14 @@ impl ElementKernel for WallKernel<'_> {
                 sigma[i] += sv[i];
             }
         }
+        if let Some(force) = force {
+            for (a, f) in force.iter_mut().enumerate() {
+                *f = g.length * (0..3).map(|i| k.b[i][a] * sigma[i]).sum::<f64>();
+            }
+        }
+        let Some(stiffness) = stiffness else {
+            return Ok(());
+        };
         for a in 0..6 {
             for b in 0..6 {
                 let mut value = 0.0;

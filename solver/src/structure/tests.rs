@@ -949,3 +949,39 @@ fn damped_wall_under_a_pressure_pulse_closes_its_energy_balance() {
     assert!(last.dissipated_energy > 0.5 * last.pressure_work);
     assert!(result.info.max_relative_energy_balance_error < 2e-3);
 }
+
+/// Timing of assembly vs factorisation (the rayon decision in docs/physics-ring.md §7):
+/// `cargo test -p softjet-solver --lib --release assembly_vs_solve_timing -- --ignored --nocapture`
+#[test]
+#[ignore = "timing, not a check"]
+fn assembly_vs_solve_timing() {
+    for n in [64, 256, 1024] {
+        let model = robot_ring(n, WallMaterial::ecoflex_00_30());
+        let wall = WallKernel::elastic(&model);
+        let pressure = SurfaceAreaKernel::chamber_pressure(&model, 100.0);
+        let kernels: [&dyn ElementKernel; 2] = [&wall, &pressure];
+        let mut assembler = SparseAssembler::new(model.n_dofs(), &kernels);
+        // A mildly deformed state (node noise well below the element length). The tangent has
+        // the rigid-mode pivots; only the cost is of interest here.
+        let q = perturbed(&model, 0.05 / n as f64, 1);
+        let mut residual = vec![0.0; model.n_dofs()];
+        let repeats = 200;
+        let start = std::time::Instant::now();
+        for _ in 0..repeats {
+            assembler.assemble(&kernels, &q, &mut residual).unwrap();
+        }
+        let assemble = start.elapsed().as_secs_f64() / repeats as f64;
+        let start = std::time::Instant::now();
+        for _ in 0..repeats {
+            let mut rhs = residual.clone();
+            let _ = assembler.solve_in_place(&mut rhs);
+        }
+        let solve = start.elapsed().as_secs_f64() / repeats as f64;
+        println!(
+            "{n} elements: assemble {:.1} µs, factorise + solve {:.1} µs ({} nonzeros)",
+            assemble * 1e6,
+            solve * 1e6,
+            assembler.nnz()
+        );
+    }
+}
