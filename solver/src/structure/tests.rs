@@ -985,3 +985,65 @@ fn assembly_vs_solve_timing() {
         );
     }
 }
+
+#[test]
+fn impossible_contraction_fails_with_a_typed_error_instead_of_hanging() {
+    // Cables shortened by more than their length: no equilibrium exists past c = R_m.
+    let model = robot_ring(32, WallMaterial::ecoflex_00_30());
+    let loads = StaticLoads {
+        cables: robot_cables(&model, [0.0, 0.0]),
+        contraction: 0.045,
+        ..Default::default()
+    };
+    let params = StaticParams {
+        check_self_contact: false,
+        ..Default::default()
+    };
+    let start = std::time::Instant::now();
+    let error = solve_static(&model, &loads, params).unwrap_err();
+    println!("{error} (after {:.2} s)", start.elapsed().as_secs_f64());
+    match error {
+        StaticError::NoConvergence {
+            converged_load_factor,
+            ..
+        } => {
+            // It gets to within a few tenths of a millimetre of pulling the wall onto the
+            // fairlead (c = R_m = 37.5 mm).
+            let reached = converged_load_factor * 0.045;
+            assert!((0.035..0.0375).contains(&reached), "reached {reached}");
+        }
+        other => panic!("expected NoConvergence, got {other}"),
+    }
+    // With the contact check on, the same run stops at the contact instead.
+    let error = solve_static(&model, &loads, StaticParams::default()).unwrap_err();
+    println!("{error}");
+    assert!(matches!(
+        error,
+        StaticError::SelfContact { .. } | StaticError::NoConvergence { .. }
+    ));
+}
+
+#[test]
+fn dynamic_run_that_cannot_follow_reports_where_it_stopped() {
+    let model = robot_ring(32, WallMaterial::ecoflex_00_30());
+    let programme = |t: f64| 0.5 * t; // 50 mm in 0.1 s: past the fairlead
+    let no_pressure = |_t: f64| 0.0;
+    let loads = dynamics::DynamicLoads {
+        cables: robot_cables(&model, [0.0, 0.0]),
+        contraction: &programme,
+        chamber_pressure: &no_pressure,
+    };
+    let params = dynamics::DynamicParams {
+        time_step: 1e-3,
+        end_time: 0.1,
+        ..Default::default()
+    };
+    let error = dynamics::run_dynamic_wall(&model, &loads, params).unwrap_err();
+    println!("{error}");
+    let time = match error {
+        dynamics::DynamicError::SelfContact { time, .. } => time,
+        dynamics::DynamicError::NoConvergence { time, .. } => time,
+        other => panic!("unexpected {other}"),
+    };
+    assert!(time > 0.05 && time < 0.076, "stopped at {time}");
+}
