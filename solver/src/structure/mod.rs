@@ -16,7 +16,36 @@
 //! [`area`] (enclosed area, exact gradient and Hessian, follower pressure), [`constraints`]
 //! (gauge constraints and dead loads), [`assembly`] (kernel trait, sparse assembler),
 //! [`ring`] (discretised ring and geometric queries), [`statics`], [`dynamics`], [`modal`].
-//! The cables are in `crate::cables`. Derivations: docs/physics-ring.md.
+//! The cables are in `crate::cables`. Derivations: docs/physics-ring.md; verification:
+//! docs/validation-ring.md.
+//!
+//! A static contraction of the robot's ring (4 cables at 45°, 135°, ..., centred fairlead):
+//! ```
+//! use softjet_mesh::{ring_mesh, RingMeshParams};
+//! use softjet_solver::cables::Cable;
+//! use softjet_solver::structure::{
+//!     contraction_sweep, RingModel, StaticParams, WallMaterial, WallSection,
+//! };
+//! let angles = (0..4).map(|k| std::f64::consts::FRAC_PI_4 * (1 + 2 * k) as f64).collect();
+//! let mesh = ring_mesh(&RingMeshParams {
+//!     mid_radius: 0.040 - 0.0025,
+//!     attachment_angles_rad: angles,
+//!     n_elements: 32,
+//! })
+//! .unwrap();
+//! let ring = RingModel::new(mesh, WallMaterial::ecoflex_00_30(), WallSection::new(0.005, 0.03));
+//! let cables: Vec<Cable> = ring
+//!     .mesh
+//!     .attachment_nodes
+//!     .iter()
+//!     .map(|&node| Cable::taut_at_reference(node, ring.mesh.nodes[node], [0.0, 0.0]))
+//!     .collect();
+//! let solutions =
+//!     contraction_sweep(&ring, &cables, &[0.005, 0.010], StaticParams::default()).unwrap();
+//! let last = &solutions[1];
+//! assert!(last.enclosed_area < last.reference_area);
+//! assert!(last.cables.iter().all(|c| c.taut && c.tension > 0.0));
+//! ```
 
 pub mod area;
 pub mod assembly;
@@ -29,8 +58,17 @@ pub mod section;
 pub mod statics;
 
 pub use area::SurfaceAreaKernel;
+pub use area::{inner_area, inner_area_gradient_into, inner_area_hessian};
 pub use assembly::{ElementKernel, KernelError, SparseAssembler};
 pub use beam::WallKernel;
+pub use dynamics::{
+    run_dynamic_wall, DynamicError, DynamicInfo, DynamicLoads, DynamicParams, DynamicResult,
+    DynamicSample, DynamicWallSolver, Snapshot, WallState,
+};
+pub use modal::{
+    buckling_pressure, natural_modes, squared_natural_frequencies, BucklingError, BucklingInfo,
+    BucklingParams,
+};
 pub use ring::RingModel;
 pub use section::{MaterialModel, WallMaterial, WallSection};
 pub use statics::{
