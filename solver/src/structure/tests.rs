@@ -1047,3 +1047,56 @@ fn dynamic_run_that_cannot_follow_reports_where_it_stopped() {
     };
     assert!(time > 0.05 && time < 0.076, "stopped at {time}");
 }
+
+#[test]
+fn small_contraction_tension_matches_the_four_load_flexibility() {
+    // At c -> 0 the taut cables are four inward radial loads T: T = c / (δ/P) with δ/P the
+    // 4-load flexibility verified against the closed forms above (same mesh, same law).
+    let material = WallMaterial::ecoflex_00_30();
+    let flexibility = n_load_case(4, 128, 0.005, material).inward;
+    let model = robot_ring(128, material);
+    let mut deviations = Vec::new();
+    for contraction in [1e-6, 1e-7] {
+        let loads = StaticLoads {
+            cables: robot_cables(&model, [0.0, 0.0]),
+            contraction,
+            ..Default::default()
+        };
+        let solution = solve_static(&model, &loads, StaticParams::default()).unwrap();
+        let ratio = solution.cables[0].tension * flexibility / contraction;
+        println!(
+            "c = {contraction:.0e} m: T = {:.6e} N/m, c/(δ/P) = {:.6e} N/m, ratio {ratio:.7}",
+            solution.cables[0].tension,
+            contraction / flexibility
+        );
+        deviations.push(ratio - 1.0);
+    }
+    // The deviation is the geometric/material nonlinearity: linear in c, so 10x smaller.
+    let scaling = deviations[0] / deviations[1];
+    println!("deviation scaling for 10x smaller c: {scaling:.3}");
+    assert!(deviations[1].abs() < 2e-5, "{}", deviations[1]);
+    assert!((8.0..12.0).contains(&scaling), "{scaling}");
+}
+
+#[test]
+fn runs_are_bitwise_deterministic() {
+    let model = robot_ring(24, WallMaterial::ecoflex_00_30());
+    let programme = |t: f64| 0.02 * (t / 0.05).min(1.0);
+    let no_pressure = |_t: f64| 0.0;
+    let run = || {
+        let loads = dynamics::DynamicLoads {
+            cables: robot_cables(&model, [0.001, 0.0]),
+            contraction: &programme,
+            chamber_pressure: &no_pressure,
+        };
+        let params = dynamics::DynamicParams {
+            time_step: 2e-3,
+            end_time: 0.06,
+            ..Default::default()
+        };
+        dynamics::run_dynamic_wall(&model, &loads, params).unwrap()
+    };
+    let (a, b) = (run(), run());
+    assert_eq!(a.samples, b.samples);
+    assert_eq!(a.final_state, b.final_state);
+}
