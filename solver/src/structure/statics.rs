@@ -101,6 +101,9 @@ pub struct StaticSolution {
     /// counter-clockwise (m).
     pub midway_outward_displacement: Vec<f64>,
     pub cables: Vec<CableState>,
+    /// Self-intersection of a wall surface at the solution, `(surface, edges)`; only ever `Some`
+    /// when `check_self_contact` is off (otherwise it is an error).
+    pub self_contact: Option<(&'static str, (usize, usize))>,
     pub info: StaticInfo,
 }
 
@@ -488,7 +491,13 @@ impl<'a> StaticSolver<'a> {
         info.max_gauge_reaction = x[self.n_ring + self.loads.cables.len()..]
             .iter()
             .fold(0.0, |m: f64, v| m.max(v.abs()));
+        let self_contact = [("inner", 0.5 * h), ("outer", -0.5 * h)]
+            .into_iter()
+            .find_map(|(surface, z)| {
+                first_self_intersection(&ring.surface_points(q, z)).map(|edges| (surface, edges))
+            });
         StaticSolution {
+            self_contact,
             state: q.to_vec(),
             enclosed_area: polygon_area(&ring.surface_points(q, 0.5 * h)),
             reference_area: polygon_area(&ring.surface_points(&reference, 0.5 * h)),

@@ -1014,6 +1014,17 @@ fn impossible_contraction_fails_with_a_typed_error_instead_of_hanging() {
         }
         other => panic!("expected NoConvergence, got {other}"),
     }
+    // Without the check, an overlapping shape is flagged on the solution.
+    let loads_32 = StaticLoads {
+        contraction: 0.034,
+        ..loads.clone()
+    };
+    let flagged = solve_static(&model, &loads_32, params).unwrap();
+    println!(
+        "c = 34 mm without the check: self_contact {:?}",
+        flagged.self_contact
+    );
+    assert!(flagged.self_contact.is_some());
     // With the contact check on, the same run stops at the contact instead.
     let error = solve_static(&model, &loads, StaticParams::default()).unwrap_err();
     println!("{error}");
