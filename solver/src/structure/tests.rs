@@ -535,8 +535,12 @@ fn print_rows(contractions: &[f64], solutions: &[StaticSolution]) {
 /// Critical follower pressure / (3EI/R³) on the thin ring (h/R = 0.01) with `n` elements,
 /// for the pressure on the mid-surface and on the inner surface.
 fn buckling_ratios(n: usize) -> [f64; 2] {
+    buckling_ratios_for_thickness(n, 0.01)
+}
+
+fn buckling_ratios_for_thickness(n: usize, thickness_ratio: f64) -> [f64; 2] {
     let r = 0.0375;
-    let model = ring(r, r / 100.0, &[], n, linear_material(48e3, 0.49));
+    let model = ring(r, r * thickness_ratio, &[], n, linear_material(48e3, 0.49));
     let ei = model.section_law.small_strain_stiffness()[2];
     let q_cr = 3.0 * ei / r.powi(3);
     let mut out = [0.0; 2];
@@ -574,10 +578,11 @@ fn follower_pressure_buckling_matches_three_ei_over_r_cubed() {
     }
 }
 
-/// Three-mesh study of the buckling pressure (dense eigenproblems, about 10 s):
+/// Three-mesh study of the buckling pressure and its thickness scaling (dense eigenproblems,
+/// about half a minute):
 /// `cargo test -p softjet-solver --lib buckling_mesh_study -- --ignored --nocapture`
 #[test]
-#[ignore = "three-mesh study for validation-ring.md (dense 384 x 384 eigenproblems)"]
+#[ignore = "mesh and thickness study for validation-ring.md (dense 384 x 384 eigenproblems)"]
 fn buckling_mesh_study() {
     let ratios: Vec<[f64; 2]> = [32, 64, 128].into_iter().map(buckling_ratios).collect();
     for k in 0..2 {
@@ -585,6 +590,16 @@ fn buckling_mesh_study() {
         let order = (d1 / d2).log2();
         let limit = ratios[2][k] - d2 / (2f64.powf(order) - 1.0);
         println!("surface {k}: three-mesh order {order:.3}, extrapolated ratio {limit:.5}");
+    }
+    // How the extrapolated (order-2 Richardson, 64/128) mid-surface residue scales with h/R.
+    for thickness_ratio in [0.005, 0.01, 0.02] {
+        let coarse = buckling_ratios_for_thickness(64, thickness_ratio)[0];
+        let fine = buckling_ratios_for_thickness(128, thickness_ratio)[0];
+        let limit = fine + (fine - coarse) / 3.0;
+        println!(
+            "h/R {thickness_ratio}: extrapolated ratio {limit:.5}, residue / (h/R) {:.3}",
+            (limit - 1.0) / thickness_ratio
+        );
     }
 }
 
