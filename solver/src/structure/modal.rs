@@ -110,28 +110,8 @@ pub fn smallest_stability_eigenvalue(
     pressure: f64,
     surface_offset: f64,
 ) -> Result<f64, BucklingError> {
-    let loads = StaticLoads {
-        chamber_pressure: -pressure,
-        pressure_surface_offset: Some(surface_offset),
-        ..Default::default()
-    };
-    let params = StaticParams {
-        initial_steps: 1,
-        max_step: 1.0,
-        check_self_contact: false,
-        ..Default::default()
-    };
-    let solution = solve_static(ring, &loads, params)
-        .map_err(|source| BucklingError::Static { pressure, source })?;
-    let q = &solution.state;
-    let wall = WallKernel::elastic(ring);
-    let load = SurfaceAreaKernel {
-        ring,
-        offset: surface_offset,
-        scale: pressure * ring.section.width,
-    };
-    let kernels: [&dyn ElementKernel; 2] = [&wall, &load];
-    let k = assemble_dense_tangent(&kernels, q)?;
+    let (q, k) = fundamental_tangent(ring, pressure, surface_offset)?;
+    let q = &q;
     let n = ring.n_dofs();
     // Orthonormal basis of the current rigid modes.
     let mut rigid = DMatrix::<f64>::zeros(n, 3);
@@ -151,15 +131,71 @@ pub fn smallest_stability_eigenvalue(
     Ok(values.iter().copied().fold(f64::INFINITY, f64::min))
 }
 
-/// Critical external follower pressure by bisection on the smallest stability eigenvalue.
+/// Whether the fundamental path is stable at external pressure `pressure` (see module docs).
+pub fn is_stable(
+    ring: &RingModel,
+    pressure: f64,
+    surface_offset: f64,
+) -> Result<bool, BucklingError> {
+    let (q, k) = fundamental_tangent(ring, pressure, surface_offset)?;
+    let n_nodes = ring.n_nodes();
+    let quarter = n_nodes / 4;
+    // Tangential unknown of the node a quarter turn from node 0: the larger of |x|, |y| motion
+    // under a rotation about the centre.
+    let p = ring.node_position(&q, quarter);
+    let tangential = if p[1].abs() > p[0].abs() {
+        3 * quarter
+    } else {
+        3 * quarter + 1
+    };
+    let pinned = [0usize, 1usize, tangential];
+    let kept: Vec<usize> = (0..ring.n_dofs()).filter(|d| !pinned.contains(d)).collect();
+    let reduced = DMatrix::from_fn(kept.len(), kept.len(), |i, j| {
+        0.5 * (k[(kept[i], kept[j])] + k[(kept[j], kept[i])])
+    });
+    Ok(reduced.cholesky().is_some())
+}
+
+fn fundamental_tangent(
+    ring: &RingModel,
+    pressure: f64,
+    surface_offset: f64,
+) -> Result<(Vec<f64>, DMatrix<f64>), BucklingError> {
+    let loads = StaticLoads {
+        chamber_pressure: -pressure,
+        pressure_surface_offset: Some(surface_offset),
+        ..Default::default()
+    };
+    let params = StaticParams {
+        initial_steps: 1,
+        max_step: 1.0,
+        check_self_contact: false,
+        ..Default::default()
+    };
+    let solution = solve_static(ring, &loads, params)
+        .map_err(|source| BucklingError::Static { pressure, source })?;
+    let wall = WallKernel::elastic(ring);
+    let load = SurfaceAreaKernel {
+        ring,
+        offset: surface_offset,
+        scale: pressure * ring.section.width,
+    };
+    let kernels: [&dyn ElementKernel; 2] = [&wall, &load];
+    let k = assemble_dense_tangent(&kernels, &solution.state)?;
+    Ok((solution.state, k))
+}
+
+/// Critical external follower pressure by bisection on the stability of the fundamental path.
 pub fn buckling_pressure(
     ring: &RingModel,
     params: BucklingParams,
 ) -> Result<BucklingInfo, BucklingError> {
     let (mut lo, mut hi) = (params.stable_pressure, params.unstable_pressure);
-    let value_lo = smallest_stability_eigenvalue(ring, lo, params.surface_offset)?;
-    let value_hi = smallest_stability_eigenvalue(ring, hi, params.surface_offset)?;
-    if !(value_lo > 0.0 && value_hi < 0.0) {
+    let bracketed =
+        is_stable(ring, lo, params.surface_offset)? && !is_stable(ring, hi, params.surface_offset)?;
+    if !bracketed {
+        let value_lo = smallest_stability_eigenvalue(ring, lo, params.surface_offset)?;
+        let value_hi = smallest_stability_eigenvalue(ring, hi, params.surface_offset)?;
         return Err(BucklingError::NotBracketed {
             stable: lo,
             unstable: hi,
@@ -170,7 +206,7 @@ pub fn buckling_pressure(
     let mut bisections = 0;
     while (hi - lo) > params.relative_tolerance * hi.abs() && bisections < params.max_bisections {
         let mid = 0.5 * (lo + hi);
-        if smallest_stability_eigenvalue(ring, mid, params.surface_offset)? > 0.0 {
+        if is_stable(ring, mid, params.surface_offset)? {
             lo = mid;
         } else {
             hi = mid;

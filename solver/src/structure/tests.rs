@@ -568,6 +568,20 @@ fn buckling_ratios_for_thickness(n: usize, thickness_ratio: f64) -> [f64; 2] {
 
 #[test]
 fn follower_pressure_buckling_matches_three_ei_over_r_cubed() {
+    // The Cholesky stability test used by the bisection agrees with the sign of the smallest
+    // eigenvalue of the rigid-mode-shifted tangent on both sides of the critical pressure.
+    let r = 0.0375;
+    let model = ring(r, r / 100.0, &[], 32, linear_material(48e3, 0.49));
+    let q_cr = 3.0 * model.section_law.small_strain_stiffness()[2] / r.powi(3);
+    for (factor, stable) in [(0.95, true), (1.1, false)] {
+        let eigenvalue = modal::smallest_stability_eigenvalue(&model, factor * q_cr, 0.0).unwrap();
+        let cholesky = modal::is_stable(&model, factor * q_cr, 0.0).unwrap();
+        println!(
+            "p = {factor} q_cr: smallest eigenvalue {eigenvalue:.3e}, Cholesky stable {cholesky}"
+        );
+        assert_eq!(cholesky, stable);
+        assert_eq!(eigenvalue > 0.0, stable);
+    }
     let coarse = buckling_ratios(32);
     let fine = buckling_ratios(64);
     for k in 0..2 {
@@ -584,17 +598,17 @@ fn follower_pressure_buckling_matches_three_ei_over_r_cubed() {
 #[test]
 #[ignore = "mesh and thickness study for validation-ring.md (dense 384 x 384 eigenproblems)"]
 fn buckling_mesh_study() {
-    let ratios: Vec<[f64; 2]> = [32, 64, 128].into_iter().map(buckling_ratios).collect();
+    let ratios: Vec<[f64; 2]> = [64, 128, 256].into_iter().map(buckling_ratios).collect();
     for k in 0..2 {
         let (d1, d2) = (ratios[0][k] - ratios[1][k], ratios[1][k] - ratios[2][k]);
         let order = (d1 / d2).log2();
         let limit = ratios[2][k] - d2 / (2f64.powf(order) - 1.0);
         println!("surface {k}: three-mesh order {order:.3}, extrapolated ratio {limit:.5}");
     }
-    // How the extrapolated (order-2 Richardson, 64/128) mid-surface residue scales with h/R.
+    // How the extrapolated (order-2 Richardson, 128/256) mid-surface residue scales with h/R.
     for thickness_ratio in [0.005, 0.01, 0.02] {
-        let coarse = buckling_ratios_for_thickness(64, thickness_ratio)[0];
-        let fine = buckling_ratios_for_thickness(128, thickness_ratio)[0];
+        let coarse = buckling_ratios_for_thickness(128, thickness_ratio)[0];
+        let fine = buckling_ratios_for_thickness(256, thickness_ratio)[0];
         let limit = fine + (fine - coarse) / 3.0;
         println!(
             "h/R {thickness_ratio}: extrapolated ratio {limit:.5}, residue / (h/R) {:.3}",
