@@ -2,11 +2,13 @@
 //!
 //! Module map (each module is one piece of the physics, see `docs/physics.md`):
 //! [`case`] (schema, validation), [`rod`] (rod kinematics), [`lumped`] (the paper's model),
+//! [`structure`] (finite-element ring of the wall), [`cables`] (tension-only cables),
 //! [`fluid`] (chamber, nozzle, valve, vortex, prescribed-volume driver), [`body`] (swimming
 //! dynamics), [`simulation`] (the time-loop driver), [`metrics`] (swim metrics), [`output`]
 //! (HDF5 writer and summary), [`run`] (a case end to end).
 
 pub mod body;
+pub mod cables;
 pub mod case;
 pub mod fluid;
 pub mod lumped;
@@ -15,3 +17,4 @@ pub mod output;
 pub mod rod;
 pub mod run;
 pub mod simulation;
+pub mod structure;
