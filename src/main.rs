@@ -301,5 +301,44 @@ fn print_summary(s: &Summary) {
             "  mass balance error              {:.2e}",
             w.mass_balance_error
         );
+        if let Some(e) = w.energy_balance_error {
+            println!("  energy balance error            {e:.2e}");
+        }
+    }
+    if let Some(st) = &s.statics {
+        let mm = |v: &[f64]| {
+            v.iter()
+                .map(|x| format!("{:.3}", 1e3 * x))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        println!(
+            "  enclosed area                   {:.4e} m²  ({:.4} of the undeformed {:.4e} m²)",
+            st.enclosed_area_m2,
+            st.enclosed_area_m2 / st.reference_area_m2,
+            st.reference_area_m2
+        );
+        println!(
+            "  expelled volume w_eff ΔA        {:.2} ml",
+            1e6 * st.expelled_volume_m3
+        );
+        println!(
+            "  attachment inward displacement  [{}] mm",
+            mm(&st.attachment_inward_displacement_m)
+        );
+        println!(
+            "  midway outward displacement     [{}] mm",
+            mm(&st.midway_outward_displacement_m)
+        );
+        let t: Vec<String> = st
+            .cable_tension_n
+            .iter()
+            .map(|t| format!("{t:.4}"))
+            .collect();
+        println!("  cable tension                   [{}] N", t.join(", "));
+        println!("  Newton iterations               {}", st.newton_iterations);
+    }
+    for (k, v) in &s.extra {
+        println!("  {:<32}{v}", k.replace('_', " "));
     }
 }

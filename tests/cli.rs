@@ -371,3 +371,136 @@ fn ctrl_c_keeps_a_readable_file_marked_interrupted() {
     assert!(file.dataset("time").unwrap().shape()[0] > 10);
     assert!(!out_dir.join("result.h5").exists());
 }
+
+/// Every bundled case, its end time cut to `end` (cases without `[time]` run as they are).
+fn bundled_cases() -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![repo().join("cases")];
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if path.extension().is_some_and(|e| e == "toml") {
+                out.push(path);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn every_bundled_case_runs_in_a_shortened_form() {
+    let dir = scratch("bundled");
+    for (i, path) in bundled_cases().iter().enumerate() {
+        let text = std::fs::read_to_string(path).unwrap();
+        let short: String = text
+            .lines()
+            .map(|l| {
+                if l.trim_start().starts_with("end = ") {
+                    "end = 0.6".to_string()
+                } else {
+                    l.to_string()
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n");
+        let case = dir.join(format!("case{i}.toml"));
+        std::fs::write(&case, short).unwrap();
+        let out_dir = dir.join(format!("out{i}"));
+        let out = softjet(&[
+            "run",
+            case.to_str().unwrap(),
+            "-o",
+            out_dir.to_str().unwrap(),
+            "--json",
+        ]);
+        assert!(out.status.success(), "{}: {}", path.display(), stderr(&out));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["status"], "completed", "{}", path.display());
+        assert!(out_dir.join("result.h5").is_file());
+    }
+}
+
+#[test]
+fn ring_static_reports_the_documented_keys() {
+    let dir = scratch("ring-static");
+    let path = repo().join("cases/verification/ring-static-sweep.toml");
+    let out_dir = dir.join("out");
+    let out = softjet(&[
+        "run",
+        path.to_str().unwrap(),
+        "-o",
+        out_dir.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["analysis"], "static");
+    for key in [
+        "enclosed_area_m2",
+        "reference_area_m2",
+        "attachment_inward_displacement_m",
+        "midway_outward_displacement_m",
+        "cable_tension_n",
+        "newton_iterations",
+    ] {
+        assert!(v.get(key).is_some(), "static summary lacks {key}: {v}");
+    }
+    // Taut cables pull every attachment the full 28 mm towards the centred fairlead.
+    for d in v["attachment_inward_displacement_m"].as_array().unwrap() {
+        assert!((d.as_f64().unwrap() - 0.028).abs() < 1e-9, "{d}");
+    }
+    let ratio = v["enclosed_area_m2"].as_f64().unwrap() / v["reference_area_m2"].as_f64().unwrap();
+    assert!((ratio - 0.1949).abs() < 5e-4, "A/A0 = {ratio}");
+    let file = hdf5::File::open(out_dir.join("result.h5")).unwrap();
+    assert_eq!(
+        file.dataset("static/enclosed_area").unwrap().shape(),
+        vec![15]
+    );
+    assert_eq!(
+        file.dataset("static/cable_tension").unwrap().shape(),
+        vec![15, 4]
+    );
+}
+
+#[test]
+fn a_fast_release_leaves_the_cables_slack_in_the_taut_dataset() {
+    let dir = scratch("slack");
+    let out_dir = dir.join("out");
+    let path = repo().join("cases/verification/ring-dynamic-release.toml");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("end = 1.2", "end = 0.8");
+    let case = dir.join("case.toml");
+    std::fs::write(&case, text).unwrap();
+    let out = softjet(&[
+        "run",
+        case.to_str().unwrap(),
+        "-o",
+        out_dir.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let file = hdf5::File::open(out_dir.join("result.h5")).unwrap();
+    let time: Vec<f64> = file.dataset("time").unwrap().read_raw().unwrap();
+    let gap: Vec<f64> = file.dataset("cables/gap").unwrap().read_raw().unwrap();
+    let taut: Vec<u8> = file.dataset("cables/taut").unwrap().read_raw().unwrap();
+    // Cable 0 during the pull (t < 0.5 s) is taut; just after the 10 ms release it is slack with
+    // a visible gap while the wall springs back; the next pull (from 0.6 s) catches the wall and
+    // the cable is taut and pulling again.
+    let row = |t: f64| time.iter().position(|&x| x >= t - 1e-9).unwrap();
+    let tension: Vec<f64> = file.dataset("cables/tension").unwrap().read_raw().unwrap();
+    assert_eq!(taut[4 * row(0.4)], 1);
+    let after = row(0.515);
+    assert_eq!(taut[4 * after], 0, "slack after the release");
+    assert!(gap[4 * after] > 1e-4, "gap {}", gap[4 * after]);
+    let again = row(0.75);
+    assert_eq!(taut[4 * again], 1, "taut again in the second pull");
+    assert!(
+        tension[4 * again] > 0.01,
+        "pulling again: {} N",
+        tension[4 * again]
+    );
+}

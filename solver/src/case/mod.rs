@@ -7,6 +7,7 @@
 //! every problem, not just the first. Each problem is mapped back to its place in the file
 //! through a spanned parse tree, so the user reads `test1.toml:14:12: nozzle.diameter: ...`.
 
+mod physics;
 mod schema;
 mod spans;
 mod validate;
@@ -129,10 +130,11 @@ pub fn parse_str(text: &str) -> Result<Case, Vec<Problem>> {
         Ok(tree) => tree,
         Err(problem) => return Err(vec![problem]),
     };
-    let case: Case = match toml::from_str(text) {
+    let mut case: Case = match toml::from_str(text) {
         Ok(case) => case,
         Err(err) => return Err(vec![tree.problem_from_toml_error(&err)]),
     };
+    case.resolve();
     let mut problems: Vec<Problem> = validate(&case)
         .into_iter()
         .map(|(key, message)| tree.problem_at_key(&key, message))

@@ -27,6 +27,21 @@ pub struct Case {
     /// `[lumped]`: parameters of the paper's lumped model only.
     #[serde(default)]
     pub lumped: Lumped,
+    /// `[valve]`: the passive inflow valve (fluid models).
+    #[serde(default)]
+    pub valve: Valve,
+    /// `[vortex]`: the slug-model vortex over-pressure (fluid models).
+    #[serde(default)]
+    pub vortex: Vortex,
+    /// `[static]`: the static ring analysis.
+    #[serde(default, rename = "static")]
+    pub static_analysis: StaticAnalysis,
+    /// `[dynamic_wall]`: the wall-only dynamic analysis.
+    #[serde(default)]
+    pub dynamic_wall: DynamicWall,
+    /// `[prescribed_volume]`: the chamber-volume programme of a prescribed-volume analysis.
+    #[serde(default)]
+    pub prescribed_volume: PrescribedVolume,
     /// `[fluid]`: the surrounding water.
     #[serde(default)]
     pub fluid: Fluid,
@@ -159,6 +174,17 @@ pub struct Body {
     /// nominal stroke ratio that `softjet check` prints (the paper's L/D of Table II). > 0.
     #[serde(default = "d_max_expelled_volume")]
     pub max_expelled_volume: f64,
+    /// Fluid models: include the added-mass variation −U dm_a/dt as the body volume changes.
+    /// Default true.
+    #[serde(default)]
+    pub added_mass_variation: Option<bool>,
+    /// Fluid models: include the nozzle-column reaction ρ (L + δ_in) dQ_n/dt. Default true.
+    #[serde(default)]
+    pub column_reaction: Option<bool>,
+    /// Fluid models: fraction of the backflow's momentum flux recovered as thrust, in [0, 1].
+    /// Default 0 (ideal sink flow; docs/physics.md).
+    #[serde(default)]
+    pub backflow_momentum_recovery: Option<f64>,
 }
 
 fn d_mass() -> f64 {
@@ -198,6 +224,9 @@ impl Default for Body {
             added_mass: d_added_mass(),
             added_mass_coefficient: d_added_mass_coefficient(),
             max_expelled_volume: d_max_expelled_volume(),
+            added_mass_variation: None,
+            column_reaction: None,
+            backflow_momentum_recovery: None,
         }
     }
 }
@@ -221,6 +250,87 @@ pub struct Wall {
     /// Default [0, 0] (centred, as in the paper). Strictly inside the wall.
     #[serde(default = "d_fairlead")]
     pub fairlead: [f64; 2],
+    /// Ring model: `"neo-hookean"` (default), `"linear"` or `"yeoh"`.
+    #[serde(default = "d_material")]
+    pub material: WallMaterialKind,
+    /// Neo-Hookean shear modulus μ, Pa. Default 16e3 (EcoFlex 00-30 fit, physics-data.md). > 0.
+    #[serde(default = "d_shear_modulus")]
+    pub shear_modulus: f64,
+    /// Linear material: Young's modulus E, Pa. Default 48e3 (3μ). > 0.
+    #[serde(default = "d_youngs_modulus")]
+    pub youngs_modulus: f64,
+    /// Linear material: Poisson's ratio ν. Default 0.49 (nearly incompressible). In (−1, 0.5).
+    #[serde(default = "d_poisson_ratio")]
+    pub poisson_ratio: f64,
+    /// Yeoh C10, Pa. Default 7.2e3 (EcoFlex 00-30 fit). > 0.
+    #[serde(default = "d_yeoh_c10")]
+    pub yeoh_c10: f64,
+    /// Yeoh C20, Pa. Default 350. >= 0.
+    #[serde(default = "d_yeoh_c20")]
+    pub yeoh_c20: f64,
+    /// Wall density ρ_s, kg/m³. Default 1070 (EcoFlex 00-30 datasheet). > 0.
+    #[serde(default = "d_wall_density")]
+    pub density: f64,
+    /// Kelvin-Voigt viscosity η, Pa s. Default 500 (Renda et al. 2018). >= 0.
+    #[serde(default = "d_wall_viscosity")]
+    pub viscosity: f64,
+    /// Axial width w_eff of the wall slice the ring stands for, m. Default 0.032: the full 28 mm
+    /// stroke of the ring (A/A_0 = 0.1925 at 64 elements) then expels the measured 100 ml.
+    /// `softjet check` prints the volume a ring case's width gives. > 0.
+    #[serde(default = "d_effective_width")]
+    pub effective_width: f64,
+    /// Ring model: number of elements. Default 64. 2 x cables ..= 4096.
+    #[serde(default = "d_elements")]
+    pub elements: usize,
+    /// Shear correction factor κ of the section. Default 5/6 (rectangle). In (0, 1].
+    #[serde(default = "d_shear_correction")]
+    pub shear_correction: f64,
+}
+
+/// The wall's constitutive law (ring model).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WallMaterialKind {
+    /// Incompressible neo-Hookean in plane strain, integrated through the thickness.
+    NeoHookean,
+    /// Small-strain linear elasticity (E, ν), plane strain.
+    Linear,
+    /// Incompressible Yeoh (C10, C20) in plane strain.
+    Yeoh,
+}
+
+fn d_material() -> WallMaterialKind {
+    WallMaterialKind::NeoHookean
+}
+fn d_shear_modulus() -> f64 {
+    16.0e3
+}
+fn d_youngs_modulus() -> f64 {
+    48.0e3
+}
+fn d_poisson_ratio() -> f64 {
+    0.49
+}
+fn d_yeoh_c10() -> f64 {
+    7.2e3
+}
+fn d_yeoh_c20() -> f64 {
+    350.0
+}
+fn d_wall_density() -> f64 {
+    1070.0
+}
+fn d_wall_viscosity() -> f64 {
+    500.0
+}
+fn d_effective_width() -> f64 {
+    0.032
+}
+fn d_elements() -> usize {
+    64
+}
+fn d_shear_correction() -> f64 {
+    5.0 / 6.0
 }
 
 fn d_thickness() -> f64 {
@@ -240,6 +350,17 @@ impl Default for Wall {
             cables: d_cables(),
             attachment_angles_deg: None,
             fairlead: d_fairlead(),
+            material: d_material(),
+            shear_modulus: d_shear_modulus(),
+            youngs_modulus: d_youngs_modulus(),
+            poisson_ratio: d_poisson_ratio(),
+            yeoh_c10: d_yeoh_c10(),
+            yeoh_c20: d_yeoh_c20(),
+            density: d_wall_density(),
+            viscosity: d_wall_viscosity(),
+            effective_width: d_effective_width(),
+            elements: d_elements(),
+            shear_correction: d_shear_correction(),
         }
     }
 }
@@ -303,6 +424,48 @@ pub struct Nozzle {
     /// Default 0.6 (paper, Sec. VI). 0 < Cf <= 1.
     #[serde(default = "d_flow_coefficient")]
     pub flow_coefficient: f64,
+    /// Fluid models: end correction at the chamber side, `"none"`, `"unflanged"` (0.6133 a) or
+    /// `"flanged"` (0.8217 a). Default `"flanged"` (the chamber wall is a baffle).
+    #[serde(default)]
+    pub inlet_end_correction: Option<EndCorrectionKind>,
+    /// Fluid models: end correction at the exit. Default `"unflanged"` (tube end in open water).
+    #[serde(default)]
+    pub outlet_end_correction: Option<EndCorrectionKind>,
+    /// Fluid models: entrance loss coefficient for outflow. Default 0.5 (square edge). >= 0.
+    #[serde(default)]
+    pub outflow_entrance_loss: Option<f64>,
+    /// Fluid models: entrance loss coefficient for backflow. Default 0.5. >= 0.
+    #[serde(default)]
+    pub inflow_entrance_loss: Option<f64>,
+    /// Fluid models: loss of the leaving dynamic head, both directions. Default 1.0. >= 0.
+    #[serde(default)]
+    pub exit_loss: Option<f64>,
+    /// Fluid models: wall friction, `"none"` or `"laminar-turbulent"` (64/Re blended into
+    /// Blasius at Re 2300). Default `"laminar-turbulent"`.
+    #[serde(default)]
+    pub friction: Option<FrictionKind>,
+}
+
+/// A nozzle end correction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EndCorrectionKind {
+    /// No added length.
+    None,
+    /// Unflanged pipe end: 0.6133 a.
+    Unflanged,
+    /// Flanged pipe end: 0.8217 a.
+    Flanged,
+}
+
+/// The nozzle's wall-friction law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FrictionKind {
+    /// No wall friction.
+    None,
+    /// Laminar 64/Re blended into Blasius.
+    LaminarTurbulent,
 }
 
 fn d_flow_coefficient() -> f64 {
@@ -496,4 +659,110 @@ impl Default for Output {
             snapshot_interval: d_snapshot_interval(),
         }
     }
+}
+
+/// `[valve]`: the passive check valve in the side wall. Every key defaults to the value in
+/// docs/case-format.md (the physics defaults of `fluid::valve::ValveParams`); `softjet check`
+/// prints them resolved.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Valve {
+    /// Cracking pressure, Pa: below it the flap stays shut. Default 10. >= 0.
+    pub cracking_pressure: Option<f64>,
+    /// Pressure difference at which the flap is fully open, Pa. Default 100. > cracking.
+    pub full_open_pressure: Option<f64>,
+    /// Open area at full opening, m². Default 4e-4 (assumed). > 0.
+    pub max_area: Option<f64>,
+    /// Always-open leakage area, m². Default 1e-6. >= 0.
+    pub leakage_area: Option<f64>,
+    /// Discharge coefficient. Default 0.62. In (0, 1].
+    pub discharge_coefficient: Option<f64>,
+    /// Opening/closing time constant, s. Default 0.030 (a soft flap; free parameter). > 0.
+    pub time_constant: Option<f64>,
+}
+
+/// `[vortex]`: the slug-model over-pressure at the nozzle exit.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Vortex {
+    /// Whether the over-pressure acts. Default true.
+    pub enabled: Option<bool>,
+    /// Formation number F. Default 4 (Gharib et al. 1998). > 0.
+    pub formation_number: Option<f64>,
+    /// C of p_o = C ρ D du/dt. Default 2/(3π) = 0.2122 (free disk); 4/(3π) flush in a flat face.
+    /// >= 0.
+    pub exit_added_mass_coefficient: Option<f64>,
+    /// κ of the impulse-ratio enhancement during formation. Default 1 (off). >= 1.
+    pub formation_impulse_ratio: Option<f64>,
+}
+
+/// `[static]`: a static ring analysis. Exactly one load: `contraction` (default), or
+/// `cable_tensions`.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct StaticAnalysis {
+    /// Prescribed cable contraction, m. Default: the full stroke 2 l. > 0.
+    pub contraction: Option<f64>,
+    /// Prescribed cable tensions, N, one per cable, instead of a contraction. >= 0.
+    pub cable_tensions: Option<Vec<f64>>,
+    /// Uniform chamber pressure on the inner surface, Pa (positive outwards). Default 0.
+    pub chamber_pressure: Option<f64>,
+    /// With a contraction: also solve at this many equally spaced contractions from 0 and
+    /// store the sweep (`/static/...`). Default 0 (no sweep). 0 ..= 1000.
+    pub sweep_points: Option<usize>,
+}
+
+/// How the cables are driven in a dynamic-wall analysis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WallProgramme {
+    /// The rod: c = 2 l |sin(w t / 2)| with `[actuation]`.
+    Rod,
+    /// Pull linearly to `contraction` over `pull_time`, hold for `hold_time`, release linearly
+    /// over `release_time`, then stay released.
+    PullRelease,
+}
+
+/// `[dynamic_wall]`: the wall alone under a cable programme.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct DynamicWall {
+    /// `"rod"` or `"pull-release"`. Default `"pull-release"`.
+    pub programme: Option<WallProgramme>,
+    /// Pull-release: contraction at the end of the pull, m. Default 2 l. > 0.
+    pub contraction: Option<f64>,
+    /// Pull-release: duration of the pull, s. Default 0.5. > 0.
+    pub pull_time: Option<f64>,
+    /// Pull-release: hold at full contraction, s. Default 0. >= 0.
+    pub hold_time: Option<f64>,
+    /// Pull-release: duration of the release, s. Default 0.01 (faster than the wall recovers).
+    /// > 0.
+    pub release_time: Option<f64>,
+    /// Pull-release: repeat the programme with this period, s (>= pull + hold + release).
+    /// Default: no repetition.
+    pub period: Option<f64>,
+    /// Uniform chamber pressure, Pa (positive outwards). Default 0.
+    pub chamber_pressure: Option<f64>,
+}
+
+/// The chamber-volume programme of a prescribed-volume analysis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum VolumeProgrammeKind {
+    /// The lumped model's expelled volume V_e(t) for this case (default).
+    Lumped,
+    /// V_e = ½ amplitude (1 − cos(2π t / period)).
+    Sinusoid,
+}
+
+/// `[prescribed_volume]`
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PrescribedVolume {
+    /// `"lumped"` (default) or `"sinusoid"`.
+    pub programme: Option<VolumeProgrammeKind>,
+    /// Sinusoid: peak expelled volume, m³. Default `body.max_expelled_volume`. > 0.
+    pub amplitude: Option<f64>,
+    /// Sinusoid: period, s. Default one rod revolution 2π/w. > 0.
+    pub period: Option<f64>,
 }

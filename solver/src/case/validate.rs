@@ -16,6 +16,9 @@ pub fn validate(case: &Case) -> Vec<(String, String)> {
     v.fluid(&case.fluid);
     v.time(&case.time, &case.actuation);
     v.output(&case.output, &case.time);
+    v.ring(case);
+    v.fluid_components(case);
+    v.analyses(case);
     v.model_and_analysis(case);
     v.problems
 }
@@ -294,17 +297,165 @@ impl Validator {
 
     fn model_and_analysis(&mut self, case: &Case) {
         let (m, a) = (case.case.model, case.case.analysis);
-        let supported = matches!((m, a), (ModelKind::Lumped, AnalysisKind::Swim));
+        let supported = matches!(
+            (m, a),
+            (ModelKind::Lumped, AnalysisKind::Swim)
+                | (ModelKind::Lumped, AnalysisKind::PrescribedVolume)
+                | (ModelKind::Ring, AnalysisKind::Static)
+                | (ModelKind::Ring, AnalysisKind::DynamicWall)
+        );
         if !supported {
             self.push(
                 "case.analysis",
                 format!(
-                    "analysis \"{}\" is not available for model \"{}\" in this version (the \
-                     lumped model runs \"swim\")",
+                    "analysis \"{}\" is not available for model \"{}\" in this version \
+                     (lumped: \"swim\", \"prescribed-volume\"; ring: \"static\", \
+                     \"dynamic-wall\")",
                     a.as_str(),
                     m.as_str()
                 ),
             );
+        }
+    }
+
+    fn ring(&mut self, case: &Case) {
+        let w = &case.wall;
+        self.positive("wall.shear_modulus", w.shear_modulus, "Pa");
+        self.positive("wall.youngs_modulus", w.youngs_modulus, "Pa");
+        if !(w.poisson_ratio > -1.0 && w.poisson_ratio < 0.5) {
+            self.push(
+                "wall.poisson_ratio",
+                format!("must be in (-1, 0.5) (got {})", w.poisson_ratio),
+            );
+        }
+        self.positive("wall.yeoh_c10", w.yeoh_c10, "Pa");
+        self.non_negative("wall.yeoh_c20", w.yeoh_c20, "Pa");
+        self.positive("wall.density", w.density, "kg/m³");
+        self.non_negative("wall.viscosity", w.viscosity, "Pa s");
+        self.positive("wall.effective_width", w.effective_width, "m");
+        if !(w.shear_correction > 0.0 && w.shear_correction <= 1.0) {
+            self.push(
+                "wall.shear_correction",
+                format!("must be in (0, 1] (got {})", w.shear_correction),
+            );
+        }
+        let n_cables = w.attachment_angles_deg.as_ref().map_or(w.cables, Vec::len);
+        let min_elements = (2 * n_cables).max(8);
+        if w.elements < min_elements || w.elements > 4096 {
+            self.push(
+                "wall.elements",
+                format!(
+                    "must be between {min_elements} (two per cable, at least 8) and 4096 (got {})",
+                    w.elements
+                ),
+            );
+        }
+    }
+
+    /// The fluid components' own checks, placed at their case keys; a key this validator has
+    /// already reported is not reported twice.
+    fn fluid_components(&mut self, case: &Case) {
+        let mut add = |table: &str, problems: Vec<(&'static str, String)>| {
+            for (field, message) in problems {
+                // The body's physics names differ from its case keys in two places.
+                let field = match (table, field) {
+                    ("body", "diameter") => "outer_radius",
+                    ("body", "reference_chamber_volume") => "chamber_volume",
+                    _ => field,
+                };
+                let key = format!("{table}.{field}");
+                if !self.problems.iter().any(|(k, _)| *k == key) {
+                    self.problems.push((key, message));
+                }
+            }
+        };
+        add("nozzle", case.nozzle_params().validate());
+        add("valve", case.valve_params().validate());
+        add("vortex", case.vortex_params().validate());
+        add("body", case.body_params().validate());
+    }
+
+    fn analyses(&mut self, case: &Case) {
+        let s = &case.static_analysis;
+        if let Some(c) = s.contraction {
+            self.positive("static.contraction", c, "m");
+        }
+        if let Some(t) = &s.cable_tensions {
+            let n = case.wall.attachment_angles_rad().len();
+            if t.len() != n {
+                self.push(
+                    "static.cable_tensions",
+                    format!("needs one tension per cable ({n}), got {}", t.len()),
+                );
+            }
+            for (i, ti) in t.iter().enumerate() {
+                if !(ti.is_finite() && *ti >= 0.0) {
+                    self.push(
+                        &format!("static.cable_tensions[{i}]"),
+                        format!("cables only pull: must be >= 0 (got {ti} N)"),
+                    );
+                }
+            }
+            if s.contraction.is_some() {
+                self.push(
+                    "static.contraction",
+                    "give either a contraction or cable tensions, not both".into(),
+                );
+            }
+        }
+        if s.sweep_points.unwrap_or(0) > 1000 {
+            self.push(
+                "static.sweep_points",
+                format!("at most 1000 (got {})", s.sweep_points.unwrap_or(0)),
+            );
+        }
+        let d = &case.dynamic_wall;
+        for (key, value) in [
+            ("dynamic_wall.contraction", d.contraction),
+            ("dynamic_wall.pull_time", d.pull_time),
+            ("dynamic_wall.release_time", d.release_time),
+        ] {
+            if let Some(v) = value {
+                self.positive(
+                    key,
+                    v,
+                    if key.ends_with("contraction") {
+                        "m"
+                    } else {
+                        "s"
+                    },
+                );
+            }
+        }
+        if let Some(h) = d.hold_time {
+            self.non_negative("dynamic_wall.hold_time", h, "s");
+        }
+        if let Some(period) = d.period {
+            let busy = d.pull_time.unwrap_or(0.0)
+                + d.hold_time.unwrap_or(0.0)
+                + d.release_time.unwrap_or(0.0);
+            if !(period.is_finite() && period >= busy) {
+                self.push(
+                    "dynamic_wall.period",
+                    format!("must be at least pull + hold + release = {busy} s (got {period} s)"),
+                );
+            }
+        }
+        let p = &case.prescribed_volume;
+        if let Some(a) = p.amplitude {
+            self.positive("prescribed_volume.amplitude", a, "m³");
+            if a >= case.body.chamber_volume {
+                self.push(
+                    "prescribed_volume.amplitude",
+                    format!(
+                        "cannot expel more than the chamber holds ({} m³; got {a} m³)",
+                        case.body.chamber_volume
+                    ),
+                );
+            }
+        }
+        if let Some(t) = p.period {
+            self.positive("prescribed_volume.period", t, "s");
         }
     }
 }

@@ -21,6 +21,7 @@
 pub mod lobes;
 pub mod recovery;
 
+use crate::body;
 use crate::case::{AddedMassModel, Case, RecoveryClock};
 use crate::rod;
 use crate::simulation::{Channel, Model, StepError, StepRecord};
@@ -70,34 +71,20 @@ pub struct LumpedParams {
 }
 
 /// Added mass χ of the body per `model`, kg. The displaced volume is the torpedo's: a cylinder
-/// of length L − 2R with hemispherical ends.
+/// of length L − 2R with hemispherical ends; Lamb's spheroid has the body's length and diameter.
 pub fn added_mass(case: &Case) -> f64 {
     let b = &case.body;
     let rho = case.fluid.density;
     let (len, r) = (b.length, b.outer_radius);
     let displaced = PI * r * r * (len - 2.0 * r).max(0.0) + 4.0 / 3.0 * PI * r.powi(3);
     match b.added_mass {
-        AddedMassModel::Daniel => (len / r).powf(-1.4) * rho * displaced,
+        AddedMassModel::Daniel => body::daniel_coefficient(len, 2.0 * r) * rho * displaced,
         AddedMassModel::Lamb => {
-            lamb_k1(len / (2.0 * r)) * rho * 4.0 / 3.0 * PI * (0.5 * len) * r * r
+            body::lamb_k1(len / (2.0 * r)) * rho * 4.0 / 3.0 * PI * (0.5 * len) * r * r
         }
         AddedMassModel::Coefficient => b.added_mass_coefficient * rho * displaced,
         AddedMassModel::None => 0.0,
     }
-}
-
-/// Lamb's axial added-mass coefficient k1 of a prolate spheroid of axis ratio a/b ≥ 1
-/// (Imlay 1961): e = sqrt(1 − (b/a)²), α0 = 2(1 − e²)/e³ (½ ln((1+e)/(1−e)) − e),
-/// k1 = α0/(2 − α0); the sphere's ½ as a/b → 1.
-pub fn lamb_k1(aspect: f64) -> f64 {
-    let e2 = 1.0 - 1.0 / (aspect * aspect);
-    if e2 < 1e-6 {
-        // Series about the sphere: k1 = ½ − (3/10) e² + O(e⁴)... keep the limit.
-        return 0.5 - 0.3 * e2;
-    }
-    let e = e2.sqrt();
-    let a0 = 2.0 * (1.0 - e2) / (e2 * e) * (0.5 * ((1.0 + e) / (1.0 - e)).ln() - e);
-    a0 / (2.0 - a0)
 }
 
 impl LumpedParams {
@@ -402,21 +389,4 @@ pub fn reference_outline(model: &LumpedModel) -> Vec<[f64; 2]> {
         .geometry
         .outline_into(&shape, model.params.outline_points_per_lobe, &mut out);
     out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn lamb_coefficients_match_the_tabulated_values() {
-        for (aspect, k1) in [(2.0, 0.210), (2.5, 0.156), (2.625, 0.146), (3.0, 0.122)] {
-            assert!(
-                (lamb_k1(aspect) - k1).abs() < 1.5e-3,
-                "a/b {aspect}: {}",
-                lamb_k1(aspect)
-            );
-        }
-        assert!((lamb_k1(1.0 + 1e-9) - 0.5).abs() < 1e-6);
-    }
 }

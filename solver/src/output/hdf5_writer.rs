@@ -198,6 +198,38 @@ impl ResultWriter {
         Ok(())
     }
 
+    /// Writes a whole dataset at once (results that are not time series, e.g. a static
+    /// sweep): `values` in row-major order with `shape`.
+    pub fn write_dataset(
+        &mut self,
+        path: &str,
+        units: &str,
+        description: &str,
+        values: &[f64],
+        shape: &[usize],
+    ) -> Result<(), OutputError> {
+        assert_eq!(
+            values.len(),
+            shape.iter().product::<usize>(),
+            "dataset {path}: values must fill the shape"
+        );
+        let file = &self.file;
+        let result = (|| -> hdf5::Result<()> {
+            let (group, name) = path.rsplit_once('/').unwrap_or(("", path));
+            let g = if group.is_empty() {
+                file.group("/")?
+            } else {
+                file.group(group).or_else(|_| file.create_group(group))?
+            };
+            let view = ndarray::ArrayViewD::from_shape(shape, values)
+                .map_err(|e| hdf5::Error::from(e.to_string()))?;
+            let ds = g.new_dataset_builder().with_data(view).create(name)?;
+            set_str_attr(&ds, "units", units)?;
+            set_str_attr(&ds, "description", description)
+        })();
+        result.map_err(self.err(&format!("write {path}")))
+    }
+
     /// Writes what is buffered and flushes the file.
     pub fn flush(&mut self) -> Result<(), OutputError> {
         let k = self.pending_time.len();

@@ -4,4 +4,4 @@ mod hdf5_writer;
 mod summary;
 
 pub use hdf5_writer::{OutputError, ResultWriter, RunMeta, FAILED_RESULT_FILE, RESULT_FILE};
-pub use summary::{Status, Summary, SwimSummary};
+pub use summary::{StaticSummary, Status, Summary, SwimSummary};

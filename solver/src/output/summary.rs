@@ -47,9 +47,16 @@ pub struct Summary {
     pub wall_time_s: f64,
     /// Time steps taken.
     pub steps: usize,
-    /// Swim analysis keys.
+    /// Swim analysis keys (also prescribed-volume: the body swims there too).
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub swim: Option<SwimSummary>,
+    /// Static analysis keys.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub statics: Option<StaticSummary>,
+    /// Extra keys of the wall-only, prescribed-volume and other analyses (name, value), each
+    /// with its unit suffix.
+    #[serde(flatten)]
+    pub extra: std::collections::BTreeMap<String, serde_json::Value>,
     /// Wall time by stage, s (`step`, `step/<model stage>`, and each callback by name);
     /// `softjet run --timings` prints it.
     pub timings_s: std::collections::BTreeMap<String, f64>,
@@ -100,6 +107,25 @@ impl SwimSummary {
             averaging_window_s: [m.window.0, m.window.1],
         }
     }
+}
+
+/// Keys of a static analysis.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StaticSummary {
+    /// Chamber cross-section (inner-surface area) at the solution, m².
+    pub enclosed_area_m2: f64,
+    /// The same undeformed, m².
+    pub reference_area_m2: f64,
+    /// w_eff (A_0 − A): the volume the slice has expelled, m³.
+    pub expelled_volume_m3: f64,
+    /// Inward radial displacement of each cable's attachment, m.
+    pub attachment_inward_displacement_m: Vec<f64>,
+    /// Outward radial displacement midway between neighbouring cables, m.
+    pub midway_outward_displacement_m: Vec<f64>,
+    /// Tension of each cable, N.
+    pub cable_tension_n: Vec<f64>,
+    /// Newton iterations over all load steps.
+    pub newton_iterations: usize,
 }
 
 impl Summary {

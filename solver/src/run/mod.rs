@@ -1,8 +1,16 @@
 //! Running a case end to end: model from the case, the time loop with its callbacks (NaN check,
 //! progress, interruption, samples, wall snapshots, the per-step record for the metrics), the
 //! result file and the summary.
+//!
+//! Time-stepped models (the lumped swim) run through [`crate::simulation::Simulation`] and
+//! stream into the result file as they go. The ring's static and wall-only dynamic analyses and
+//! the prescribed-volume analysis run their own solvers to the end and are written afterwards
+//! ([`ring`], [`prescribed`]).
 
-use crate::case::{LoadedCase, ModelKind};
+pub mod prescribed;
+mod ring;
+
+use crate::case::{AnalysisKind, LoadedCase, ModelKind};
 use crate::lumped::{self, LumpedModel, LumpedParams};
 use crate::metrics::swim_metrics;
 use crate::output::{OutputError, ResultWriter, RunMeta, Status, Summary, SwimSummary};
@@ -55,6 +63,14 @@ pub enum RunError {
 /// Runs a validated case and writes `output_dir/result.h5` (or `result.failed.h5`).
 pub fn run_case(loaded: &LoadedCase, options: RunOptions<'_>) -> Result<RunReport, RunError> {
     let case = &loaded.case;
+    match (case.case.model, case.case.analysis) {
+        (ModelKind::Ring, AnalysisKind::Static) => return ring::run_static(loaded, options),
+        (ModelKind::Ring, AnalysisKind::DynamicWall) => {
+            return ring::run_dynamic_wall(loaded, options)
+        }
+        (_, AnalysisKind::PrescribedVolume) => return prescribed::run(loaded, options),
+        _ => {}
+    }
     match case.case.model {
         ModelKind::Lumped => {
             let params = LumpedParams::from_case(case);
@@ -82,19 +98,8 @@ fn run_model<M: Model>(
 ) -> Result<RunReport, RunError> {
     let case = &loaded.case;
     let dir = &options.output_dir;
-    std::fs::create_dir_all(dir).map_err(|source| RunError::OutputDir {
-        path: dir.clone(),
-        source,
-    })?;
-    let meta = RunMeta {
-        case_name: case.case.name.clone(),
-        model: case.case.model.as_str().into(),
-        analysis: case.case.analysis.as_str().into(),
-        softjet_version: env!("CARGO_PKG_VERSION").into(),
-        git_commit: options.git_commit.clone(),
-        case_toml: loaded.text.clone(),
-        resolved_toml: loaded.resolved_toml(),
-    };
+    create_output_dir(dir)?;
+    let meta = run_meta(loaded, &options);
     let channels = model.channels();
     let writer = RefCell::new(ResultWriter::create(
         dir,
@@ -190,6 +195,8 @@ fn run_model<M: Model>(
         wall_time_s: wall_time,
         steps,
         swim,
+        statics: None,
+        extra: Default::default(),
         timings_s: timings.into_iter().collect(),
     };
     let result_path = writer
@@ -199,6 +206,53 @@ fn run_model<M: Model>(
         summary,
         result_path,
     })
+}
+
+/// The result file's identification of a run.
+fn run_meta(loaded: &LoadedCase, options: &RunOptions<'_>) -> RunMeta {
+    let case = &loaded.case;
+    RunMeta {
+        case_name: case.case.name.clone(),
+        model: case.case.model.as_str().into(),
+        analysis: case.case.analysis.as_str().into(),
+        softjet_version: env!("CARGO_PKG_VERSION").into(),
+        git_commit: options.git_commit.clone(),
+        case_toml: loaded.text.clone(),
+        resolved_toml: loaded.resolved_toml(),
+    }
+}
+
+fn create_output_dir(dir: &Path) -> Result<(), RunError> {
+    std::fs::create_dir_all(dir).map_err(|source| RunError::OutputDir {
+        path: dir.to_path_buf(),
+        source,
+    })
+}
+
+/// A summary with the keys every analysis has; the analysis adds its own.
+fn base_summary(
+    loaded: &LoadedCase,
+    status: Status,
+    message: String,
+    simulated_time: f64,
+    wall_time: f64,
+    steps: usize,
+) -> Summary {
+    let case = &loaded.case;
+    Summary {
+        case: case.case.name.clone(),
+        model: case.case.model.as_str().into(),
+        analysis: case.case.analysis.as_str().into(),
+        status,
+        message,
+        simulated_time_s: simulated_time,
+        wall_time_s: wall_time,
+        steps,
+        swim: None,
+        statics: None,
+        extra: Default::default(),
+        timings_s: Default::default(),
+    }
 }
 
 /// The default output folder of a case: `runs/<case name>` under `base`.

@@ -1,0 +1,223 @@
+//! From a case to the plain parameter structs of the physics modules, and the defaults of the
+//! optional keys. The physics modules own their defaults (`Default` of their Params); a case key
+//! left out takes that value, and [`Case::resolve`] writes it back so that the resolved case
+//! shows every parameter that was used.
+
+use super::schema::*;
+use crate::body::{self, BodyParams};
+use crate::cables::Cable;
+use crate::fluid::nozzle::{EndCorrection, FrictionModel, NozzleParams};
+use crate::fluid::valve::ValveParams;
+use crate::fluid::vortex::VortexParams;
+use crate::fluid::WaterParams;
+use crate::structure::{MaterialModel, RingModel, WallMaterial, WallSection};
+use softjet_mesh::{ring_mesh, RingMeshParams};
+use std::f64::consts::{PI, TAU};
+
+impl Case {
+    /// Fills every optional key with the value the physics will use.
+    pub fn resolve(&mut self) {
+        let nd = NozzleParams::default();
+        let n = &mut self.nozzle;
+        n.inlet_end_correction
+            .get_or_insert(EndCorrectionKind::Flanged);
+        n.outlet_end_correction
+            .get_or_insert(EndCorrectionKind::Unflanged);
+        n.outflow_entrance_loss
+            .get_or_insert(nd.outflow_entrance_loss);
+        n.inflow_entrance_loss
+            .get_or_insert(nd.inflow_entrance_loss);
+        n.exit_loss.get_or_insert(nd.exit_loss);
+        n.friction.get_or_insert(FrictionKind::LaminarTurbulent);
+
+        let vd = ValveParams::default();
+        let v = &mut self.valve;
+        v.cracking_pressure.get_or_insert(vd.cracking_pressure);
+        v.full_open_pressure.get_or_insert(vd.full_open_pressure);
+        v.max_area.get_or_insert(vd.max_area);
+        v.leakage_area.get_or_insert(vd.leakage_area);
+        v.discharge_coefficient
+            .get_or_insert(vd.discharge_coefficient);
+        v.time_constant.get_or_insert(vd.time_constant);
+
+        let xd = VortexParams::default();
+        let x = &mut self.vortex;
+        x.enabled.get_or_insert(xd.enabled);
+        x.formation_number.get_or_insert(xd.formation_number);
+        x.exit_added_mass_coefficient
+            .get_or_insert(xd.exit_added_mass_coefficient);
+        x.formation_impulse_ratio
+            .get_or_insert(xd.formation_impulse_ratio);
+
+        let bd = BodyParams::default();
+        let b = &mut self.body;
+        b.added_mass_variation
+            .get_or_insert(bd.added_mass_variation);
+        b.column_reaction.get_or_insert(bd.column_reaction);
+        b.backflow_momentum_recovery
+            .get_or_insert(bd.backflow_momentum_recovery);
+
+        let full_stroke = 2.0 * self.actuation.rod_length;
+        let s = &mut self.static_analysis;
+        if s.cable_tensions.is_none() {
+            s.contraction.get_or_insert(full_stroke);
+        }
+        s.chamber_pressure.get_or_insert(0.0);
+        s.sweep_points.get_or_insert(0);
+
+        let d = &mut self.dynamic_wall;
+        d.programme.get_or_insert(WallProgramme::PullRelease);
+        d.contraction.get_or_insert(full_stroke);
+        d.pull_time.get_or_insert(0.5);
+        d.hold_time.get_or_insert(0.0);
+        d.release_time.get_or_insert(0.01);
+        d.chamber_pressure.get_or_insert(0.0);
+
+        let period = TAU / self.actuation.angular_velocity;
+        let p = &mut self.prescribed_volume;
+        p.programme.get_or_insert(VolumeProgrammeKind::Lumped);
+        p.amplitude.get_or_insert(self.body.max_expelled_volume);
+        p.period.get_or_insert(period);
+    }
+
+    /// Water properties.
+    pub fn water_params(&self) -> WaterParams {
+        WaterParams {
+            density: self.fluid.density,
+            viscosity: self.fluid.viscosity,
+        }
+    }
+
+    /// Nozzle parameters (a resolved case).
+    pub fn nozzle_params(&self) -> NozzleParams {
+        let n = &self.nozzle;
+        let end = |k: Option<EndCorrectionKind>| match k.expect("a resolved case") {
+            EndCorrectionKind::None => EndCorrection::None,
+            EndCorrectionKind::Unflanged => EndCorrection::Unflanged,
+            EndCorrectionKind::Flanged => EndCorrection::Flanged,
+        };
+        let defaults = NozzleParams::default();
+        NozzleParams {
+            length: n.length,
+            diameter: n.diameter,
+            inlet_end_correction: end(n.inlet_end_correction),
+            outlet_end_correction: end(n.outlet_end_correction),
+            outflow_entrance_loss: n.outflow_entrance_loss.expect("a resolved case"),
+            inflow_entrance_loss: n.inflow_entrance_loss.expect("a resolved case"),
+            exit_loss: n.exit_loss.expect("a resolved case"),
+            friction: match n.friction.expect("a resolved case") {
+                FrictionKind::None => FrictionModel::None,
+                FrictionKind::LaminarTurbulent => defaults.friction,
+            },
+            regularisation_velocity: defaults.regularisation_velocity,
+        }
+    }
+
+    /// Valve parameters (a resolved case).
+    pub fn valve_params(&self) -> ValveParams {
+        let v = &self.valve;
+        ValveParams {
+            cracking_pressure: v.cracking_pressure.expect("a resolved case"),
+            full_open_pressure: v.full_open_pressure.expect("a resolved case"),
+            max_area: v.max_area.expect("a resolved case"),
+            leakage_area: v.leakage_area.expect("a resolved case"),
+            discharge_coefficient: v.discharge_coefficient.expect("a resolved case"),
+            time_constant: v.time_constant.expect("a resolved case"),
+            ..ValveParams::default()
+        }
+    }
+
+    /// Vortex parameters (a resolved case).
+    pub fn vortex_params(&self) -> VortexParams {
+        let x = &self.vortex;
+        VortexParams {
+            enabled: x.enabled.expect("a resolved case"),
+            formation_number: x.formation_number.expect("a resolved case"),
+            exit_added_mass_coefficient: x.exit_added_mass_coefficient.expect("a resolved case"),
+            formation_impulse_ratio: x.formation_impulse_ratio.expect("a resolved case"),
+            ..VortexParams::default()
+        }
+    }
+
+    /// Body parameters of the fluid models (a resolved case). The displaced volume is the
+    /// torpedo's (cylinder with hemispherical ends), as in the lumped model.
+    pub fn body_params(&self) -> BodyParams {
+        let b = &self.body;
+        let r = b.outer_radius;
+        let displaced = PI * r * r * (b.length - 2.0 * r).max(0.0) + 4.0 / 3.0 * PI * r.powi(3);
+        BodyParams {
+            mass: b.mass,
+            length: b.length,
+            diameter: 2.0 * r,
+            drag_coefficient: b.drag_coefficient,
+            reference_area: b.reference_area,
+            added_mass: match b.added_mass {
+                AddedMassModel::Daniel => body::AddedMassModel::Daniel,
+                AddedMassModel::Lamb => body::AddedMassModel::LambSpheroid,
+                AddedMassModel::Coefficient => {
+                    body::AddedMassModel::Coefficient(b.added_mass_coefficient)
+                }
+                AddedMassModel::None => body::AddedMassModel::Coefficient(0.0),
+            },
+            displaced_volume: Some(match b.added_mass {
+                // Lamb's coefficient belongs to the spheroid's own volume.
+                AddedMassModel::Lamb => 4.0 / 3.0 * PI * (0.5 * b.length) * r * r,
+                _ => displaced,
+            }),
+            reference_chamber_volume: b.chamber_volume,
+            added_mass_variation: b.added_mass_variation.expect("a resolved case"),
+            column_reaction: b.column_reaction.expect("a resolved case"),
+            backflow_momentum_recovery: b.backflow_momentum_recovery.expect("a resolved case"),
+            ..BodyParams::default()
+        }
+    }
+
+    /// The wall material of the ring model.
+    pub fn wall_material(&self) -> WallMaterial {
+        let w = &self.wall;
+        WallMaterial {
+            model: match w.material {
+                WallMaterialKind::NeoHookean => MaterialModel::NeoHookean {
+                    shear_modulus: w.shear_modulus,
+                },
+                WallMaterialKind::Linear => MaterialModel::LinearElastic {
+                    youngs_modulus: w.youngs_modulus,
+                    poisson_ratio: w.poisson_ratio,
+                },
+                WallMaterialKind::Yeoh => MaterialModel::Yeoh {
+                    c10: w.yeoh_c10,
+                    c20: w.yeoh_c20,
+                },
+            },
+            density: w.density,
+            viscosity: w.viscosity,
+        }
+    }
+
+    /// Mid-surface radius R_m = R_o − h/2 of the ring model, m.
+    pub fn ring_mid_radius(&self) -> f64 {
+        self.body.outer_radius - 0.5 * self.wall.thickness
+    }
+
+    /// The ring model and its cables (just taut at rest, from the fairlead). Fails only on a
+    /// mesh the validation should have refused.
+    pub fn ring_model(&self) -> Result<(RingModel, Vec<Cable>), String> {
+        let w = &self.wall;
+        let mesh = ring_mesh(&RingMeshParams {
+            mid_radius: self.ring_mid_radius(),
+            attachment_angles_rad: w.attachment_angles_rad(),
+            n_elements: w.elements,
+        })
+        .map_err(|e| e.to_string())?;
+        let attachments = mesh.attachment_nodes.clone();
+        let mut section = WallSection::new(w.thickness, w.effective_width);
+        section.shear_correction = w.shear_correction;
+        let ring = RingModel::new(mesh, self.wall_material(), section);
+        let q0 = ring.reference_state();
+        let cables = attachments
+            .iter()
+            .map(|&node| Cable::taut_at_reference(node, ring.node_position(&q0, node), w.fairlead))
+            .collect();
+        Ok((ring, cables))
+    }
+}
