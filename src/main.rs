@@ -1,4 +1,4 @@
-//! The `softjet` command line: check and run case files.
+//! The `softjet` command line: check and run case files, post-process results.
 //!
 //! Exit codes: 0 success, 2 bad input (case file, arguments), 3 solver failure, 1 anything else
 //! (including a run interrupted by Ctrl-C). With `--json` exactly one JSON object goes to stdout
@@ -7,6 +7,7 @@
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use softjet_postproc as postproc;
 use softjet_solver::case::{self, CaseError, LoadedCase, ModelKind};
 use softjet_solver::lumped::{self, LumpedModel, LumpedParams};
 use softjet_solver::output::{Status, Summary};
@@ -50,6 +51,21 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Figures, report.md and wall.xdmf from a result (or, with --compare, several overlaid).
+    Post {
+        /// Run folders or result files (result.h5 / result.failed.h5).
+        #[arg(required = true, value_name = "RESULT")]
+        results: Vec<PathBuf>,
+        /// Overlay the results; write figures, summary.md/.csv and report.md into DIR.
+        #[arg(long)]
+        compare: bool,
+        /// Also write RUN/timeseries.csv.
+        #[arg(long)]
+        csv: bool,
+        /// Output folder of --compare (default: runs/compare/).
+        #[arg(short, long, value_name = "DIR", requires = "compare")]
+        output: Option<PathBuf>,
+    },
 }
 
 /// An error with the exit code it maps to.
@@ -88,6 +104,12 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Check { case, json } => check(&case, json),
         Command::Run { case, output, json } => run(&case, output, json),
+        Command::Post {
+            results,
+            compare,
+            csv,
+            output,
+        } => post(&results, compare, csv, output),
     };
     match result {
         Ok(code) => code,
@@ -240,6 +262,60 @@ fn run(path: &Path, output: Option<PathBuf>, json: bool) -> Result<ExitCode, Fai
             Ok(ExitCode::from(1))
         }
     }
+}
+
+fn post_failure(e: postproc::PostError) -> Failure {
+    match e {
+        postproc::PostError::Read(_) => bad_input(e),
+        other => Failure::from(other),
+    }
+}
+
+fn post(
+    results: &[PathBuf],
+    compare: bool,
+    csv: bool,
+    output: Option<PathBuf>,
+) -> Result<ExitCode, Failure> {
+    if compare {
+        let out = output.unwrap_or_else(|| PathBuf::from("runs").join("compare"));
+        let info = postproc::compare::compare(results, &out).map_err(post_failure)?;
+        for n in &info.notes {
+            eprintln!("note: {n}");
+        }
+        println!(
+            "{}",
+            std::fs::read_to_string(&info.summary_md).unwrap_or_default()
+        );
+        println!(
+            "{} figure files in {}; tables {} and {}; report {}",
+            info.figures.len(),
+            out.join(postproc::FIGURES_DIR).display(),
+            info.summary_md.display(),
+            info.summary_csv.display(),
+            info.report.display()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    for path in results {
+        let info = postproc::post(path, postproc::PostOptions { csv }).map_err(post_failure)?;
+        for n in &info.notes {
+            eprintln!("note: {n}");
+        }
+        println!(
+            "{}: {} figure files, report {}",
+            info.result_path.display(),
+            info.figures.len(),
+            info.report.display()
+        );
+        if let Some(x) = &info.xdmf {
+            println!("  ParaView: {}", x.display());
+        }
+        if let Some(c) = &info.csv {
+            println!("  CSV: {}", c.display());
+        }
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn print_summary(s: &Summary) {

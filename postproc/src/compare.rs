@@ -1,0 +1,247 @@
+//! `softjet post --compare A B ...`: several results overlaid, the speed-versus-rate picture of
+//! the paper's Fig. 3(d), and a summary table (markdown and CSV).
+//!
+//! Rate axis: the paper plots its tests at their Hz labels (1.88 and 2.66 Hz), so when every
+//! result's case has `actuation.pulsation_label_hz` the axis is that label; otherwise the rod's
+//! revolution frequency w/(2π) for all results (one quantity on one axis, never a mix). Nozzles
+//! are grouped by (length, diameter) from the resolved case, one line each.
+
+use crate::export::{csv_table, markdown_table, summary_row};
+use crate::figures::DETAIL_CYCLES;
+use crate::metrics::{run_metrics, RunMetrics};
+use crate::plot::{Line, Panel, StackedFigure};
+use crate::result::RunResult;
+use crate::{draw_planned, figures::Planned, PostError, FIGURES_DIR, REPORT_FILE};
+use std::collections::BTreeMap;
+use std::f64::consts::TAU;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// File names of the summary tables.
+pub const SUMMARY_MD: &str = "summary.md";
+/// CSV version of the summary table.
+pub const SUMMARY_CSV: &str = "summary.csv";
+
+/// What `--compare` wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CompareInfo {
+    /// Figure files (PNG and SVG).
+    pub figures: Vec<PathBuf>,
+    /// Skip notes.
+    pub notes: Vec<String>,
+    /// The markdown table.
+    pub summary_md: PathBuf,
+    /// The CSV table.
+    pub summary_csv: PathBuf,
+    /// The report with the table and the figures.
+    pub report: PathBuf,
+}
+
+/// The rate axis: its label and one value per result.
+pub fn rate_axis(results: &[RunResult]) -> (String, Vec<f64>) {
+    let labels: Vec<Option<f64>> = results
+        .iter()
+        .map(|r| r.case_f64("actuation.pulsation_label_hz"))
+        .collect();
+    if labels.iter().all(Option::is_some) {
+        (
+            "pulsation rate, paper's label (Hz)".into(),
+            labels.into_iter().flatten().collect(),
+        )
+    } else {
+        (
+            "rod revolution frequency w/2π (Hz)".into(),
+            results
+                .iter()
+                .map(|r| r.case_f64("actuation.angular_velocity").unwrap_or(f64::NAN) / TAU)
+                .collect(),
+        )
+    }
+}
+
+/// Nozzle key (length, diameter) in mm, rounded to 0.1 mm.
+fn nozzle_key(r: &RunResult) -> (i64, i64) {
+    let mm10 = |k: &str| (1e4 * r.case_f64(k).unwrap_or(f64::NAN)).round() as i64;
+    (mm10("nozzle.length"), mm10("nozzle.diameter"))
+}
+
+/// Mean speed versus rate, one line per nozzle (points sorted by rate).
+pub fn speed_versus_rate(results: &[RunResult], metrics: &[Option<RunMetrics>]) -> StackedFigure {
+    let (x_label, rates) = rate_axis(results);
+    let mut groups: BTreeMap<(i64, i64), Vec<(f64, f64)>> = BTreeMap::new();
+    for ((r, m), rate) in results.iter().zip(metrics).zip(&rates) {
+        if let Some(m) = m {
+            groups
+                .entry(nozzle_key(r))
+                .or_default()
+                .push((*rate, 1e3 * m.swim.mean_speed));
+        }
+    }
+    let lines = groups
+        .into_iter()
+        .enumerate()
+        .map(|(i, ((l, d), mut pts))| {
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let (x, y) = pts.into_iter().unzip();
+            let mut line = Line::new(
+                format!("nozzle {:.0} x {:.0} mm", l as f64 / 10.0, d as f64 / 10.0),
+                x,
+                y,
+                i,
+            );
+            line.markers = true;
+            line.dashed = i % 2 == 1;
+            line
+        })
+        .collect();
+    StackedFigure {
+        x_label,
+        panels: vec![Panel {
+            y_label: "mean speed (mm/s)".into(),
+            lines,
+            ..Panel::default()
+        }],
+    }
+}
+
+/// An overlay of one scalar dataset: whole run (`detail = false`) or the last cycles, on the
+/// time since their start so that runs of different rates share the axis.
+fn overlay(
+    results: &[RunResult],
+    metrics: &[Option<RunMetrics>],
+    path: &str,
+    y_label: &str,
+    scale: f64,
+    detail: bool,
+) -> Option<StackedFigure> {
+    let mut lines = Vec::new();
+    for (i, (r, m)) in results.iter().zip(metrics).enumerate() {
+        let Some(v) = r.scalar(path) else { continue };
+        let (a, b) = if detail {
+            crate::figures::detail_window(r, m.as_ref())
+        } else {
+            (f64::NEG_INFINITY, f64::INFINITY)
+        };
+        let shift = if detail { a } else { 0.0 };
+        let (x, y): (Vec<f64>, Vec<f64>) = r
+            .time
+            .iter()
+            .zip(v)
+            .filter(|(t, _)| **t >= a - 1e-12 && **t <= b + 1e-12)
+            .map(|(&t, &v)| (t - shift, scale * v))
+            .unzip();
+        let mut l = Line::new(r.label(), x, y, i);
+        l.dashed = i >= crate::plot::PALETTE.len();
+        lines.push(l);
+    }
+    (!lines.is_empty()).then(|| StackedFigure {
+        x_label: if detail {
+            format!("time since the start of the last {DETAIL_CYCLES} cycles (s)")
+        } else {
+            "time (s)".into()
+        },
+        panels: vec![Panel {
+            y_label: y_label.into(),
+            lines,
+            ..Panel::default()
+        }],
+    })
+}
+
+/// Reads the results, writes figures, `summary.md`, `summary.csv` and `report.md` into `out`.
+pub fn compare(paths: &[PathBuf], out: &Path) -> Result<CompareInfo, PostError> {
+    let results = paths
+        .iter()
+        .map(|p| RunResult::open(p))
+        .collect::<Result<Vec<_>, _>>()?;
+    let metrics: Vec<Option<RunMetrics>> = results.iter().map(|r| run_metrics(r).ok()).collect();
+    let rows: Vec<_> = results
+        .iter()
+        .zip(&metrics)
+        .map(|(r, m)| summary_row(r, m.as_ref()))
+        .collect();
+    std::fs::create_dir_all(out).map_err(|source| PostError::Write {
+        path: out.to_path_buf(),
+        source,
+    })?;
+    let write = |name: &str, text: String| -> Result<PathBuf, PostError> {
+        let path = out.join(name);
+        std::fs::write(&path, text).map_err(|source| PostError::Write {
+            path: path.clone(),
+            source,
+        })?;
+        Ok(path)
+    };
+    let table = markdown_table(&rows);
+    let summary_md = write(SUMMARY_MD, table.clone())?;
+    let summary_csv = write(SUMMARY_CSV, csv_table(&rows))?;
+
+    let mut planned = vec![Planned::Stacked(
+        "speed-vs-rate",
+        speed_versus_rate(&results, &metrics),
+    )];
+    for (name, path, label, scale, detail) in [
+        (
+            "compare-velocity",
+            "body/velocity",
+            "velocity U (mm/s)",
+            1e3,
+            false,
+        ),
+        ("compare-thrust", "body/thrust", "thrust (mN)", 1e3, true),
+        (
+            "compare-volume",
+            "chamber/expelled_volume",
+            "expelled volume (ml)",
+            1e6,
+            true,
+        ),
+        (
+            "compare-pressure",
+            "chamber/pressure",
+            "chamber pressure (kPa)",
+            1e-3,
+            true,
+        ),
+    ] {
+        match overlay(&results, &metrics, path, label, scale, detail) {
+            Some(f) => planned.push(Planned::Stacked(name, f)),
+            None => planned.push(Planned::Skipped(name, format!("no result has /{path}"))),
+        }
+    }
+    let (figures, notes) = draw_planned(&planned, &out.join(FIGURES_DIR))?;
+
+    let mut report = String::from("# Comparison\n\n");
+    for (r, p) in results.iter().zip(paths) {
+        let _ = writeln!(
+            report,
+            "- {} ({} model): `{}`",
+            r.label(),
+            r.attr("model"),
+            p.display()
+        );
+    }
+    let (rate_label, _) = rate_axis(&results);
+    let _ = writeln!(
+        report,
+        "\nRate axis: {rate_label}. Tables: [{SUMMARY_MD}]({SUMMARY_MD}), [{SUMMARY_CSV}]({SUMMARY_CSV}).\n"
+    );
+    report.push_str(&table);
+    report.push_str("\n## Figures\n\n");
+    for p in &planned {
+        if let Planned::Stacked(name, _) = p {
+            let _ = writeln!(report, "![{name}]({FIGURES_DIR}/{name}.png)\n");
+        }
+    }
+    for n in &notes {
+        let _ = writeln!(report, "- {n}");
+    }
+    let report = write(REPORT_FILE, report)?;
+    Ok(CompareInfo {
+        figures,
+        notes,
+        summary_md,
+        summary_csv,
+        report,
+    })
+}

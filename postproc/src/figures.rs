@@ -1,0 +1,398 @@
+//! The figures of one run, built from the documented dataset names (DESIGN.md §2). A figure
+//! whose data the file lacks is skipped with a note saying which dataset is missing.
+//!
+//! The motion figure spans the whole run; the cycle-resolved figures (thrust, chamber, valve,
+//! cables, rod, energy) show the last [`DETAIL_CYCLES`] whole cycles, where the individual
+//! pulses can be read. Plotted units are scaled for reading (mm/s, mN, ml, kPa); the axis labels
+//! say which.
+
+use crate::metrics::RunMetrics;
+use crate::plot::{Filmstrip, Frame, Line, Panel, StackedFigure};
+use crate::result::RunResult;
+use std::f64::consts::TAU;
+
+/// Whole cycles shown by the cycle-resolved figures.
+pub const DETAIL_CYCLES: usize = 3;
+/// Frames of the wall filmstrip over one cycle.
+pub const FILMSTRIP_FRAMES: usize = 8;
+
+/// A figure to draw, or why it was skipped.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Planned {
+    /// Panels over time.
+    Stacked(&'static str, StackedFigure),
+    /// Wall outlines.
+    Filmstrip(&'static str, Filmstrip),
+    /// Skipped: (name, reason).
+    Skipped(&'static str, String),
+}
+
+/// The time interval of the cycle-resolved figures: the last few whole cycles, else the run.
+pub fn detail_window(r: &RunResult, m: Option<&RunMetrics>) -> (f64, f64) {
+    let (t0, t1) = (r.time[0], r.time[r.time.len() - 1]);
+    match m {
+        Some(m) if !m.cycles.is_empty() => {
+            let n = m.cycles.len();
+            let first = n.saturating_sub(DETAIL_CYCLES);
+            (m.cycles[first].start_s, m.cycles[n - 1].end_s)
+        }
+        _ => (t0, t1),
+    }
+}
+
+/// Samples of `values` within [a, b] scaled by `scale`, with their times.
+fn clip(time: &[f64], values: &[f64], (a, b): (f64, f64), scale: f64) -> (Vec<f64>, Vec<f64>) {
+    time.iter()
+        .zip(values)
+        .filter(|(t, _)| **t >= a - 1e-12 && **t <= b + 1e-12)
+        .map(|(&t, &v)| (t, scale * v))
+        .unzip()
+}
+
+fn line(
+    r: &RunResult,
+    path: &str,
+    label: &str,
+    window: (f64, f64),
+    scale: f64,
+    color: usize,
+) -> Option<Line> {
+    let v = r.scalar(path)?;
+    let (x, y) = clip(&r.time, v, window, scale);
+    Some(Line::new(label, x, y, color))
+}
+
+/// Intervals of [a, b] during which at least one cable is slack (`/cables/taut` = 0).
+pub fn slack_intervals(r: &RunResult, (a, b): (f64, f64)) -> Vec<(f64, f64)> {
+    let Some(taut) = r.series.get("cables/taut") else {
+        return Vec::new();
+    };
+    let t = &r.time;
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    for (i, row) in taut
+        .values
+        .chunks_exact(taut.width.max(1))
+        .enumerate()
+        .skip(1)
+    {
+        let (s0, s1) = (t[i - 1].max(a), t[i].min(b));
+        if s1 <= s0 || row.iter().all(|&v| v != 0.0) {
+            continue;
+        }
+        match out.last_mut() {
+            Some(last) if (last.1 - s0).abs() < 1e-12 => last.1 = s1,
+            _ => out.push((s0, s1)),
+        }
+    }
+    out
+}
+
+/// Plans every figure of one run.
+pub fn plan(r: &RunResult, m: Option<&RunMetrics>) -> Vec<Planned> {
+    let whole = (r.time[0], r.time[r.time.len() - 1]);
+    let detail = detail_window(r, m);
+    let x_label = "time (s)".to_string();
+    let mut out = Vec::new();
+    let stacked = |panels: Vec<Panel>| StackedFigure {
+        x_label: x_label.clone(),
+        panels,
+    };
+    let missing = |paths: &[&str]| -> Option<String> {
+        let absent: Vec<String> = paths
+            .iter()
+            .filter(|p| !r.series.contains_key(**p))
+            .map(|p| format!("/{p}"))
+            .collect();
+        (!absent.is_empty()).then(|| format!("the result has no {}", absent.join(", ")))
+    };
+
+    // Position and velocity, whole run.
+    match missing(&["body/position", "body/velocity"]) {
+        Some(why) => out.push(Planned::Skipped("motion", why)),
+        None => out.push(Planned::Stacked(
+            "motion",
+            stacked(vec![
+                Panel {
+                    y_label: "position x (m)".into(),
+                    lines: vec![line(r, "body/position", "", whole, 1.0, 0).unwrap()],
+                    ..Panel::default()
+                },
+                Panel {
+                    y_label: "velocity U (mm/s)".into(),
+                    lines: vec![line(r, "body/velocity", "", whole, 1e3, 1).unwrap()],
+                    ..Panel::default()
+                },
+            ]),
+        )),
+    }
+
+    // Thrust and its components: every force under /body.
+    let forces: Vec<&str> = r
+        .series
+        .values()
+        .filter(|s| s.path.starts_with("body/") && s.units == "N" && s.width == 1)
+        .map(|s| s.path.as_str())
+        .collect();
+    if r.series.contains_key("body/thrust") {
+        let lines = forces
+            .iter()
+            .enumerate()
+            .filter_map(|(i, p)| {
+                let name = p.trim_start_matches("body/");
+                let mut l = line(r, p, name, detail, 1e3, i)?;
+                l.dashed = name == "drag";
+                Some(l)
+            })
+            .collect();
+        out.push(Planned::Stacked(
+            "thrust",
+            stacked(vec![Panel {
+                y_label: "force (mN)".into(),
+                lines,
+                ..Panel::default()
+            }]),
+        ));
+    } else {
+        out.push(Planned::Skipped(
+            "thrust",
+            "the result has no /body/thrust".into(),
+        ));
+    }
+
+    // Chamber volume and (when stored) pressure.
+    if r.series.contains_key("chamber/volume") {
+        let mut panels = vec![Panel {
+            y_label: "chamber volume (ml)".into(),
+            lines: vec![line(r, "chamber/volume", "", detail, 1e6, 1).unwrap()],
+            ..Panel::default()
+        }];
+        if let Some(p) = line(r, "chamber/pressure", "", detail, 1e-3, 2) {
+            panels.push(Panel {
+                y_label: "chamber pressure (kPa)".into(),
+                lines: vec![p],
+                ..Panel::default()
+            });
+        }
+        out.push(Planned::Stacked("chamber", stacked(panels)));
+        if !r.series.contains_key("chamber/pressure") {
+            out.push(Planned::Skipped(
+                "chamber pressure panel",
+                "the result has no /chamber/pressure".into(),
+            ));
+        }
+    } else {
+        out.push(Planned::Skipped(
+            "chamber",
+            "the result has no /chamber/volume".into(),
+        ));
+    }
+
+    // Valve opening and the two refill flows.
+    match missing(&["valve/opening", "valve/flow_rate", "nozzle/flow_rate"]) {
+        Some(why) => out.push(Planned::Skipped("valve", why)),
+        None => {
+            let inflow = |path: &str, sign: f64| -> Vec<f64> {
+                r.scalar(path)
+                    .unwrap()
+                    .iter()
+                    .map(|&q| (sign * q).max(0.0))
+                    .collect()
+            };
+            let (tv, qv) = clip(&r.time, &inflow("valve/flow_rate", 1.0), detail, 1e6);
+            let (tn, qn) = clip(&r.time, &inflow("nozzle/flow_rate", -1.0), detail, 1e6);
+            out.push(Planned::Stacked(
+                "valve",
+                stacked(vec![
+                    Panel {
+                        y_label: "valve opening (1)".into(),
+                        lines: vec![line(r, "valve/opening", "", detail, 1.0, 0).unwrap()],
+                        ..Panel::default()
+                    },
+                    Panel {
+                        y_label: "refill flow (ml/s)".into(),
+                        lines: vec![
+                            Line::new("through the valve", tv, qv, 1),
+                            Line::new("back through the nozzle", tn, qn, 2),
+                        ],
+                        ..Panel::default()
+                    },
+                ]),
+            ));
+        }
+    }
+
+    // Cables: tensions (when stored) and contraction, slack intervals shaded.
+    let slack = slack_intervals(r, detail);
+    let mut cable_panels = Vec::new();
+    if let Some(tension) = r.series.get("cables/tension") {
+        let lines = (0..tension.width)
+            .map(|j| {
+                let (x, y) = clip(&r.time, &tension.column(j), detail, 1.0);
+                Line::new(format!("cable {}", j + 1), x, y, j)
+            })
+            .collect();
+        cable_panels.push(Panel {
+            y_label: "cable tension (N)".into(),
+            lines,
+            shaded: slack.clone(),
+            shaded_label: "slack".into(),
+        });
+    }
+    let contraction: Vec<Line> = [
+        ("cables/contraction", "shell", 1),
+        ("cables/rod_contraction", "rod", 2),
+    ]
+    .iter()
+    .filter_map(|&(p, label, c)| {
+        let mut l = line(r, p, label, detail, 1e3, c)?;
+        l.dashed = label == "rod";
+        Some(l)
+    })
+    .collect();
+    if !contraction.is_empty() {
+        cable_panels.push(Panel {
+            y_label: "contraction (mm)".into(),
+            lines: contraction,
+            shaded: slack.clone(),
+            shaded_label: if cable_panels.is_empty() {
+                "slack".into()
+            } else {
+                String::new()
+            },
+        });
+    }
+    if cable_panels.is_empty() {
+        out.push(Planned::Skipped(
+            "cables",
+            "the result has no /cables/tension or /cables/contraction".into(),
+        ));
+    } else {
+        if !r.series.contains_key("cables/tension") {
+            out.push(Planned::Skipped(
+                "cable tension panel",
+                "the result has no /cables/tension".into(),
+            ));
+        }
+        out.push(Planned::Stacked("cables", stacked(cable_panels)));
+    }
+
+    // Rod angle (modulo one turn) and speed.
+    if let Some(angle) = r.scalar("rod/angle") {
+        let wrapped: Vec<f64> = angle
+            .iter()
+            .map(|a| a.rem_euclid(TAU).to_degrees())
+            .collect();
+        let (x, y) = clip(&r.time, &wrapped, detail, 1.0);
+        let mut panels = vec![Panel {
+            y_label: "rod angle α mod 360 (deg)".into(),
+            lines: vec![Line::new("", x, y, 0)],
+            ..Panel::default()
+        }];
+        if let Some(l) = line(r, "rod/angular_velocity", "", detail, 1.0, 1) {
+            panels.push(Panel {
+                y_label: "rod speed (rad/s)".into(),
+                lines: vec![l],
+                ..Panel::default()
+            });
+        }
+        if let Some(l) = line(r, "rod/torque", "", detail, 1e3, 2) {
+            panels.push(Panel {
+                y_label: "rod torque (mN m)".into(),
+                lines: vec![l],
+                ..Panel::default()
+            });
+        }
+        out.push(Planned::Stacked("rod", stacked(panels)));
+    } else {
+        out.push(Planned::Skipped(
+            "rod",
+            "the result has no /rod/angle".into(),
+        ));
+    }
+
+    // Energy budget.
+    let energy: Vec<Line> = ["kinetic", "elastic", "dissipated", "jet", "motor_work"]
+        .iter()
+        .enumerate()
+        .filter_map(|(i, name)| {
+            let mut l = line(r, &format!("energy/{name}"), name, whole, 1.0, i)?;
+            l.dashed = *name == "motor_work";
+            Some(l)
+        })
+        .collect();
+    if energy.is_empty() {
+        out.push(Planned::Skipped(
+            "energy",
+            "the result has no /energy (kinetic, elastic, dissipated, jet, motor_work)".into(),
+        ));
+    } else {
+        out.push(Planned::Stacked(
+            "energy",
+            stacked(vec![Panel {
+                y_label: "energy (J)".into(),
+                lines: energy,
+                ..Panel::default()
+            }]),
+        ));
+    }
+
+    match filmstrip(r, m) {
+        Ok(f) => out.push(Planned::Filmstrip("filmstrip", f)),
+        Err(why) => out.push(Planned::Skipped("filmstrip", why)),
+    }
+    out
+}
+
+/// The wall cross-section at [`FILMSTRIP_FRAMES`] times over the last whole cycle that has
+/// snapshots (else over the stored snapshots), in mm, undeformed outline dashed.
+pub fn filmstrip(r: &RunResult, m: Option<&RunMetrics>) -> Result<Filmstrip, String> {
+    let wall = r.wall.as_ref().ok_or("the result has no /wall snapshots")?;
+    if wall.times.is_empty() {
+        return Err("the result's /wall has no snapshots".into());
+    }
+    let (s0, s1) = (wall.times[0], wall.times[wall.times.len() - 1]);
+    let (a, b) = m
+        .and_then(|m| {
+            m.cycles
+                .iter()
+                .rev()
+                .find(|c| c.start_s >= s0 - 1e-9 && c.end_s <= s1 + 1e-9)
+                .map(|c| (c.start_s, c.end_s))
+        })
+        .unwrap_or((s0, s1));
+    let mm = |o: &[[f64; 2]]| {
+        o.iter()
+            .map(|p| [1e3 * p[0], 1e3 * p[1]])
+            .collect::<Vec<_>>()
+    };
+    let reference = mm(&wall.reference);
+    let radius = reference
+        .iter()
+        .map(|p| p[0].hypot(p[1]))
+        .fold(0.0, f64::max);
+    let period = b - a;
+    let frames = (0..FILMSTRIP_FRAMES)
+        .map(|k| {
+            let target = a + period * k as f64 / FILMSTRIP_FRAMES as f64;
+            let i = nearest(&wall.times, target);
+            let phase = 360.0 * (wall.times[i] - a) / period;
+            Frame {
+                caption: format!("t = {:.2} s ({phase:.0}°)", wall.times[i]),
+                outlines: vec![mm(&wall.nodes[i])],
+                dashed: vec![reference.clone()],
+            }
+        })
+        .collect();
+    Ok(Filmstrip {
+        columns: 4,
+        axis_labels: ("y (mm)".into(), "z (mm)".into()),
+        half_width: 1.08 * radius.max(1e-9),
+        frames,
+    })
+}
+
+fn nearest(times: &[f64], t: f64) -> usize {
+    (0..times.len())
+        .min_by(|&i, &j| (times[i] - t).abs().total_cmp(&(times[j] - t).abs()))
+        .unwrap_or(0)
+}
