@@ -59,10 +59,11 @@ pub fn rate_axis(results: &[RunResult]) -> (String, Vec<f64>) {
     }
 }
 
-/// Nozzle key (length, diameter) in mm, rounded to 0.1 mm.
+/// Nozzle key in tenths of a mm: (length, −diameter), so that the groups sort as the paper
+/// numbers its nozzles (short first, then wide before narrow: 20 x 30, 60 x 30, 60 x 20).
 fn nozzle_key(r: &RunResult) -> (i64, i64) {
     let mm10 = |k: &str| (1e4 * r.case_f64(k).unwrap_or(f64::NAN)).round() as i64;
-    (mm10("nozzle.length"), mm10("nozzle.diameter"))
+    (mm10("nozzle.length"), -mm10("nozzle.diameter"))
 }
 
 /// Mean speed versus rate, one line per nozzle (points sorted by rate).
@@ -84,12 +85,15 @@ pub fn speed_versus_rate(results: &[RunResult], metrics: &[Option<RunMetrics>]) 
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
             let (x, y) = pts.into_iter().unzip();
             let mut line = Line::new(
-                format!("nozzle {:.0} x {:.0} mm", l as f64 / 10.0, d as f64 / 10.0),
+                format!("nozzle {:.0} x {:.0} mm", l as f64 / 10.0, -d as f64 / 10.0),
                 x,
                 y,
                 i,
             );
+            // Decreasing markers, so that coinciding groups (the lumped model ignores the
+            // nozzle length) stay visible as rings.
             line.markers = true;
+            line.marker_size = 16u32.saturating_sub(5 * i as u32).max(5);
             line.dashed = i % 2 == 1;
             line
         })
@@ -101,6 +105,8 @@ pub fn speed_versus_rate(results: &[RunResult], metrics: &[Option<RunMetrics>]) 
             lines,
             ..Panel::default()
         }],
+        pad_x: true,
+        legend: crate::plot::Corner::UpperLeft,
     }
 }
 
@@ -145,6 +151,7 @@ fn overlay(
             lines,
             ..Panel::default()
         }],
+        ..StackedFigure::default()
     })
 }
 

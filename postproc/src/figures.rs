@@ -96,6 +96,7 @@ pub fn plan(r: &RunResult, m: Option<&RunMetrics>) -> Vec<Planned> {
     let stacked = |panels: Vec<Panel>| StackedFigure {
         x_label: x_label.clone(),
         panels,
+        ..StackedFigure::default()
     };
     let missing = |paths: &[&str]| -> Option<String> {
         let absent: Vec<String> = paths

@@ -72,6 +72,8 @@ pub struct Line {
     pub dashed: bool,
     /// Draw a marker at each point.
     pub markers: bool,
+    /// Marker radius, px.
+    pub marker_size: u32,
 }
 
 impl Line {
@@ -84,6 +86,7 @@ impl Line {
             color,
             dashed: false,
             markers: false,
+            marker_size: 9,
         }
     }
 }
@@ -101,13 +104,29 @@ pub struct Panel {
     pub shaded_label: String,
 }
 
+/// Where a panel's legend goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Corner {
+    /// Upper right (the default).
+    #[default]
+    UpperRight,
+    /// Upper left.
+    UpperLeft,
+    /// Lower right.
+    LowerRight,
+}
+
 /// Panels stacked over one x axis.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct StackedFigure {
     /// x-axis label with units (drawn under the bottom panel).
     pub x_label: String,
     /// The panels, top to bottom.
     pub panels: Vec<Panel>,
+    /// Leave a margin at both x ends (for markers); time series fill the axis instead.
+    pub pad_x: bool,
+    /// Legend position in every panel.
+    pub legend: Corner,
 }
 
 /// One frame of a filmstrip: outlines in a plane.
@@ -246,10 +265,13 @@ impl Draw for StackedFigure {
                 .iter()
                 .flat_map(|p| p.lines.iter().flat_map(|l| l.x.iter())),
         );
-        let x_range = (
-            x_range.0 + (x_range.1 - x_range.0) / 22.0,
-            x_range.1 - (x_range.1 - x_range.0) / 22.0,
-        );
+        let x_range = if self.pad_x {
+            x_range
+        } else {
+            // Undo the 5 % margin of `limits`: a time axis ends where the data end.
+            let m = (x_range.1 - x_range.0) / 22.0;
+            (x_range.0 + m, x_range.1 - m)
+        };
         for (i, (panel, area)) in self.panels.iter().zip(&areas).enumerate() {
             let last = i + 1 == n;
             let y_range = limits(panel.lines.iter().flat_map(|l| l.y.iter()));
@@ -324,7 +346,10 @@ impl Draw for StackedFigure {
                 }
                 if line.markers {
                     chart
-                        .draw_series(pts.iter().map(|&p| Circle::new(p, 8, s.filled())))
+                        .draw_series(
+                            pts.iter()
+                                .map(|&p| Circle::new(p, line.marker_size, s.filled())),
+                        )
                         .map_err(err)?;
                 }
             }
@@ -333,7 +358,11 @@ impl Draw for StackedFigure {
             if labelled {
                 chart
                     .configure_series_labels()
-                    .position(SeriesLabelPosition::UpperRight)
+                    .position(match self.legend {
+                        Corner::UpperRight => SeriesLabelPosition::UpperRight,
+                        Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
+                        Corner::LowerRight => SeriesLabelPosition::LowerRight,
+                    })
                     .label_font(("sans-serif", LEGEND_FONT))
                     .background_style(WHITE.mix(0.8))
                     .border_style(RGBColor(180, 180, 180))

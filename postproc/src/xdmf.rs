@@ -140,7 +140,6 @@ pub fn xdmf_text(wall: &WallSnapshots, result_file: &str, fields_file: &str) -> 
     connectivity.push('0');
     let mut x = String::new();
     x.push_str("<?xml version=\"1.0\" encoding=\"utf-8\"?>\n");
-    x.push_str("<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n");
     x.push_str("<Xdmf Version=\"3.0\" xmlns:xi=\"http://www.w3.org/2001/XInclude\">\n");
     x.push_str("  <Domain>\n");
     x.push_str("    <Grid Name=\"wall\" GridType=\"Collection\" CollectionType=\"Temporal\">\n");
