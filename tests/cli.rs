@@ -371,3 +371,104 @@ fn ctrl_c_keeps_a_readable_file_marked_interrupted() {
     assert!(file.dataset("time").unwrap().shape()[0] > 10);
     assert!(!out_dir.join("result.h5").exists());
 }
+
+/// Runs an edited, shortened test case into `dir/<name>` and returns that folder.
+fn short_run(dir: &Path, name: &str, test: u32, end: &str) -> PathBuf {
+    let text = std::fs::read_to_string(repo().join(format!("cases/serchi2013/test{test}.toml")))
+        .unwrap()
+        .replace("end = 40.0", &format!("end = {end}"));
+    let case = dir.join(format!("{name}.toml"));
+    std::fs::write(&case, text).unwrap();
+    let out_dir = dir.join(name);
+    let out = softjet(&[
+        "run",
+        case.to_str().unwrap(),
+        "-o",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    out_dir
+}
+
+#[test]
+fn post_draws_every_figure_the_lumped_model_has_data_for() {
+    let dir = scratch("post");
+    let run = short_run(&dir, "test1", 1, "6.0");
+    let out = softjet(&["post", run.to_str().unwrap(), "--csv"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let notes = stderr(&out);
+    for (name, labels) in [
+        (
+            "motion",
+            &["position x (m)", "velocity U (mm/s)", "time (s)"][..],
+        ),
+        ("thrust", &["force (mN)", "thrust", "drag"]),
+        ("chamber", &["chamber volume (ml)"]),
+        ("cables", &["contraction (mm)", "slack"]),
+        ("rod", &["rod angle", "rod speed (rad/s)"]),
+        ("filmstrip", &["y (mm)", "z (mm)"]),
+    ] {
+        let png = run.join("figures").join(format!("{name}.png"));
+        let len = std::fs::metadata(&png)
+            .unwrap_or_else(|_| panic!("{name}.png missing"))
+            .len();
+        assert!(len > 10_000, "{name}.png is only {len} bytes");
+        let svg = std::fs::read_to_string(run.join("figures").join(format!("{name}.svg"))).unwrap();
+        for l in labels {
+            assert!(svg.contains(l), "{name}.svg lacks the label {l:?}");
+        }
+    }
+    // What the lumped model does not have is skipped with a note, not drawn empty.
+    for skipped in ["valve", "energy"] {
+        assert!(!run.join("figures").join(format!("{skipped}.png")).exists());
+        assert!(notes.contains(&format!("{skipped} skipped")), "{notes}");
+    }
+    assert!(notes.contains("/chamber/pressure") && notes.contains("/cables/tension"));
+    let report = std::fs::read_to_string(run.join("report.md")).unwrap();
+    assert!(report.contains("](figures/filmstrip.png)"), "{report}");
+    assert!(report.contains("mean speed (mm/s)"));
+    assert!(run.join("wall.xdmf").is_file() && run.join("timeseries.csv").is_file());
+}
+
+#[test]
+fn post_of_a_missing_result_is_bad_input() {
+    let out = softjet(&["post", "no/such/run"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(
+        err.contains("no/such/run") && err.contains("no result file"),
+        "{err}"
+    );
+}
+
+#[test]
+fn post_compare_tabulates_and_plots_speed_versus_rate() {
+    let dir = scratch("compare");
+    let a = short_run(&dir, "test1", 1, "4.0");
+    let b = short_run(&dir, "test2", 2, "4.0");
+    let out_dir = dir.join("cmp");
+    let out = softjet(&[
+        "post",
+        "--compare",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "-o",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let csv = std::fs::read_to_string(out_dir.join("summary.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    assert!(csv.lines().nth(1).unwrap().starts_with("serchi2013-test1,"));
+    assert!(csv.lines().next().unwrap().contains("mean speed (mm/s)"));
+    let svg = std::fs::read_to_string(out_dir.join("figures/speed-vs-rate.svg")).unwrap();
+    for l in [
+        "mean speed (mm/s)",
+        "pulsation rate as labelled in the paper (Hz)",
+        "nozzle 20 x 30 mm",
+    ] {
+        assert!(svg.contains(l), "speed-vs-rate.svg lacks {l:?}");
+    }
+    assert!(std::fs::read_to_string(out_dir.join("summary.md"))
+        .unwrap()
+        .contains("| serchi2013-test2 |"));
+}

@@ -45,7 +45,7 @@ pub fn rate_axis(results: &[RunResult]) -> (String, Vec<f64>) {
         .collect();
     if labels.iter().all(Option::is_some) {
         (
-            "pulsation rate, paper's label (Hz)".into(),
+            "pulsation rate as labelled in the paper (Hz)".into(),
             labels.into_iter().flatten().collect(),
         )
     } else {
