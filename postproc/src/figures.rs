@@ -392,8 +392,9 @@ pub fn filmstrip(r: &RunResult, m: Option<&RunMetrics>) -> Result<Filmstrip, Str
     })
 }
 
+/// The first snapshot at or after `t` (so frames never precede the cycle), else the last.
 fn nearest(times: &[f64], t: f64) -> usize {
-    (0..times.len())
-        .min_by(|&i, &j| (times[i] - t).abs().total_cmp(&(times[j] - t).abs()))
-        .unwrap_or(0)
+    times
+        .partition_point(|&s| s < t - 1e-9)
+        .min(times.len().saturating_sub(1))
 }
