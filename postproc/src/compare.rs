@@ -122,7 +122,9 @@ fn overlay(
 ) -> Option<StackedFigure> {
     let mut lines = Vec::new();
     for (i, (r, m)) in results.iter().zip(metrics).enumerate() {
-        let Some(v) = r.scalar(path) else { continue };
+        let Some(v) = r.scalar(path).filter(|v| v.len() >= 2) else {
+            continue;
+        };
         let (a, b) = if detail {
             crate::figures::detail_window(r, m.as_ref())
         } else {
@@ -251,4 +253,46 @@ pub fn compare(paths: &[PathBuf], out: &Path) -> Result<CompareInfo, PostError> 
         summary_csv,
         report,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn result(case: &str) -> RunResult {
+        RunResult {
+            path: PathBuf::from("result.h5"),
+            run_dir: PathBuf::from("."),
+            attrs: BTreeMap::new(),
+            case: case.parse().unwrap(),
+            summary: serde_json::Map::new(),
+            time: vec![],
+            series: BTreeMap::new(),
+            wall: None,
+        }
+    }
+
+    #[test]
+    fn rate_axis_uses_the_labels_only_when_every_case_has_one() {
+        let labelled = "[actuation]\nangular_velocity = 3.76\npulsation_label_hz = 1.88\n";
+        let bare = "[actuation]\nangular_velocity = 5.32\n";
+        let (label, rates) = rate_axis(&[result(labelled), result(labelled)]);
+        assert!(label.contains("labelled in the paper"));
+        assert_eq!(rates, vec![1.88, 1.88]);
+        let (label, rates) = rate_axis(&[result(labelled), result(bare)]);
+        assert!(label.contains("w/2π"), "{label}");
+        assert!((rates[0] - 3.76 / TAU).abs() < 1e-12 && (rates[1] - 5.32 / TAU).abs() < 1e-12);
+    }
+
+    #[test]
+    fn nozzles_sort_as_the_paper_numbers_them() {
+        let key = |l: f64, d: f64| {
+            nozzle_key(&result(&format!(
+                "[nozzle]\nlength = {l}\ndiameter = {d}\n"
+            )))
+        };
+        let mut keys = [key(0.06, 0.02), key(0.02, 0.03), key(0.06, 0.03)];
+        keys.sort();
+        assert_eq!(keys, [key(0.02, 0.03), key(0.06, 0.03), key(0.06, 0.02)]);
+    }
 }

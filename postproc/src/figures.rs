@@ -89,6 +89,15 @@ pub fn slack_intervals(r: &RunResult, (a, b): (f64, f64)) -> Vec<(f64, f64)> {
 
 /// Plans every figure of one run.
 pub fn plan(r: &RunResult, m: Option<&RunMetrics>) -> Vec<Planned> {
+    if r.time.len() < 2 {
+        return vec![Planned::Skipped(
+            "all figures",
+            format!(
+                "the result has {} samples (a run stopped before its first flush?)",
+                r.time.len()
+            ),
+        )];
+    }
     let whole = (r.time[0], r.time[r.time.len() - 1]);
     let detail = detail_window(r, m);
     let x_label = "time (s)".to_string();
