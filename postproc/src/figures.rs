@@ -292,9 +292,19 @@ pub fn plan(r: &RunResult, m: Option<&RunMetrics>) -> Vec<Planned> {
             .iter()
             .map(|a| a.rem_euclid(TAU).to_degrees())
             .collect();
-        let (x, y) = clip(&r.time, &wrapped, detail, 1.0);
+        let (x0, y0) = clip(&r.time, &wrapped, detail, 1.0);
+        // Break the line where the angle wraps from 360° to 0° (NaN ends a line segment).
+        let (mut x, mut y) = (Vec::new(), Vec::new());
+        for i in 0..x0.len() {
+            if i > 0 && y0[i] < y0[i - 1] {
+                x.push(f64::NAN);
+                y.push(f64::NAN);
+            }
+            x.push(x0[i]);
+            y.push(y0[i]);
+        }
         let mut panels = vec![Panel {
-            y_label: "rod angle α mod 360 (deg)".into(),
+            y_label: "rod angle α (deg)".into(),
             lines: vec![Line::new("", x, y, 0)],
             ..Panel::default()
         }];

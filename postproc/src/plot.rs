@@ -322,27 +322,32 @@ impl Draw for StackedFigure {
                 }
             }
             for line in &panel.lines {
-                let pts: Vec<(f64, f64)> = line
-                    .x
-                    .iter()
-                    .zip(&line.y)
-                    .filter(|(x, y)| x.is_finite() && y.is_finite())
-                    .map(|(&x, &y)| (x, y))
-                    .collect();
+                // A non-finite value breaks the line (e.g. where an angle wraps).
+                let mut segments: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+                for (&x, &y) in line.x.iter().zip(&line.y) {
+                    if x.is_finite() && y.is_finite() {
+                        segments.last_mut().expect("never empty").push((x, y));
+                    } else if !segments.last().expect("never empty").is_empty() {
+                        segments.push(Vec::new());
+                    }
+                }
+                let pts: Vec<(f64, f64)> = segments.iter().flatten().copied().collect();
                 let s = style(line);
-                let series = if line.dashed {
-                    chart
-                        .draw_series(DashedLineSeries::new(pts.clone(), 14, 10, s))
-                        .map_err(err)?
-                } else {
-                    chart
-                        .draw_series(LineSeries::new(pts.clone(), s))
-                        .map_err(err)?
-                };
-                if !line.label.is_empty() {
-                    series
-                        .label(line.label.as_str())
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 30, y)], s));
+                for (k, seg) in segments.iter().enumerate() {
+                    let series = if line.dashed {
+                        chart
+                            .draw_series(DashedLineSeries::new(seg.clone(), 14, 10, s))
+                            .map_err(err)?
+                    } else {
+                        chart
+                            .draw_series(LineSeries::new(seg.clone(), s))
+                            .map_err(err)?
+                    };
+                    if k == 0 && !line.label.is_empty() {
+                        series
+                            .label(line.label.as_str())
+                            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 30, y)], s));
+                    }
                 }
                 if line.markers {
                     chart
