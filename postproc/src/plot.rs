@@ -344,9 +344,19 @@ impl Draw for StackedFigure {
                             .map_err(err)?
                     };
                     if k == 0 && !line.label.is_empty() {
-                        series
-                            .label(line.label.as_str())
-                            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 30, y)], s));
+                        // The legend sample shows the dash and the marker too.
+                        let gap = if line.dashed { (12, 18) } else { (30, 30) };
+                        let dot = if line.markers {
+                            line.marker_size.min(9)
+                        } else {
+                            0
+                        };
+                        series.label(line.label.as_str()).legend(move |(x, y)| {
+                            EmptyElement::at((x, y))
+                                + PathElement::new(vec![(0, 0), (gap.0, 0)], s)
+                                + PathElement::new(vec![(gap.1, 0), (30, 0)], s)
+                                + Circle::new((15, 0), dot, s.filled())
+                        });
                     }
                 }
                 if line.markers {
