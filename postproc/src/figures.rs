@@ -124,12 +124,14 @@ pub fn plan(r: &RunResult, m: Option<&RunMetrics>) -> Vec<Planned> {
             stacked(vec![
                 Panel {
                     y_label: "position x (m)".into(),
-                    lines: vec![line(r, "body/position", "", whole, 1.0, 0).unwrap()],
+                    lines: vec![line(r, "body/position", "", whole, 1.0, 0)
+                        .expect("the dataset is present: checked above")],
                     ..Panel::default()
                 },
                 Panel {
                     y_label: "velocity U (mm/s)".into(),
-                    lines: vec![line(r, "body/velocity", "", whole, 1e3, 1).unwrap()],
+                    lines: vec![line(r, "body/velocity", "", whole, 1e3, 1)
+                        .expect("the dataset is present: checked above")],
                     ..Panel::default()
                 },
             ]),
@@ -173,7 +175,8 @@ pub fn plan(r: &RunResult, m: Option<&RunMetrics>) -> Vec<Planned> {
     if r.series.contains_key("chamber/volume") {
         let mut panels = vec![Panel {
             y_label: "chamber volume (ml)".into(),
-            lines: vec![line(r, "chamber/volume", "", detail, 1e6, 1).unwrap()],
+            lines: vec![line(r, "chamber/volume", "", detail, 1e6, 1)
+                .expect("the dataset is present: checked above")],
             ..Panel::default()
         }];
         if let Some(p) = line(r, "chamber/pressure", "", detail, 1e-3, 2) {
@@ -203,7 +206,7 @@ pub fn plan(r: &RunResult, m: Option<&RunMetrics>) -> Vec<Planned> {
         None => {
             let inflow = |path: &str, sign: f64| -> Vec<f64> {
                 r.scalar(path)
-                    .unwrap()
+                    .expect("the dataset is present: checked above")
                     .iter()
                     .map(|&q| (sign * q).max(0.0))
                     .collect()
@@ -215,7 +218,8 @@ pub fn plan(r: &RunResult, m: Option<&RunMetrics>) -> Vec<Planned> {
                 stacked(vec![
                     Panel {
                         y_label: "valve opening (1)".into(),
-                        lines: vec![line(r, "valve/opening", "", detail, 1.0, 0).unwrap()],
+                        lines: vec![line(r, "valve/opening", "", detail, 1.0, 0)
+                            .expect("the dataset is present: checked above")],
                         ..Panel::default()
                     },
                     Panel {
