@@ -2,7 +2,7 @@
 //!
 //! Control volume: the body's solid parts, the chamber water and the water in the nozzle tube
 //! (and the chamber-side end correction), moving with the body at speed U (derivation and signs
-//! in `docs/physics-fluid.md`):
+//! in `docs/physics.md §5`):
 //!
 //! ```text
 //! (M + ρV_c + m_a) dU/dt = T_jet + T_o + T_col + T_back − R_valve − R_nozzle − D − U dm_a/dt

@@ -65,7 +65,7 @@ fn jetted_volume_accounts_for_the_expelled_volume_to_round_off() {
 #[test]
 fn the_model_as_published_swims_faster_at_the_higher_rate() {
     // A finding, not a target (docs/validation.md): the recovery completes 0.08 s after the
-    // fast rate's release half-turn, and V_e ~ c² near rest, so the fast rate loses only
+    // fast rate's release half-turn, and V_e ~ c³ near rest, so the fast rate loses only
     // 0.3 % of its stroke while pulsing 41 % more often with a faster jet.
     let slow = lumped_swim_metrics(&load(1)).unwrap();
     let fast = lumped_swim_metrics(&load(2)).unwrap();

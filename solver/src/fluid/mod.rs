@@ -12,7 +12,7 @@
 //! exact partial derivatives with respect to its own unknowns and the shared unknowns (chamber
 //! pressure `p_c`, chamber volume and its rate, body speed `U`), so that a monolithic Newton can
 //! assemble them: with a BDF formula ẏ = (a0 y + history)/h, the Jacobian block is
-//! ∂F/∂y + (a0/h) ∂F/∂ẏ. The derivations are in `docs/physics-fluid.md`.
+//! ∂F/∂y + (a0/h) ∂F/∂ẏ. The derivations are in `docs/physics.md §5`.
 //!
 //! Modules: [`chamber`] (mass balance), [`nozzle`] (unsteady quasi-1D Bernoulli, both
 //! directions), [`valve`] (check valve with cracking pressure, lag and leakage), [`vortex`]

@@ -23,7 +23,7 @@
 //!
 //! Exit pressure in the nozzle momentum: ambient (0) by default, because the nozzle's outlet end
 //! correction already carries the inertia of the outer fluid the over-pressure model describes
-//! (see `docs/physics-fluid.md`); `overpressure_loads_nozzle` feeds p_o into it instead.
+//! (see `docs/physics.md §5`); `overpressure_loads_nozzle` feeds p_o into it instead.
 //!
 //! Pulses: a pulse starts when outflow begins after a period without outflow ([`PulseState`]);
 //! per-pulse integrals run from one pulse start to the next (or to the end of the run).
@@ -983,7 +983,7 @@ mod tests {
 
     /// Step control: the global error follows the tolerance. (It is not cheaper than the fixed
     /// step for this smooth programme: about 1.5 attempts per accepted step at the switches;
-    /// see docs/validation-fluid.md.)
+    /// see docs/validation.md §3.)
     #[test]
     fn step_control_meets_tolerances() {
         let period = 1.18;
@@ -1031,7 +1031,7 @@ mod tests {
         }
     }
 
-    /// Table for docs/validation-fluid.md: Nozzle-1 vs Nozzle-3 at T = 1.67 s and 1.18 s.
+    /// Table for docs/validation.md §3: Nozzle-1 vs Nozzle-3 at T = 1.67 s and 1.18 s.
     #[test]
     fn nozzle_and_rate_table() {
         println!("| nozzle | T (s) | L/D | max t* | jet impulse (mN s) | over-pressure impulse (mN s) | I_o/I_jet | net impulse (mN s) | volume out (ml) | refill valve (ml) | refill nozzle (ml) | nozzle share | peak p_c (Pa) | min p_c (Pa) | U end (mm/s) |");

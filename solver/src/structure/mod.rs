@@ -16,8 +16,8 @@
 //! [`area`] (enclosed area, exact gradient and Hessian, follower pressure), [`constraints`]
 //! (gauge constraints and dead loads), [`assembly`] (kernel trait, sparse assembler),
 //! [`ring`] (discretised ring and geometric queries), [`statics`], [`dynamics`], [`modal`].
-//! The cables are in `crate::cables`. Derivations: docs/physics-ring.md; verification:
-//! docs/validation-ring.md.
+//! The cables are in `crate::cables`. Derivations: docs/physics.md §4; verification:
+//! docs/validation.md §2.
 //!
 //! A static contraction of the robot's ring (4 cables at 45°, 135°, ..., centred fairlead):
 //! ```

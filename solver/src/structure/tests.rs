@@ -1,4 +1,4 @@
-//! Consistency and closed-form verification of the ring (see docs/validation-ring.md).
+//! Consistency and closed-form verification of the ring (see docs/validation.md §2).
 
 // Kernels index B[k][a], C[i][j] as in the formulas; iterators would hide the algebra.
 #![allow(clippy::needless_range_loop)]
@@ -486,7 +486,7 @@ fn robot_cables(model: &RingModel, fairlead: [f64; 2]) -> Vec<Cable> {
         .collect()
 }
 
-/// The contraction sweep table of docs/validation-ring.md:
+/// The contraction sweep table of docs/validation.md §2:
 /// `cargo test -p softjet-solver --lib --release robot_contraction_sweep_table -- --ignored --nocapture`
 #[test]
 #[ignore = "prints the validation table (about a second)"]
@@ -596,7 +596,7 @@ fn follower_pressure_buckling_matches_three_ei_over_r_cubed() {
 /// about half a minute):
 /// `cargo test -p softjet-solver --lib buckling_mesh_study -- --ignored --nocapture`
 #[test]
-#[ignore = "mesh and thickness study for validation-ring.md (dense 384 x 384 eigenproblems)"]
+#[ignore = "mesh and thickness study for docs/validation.md §2 (dense 384 x 384 eigenproblems)"]
 fn buckling_mesh_study() {
     let ratios: Vec<[f64; 2]> = [64, 128, 256].into_iter().map(buckling_ratios).collect();
     for k in 0..2 {
@@ -684,7 +684,7 @@ fn robot_contraction_to_28_mm_is_symmetric_monotone_and_invariant() {
         last.enclosed_area / last.reference_area,
         last.cables[0].tension
     );
-    // Far past linear: the area drops to about a fifth (see the table in validation-ring.md).
+    // Far past linear: the area drops to about a fifth (see the table in docs/validation.md §2).
     assert!((0.15..0.25).contains(&(last.enclosed_area / last.reference_area)));
     // Rotating the whole ring (cables at 0°, 90°, ...) and renumbering the cables.
     let rotated: Vec<f64> = base.iter().map(|a| a + 0.3).collect();
@@ -979,7 +979,7 @@ fn damped_wall_under_a_pressure_pulse_closes_its_energy_balance() {
     assert!(result.info.max_relative_energy_balance_error < 2e-3);
 }
 
-/// Timing of assembly vs factorisation (the rayon decision in docs/physics-ring.md §7):
+/// Timing of assembly vs factorisation (the rayon decision in docs/physics.md §4.7):
 /// `cargo test -p softjet-solver --lib --release assembly_vs_solve_timing -- --ignored --nocapture`
 #[test]
 #[ignore = "timing, not a check"]
