@@ -412,6 +412,7 @@ pub fn filmstrip(r: &RunResult, m: Option<&RunMetrics>) -> Result<Filmstrip, Str
         axis_labels: ("y (mm)".into(), "z (mm)".into()),
         half_width: 1.08 * radius.max(1e-9),
         frames,
+        dashed_label: "undeformed wall".into(),
     })
 }
 

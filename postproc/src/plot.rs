@@ -151,6 +151,8 @@ pub struct Filmstrip {
     pub half_width: f64,
     /// The frames.
     pub frames: Vec<Frame>,
+    /// What the dashed outlines are, for the footer (e.g. "undeformed wall").
+    pub dashed_label: String,
 }
 
 /// Something that draws itself on any plotters backend.
@@ -454,8 +456,8 @@ impl Draw for Filmstrip {
         }
         // Footer: what the axes are, and a scale bar of a round length.
         let text = format!(
-            "horizontal: {}, vertical: {}; dashed: undeformed wall",
-            self.axis_labels.0, self.axis_labels.1
+            "horizontal: {}, vertical: {}; dashed: {}",
+            self.axis_labels.0, self.axis_labels.1, self.dashed_label
         );
         footer
             .draw(&Text::new(

@@ -281,6 +281,96 @@ impl Vortex {
     }
 }
 
+/// The "impulsive" constant-velocity programme of the slug-model validation (docs/validation.md
+/// §3.5): exit velocity `speed` held over a stroke L/D with cosine ramps of `ramp` formation-time
+/// units at start and stop, and the impulse ratio I/I_slug the over-pressure model gives for it.
+pub mod impulsive {
+    use super::{PulseState, Vortex};
+    use std::f64::consts::PI;
+
+    /// Smoothly started and stopped constant-velocity programme: cosine ramps of duration
+    /// t_r = ramp·D/U0 at both ends, total stroke (L/D)·D.
+    pub struct Programme {
+        speed: f64,
+        t_r: f64,
+        t_p: f64,
+    }
+
+    impl Programme {
+        /// Stroke ratio L/D, nozzle diameter D (m), plateau speed U0 (m/s), ramp in D/U0 units.
+        pub fn new(stroke_ratio: f64, diameter: f64, speed: f64, ramp: f64) -> Self {
+            let t_r = ramp * diameter / speed;
+            Self {
+                speed,
+                t_r,
+                t_p: stroke_ratio * diameter / speed - t_r,
+            }
+        }
+
+        /// Ramp duration t_r, s.
+        pub fn ramp_time(&self) -> f64 {
+            self.t_r
+        }
+
+        /// Plateau duration t_p, s.
+        pub fn plateau_time(&self) -> f64 {
+            self.t_p
+        }
+
+        /// Duration of the programme, s.
+        pub fn end(&self) -> f64 {
+            2.0 * self.t_r + self.t_p
+        }
+
+        /// (u, du/dt, S) at time t: velocity, acceleration, stroke ∫u dt.
+        pub fn at(&self, t: f64) -> (f64, f64, f64) {
+            let (tr, tp, u0) = (self.t_r, self.t_p, self.speed);
+            let w = PI / tr;
+            if t < tr {
+                let u = 0.5 * u0 * (1.0 - (w * t).cos());
+                (
+                    u,
+                    0.5 * u0 * w * (w * t).sin(),
+                    0.5 * u0 * (t - (w * t).sin() / w),
+                )
+            } else if t < tr + tp {
+                (u0, 0.0, 0.5 * u0 * tr + u0 * (t - tr))
+            } else {
+                let s = t - tr - tp;
+                let u = 0.5 * u0 * (1.0 + (w * s).cos());
+                (
+                    u,
+                    -0.5 * u0 * w * (w * s).sin(),
+                    0.5 * u0 * tr + u0 * tp + 0.5 * u0 * (s + (w * s).sin() / w),
+                )
+            }
+        }
+    }
+
+    /// (I/I_slug, I_slug) of `programme` for `vortex` (water density `density`), by the composite
+    /// trapezoid on `points` intervals.
+    pub fn impulse_ratio(
+        vortex: &Vortex,
+        programme: &Programme,
+        density: f64,
+        points: usize,
+    ) -> (f64, f64) {
+        let pulse = PulseState::default();
+        let dt = programme.end() / points as f64;
+        let a = vortex.area;
+        let (mut slug, mut extra) = (0.0, 0.0);
+        for i in 0..=points {
+            let t = i as f64 * dt;
+            let wgt = if i == 0 || i == points { 0.5 } else { 1.0 };
+            let (u, du, s) = programme.at(t);
+            let (p_o, _) = vortex.overpressure(u * a, du * a, s, &pulse);
+            slug += wgt * density * a * u * u * dt;
+            extra += wgt * a * p_o * dt;
+        }
+        ((slug + extra) / slug, slug)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -292,65 +382,16 @@ mod tests {
     /// Ramp time of the "impulsive" programme, in formation-time units.
     const RAMP: f64 = 0.02;
 
-    /// Smoothly started and stopped constant-velocity programme: cosine ramps of duration
-    /// t_r = RAMP·D/U0 at both ends, total stroke (L/D)·D.
-    struct Programme {
-        t_r: f64,
-        t_p: f64,
-    }
+    struct Programme(impulsive::Programme);
     impl Programme {
         fn new(stroke_ratio: f64) -> Self {
-            let t_r = RAMP * D / U0;
-            Self {
-                t_r,
-                t_p: stroke_ratio * D / U0 - t_r,
-            }
-        }
-        fn end(&self) -> f64 {
-            2.0 * self.t_r + self.t_p
-        }
-        /// (u, du/dt, S).
-        fn at(&self, t: f64) -> (f64, f64, f64) {
-            let (tr, tp) = (self.t_r, self.t_p);
-            let w = PI / tr;
-            if t < tr {
-                let u = 0.5 * U0 * (1.0 - (w * t).cos());
-                (
-                    u,
-                    0.5 * U0 * w * (w * t).sin(),
-                    0.5 * U0 * (t - (w * t).sin() / w),
-                )
-            } else if t < tr + tp {
-                (U0, 0.0, 0.5 * U0 * tr + U0 * (t - tr))
-            } else {
-                let s = t - tr - tp;
-                let u = 0.5 * U0 * (1.0 + (w * s).cos());
-                (
-                    u,
-                    -0.5 * U0 * w * (w * s).sin(),
-                    0.5 * U0 * tr + U0 * tp + 0.5 * U0 * (s + (w * s).sin() / w),
-                )
-            }
+            Programme(impulsive::Programme::new(stroke_ratio, D, U0, RAMP))
         }
     }
 
     /// (I/I_slug, I_slug) of the programme by composite trapezoid on a fine grid.
     fn impulse_ratio(vortex: &Vortex, stroke_ratio: f64) -> (f64, f64) {
-        let prog = Programme::new(stroke_ratio);
-        let pulse = PulseState::default();
-        let n = 400_000;
-        let dt = prog.end() / n as f64;
-        let a = vortex.area;
-        let (mut slug, mut extra) = (0.0, 0.0);
-        for i in 0..=n {
-            let t = i as f64 * dt;
-            let wgt = if i == 0 || i == n { 0.5 } else { 1.0 };
-            let (u, du, s) = prog.at(t);
-            let (p_o, _) = vortex.overpressure(u * a, du * a, s, &pulse);
-            slug += wgt * 1000.0 * a * u * u * dt;
-            extra += wgt * a * p_o * dt;
-        }
-        ((slug + extra) / slug, slug)
+        impulsive::impulse_ratio(vortex, &Programme::new(stroke_ratio).0, 1000.0, 400_000)
     }
 
     fn vortex(params: VortexParams) -> Vortex {
@@ -389,14 +430,16 @@ mod tests {
             // Programme closed form: I_slug = ρAU0²(t_p + ¾ t_r), I_p = C ρ D A U0 when the ring
             // pinches off before the stop, 0 when the stop is still inside the window.
             let prog = Programme::new(ld);
-            let closed_slug = 1000.0 * free.area * U0 * U0 * (prog.t_p + 0.75 * prog.t_r);
+            let closed_slug =
+                1000.0 * free.area * U0 * U0 * (prog.0.plateau_time() + 0.75 * prog.0.ramp_time());
             assert!(
                 (slug - closed_slug).abs() < 1e-9 * closed_slug,
                 "slug {slug} vs {closed_slug}"
             );
             let c = 2.0 / (3.0 * PI);
             let u_lost = 2.0 * free.params.pulse_threshold_velocity;
-            let closed_gain = c * D * (U0 - u_lost) / (U0 * U0 * (prog.t_p + 0.75 * prog.t_r));
+            let closed_gain = c * D * (U0 - u_lost)
+                / (U0 * U0 * (prog.0.plateau_time() + 0.75 * prog.0.ramp_time()));
             if ld <= 3.0 {
                 // Start and stop impulses cancel inside the formation window.
                 assert!((r_free - 1.0).abs() < 1e-4, "L/D {ld}: {r_free}");
