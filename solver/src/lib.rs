@@ -4,12 +4,13 @@
 //! [`case`] (schema, validation), [`rod`] (rod kinematics), [`lumped`] (the paper's model),
 //! [`structure`] (finite-element ring of the wall), [`cables`] (tension-only cables),
 //! [`fluid`] (chamber, nozzle, valve, vortex, prescribed-volume driver), [`body`] (swimming
-//! dynamics), [`simulation`] (the time-loop driver), [`metrics`] (swim metrics), [`output`]
+//! dynamics), [`coupled`] (ring + cables + fluid + body in one implicit Newton), [`simulation`] (the time-loop driver), [`metrics`] (swim metrics), [`output`]
 //! (HDF5 writer and summary), [`run`] (a case end to end).
 
 pub mod body;
 pub mod cables;
 pub mod case;
+pub mod coupled;
 pub mod fluid;
 pub mod lumped;
 pub mod metrics;

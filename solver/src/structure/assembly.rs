@@ -230,6 +230,21 @@ impl SparseAssembler {
         self.matrix.val().len()
     }
 
+    /// The last assembled tangent as a dense matrix (for finite-difference checks in tests).
+    pub fn to_dense(&self) -> nalgebra::DMatrix<f64> {
+        let mut dense = nalgebra::DMatrix::zeros(self.n_dofs, self.n_dofs);
+        let symbolic = self.matrix.symbolic();
+        let values = self.matrix.val();
+        for col in 0..self.n_dofs {
+            let start = symbolic.col_ptr()[col];
+            let end = symbolic.col_ptr()[col + 1];
+            for k in start..end {
+                dense[(symbolic.row_idx()[k], col)] += values[k];
+            }
+        }
+        dense
+    }
+
     /// Refills residual and tangent values at `state`. `kernels` must be the list (same order)
     /// the pattern was built from.
     pub fn assemble(

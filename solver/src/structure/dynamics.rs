@@ -164,11 +164,12 @@ pub enum DynamicError {
     Invalid(String),
 }
 
-/// Lumped inertia `M (q − q*)/(β Δt²)` on the ring unknowns.
-struct InertiaKernel<'a> {
-    masses: &'a [f64],
-    predictor: &'a [f64],
-    factor: f64,
+/// Lumped inertia `M (q − q*)/(β Δt²)` on the ring unknowns (also used by the coupled model
+/// with its BDF2 factor and predictor).
+pub(crate) struct InertiaKernel<'a> {
+    pub(crate) masses: &'a [f64],
+    pub(crate) predictor: &'a [f64],
+    pub(crate) factor: f64,
 }
 
 impl ElementKernel for InertiaKernel<'_> {

@@ -1,0 +1,317 @@
+//! Coupling kernels of the monolithic system: the chamber volume constraint with its pressure
+//! load on the wall, and the fluid + body block. Both are [`ElementKernel`]s on the combined
+//! unknowns, so the structure's [`crate::structure::SparseAssembler`] assembles them with the
+//! ring and cable kernels.
+//!
+//! Fluid rows are multiplied by fixed weights (`ROW_WEIGHTS`, the reciprocal of a typical
+//! residual magnitude in units of the wall's newtons) so that partial pivoting compares
+//! equations of like size; the weights change neither the solution nor the Newton iterates.
+
+// The kernels index local unknowns by the formula names of `fluid_index`.
+#![allow(clippy::needless_range_loop)]
+
+use super::fluid_index as fi;
+use super::DofMap;
+use crate::body::{Body, BodyInputs};
+use crate::fluid::chamber::mass_balance_residual;
+use crate::fluid::nozzle::Nozzle;
+use crate::fluid::valve::Valve;
+use crate::fluid::vortex::{PulseState, Vortex};
+use crate::structure::assembly::{ElementKernel, KernelError};
+use crate::structure::{RingModel, SurfaceAreaKernel};
+
+/// Row weight of each fluid equation (1 / typical residual, with 1 N as the wall's scale).
+pub(super) const ROW_WEIGHTS: [f64; fi::COUNT] = [
+    1e4,  // V_c − wA (m³): 1e-4 m³
+    1e4,  // mass balance (m³/s): 1e-4 m³/s
+    1e-2, // nozzle (Pa): 100 Pa
+    1e4,  // valve flow (m³/s)
+    1.0,  // valve lag (−)
+    1e-2, // over-pressure (Pa)
+    1.0,  // stroke (m/s)
+    1.0,  // body position (m/s)
+    1.0,  // body momentum (N)
+    1e4,  // W_n (m³/s)
+    1e4,  // W_v (m³/s)
+];
+
+/// Volume constraint and chamber pressure per ring element e, on `[q_e (6), V_c, p_c]`:
+/// wall rows `−p_c w ∂A_e/∂q_e`, V_c row `−w A_e` (the fluid kernel adds `+V_c`).
+pub(super) struct ChamberCouplingKernel<'a> {
+    pub ring: &'a RingModel,
+    pub volume_dof: usize,
+    pub pressure_dof: usize,
+}
+
+impl ChamberCouplingKernel<'_> {
+    fn area(&self) -> SurfaceAreaKernel<'_> {
+        SurfaceAreaKernel::inner_area(self.ring)
+    }
+}
+
+impl ElementKernel for ChamberCouplingKernel<'_> {
+    fn n_elements(&self) -> usize {
+        self.ring.n_elements()
+    }
+    fn n_local_dofs(&self) -> usize {
+        8
+    }
+    fn local_dofs_into(&self, element: usize, dofs: &mut [usize]) {
+        self.area().local_dofs_into(element, &mut dofs[..6]);
+        dofs[6] = self.volume_dof;
+        dofs[7] = self.pressure_dof;
+    }
+    /// The pressure's potential `−p_c w A_e` (so that the wall force is its gradient).
+    fn energy(&self, element: usize, local: &[f64]) -> Result<f64, KernelError> {
+        let a = self.area().energy(element, &local[..6])?;
+        Ok(-local[7] * self.ring.section.width * a)
+    }
+    fn internal_force_into(
+        &self,
+        element: usize,
+        local: &[f64],
+        force: &mut [f64],
+    ) -> Result<(), KernelError> {
+        let mut stiffness = [0.0; 64];
+        self.force_and_stiffness_into(element, local, force, &mut stiffness)
+    }
+    fn stiffness_into(
+        &self,
+        element: usize,
+        local: &[f64],
+        stiffness: &mut [f64],
+    ) -> Result<(), KernelError> {
+        let mut force = [0.0; 8];
+        self.force_and_stiffness_into(element, local, &mut force, stiffness)
+    }
+    fn force_and_stiffness_into(
+        &self,
+        element: usize,
+        local: &[f64],
+        force: &mut [f64],
+        stiffness: &mut [f64],
+    ) -> Result<(), KernelError> {
+        let area = self.area();
+        let q = &local[..6];
+        let w = self.ring.section.width;
+        let p = local[7];
+        let wv = ROW_WEIGHTS[fi::VOLUME];
+        let a_e = area.energy(element, q)?;
+        let mut g = [0.0; 6];
+        let mut h = [0.0; 36];
+        area.internal_force_into(element, q, &mut g)?;
+        area.stiffness_into(element, q, &mut h)?;
+        stiffness.iter_mut().for_each(|k| *k = 0.0);
+        for a in 0..6 {
+            force[a] = -p * w * g[a];
+            for b in 0..6 {
+                stiffness[a * 8 + b] = -p * w * h[a * 6 + b];
+            }
+            stiffness[a * 8 + 7] = -w * g[a];
+            stiffness[6 * 8 + a] = -wv * w * g[a];
+        }
+        force[6] = -wv * w * a_e;
+        force[7] = 0.0;
+        Ok(())
+    }
+}
+
+/// BDF rate of a differential unknown: ż = c (z − z_n) + β.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct Rate {
+    /// z_n, the value at the start of the step.
+    pub start: f64,
+    /// β = −(a2/h)(z_n − z_{n−1}).
+    pub history: f64,
+}
+
+/// The fluid and body equations as one element on the fluid range (see the module docs of
+/// `coupled` for the rows).
+pub(super) struct FluidBodyKernel<'a> {
+    pub dofs: &'a DofMap,
+    pub nozzle: &'a Nozzle,
+    pub valve: &'a Valve,
+    pub vortex: &'a Vortex,
+    pub body: &'a Body,
+    pub pulse: PulseState,
+    /// c = a0/h (1/s).
+    pub rate_factor: f64,
+    pub rates: [Rate; fi::COUNT],
+    /// V_body − V_c: what the body's chamber volume adds to the slice's (m³).
+    pub body_volume_offset: f64,
+}
+
+impl FluidBodyKernel<'_> {
+    fn rate(&self, local: &[f64], k: usize) -> f64 {
+        self.rate_factor * (local[k] - self.rates[k].start) + self.rates[k].history
+    }
+
+    /// The body's inputs at local state `local`.
+    pub fn body_inputs(&self, local: &[f64]) -> BodyInputs {
+        BodyInputs {
+            velocity: local[fi::VELOCITY],
+            acceleration: self.rate(local, fi::VELOCITY),
+            nozzle_flow: local[fi::NOZZLE_FLOW],
+            nozzle_flow_rate: self.rate(local, fi::NOZZLE_FLOW),
+            valve_flow: local[fi::VALVE_FLOW],
+            chamber_volume: local[fi::VOLUME] + self.body_volume_offset,
+            chamber_volume_rate: self.rate(local, fi::VOLUME),
+            overpressure: local[fi::OVERPRESSURE],
+        }
+    }
+}
+
+impl ElementKernel for FluidBodyKernel<'_> {
+    fn n_elements(&self) -> usize {
+        1
+    }
+    fn n_local_dofs(&self) -> usize {
+        fi::COUNT
+    }
+    fn local_dofs_into(&self, _element: usize, dofs: &mut [usize]) {
+        for (k, d) in dofs.iter_mut().enumerate() {
+            *d = self.dofs.fluid.start + k;
+        }
+    }
+    fn energy(&self, _element: usize, _local: &[f64]) -> Result<f64, KernelError> {
+        Ok(0.0)
+    }
+    fn internal_force_into(
+        &self,
+        element: usize,
+        local: &[f64],
+        force: &mut [f64],
+    ) -> Result<(), KernelError> {
+        let mut stiffness = [0.0; fi::COUNT * fi::COUNT];
+        self.force_and_stiffness_into(element, local, force, &mut stiffness)
+    }
+    fn stiffness_into(
+        &self,
+        element: usize,
+        local: &[f64],
+        stiffness: &mut [f64],
+    ) -> Result<(), KernelError> {
+        let mut force = [0.0; fi::COUNT];
+        self.force_and_stiffness_into(element, local, &mut force, stiffness)
+    }
+    fn force_and_stiffness_into(
+        &self,
+        _element: usize,
+        y: &[f64],
+        r: &mut [f64],
+        jac: &mut [f64],
+    ) -> Result<(), KernelError> {
+        const N: usize = fi::COUNT;
+        let c = self.rate_factor;
+        jac.iter_mut().for_each(|k| *k = 0.0);
+        let mut set = |row: usize, col: usize, value: f64| jac[row * N + col] += value;
+        let rate = |k: usize| self.rate(y, k);
+        let (v, p, qn, qv) = (
+            y[fi::VOLUME],
+            y[fi::PRESSURE],
+            y[fi::NOZZLE_FLOW],
+            y[fi::VALVE_FLOW],
+        );
+
+        // V_c − w A(q): the area part comes from the coupling kernel.
+        r[fi::VOLUME] = v;
+        set(fi::VOLUME, fi::VOLUME, 1.0);
+
+        let mb = mass_balance_residual(rate(fi::VOLUME), qv, qn);
+        r[fi::PRESSURE] = mb.value;
+        set(fi::PRESSURE, fi::VOLUME, c * mb.d_volume_rate);
+        set(fi::PRESSURE, fi::VALVE_FLOW, mb.d_valve_flow);
+        set(fi::PRESSURE, fi::NOZZLE_FLOW, mb.d_nozzle_flow);
+
+        let nz = self
+            .nozzle
+            .momentum_residual(qn, rate(fi::NOZZLE_FLOW), p, 0.0);
+        r[fi::NOZZLE_FLOW] = nz.value;
+        set(
+            fi::NOZZLE_FLOW,
+            fi::NOZZLE_FLOW,
+            nz.d_flow + c * nz.d_flow_rate,
+        );
+        set(fi::NOZZLE_FLOW, fi::PRESSURE, nz.d_chamber_pressure);
+
+        let vf = self.valve.flow_residual(qv, y[fi::OPENING], p);
+        r[fi::VALVE_FLOW] = vf.value;
+        set(fi::VALVE_FLOW, fi::VALVE_FLOW, vf.d_valve_flow);
+        set(fi::VALVE_FLOW, fi::OPENING, vf.d_opening);
+        set(fi::VALVE_FLOW, fi::PRESSURE, vf.d_chamber_pressure);
+
+        let vo = self
+            .valve
+            .opening_residual(y[fi::OPENING], rate(fi::OPENING), p);
+        r[fi::OPENING] = vo.value;
+        set(
+            fi::OPENING,
+            fi::OPENING,
+            vo.d_opening + c * vo.d_opening_rate,
+        );
+        set(fi::OPENING, fi::PRESSURE, vo.d_chamber_pressure);
+
+        let op = self.vortex.overpressure_residual(
+            y[fi::OVERPRESSURE],
+            qn,
+            rate(fi::NOZZLE_FLOW),
+            y[fi::STROKE],
+            &self.pulse,
+        );
+        r[fi::OVERPRESSURE] = op.value;
+        set(fi::OVERPRESSURE, fi::OVERPRESSURE, op.d_overpressure);
+        set(
+            fi::OVERPRESSURE,
+            fi::NOZZLE_FLOW,
+            op.d_flow + c * op.d_flow_rate,
+        );
+        set(fi::OVERPRESSURE, fi::STROKE, op.d_stroke);
+
+        let st = self.vortex.stroke_residual(rate(fi::STROKE), qn);
+        r[fi::STROKE] = st.value;
+        set(fi::STROKE, fi::STROKE, c * st.d_stroke_rate);
+        set(fi::STROKE, fi::NOZZLE_FLOW, st.d_flow);
+
+        r[fi::POSITION] = rate(fi::POSITION) - y[fi::VELOCITY];
+        set(fi::POSITION, fi::POSITION, c);
+        set(fi::POSITION, fi::VELOCITY, -1.0);
+
+        let b = self.body.momentum_residual(&self.body_inputs(y));
+        r[fi::VELOCITY] = b.value;
+        set(
+            fi::VELOCITY,
+            fi::VELOCITY,
+            b.d_velocity + c * b.d_acceleration,
+        );
+        set(
+            fi::VELOCITY,
+            fi::NOZZLE_FLOW,
+            b.d_nozzle_flow + c * b.d_nozzle_flow_rate,
+        );
+        set(fi::VELOCITY, fi::VALVE_FLOW, b.d_valve_flow);
+        set(
+            fi::VELOCITY,
+            fi::VOLUME,
+            b.d_chamber_volume + c * b.d_chamber_volume_rate,
+        );
+        set(fi::VELOCITY, fi::OVERPRESSURE, b.d_overpressure);
+
+        r[fi::NOZZLE_VOLUME] = rate(fi::NOZZLE_VOLUME) - qn;
+        set(fi::NOZZLE_VOLUME, fi::NOZZLE_VOLUME, c);
+        set(fi::NOZZLE_VOLUME, fi::NOZZLE_FLOW, -1.0);
+        r[fi::VALVE_VOLUME] = rate(fi::VALVE_VOLUME) - qv;
+        set(fi::VALVE_VOLUME, fi::VALVE_VOLUME, c);
+        set(fi::VALVE_VOLUME, fi::VALVE_FLOW, -1.0);
+
+        for row in 0..N {
+            r[row] *= ROW_WEIGHTS[row];
+            for col in 0..N {
+                jac[row * N + col] *= ROW_WEIGHTS[row];
+            }
+        }
+        if r.iter().chain(jac.iter()).any(|v| !v.is_finite()) {
+            return Err(KernelError::NonFinite { element: 0 });
+        }
+        Ok(())
+    }
+}

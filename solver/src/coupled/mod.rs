@@ -1,0 +1,135 @@
+//! The coupled model (DESIGN §4.7): finite-element ring with tension-only cables, chamber,
+//! nozzle, valve, vortex over-pressure and swimming body, advanced together in ONE implicit
+//! Newton per step.
+//!
+//! Unknowns (contiguous ranges of [`DofMap`]):
+//!
+//! ```text
+//! x = [ q (3 n_nodes: x, y, θ per node) | T (n_cables) |
+//!       V_c, p_c, Q_n, Q_v, y_v, p_o, S, x_b, U, W_n, W_v ]
+//! ```
+//!
+//! q the ring state, T the cable tensions (multipliers of the taut cables, pinned to 0 when
+//! slack), V_c the chamber volume of the slice, p_c the chamber pressure (multiplier of the
+//! volume constraint), Q_n nozzle flow (+ out), Q_v valve flow (+ in), y_v valve opening, p_o
+//! exit over-pressure, S stroke ∫u dt, x_b and U body position and velocity (+x forward),
+//! W_n = ∫Q_n dt and W_v = ∫Q_v dt (volume bookkeeping). The rod angle α(t) = α₀ + w t is
+//! prescribed; the cable contraction is c(t) = 2 l |sin(α/2)| (`crate::rod`).
+//!
+//! Equations (rows in the same ranges):
+//!
+//! ```text
+//! wall:   M q̈ + f_int(q) + f_visc(q, q̇) − p_c w ∂A/∂q + Σ_taut T_i ∂d_i/∂q = 0      (N)
+//! cables: taut: d_i(q) − (L_i0 − c(t)) = 0;  slack: −T_i = 0                         (m)
+//! V_c:    V_c − w A(q) = 0                                                            (m³)
+//! p_c:    dV_c/dt − Q_v + Q_n = 0           (incompressible mass balance)             (m³/s)
+//! Q_n:    nozzle momentum  I dQ_n/dt − (p_c − 0) + Δp_loss(Q_n) = 0                   (Pa)
+//! Q_v:    valve orifice law, y_v: valve lag, p_o: over-pressure, S: dS/dt − Q_n/A_n
+//! x_b:    dx_b/dt − U = 0,   U: body momentum (`crate::body`),   W: dW/dt − Q = 0
+//! ```
+//!
+//! A is the area enclosed by the inner surface of the ring (`structure::area`, exact gradient
+//! and Hessian), w = w_eff the slice width. The pressure's generalised force on the wall,
+//! p_c w ∂A/∂q, is the transpose of the volume constraint's gradient, so the coupling is
+//! work-conjugate: the power the wall does on the water, −p_c dV_c/dt, is what the nozzle and
+//! valve equations receive. The body sees the chamber volume V_body = V_c0,body + (V_c − w A₀),
+//! i.e. the slice carries the volume change and the body's reference volume the rest.
+//!
+//! Time integration: variable-step BDF2 on every differential unknown, the wall as the
+//! first-order system (q, v) with v eliminated, ż = (a0/h)(z − z_n) − (a2/h)(z_n − z_{n−1}),
+//! a0 = (1+2ω)/(1+ω), a2 = ω²/(1+ω), ω = h/h_prev (first step BDF1). So v and q̈ are affine in
+//! q_{n+1} and the Newton unknown is q_{n+1} alone. BDF2 for all (rather than Newmark for the
+//! wall) because the fluid is a DAE of index up to 2 (p_c, p_o), which needs a stiffly
+//! accurate method, and one formula for every unknown makes every linear row (mass balance,
+//! W_n, W_v) hold to round-off after each Newton iteration, so the discrete mass balance
+//! (V_c − V_c(0)) − (W_v − W_n) is exact. Its price is O(h²) numerical damping of the wall's
+//! undamped high modes, which the Kelvin-Voigt viscosity damps physically anyway; it shows in
+//! the energy balance as an O(h²) residue. Details and energy terms: docs/physics-coupled.md.
+//!
+//! Cables: active set per step (as in `structure::dynamics`): solve with the current set,
+//! release taut cables with T < 0, engage slack ones with negative gap, re-solve. The Jacobian
+//! pattern contains every cable entry whether taut or slack, so it never changes; pattern and
+//! symbolic LU are built once (`structure::SparseAssembler`).
+//!
+//! Step control: fixed step with step cutting (halving) on Newton failure or active-set
+//! cycling; the step grows back by doubling after successes. No local error control, no event
+//! location (not done yet).
+
+mod kernels;
+mod model;
+#[cfg(test)]
+mod tests;
+
+pub use model::{
+    CoupledError, CoupledInfo, CoupledModel, CoupledParams, CoupledState, EnergyLedger,
+    IntegratorParams, RingParams, RodParams, StepDiagnostics,
+};
+
+use std::ops::Range;
+
+/// Local positions of the fluid and body unknowns inside [`DofMap::fluid`].
+pub mod fluid_index {
+    /// Chamber volume of the slice V_c (m³).
+    pub const VOLUME: usize = 0;
+    /// Chamber pressure p_c (Pa).
+    pub const PRESSURE: usize = 1;
+    /// Nozzle flow Q_n (m³/s, + out).
+    pub const NOZZLE_FLOW: usize = 2;
+    /// Valve flow Q_v (m³/s, + in).
+    pub const VALVE_FLOW: usize = 3;
+    /// Valve opening y (−).
+    pub const OPENING: usize = 4;
+    /// Exit over-pressure p_o (Pa).
+    pub const OVERPRESSURE: usize = 5;
+    /// Stroke S = ∫u dt (m).
+    pub const STROKE: usize = 6;
+    /// Body position (m).
+    pub const POSITION: usize = 7;
+    /// Body velocity U (m/s).
+    pub const VELOCITY: usize = 8;
+    /// W_n = ∫Q_n dt (m³).
+    pub const NOZZLE_VOLUME: usize = 9;
+    /// W_v = ∫Q_v dt (m³).
+    pub const VALVE_VOLUME: usize = 10;
+    /// Number of fluid and body unknowns.
+    pub const COUNT: usize = 11;
+}
+
+/// Contiguous index ranges of the subsystems in the global unknown vector.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DofMap {
+    /// Ring unknowns (x, y, θ per node); they start at 0, as the structure kernels expect.
+    pub wall: Range<usize>,
+    /// Cable tensions, one per cable.
+    pub cables: Range<usize>,
+    /// Fluid and body unknowns in [`fluid_index`] order.
+    pub fluid: Range<usize>,
+}
+
+impl DofMap {
+    /// The map for a ring of `n_nodes` nodes and `n_cables` cables.
+    pub fn new(n_nodes: usize, n_cables: usize) -> Self {
+        let wall = 0..3 * n_nodes;
+        let cables = wall.end..wall.end + n_cables;
+        let fluid = cables.end..cables.end + fluid_index::COUNT;
+        Self {
+            wall,
+            cables,
+            fluid,
+        }
+    }
+
+    /// Total number of unknowns.
+    pub fn n_dofs(&self) -> usize {
+        self.fluid.end
+    }
+
+    /// Global index of fluid unknown `local` ([`fluid_index`]).
+    pub fn fluid_dof(&self, local: usize) -> usize {
+        assert!(
+            local < fluid_index::COUNT,
+            "fluid index {local} out of range"
+        );
+        self.fluid.start + local
+    }
+}

@@ -1,0 +1,1081 @@
+//! The coupled model: parameters, plain-data state, the per-step Newton with the cable active
+//! set and step cutting, energy and mass diagnostics, and the [`Model`] implementation.
+
+use std::f64::consts::PI;
+use std::time::Instant;
+
+use super::fluid_index as fi;
+use super::kernels::{ChamberCouplingKernel, FluidBodyKernel, Rate};
+use super::DofMap;
+use crate::body::{Body, BodyForces, BodyParams};
+use crate::cables::{Cable, CableKernel, CableMode};
+use crate::fluid::nozzle::{Nozzle, NozzleParams};
+use crate::fluid::valve::{Valve, ValveParams};
+use crate::fluid::vortex::{PulseState, Vortex, VortexParams};
+use crate::fluid::{FluidError, WaterParams};
+use crate::rod;
+use crate::simulation::{Channel, Model, StepError, StepRecord};
+use crate::structure::assembly::{
+    assemble_residual_into, total_energy, ElementKernel, KernelError,
+};
+use crate::structure::beam::ViscousVelocity;
+use crate::structure::dynamics::InertiaKernel;
+use crate::structure::{
+    inner_area, RingModel, SparseAssembler, WallKernel, WallMaterial, WallSection,
+};
+use softjet_mesh::{ring_mesh, RingMeshParams};
+
+/// The wall ring and its cables.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RingParams {
+    /// Outer radius R_o (m). Default 0.040 (Table I). Valid: > thickness.
+    pub outer_radius: f64,
+    /// Wall thickness h (m). Default 0.005 (Table I). Valid: > 0.
+    pub thickness: f64,
+    /// Effective slice width w_eff (m). Default 1e-4 / (0.8075 π 0.035²) = 0.0322: the ring's
+    /// A/A₀ at 28 mm contraction is 0.1925 (docs/validation-ring.md), so the full stroke
+    /// expels 100 ml (Table I). Valid: > 0.
+    pub width: f64,
+    /// Ring elements. Default 64. Valid: ≥ 3 and ≥ the number of cables.
+    pub n_elements: usize,
+    /// Wall material. Default EcoFlex 00-30 (neo-Hookean μ = 16 kPa, 1070 kg/m³, η = 500 Pa s).
+    pub material: WallMaterial,
+    /// Cable attachment angles (rad). Default 45°, 135°, 225°, 315° (4 equispaced cables).
+    pub attachment_angles: Vec<f64>,
+    /// Fairlead point O (m). Default the centre.
+    pub fairlead: [f64; 2],
+}
+
+impl Default for RingParams {
+    fn default() -> Self {
+        Self {
+            outer_radius: 0.040,
+            thickness: 0.005,
+            width: 1e-4 / (0.8075 * PI * 0.035 * 0.035),
+            n_elements: 64,
+            material: WallMaterial::ecoflex_00_30(),
+            attachment_angles: (0..4).map(|k| 0.25 * PI * (1 + 2 * k) as f64).collect(),
+            fairlead: [0.0, 0.0],
+        }
+    }
+}
+
+/// The rod: prescribed angle α(t) = α₀ + w t, contraction 2 l |sin(α/2)|.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RodParams {
+    /// Rod length l (m). Default 0.014 (Table I). Valid: > 0.
+    pub length: f64,
+    /// Angular velocity w (rad/s). Default 3.76 (test 1, "1.88 Hz"). Valid: finite.
+    pub angular_velocity: f64,
+    /// Angle α₀ at t = 0 (rad). Default 0 (cables at full length).
+    pub initial_angle: f64,
+}
+
+impl Default for RodParams {
+    fn default() -> Self {
+        Self {
+            length: 0.014,
+            angular_velocity: 3.76,
+            initial_angle: 0.0,
+        }
+    }
+}
+
+/// Time integration and Newton.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IntegratorParams {
+    /// Step h (s). Default 2e-3. Valid: > 0.
+    pub time_step: f64,
+    /// Newton iterations per solve. Default 25.
+    pub max_newton_iterations: usize,
+    /// Newton stops when every |Δx_i| ≤ tol (s_i + |x_i|), s_i a typical magnitude. Default 1e-9.
+    pub tolerance: f64,
+    /// Halvings of a step before giving up. Default 8.
+    pub max_step_cuts: usize,
+    /// Cable active-set changes per step before the step counts as failed. Default 8.
+    pub max_active_set_changes: usize,
+}
+
+impl Default for IntegratorParams {
+    fn default() -> Self {
+        Self {
+            time_step: 2e-3,
+            max_newton_iterations: 25,
+            tolerance: 1e-9,
+            max_step_cuts: 8,
+            max_active_set_changes: 8,
+        }
+    }
+}
+
+/// Everything the coupled model needs, SI, no TOML.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct CoupledParams {
+    pub ring: RingParams,
+    pub rod: RodParams,
+    pub water: WaterParams,
+    pub nozzle: NozzleParams,
+    pub valve: ValveParams,
+    pub vortex: VortexParams,
+    pub body: BodyParams,
+    pub integrator: IntegratorParams,
+}
+
+impl CoupledParams {
+    /// The robot of Table I with Nozzle-1 at w = 3.76 rad/s (Table II test 1); every default.
+    pub fn robot_test1() -> Self {
+        Self::default()
+    }
+}
+
+/// The coupled model failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CoupledError {
+    /// Cutting the step did not help (the CLI maps this to exit code 3).
+    #[error(
+        "coupled step failed at t = {time} s: no convergence after {cuts} step cuts down to \
+         h = {time_step:.3e} s ({reason})"
+    )]
+    NoConvergence {
+        time: f64,
+        time_step: f64,
+        cuts: usize,
+        reason: String,
+    },
+    /// Bad parameters.
+    #[error("invalid coupled model: {0}")]
+    Invalid(String),
+    #[error(transparent)]
+    Fluid(#[from] FluidError),
+}
+
+/// The state at the previous time level (for the two-step formula).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PreviousLevel {
+    /// h_{n−1} (s).
+    pub step: f64,
+    pub unknowns: Vec<f64>,
+    pub wall_velocity: Vec<f64>,
+}
+
+/// Works and dissipations accumulated since t = 0 (J), trapezoidal in time, and the powers at
+/// the current level (W).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EnergyLedger {
+    /// ∫ Σ T_i dc/dt dt: work of the rod on the cables.
+    pub motor_work: f64,
+    /// ∫ f_visc · q̇ dt: Kelvin-Voigt dissipation in the wall.
+    pub wall_dissipated: f64,
+    /// ∫ (nozzle losses other than the jet's dynamic head + valve orifice loss) dt.
+    pub fluid_dissipated: f64,
+    /// ∫ exit_loss ½ρu² Q_n⁺ dt: kinetic energy carried away by the jet.
+    pub jet_energy: f64,
+    /// Kinetic + elastic energy at t = 0.
+    pub initial_energy: f64,
+    powers: [f64; 4],
+}
+
+/// Prognostic state (plain data).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CoupledState {
+    pub time: f64,
+    /// All unknowns at `time` ([`DofMap`] order).
+    pub unknowns: Vec<f64>,
+    /// q̇ of the ring (from the BDF formula).
+    pub wall_velocity: Vec<f64>,
+    /// Cable active set.
+    pub taut: Vec<bool>,
+    pub pulse: PulseState,
+    pub previous: Option<PreviousLevel>,
+    pub energy: EnergyLedger,
+}
+
+/// Derived quantities at the current level.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct StepDiagnostics {
+    pub rod_angle: f64,
+    pub contraction: f64,
+    /// Σ T_i dc/dα (N m).
+    pub rod_torque: f64,
+    pub forces: BodyForces,
+    pub acceleration: f64,
+    pub wall_kinetic: f64,
+    pub elastic: f64,
+    /// ½ I Q_n².
+    pub column_kinetic: f64,
+    /// motor work − (ΔE_kin + ΔE_el + dissipated + jet) (J).
+    pub energy_balance: f64,
+    /// |energy_balance| / max(|motor work|, stored energy) (−).
+    pub relative_energy_balance_error: f64,
+    /// |(V_c − V_c0) − (W_v − W_n)| + |V_c − w A(q)| (m³).
+    pub mass_balance_residual: f64,
+    pub formation_time: f64,
+    pub newton_iterations: usize,
+}
+
+/// What the model did so far.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CoupledInfo {
+    pub steps: usize,
+    pub cut_steps: usize,
+    pub newton_iterations: usize,
+    pub active_set_changes: usize,
+    /// Largest relative energy balance error seen after the first 10 ms (−).
+    pub max_relative_energy_balance_error: f64,
+    /// Largest mass balance residual / max expelled volume seen (−).
+    pub max_relative_mass_balance_error: f64,
+    pub max_expelled_volume: f64,
+    pub assembly_s: f64,
+    pub linear_solve_s: f64,
+}
+
+/// Everything fixed during one step attempt.
+struct StepContext {
+    time: f64,
+    step: f64,
+    rate_factor: f64,
+    contraction: f64,
+    modes: Vec<CableMode>,
+    viscous: ViscousVelocity,
+    inertia_factor: f64,
+    inertia_predictor: Vec<f64>,
+    rates: [Rate; fi::COUNT],
+    pulse: PulseState,
+}
+
+/// The coupled model (see the module docs of `coupled`).
+pub struct CoupledModel {
+    params: CoupledParams,
+    ring: RingModel,
+    cables: Vec<Cable>,
+    nozzle: Nozzle,
+    valve: Valve,
+    vortex: Vortex,
+    body: Body,
+    dofs: DofMap,
+    masses: Vec<f64>,
+    scales: Vec<f64>,
+    assembler: SparseAssembler,
+    reference_volume: f64,
+    body_volume_offset: f64,
+    state: CoupledState,
+    /// ż of the fluid unknowns from the last step's BDF formula (zero at t = 0).
+    rates: [f64; fi::COUNT],
+    last: StepDiagnostics,
+    info: CoupledInfo,
+}
+
+impl CoupledModel {
+    pub fn try_new(params: CoupledParams) -> Result<Self, CoupledError> {
+        let rp = &params.ring;
+        if !(rp.thickness > 0.0 && rp.outer_radius > rp.thickness && rp.width > 0.0) {
+            return Err(CoupledError::Invalid(format!(
+                "ring: need 0 < thickness ({}) < outer_radius ({}) and width ({}) > 0",
+                rp.thickness, rp.outer_radius, rp.width
+            )));
+        }
+        let ip = &params.integrator;
+        if !(ip.time_step > 0.0 && ip.tolerance > 0.0) {
+            return Err(CoupledError::Invalid(format!(
+                "integrator: time_step ({}) and tolerance ({}) must be > 0",
+                ip.time_step, ip.tolerance
+            )));
+        }
+        if !(params.rod.length > 0.0 && params.rod.angular_velocity.is_finite()) {
+            return Err(CoupledError::Invalid(format!(
+                "rod: length {} must be > 0 and angular velocity {} finite",
+                params.rod.length, params.rod.angular_velocity
+            )));
+        }
+        let mesh = ring_mesh(&RingMeshParams {
+            mid_radius: rp.outer_radius - 0.5 * rp.thickness,
+            attachment_angles_rad: rp.attachment_angles.clone(),
+            n_elements: rp.n_elements,
+        })
+        .map_err(|e| CoupledError::Invalid(format!("ring mesh: {e}")))?;
+        let ring = RingModel::new(mesh, rp.material, WallSection::new(rp.thickness, rp.width));
+        let cables: Vec<Cable> = ring
+            .mesh
+            .attachment_nodes
+            .iter()
+            .map(|&node| Cable::taut_at_reference(node, ring.mesh.nodes[node], rp.fairlead))
+            .collect();
+        let nozzle = Nozzle::try_new(params.nozzle, params.water)?;
+        let valve = Valve::try_new(params.valve, params.water)?;
+        let vortex = Vortex::try_new(params.vortex, params.water, nozzle.diameter())?;
+        let body = Body::try_new(
+            params.body,
+            params.water,
+            nozzle.area(),
+            nozzle.internal_column_length(),
+        )?;
+        let dofs = DofMap::new(ring.n_nodes(), cables.len());
+        let masses: Vec<f64> = ring
+            .lumped_masses()
+            .iter()
+            .flat_map(|m| [m[0], m[0], m[1]])
+            .collect();
+        let mut scales = vec![0.0; dofs.n_dofs()];
+        let r_m = rp.outer_radius - 0.5 * rp.thickness;
+        for (k, s) in scales[dofs.wall.clone()].iter_mut().enumerate() {
+            *s = if k % 3 == 2 { 1.0 } else { r_m };
+        }
+        scales[dofs.cables.clone()]
+            .iter_mut()
+            .for_each(|s| *s = 1.0);
+        let fluid_scales = [
+            1e-4, 1e2, 1e-4, 1e-4, 1.0, 1e1, 1e-2, 1e-2, 1e-2, 1e-4, 1e-4,
+        ];
+        scales[dofs.fluid.clone()].copy_from_slice(&fluid_scales);
+
+        let q0 = ring.reference_state();
+        let reference_volume = rp.width * inner_area(&ring, &q0);
+        let mut unknowns = vec![0.0; dofs.n_dofs()];
+        unknowns[dofs.wall.clone()].copy_from_slice(&q0);
+        unknowns[dofs.fluid_dof(fi::VOLUME)] = reference_volume;
+        let n_ring = dofs.wall.len();
+
+        let assembler = {
+            let zero = vec![0.0; n_ring];
+            let wall = WallKernel {
+                ring: &ring,
+                viscous: Some(ViscousVelocity {
+                    velocity_offset: zero.clone(),
+                    state_offset: zero.clone(),
+                    rate: 1.0,
+                }),
+            };
+            let inertia = InertiaKernel {
+                masses: &masses,
+                predictor: &zero,
+                factor: 1.0,
+            };
+            let cable_kernel = CableKernel {
+                cables: &cables,
+                contraction: 0.0,
+                modes: vec![CableMode::Taut; cables.len()],
+                tension_offset: dofs.cables.start,
+            };
+            let coupling = ChamberCouplingKernel {
+                ring: &ring,
+                volume_dof: dofs.fluid_dof(fi::VOLUME),
+                pressure_dof: dofs.fluid_dof(fi::PRESSURE),
+            };
+            let fluid = FluidBodyKernel {
+                dofs: &dofs,
+                nozzle: &nozzle,
+                valve: &valve,
+                vortex: &vortex,
+                body: &body,
+                pulse: PulseState::default(),
+                rate_factor: 1.0,
+                rates: [Rate::default(); fi::COUNT],
+                body_volume_offset: 0.0,
+            };
+            let kernels: [&dyn ElementKernel; 5] =
+                [&wall, &inertia, &cable_kernel, &coupling, &fluid];
+            SparseAssembler::new(dofs.n_dofs(), &kernels)
+        };
+        let body_volume_offset = params.body.reference_chamber_volume - reference_volume;
+        let n_cables = cables.len();
+        let mut model = Self {
+            params,
+            ring,
+            cables,
+            nozzle,
+            valve,
+            vortex,
+            body,
+            dofs,
+            masses,
+            scales,
+            assembler,
+            reference_volume,
+            body_volume_offset,
+            state: CoupledState {
+                time: 0.0,
+                unknowns,
+                wall_velocity: vec![0.0; n_ring],
+                taut: vec![true; n_cables],
+                pulse: PulseState::default(),
+                previous: None,
+                energy: EnergyLedger::default(),
+            },
+            rates: [0.0; fi::COUNT],
+            last: StepDiagnostics::default(),
+            info: CoupledInfo::default(),
+        };
+        let (kinetic, elastic) =
+            model.wall_energies(&model.state.unknowns, &model.state.wall_velocity)?;
+        model.state.energy.initial_energy = kinetic + elastic;
+        model.last = model.diagnostics(0)?;
+        Ok(model)
+    }
+
+    pub fn params(&self) -> &CoupledParams {
+        &self.params
+    }
+    pub fn ring(&self) -> &RingModel {
+        &self.ring
+    }
+    pub fn dofs(&self) -> &DofMap {
+        &self.dofs
+    }
+    pub fn state(&self) -> &CoupledState {
+        &self.state
+    }
+    pub fn diagnostics_now(&self) -> &StepDiagnostics {
+        &self.last
+    }
+    pub fn info(&self) -> CoupledInfo {
+        self.info
+    }
+    /// Chamber volume of the slice at rest w A₀ (m³).
+    pub fn reference_volume(&self) -> f64 {
+        self.reference_volume
+    }
+    /// Fluid/body unknown `k` ([`super::fluid_index`]) now.
+    pub fn fluid(&self, k: usize) -> f64 {
+        self.state.unknowns[self.dofs.fluid_dof(k)]
+    }
+    /// Cable tensions now (N).
+    pub fn tensions(&self) -> &[f64] {
+        &self.state.unknowns[self.dofs.cables.clone()]
+    }
+
+    fn rod_angle(&self, time: f64) -> f64 {
+        self.params.rod.initial_angle + self.params.rod.angular_velocity * time
+    }
+
+    /// Builds the step context for a step of length `h` from the current state.
+    fn context(&self, h: f64) -> StepContext {
+        let s = &self.state;
+        let (a0, a2) = match &s.previous {
+            Some(prev) => {
+                let omega = h / prev.step;
+                (
+                    (1.0 + 2.0 * omega) / (1.0 + omega),
+                    omega * omega / (1.0 + omega),
+                )
+            }
+            None => (1.0, 0.0),
+        };
+        let c = a0 / h;
+        let history = |now: &[f64], before: Option<&[f64]>, i: usize| match before {
+            Some(b) => -a2 / h * (now[i] - b[i]),
+            None => 0.0,
+        };
+        let prev_x = s.previous.as_ref().map(|p| p.unknowns.as_slice());
+        let prev_v = s.previous.as_ref().map(|p| p.wall_velocity.as_slice());
+        let n_ring = self.dofs.wall.len();
+        let beta_q: Vec<f64> = (0..n_ring)
+            .map(|i| history(&s.unknowns, prev_x, i))
+            .collect();
+        let beta_v: Vec<f64> = (0..n_ring)
+            .map(|i| history(&s.wall_velocity, prev_v, i))
+            .collect();
+        // v = c (q − q_n) + β_q;  q̈ = c (v − v_n) + β_v = c² (q − q*) with
+        // q* = q_n − (c β_q − c v_n + β_v)/c².
+        let predictor: Vec<f64> = (0..n_ring)
+            .map(|i| s.unknowns[i] - (c * beta_q[i] - c * s.wall_velocity[i] + beta_v[i]) / (c * c))
+            .collect();
+        let viscous = ViscousVelocity {
+            velocity_offset: beta_q,
+            state_offset: s.unknowns[..n_ring].to_vec(),
+            rate: c,
+        };
+        let mut rates = [Rate::default(); fi::COUNT];
+        for (k, rate) in rates.iter_mut().enumerate() {
+            let i = self.dofs.fluid_dof(k);
+            *rate = Rate {
+                start: s.unknowns[i],
+                history: history(&s.unknowns, prev_x, i),
+            };
+        }
+        let mut pulse = s.pulse;
+        let u = self.nozzle.velocity(self.fluid(fi::NOZZLE_FLOW));
+        self.vortex
+            .begin_step(&mut pulse, self.fluid(fi::STROKE), u, s.time);
+        let time = s.time + h;
+        StepContext {
+            time,
+            step: h,
+            rate_factor: c,
+            contraction: rod::contraction(self.params.rod.length, self.rod_angle(time)),
+            modes: s
+                .taut
+                .iter()
+                .map(|&t| if t { CableMode::Taut } else { CableMode::Slack })
+                .collect(),
+            viscous,
+            inertia_factor: c * c,
+            inertia_predictor: predictor,
+            rates,
+            pulse,
+        }
+    }
+
+    /// Assembles residual and Jacobian of the step problem at `x`.
+    fn assemble(
+        &mut self,
+        ctx: &StepContext,
+        x: &[f64],
+        residual: &mut [f64],
+    ) -> Result<(), KernelError> {
+        let start = Instant::now();
+        let wall = WallKernel {
+            ring: &self.ring,
+            viscous: Some(ctx.viscous.clone()),
+        };
+        let inertia = InertiaKernel {
+            masses: &self.masses,
+            predictor: &ctx.inertia_predictor,
+            factor: ctx.inertia_factor,
+        };
+        let cable_kernel = CableKernel {
+            cables: &self.cables,
+            contraction: ctx.contraction,
+            modes: ctx.modes.clone(),
+            tension_offset: self.dofs.cables.start,
+        };
+        let coupling = ChamberCouplingKernel {
+            ring: &self.ring,
+            volume_dof: self.dofs.fluid_dof(fi::VOLUME),
+            pressure_dof: self.dofs.fluid_dof(fi::PRESSURE),
+        };
+        let fluid = FluidBodyKernel {
+            dofs: &self.dofs,
+            nozzle: &self.nozzle,
+            valve: &self.valve,
+            vortex: &self.vortex,
+            body: &self.body,
+            pulse: ctx.pulse,
+            rate_factor: ctx.rate_factor,
+            rates: ctx.rates,
+            body_volume_offset: self.body_volume_offset,
+        };
+        let kernels: [&dyn ElementKernel; 5] = [&wall, &inertia, &cable_kernel, &coupling, &fluid];
+        let result = self.assembler.assemble(&kernels, x, residual);
+        self.info.assembly_s += start.elapsed().as_secs_f64();
+        result
+    }
+
+    /// Newton on the step problem from `x`; returns the iterations.
+    fn newton(&mut self, ctx: &StepContext, x: &mut [f64]) -> Result<usize, String> {
+        let n = x.len();
+        let mut residual = vec![0.0; n];
+        let ip = self.params.integrator;
+        let mut norm = f64::INFINITY;
+        for iteration in 1..=ip.max_newton_iterations {
+            self.assemble(ctx, x, &mut residual)
+                .map_err(|e| format!("iteration {iteration}: {e}"))?;
+            if let Some(i) = residual.iter().position(|r| !r.is_finite()) {
+                return Err(format!(
+                    "iteration {iteration}: non-finite residual in row {i}"
+                ));
+            }
+            residual.iter_mut().for_each(|r| *r = -*r);
+            let start = Instant::now();
+            let solved = self.assembler.solve_in_place(&mut residual);
+            self.info.linear_solve_s += start.elapsed().as_secs_f64();
+            solved.map_err(|e| format!("iteration {iteration}: {e}"))?;
+            norm = 0.0;
+            for i in 0..n {
+                x[i] += residual[i];
+                norm = f64::max(norm, residual[i].abs() / (self.scales[i] + x[i].abs()));
+            }
+            if norm <= ip.tolerance {
+                return Ok(iteration);
+            }
+        }
+        Err(format!(
+            "Newton: scaled update {norm:.3e} after {} iterations",
+            ip.max_newton_iterations
+        ))
+    }
+
+    /// Cable set after a solve: release taut cables in compression, engage slack ones that
+    /// would be stretched. Returns whether anything changed.
+    fn update_active_set(&self, ctx: &mut StepContext, x: &[f64]) -> bool {
+        let kernel = CableKernel {
+            cables: &self.cables,
+            contraction: ctx.contraction,
+            modes: ctx.modes.clone(),
+            tension_offset: self.dofs.cables.start,
+        };
+        let mut changed = false;
+        for (i, mode) in ctx.modes.iter_mut().enumerate() {
+            let node = self.cables[i].attachment_node;
+            match mode {
+                CableMode::Taut if x[self.dofs.cables.start + i] < 0.0 => {
+                    *mode = CableMode::Slack;
+                    changed = true;
+                }
+                CableMode::Slack if kernel.gap(i, self.ring.node_position(x, node)) < 0.0 => {
+                    *mode = CableMode::Taut;
+                    changed = true;
+                }
+                _ => {}
+            }
+        }
+        changed
+    }
+
+    /// One step attempt of length `h`: on success the new unknowns, context and counts.
+    fn attempt(&mut self, h: f64) -> Result<(Vec<f64>, StepContext, usize, usize), String> {
+        let mut ctx = self.context(h);
+        let mut x = self.state.unknowns.clone();
+        let mut iterations = 0;
+        for changes in 0..=self.params.integrator.max_active_set_changes {
+            iterations += self.newton(&ctx, &mut x)?;
+            if !self.update_active_set(&mut ctx, &x) {
+                return Ok((x, ctx, iterations, changes));
+            }
+        }
+        Err(format!(
+            "cable active set did not settle after {} changes",
+            self.params.integrator.max_active_set_changes
+        ))
+    }
+
+    /// Advances by exactly `dt`, cutting the step on failure.
+    pub fn advance(&mut self, dt: f64) -> Result<(), CoupledError> {
+        let t_end = self.state.time + dt;
+        let mut h = dt;
+        let mut cuts = 0;
+        while self.state.time < t_end - 1e-12 * dt.max(1e-300) {
+            h = h.min(t_end - self.state.time);
+            match self.attempt(h) {
+                Ok((x, ctx, iterations, changes)) => {
+                    self.accept(x, ctx, iterations)?;
+                    self.info.active_set_changes += changes;
+                    if cuts > 0 {
+                        self.info.cut_steps += 1;
+                        h *= 2.0;
+                        cuts -= 1;
+                    }
+                }
+                Err(reason) => {
+                    cuts += 1;
+                    if cuts > self.params.integrator.max_step_cuts {
+                        return Err(CoupledError::NoConvergence {
+                            time: self.state.time,
+                            time_step: h,
+                            cuts: cuts - 1,
+                            reason,
+                        });
+                    }
+                    h *= 0.5;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn accept(
+        &mut self,
+        x: Vec<f64>,
+        ctx: StepContext,
+        iterations: usize,
+    ) -> Result<(), CoupledError> {
+        let n_ring = self.dofs.wall.len();
+        let v: Vec<f64> = (0..n_ring)
+            .map(|i| {
+                ctx.viscous.velocity_offset[i]
+                    + ctx.rate_factor * (x[i] - ctx.viscous.state_offset[i])
+            })
+            .collect();
+        let i0 = self.dofs.fluid.start;
+        self.rates = std::array::from_fn(|k| {
+            ctx.rate_factor * (x[i0 + k] - ctx.rates[k].start) + ctx.rates[k].history
+        });
+        let old_x = std::mem::replace(&mut self.state.unknowns, x);
+        let old_v = std::mem::replace(&mut self.state.wall_velocity, v);
+        self.state.previous = Some(PreviousLevel {
+            step: ctx.step,
+            unknowns: old_x,
+            wall_velocity: old_v,
+        });
+        self.state.time = ctx.time;
+        self.state.taut = ctx.modes.iter().map(|m| *m == CableMode::Taut).collect();
+        let mut pulse = ctx.pulse;
+        let u = self.nozzle.velocity(self.fluid(fi::NOZZLE_FLOW));
+        self.vortex.end_step(&mut pulse, u);
+        self.state.pulse = pulse;
+        let old_powers = self.state.energy.powers;
+        let powers = self.powers(&ctx)?;
+        let e = &mut self.state.energy;
+        let half = 0.5 * ctx.step;
+        e.motor_work += half * (old_powers[0] + powers[0]);
+        e.wall_dissipated += half * (old_powers[1] + powers[1]);
+        e.fluid_dissipated += half * (old_powers[2] + powers[2]);
+        e.jet_energy += half * (old_powers[3] + powers[3]);
+        e.powers = powers;
+        self.info.steps += 1;
+        self.info.newton_iterations += iterations;
+        self.last = self.diagnostics(iterations)?;
+        if self.state.time > 0.01 {
+            self.info.max_relative_energy_balance_error = self
+                .info
+                .max_relative_energy_balance_error
+                .max(self.last.relative_energy_balance_error);
+        }
+        let expelled = self.reference_volume - self.fluid(fi::VOLUME);
+        self.info.max_expelled_volume = self.info.max_expelled_volume.max(expelled);
+        if self.info.max_expelled_volume > 0.0 {
+            self.info.max_relative_mass_balance_error = self
+                .info
+                .max_relative_mass_balance_error
+                .max(self.last.mass_balance_residual / self.info.max_expelled_volume);
+        }
+        Ok(())
+    }
+
+    /// [motor, wall viscous, fluid dissipation, jet energy flux] powers (W) at the new level.
+    fn powers(&self, ctx: &StepContext) -> Result<[f64; 4], CoupledError> {
+        let q = &self.state.unknowns[self.dofs.wall.clone()];
+        let v = &self.state.wall_velocity;
+        let alpha = self.rod_angle(self.state.time);
+        let c_rate = rod::contraction_slope(self.params.rod.length, alpha)
+            * self.params.rod.angular_velocity;
+        let motor: f64 = self.tensions().iter().map(|t| t * c_rate).sum();
+        let viscous = WallKernel {
+            ring: &self.ring,
+            viscous: Some(ViscousVelocity {
+                velocity_offset: v.clone(),
+                state_offset: q.to_vec(),
+                rate: 0.0,
+            }),
+        };
+        let n = q.len();
+        let mut total = vec![0.0; n];
+        let mut elastic = vec![0.0; n];
+        let kernel_error = |e: KernelError| CoupledError::Invalid(format!("energy: {e}"));
+        assemble_residual_into(&[&viscous], q, &mut total).map_err(kernel_error)?;
+        assemble_residual_into(&[&WallKernel::elastic(&self.ring)], q, &mut elastic)
+            .map_err(kernel_error)?;
+        let wall: f64 = (0..n).map(|i| (total[i] - elastic[i]) * v[i]).sum();
+        let (jet, nozzle_loss) = self.nozzle.loss_power(self.fluid(fi::NOZZLE_FLOW));
+        let valve_loss = self
+            .valve
+            .dissipation(self.fluid(fi::OPENING), self.fluid(fi::PRESSURE));
+        let _ = ctx;
+        Ok([motor, wall, nozzle_loss + valve_loss, jet])
+    }
+
+    fn wall_energies(&self, x: &[f64], v: &[f64]) -> Result<(f64, f64), CoupledError> {
+        let kinetic = 0.5
+            * v.iter()
+                .zip(&self.masses)
+                .map(|(v, m)| m * v * v)
+                .sum::<f64>();
+        let elastic = total_energy(
+            &[&WallKernel::elastic(&self.ring)],
+            &x[self.dofs.wall.clone()],
+        )
+        .map_err(|e| CoupledError::Invalid(format!("elastic energy: {e}")))?;
+        Ok((kinetic, elastic))
+    }
+
+    fn diagnostics(&self, newton_iterations: usize) -> Result<StepDiagnostics, CoupledError> {
+        let s = &self.state;
+        let (wall_kinetic, elastic) = self.wall_energies(&s.unknowns, &s.wall_velocity)?;
+        let qn = self.fluid(fi::NOZZLE_FLOW);
+        let column_kinetic = 0.5 * self.nozzle.inertance() * qn * qn;
+        let e = &s.energy;
+        let stored = wall_kinetic + elastic + column_kinetic - e.initial_energy;
+        let energy_balance =
+            e.motor_work - stored - e.wall_dissipated - e.fluid_dissipated - e.jet_energy;
+        let scale = e.motor_work.abs().max(stored.abs());
+        let alpha = self.rod_angle(s.time);
+        let slope = rod::contraction_slope(self.params.rod.length, alpha);
+        let rates: [Rate; fi::COUNT] = std::array::from_fn(|k| Rate {
+            start: 0.0,
+            history: self.rates[k],
+        });
+        let fluid = FluidBodyKernel {
+            dofs: &self.dofs,
+            nozzle: &self.nozzle,
+            valve: &self.valve,
+            vortex: &self.vortex,
+            body: &self.body,
+            pulse: s.pulse,
+            rate_factor: 0.0,
+            rates,
+            body_volume_offset: self.body_volume_offset,
+        };
+        let local = &s.unknowns[self.dofs.fluid.clone()];
+        let forces = self.body.forces(&fluid.body_inputs(local));
+        let area_volume =
+            self.params.ring.width * inner_area(&self.ring, &s.unknowns[self.dofs.wall.clone()]);
+        let v = self.fluid(fi::VOLUME);
+        let mass_balance_residual = ((v - self.reference_volume)
+            - (self.fluid(fi::VALVE_VOLUME) - self.fluid(fi::NOZZLE_VOLUME)))
+        .abs()
+            + (v - area_volume).abs();
+        Ok(StepDiagnostics {
+            rod_angle: alpha,
+            contraction: rod::contraction(self.params.rod.length, alpha),
+            rod_torque: self.tensions().iter().map(|t| t * slope).sum(),
+            forces,
+            acceleration: rates[fi::VELOCITY].history,
+            wall_kinetic,
+            elastic,
+            column_kinetic,
+            energy_balance,
+            relative_energy_balance_error: if scale > 0.0 {
+                energy_balance.abs() / scale
+            } else {
+                0.0
+            },
+            mass_balance_residual,
+            formation_time: self.vortex.formation_time(self.fluid(fi::STROKE), &s.pulse),
+            newton_iterations,
+        })
+    }
+
+    /// The inner-surface outline now (m).
+    pub fn inner_outline(&self) -> Vec<[f64; 2]> {
+        self.ring.surface_points(
+            &self.state.unknowns[self.dofs.wall.clone()],
+            0.5 * self.params.ring.thickness,
+        )
+    }
+}
+
+impl Model for CoupledModel {
+    fn time(&self) -> f64 {
+        self.state.time
+    }
+
+    fn max_step(&self) -> f64 {
+        self.params.integrator.time_step
+    }
+
+    fn step(&mut self, dt: f64) -> Result<(), StepError> {
+        self.advance(dt).map_err(|e| StepError {
+            message: e.to_string(),
+        })
+    }
+
+    fn channels(&self) -> Vec<Channel> {
+        let n = self.cables.len();
+        let ch = |path, units, width, description| Channel {
+            path,
+            units,
+            width,
+            flag: false,
+            description,
+        };
+        vec![
+            ch("body/position", "m", 1, "body position along +x"),
+            ch("body/velocity", "m/s", 1, "body velocity along +x"),
+            ch(
+                "body/acceleration",
+                "m/s^2",
+                1,
+                "body acceleration (difference over the last step)",
+            ),
+            ch(
+                "body/thrust",
+                "N",
+                1,
+                "jet + over-pressure + column reaction + backflow thrust",
+            ),
+            ch("body/drag", "N", 1, "hydrodynamic drag ½ ρ Cd A_ref U|U|"),
+            ch(
+                "body/jet_thrust",
+                "N",
+                1,
+                "jet momentum flux ρ Q⁺ Q_n / A_n",
+            ),
+            ch(
+                "body/overpressure_thrust",
+                "N",
+                1,
+                "exit over-pressure thrust A_n p_o",
+            ),
+            ch(
+                "body/column_reaction",
+                "N",
+                1,
+                "nozzle-column reaction ρ L_col dQ_n/dt",
+            ),
+            ch(
+                "body/ram_drag",
+                "N",
+                1,
+                "ram drag of ingested water ρ (Q_v⁺ + Q_n⁻) U",
+            ),
+            ch(
+                "chamber/volume",
+                "m^3",
+                1,
+                "chamber water V_c0,body + (V_c − w A₀)",
+            ),
+            ch(
+                "chamber/pressure",
+                "Pa",
+                1,
+                "chamber gauge pressure p_c (multiplier of the volume constraint)",
+            ),
+            ch(
+                "chamber/expelled_volume",
+                "m^3",
+                1,
+                "w A₀ − w A(q): volume squeezed out of the slice",
+            ),
+            ch(
+                "nozzle/velocity",
+                "m/s",
+                1,
+                "mean nozzle velocity Q_n/A_n (+ out)",
+            ),
+            ch(
+                "nozzle/flow_rate",
+                "m^3/s",
+                1,
+                "nozzle volume flow Q_n (+ out, − backflow)",
+            ),
+            ch(
+                "nozzle/overpressure",
+                "Pa",
+                1,
+                "exit over-pressure p_o of the forming vortex ring",
+            ),
+            ch(
+                "nozzle/formation_time",
+                "1",
+                1,
+                "formation time t* = (S − S_start)/D of the pulse",
+            ),
+            ch(
+                "valve/opening",
+                "1",
+                1,
+                "valve opening y (0 closed, 1 full)",
+            ),
+            ch(
+                "valve/flow_rate",
+                "m^3/s",
+                1,
+                "valve volume flow Q_v (+ in)",
+            ),
+            ch(
+                "cables/contraction",
+                "m",
+                1,
+                "rod contraction c = 2 l |sin(α/2)|",
+            ),
+            ch("cables/tension", "N", n, "cable tension T_i (0 when slack)"),
+            Channel {
+                path: "cables/taut",
+                units: "1",
+                width: n,
+                flag: true,
+                description: "cable in the taut (active) set",
+            },
+            ch("rod/angle", "rad", 1, "rod angle α = α₀ + w t"),
+            ch(
+                "rod/angular_velocity",
+                "rad/s",
+                1,
+                "rod angular velocity w (prescribed)",
+            ),
+            ch(
+                "rod/torque",
+                "N m",
+                1,
+                "load torque of the cables Σ T_i dc/dα",
+            ),
+            ch(
+                "energy/kinetic",
+                "J",
+                1,
+                "wall kinetic ½ q̇ᵀ M q̇ + nozzle column ½ I Q_n²",
+            ),
+            ch("energy/elastic", "J", 1, "wall elastic energy Σ Π_e"),
+            ch(
+                "energy/dissipated",
+                "J",
+                1,
+                "∫ wall Kelvin-Voigt + nozzle and valve losses dt",
+            ),
+            ch("energy/jet", "J", 1, "∫ kinetic-energy flux of the jet dt"),
+            ch("energy/motor_work", "J", 1, "∫ Σ T_i dc/dt dt"),
+            ch(
+                "energy/balance_error",
+                "1",
+                1,
+                "relative energy balance error",
+            ),
+        ]
+    }
+
+    fn record_into(&self, out: &mut Vec<f64>) {
+        let d = &self.last;
+        let f = &d.forces;
+        let e = &self.state.energy;
+        let qn = self.fluid(fi::NOZZLE_FLOW);
+        let v = self.fluid(fi::VOLUME);
+        out.extend_from_slice(&[
+            self.fluid(fi::POSITION),
+            self.fluid(fi::VELOCITY),
+            d.acceleration,
+            f.jet_thrust + f.overpressure_thrust + f.column_reaction + f.backflow_thrust,
+            f.drag,
+            f.jet_thrust,
+            f.overpressure_thrust,
+            f.column_reaction,
+            f.ram_drag,
+            v + self.body_volume_offset,
+            self.fluid(fi::PRESSURE),
+            self.reference_volume - v,
+            self.nozzle.velocity(qn),
+            qn,
+            self.fluid(fi::OVERPRESSURE),
+            d.formation_time,
+            self.fluid(fi::OPENING),
+            self.fluid(fi::VALVE_FLOW),
+            d.contraction,
+        ]);
+        out.extend_from_slice(self.tensions());
+        out.extend(self.state.taut.iter().map(|&t| if t { 1.0 } else { 0.0 }));
+        out.extend_from_slice(&[
+            d.rod_angle,
+            self.params.rod.angular_velocity,
+            d.rod_torque,
+            d.wall_kinetic + d.column_kinetic,
+            d.elastic,
+            e.wall_dissipated + e.fluid_dissipated,
+            e.jet_energy,
+            e.motor_work,
+            d.relative_energy_balance_error,
+        ]);
+    }
+
+    fn step_record(&self) -> StepRecord {
+        let f = &self.last.forces;
+        StepRecord {
+            time: self.state.time,
+            position: self.fluid(fi::POSITION),
+            velocity: self.fluid(fi::VELOCITY),
+            thrust: f.jet_thrust + f.overpressure_thrust + f.column_reaction + f.backflow_thrust,
+            expelled_volume: self.reference_volume - self.fluid(fi::VOLUME),
+            nozzle_flow_rate: self.fluid(fi::NOZZLE_FLOW),
+            inflow_rate: self.fluid(fi::VALVE_FLOW),
+        }
+    }
+
+    fn outline_into(&self, out: &mut Vec<[f64; 2]>) {
+        out.clear();
+        out.extend(self.inner_outline());
+    }
+
+    fn stage_times(&self) -> Vec<(&'static str, f64)> {
+        vec![
+            ("assembly", self.info.assembly_s),
+            ("factorisation_and_solve", self.info.linear_solve_s),
+        ]
+    }
+}
