@@ -230,12 +230,12 @@ pub struct CoupledInfo {
 }
 
 /// Everything fixed during one step attempt.
-struct StepContext {
+pub(super) struct StepContext {
     time: f64,
     step: f64,
     rate_factor: f64,
     contraction: f64,
-    modes: Vec<CableMode>,
+    pub(super) modes: Vec<CableMode>,
     viscous: ViscousVelocity,
     inertia_factor: f64,
     inertia_predictor: Vec<f64>,
@@ -430,6 +430,20 @@ impl CoupledModel {
     pub fn info(&self) -> CoupledInfo {
         self.info
     }
+    /// Mutable state (tests set up states with slack cables, backflow, open valve).
+    #[cfg(test)]
+    pub(super) fn state_mut(&mut self) -> &mut CoupledState {
+        &mut self.state
+    }
+    /// The last assembled Jacobian, dense.
+    #[cfg(test)]
+    pub(super) fn jacobian_dense(&self) -> nalgebra::DMatrix<f64> {
+        self.assembler.to_dense()
+    }
+    #[cfg(test)]
+    pub(super) fn scales(&self) -> &[f64] {
+        &self.scales
+    }
     /// Chamber volume of the slice at rest w A₀ (m³).
     pub fn reference_volume(&self) -> f64 {
         self.reference_volume
@@ -448,7 +462,7 @@ impl CoupledModel {
     }
 
     /// Builds the step context for a step of length `h` from the current state.
-    fn context(&self, h: f64) -> StepContext {
+    pub(super) fn context(&self, h: f64) -> StepContext {
         let s = &self.state;
         let (a0, a2) = match &s.previous {
             Some(prev) => {
@@ -516,7 +530,7 @@ impl CoupledModel {
     }
 
     /// Assembles residual and Jacobian of the step problem at `x`.
-    fn assemble(
+    pub(super) fn assemble(
         &mut self,
         ctx: &StepContext,
         x: &[f64],
