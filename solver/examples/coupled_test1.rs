@@ -1,0 +1,123 @@
+//! Table II test 1 (Nozzle-1, w = 3.76 rad/s) with the coupled model: runs for a given
+//! simulated time and prints the summary numbers.
+//!
+//! ```text
+//! cargo run --release -p softjet-solver --example coupled_test1 -- [END_TIME_S] [STEP_S] [N_ELEMENTS]
+//! ```
+//! Defaults: 40 s, 2 ms, 64 elements.
+
+use softjet_solver::coupled::{fluid_index as fi, CoupledModel, CoupledParams};
+use softjet_solver::simulation::Model;
+use std::time::Instant;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let arg = |i: usize, default: f64| {
+        args.get(i)
+            .map(|s| s.parse::<f64>().expect("numeric argument"))
+            .unwrap_or(default)
+    };
+    let end_time = arg(1, 40.0);
+    let mut params = CoupledParams::robot_test1();
+    params.integrator.time_step = arg(2, 2e-3);
+    params.ring.n_elements = arg(3, 64.0) as usize;
+    let h = params.integrator.time_step;
+    let period = std::f64::consts::TAU / params.rod.angular_velocity;
+    let mut model = CoupledModel::try_new(params).expect("valid parameters");
+
+    let start = Instant::now();
+    let n_steps = (end_time / h).round() as usize;
+    // Per-cycle bookkeeping: position at each cycle start, max expelled volume per cycle.
+    let mut cycle_start_position = vec![0.0];
+    let mut cycle_max_expelled = vec![0.0_f64];
+    let mut slack_seen = vec![false; 4];
+    let mut retaut_after_slack = vec![false; 4];
+    let mut max_opening: f64 = 0.0;
+    let mut min_nozzle_flow: f64 = 0.0;
+    for k in 1..=n_steps {
+        let t_target = k as f64 * h;
+        let dt = t_target - model.time();
+        if let Err(e) = model.step(dt) {
+            eprintln!("failed: {e}");
+            std::process::exit(3);
+        }
+        let cycle = (model.time() / period - 1e-9).floor() as usize;
+        if cycle >= cycle_start_position.len() {
+            cycle_start_position.push(model.fluid(fi::POSITION));
+            cycle_max_expelled.push(0.0);
+        }
+        let expelled = model.reference_volume() - model.fluid(fi::VOLUME);
+        let last = cycle_max_expelled.len() - 1;
+        cycle_max_expelled[last] = cycle_max_expelled[last].max(expelled);
+        for (i, &taut) in model.state().taut.iter().enumerate() {
+            if !taut {
+                slack_seen[i] = true;
+            } else if slack_seen[i] {
+                retaut_after_slack[i] = true;
+            }
+        }
+        max_opening = max_opening.max(model.fluid(fi::OPENING));
+        min_nozzle_flow = min_nozzle_flow.min(model.fluid(fi::NOZZLE_FLOW));
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let info = model.info();
+    let x_end = model.fluid(fi::POSITION);
+    // Mean speed over the complete cycles of the last half of the run.
+    let n_cycles = cycle_start_position.len() - 1;
+    let first = n_cycles / 2;
+    let mean_speed = if n_cycles > first && n_cycles >= 1 {
+        (cycle_start_position[n_cycles] - cycle_start_position[first])
+            / ((n_cycles - first) as f64 * period)
+    } else {
+        x_end / model.time()
+    };
+    let complete = &cycle_max_expelled[first.min(n_cycles.saturating_sub(1))..n_cycles.max(1)];
+    let volume_per_cycle = complete.iter().sum::<f64>() / complete.len().max(1) as f64;
+    println!(
+        "coupled test1: {end_time} s, h = {h} s, {} elements",
+        model.params().ring.n_elements
+    );
+    println!(
+        "  wall time                 {wall:.3} s ({:.3} s per simulated s)",
+        wall / end_time
+    );
+    println!(
+        "  steps {} (cut {}), Newton iterations {} ({:.2} per step), active-set changes {}",
+        info.steps,
+        info.cut_steps,
+        info.newton_iterations,
+        info.newton_iterations as f64 / info.steps.max(1) as f64,
+        info.active_set_changes
+    );
+    println!(
+        "  assembly {:.3} s, factorisation+solve {:.3} s",
+        info.assembly_s, info.linear_solve_s
+    );
+    println!(
+        "  final position            {x_end:.4} m, final speed {:.4} m/s",
+        model.fluid(fi::VELOCITY)
+    );
+    println!(
+        "  mean speed (last half)    {mean_speed:.4} m/s over {} cycles",
+        n_cycles - first
+    );
+    println!(
+        "  max expelled per cycle    {:.2} ml (mean of last half), overall max {:.2} ml",
+        volume_per_cycle * 1e6,
+        info.max_expelled_volume * 1e6
+    );
+    println!(
+        "  mass balance error        {:.3e} (relative to max expelled)",
+        info.max_relative_mass_balance_error
+    );
+    println!(
+        "  energy balance error      {:.3e} now, {:.3e} max after 10 ms",
+        model.diagnostics_now().relative_energy_balance_error,
+        info.max_relative_energy_balance_error
+    );
+    println!("  cables slack seen {slack_seen:?}, re-tightened {retaut_after_slack:?}");
+    println!(
+        "  max valve opening {max_opening:.3}, min nozzle flow {:.3e} m^3/s",
+        min_nozzle_flow
+    );
+}
