@@ -2,9 +2,9 @@
 //! simulated time and prints the summary numbers.
 //!
 //! ```text
-//! cargo run --release -p softjet-solver --example coupled_test1 -- [END_TIME_S] [STEP_S] [N_ELEMENTS]
+//! cargo run --release -p softjet-solver --example coupled_test1 -- [END_TIME_S] [STEP_S] [N_ELEMENTS] [W_RAD_PER_S]
 //! ```
-//! Defaults: 40 s, 2 ms, 64 elements.
+//! Defaults: 40 s, 2 ms, 64 elements, 3.76 rad/s (test 1; 5.32 for test 2).
 
 use softjet_solver::coupled::{fluid_index as fi, CoupledModel, CoupledParams};
 use softjet_solver::simulation::Model;
@@ -21,6 +21,7 @@ fn main() {
     let mut params = CoupledParams::robot_test1();
     params.integrator.time_step = arg(2, 2e-3);
     params.ring.n_elements = arg(3, 64.0) as usize;
+    params.rod.angular_velocity = arg(4, params.rod.angular_velocity);
     let h = params.integrator.time_step;
     let period = std::f64::consts::TAU / params.rod.angular_velocity;
     let mut model = CoupledModel::try_new(params).expect("valid parameters");
@@ -32,6 +33,7 @@ fn main() {
     let mut cycle_max_expelled = vec![0.0_f64];
     let mut slack_seen = vec![false; 4];
     let mut retaut_after_slack = vec![false; 4];
+    let mut slack_time = [0.0; 4];
     let mut max_opening: f64 = 0.0;
     let mut min_nozzle_flow: f64 = 0.0;
     for k in 1..=n_steps {
@@ -51,6 +53,7 @@ fn main() {
         cycle_max_expelled[last] = cycle_max_expelled[last].max(expelled);
         for (i, &taut) in model.state().taut.iter().enumerate() {
             if !taut {
+                slack_time[i] += dt;
                 slack_seen[i] = true;
             } else if slack_seen[i] {
                 retaut_after_slack[i] = true;
@@ -116,6 +119,7 @@ fn main() {
         info.max_relative_energy_balance_error
     );
     println!("  cables slack seen {slack_seen:?}, re-tightened {retaut_after_slack:?}");
+    println!("  total slack time per cable {slack_time:.3?} s");
     println!(
         "  max valve opening {max_opening:.3}, min nozzle flow {:.3e} m^3/s",
         min_nozzle_flow

@@ -109,3 +109,132 @@ fn first_steps_converge() {
     }
     assert!(model.fluid(fi::NOZZLE_FLOW) > 0.0);
 }
+
+/// Runs `params` to `end_time` with steps of the integrator's size.
+fn run(params: CoupledParams, end_time: f64) -> CoupledModel {
+    let h = params.integrator.time_step;
+    let mut model = CoupledModel::try_new(params).unwrap();
+    let n = (end_time / h).round() as usize;
+    for k in 1..=n {
+        let dt = k as f64 * h - model.state().time;
+        model.advance(dt).unwrap();
+    }
+    model
+}
+
+/// (V_c − V_c0) − (W_v − W_n) and V_c − w A(q) vanish to round-off: every linear row of the
+/// system holds after each Newton iteration and one BDF formula serves all unknowns.
+#[test]
+fn mass_balance_holds_to_round_off() {
+    let model = run(coarse_params(32), 0.3);
+    let info = model.info();
+    println!(
+        "max expelled {:.3e} m^3, mass balance error {:.3e}",
+        info.max_expelled_volume, info.max_relative_mass_balance_error
+    );
+    assert!(
+        info.max_expelled_volume > 3e-5,
+        "the contraction expels water"
+    );
+    assert!(info.max_relative_mass_balance_error < 1e-9);
+}
+
+/// Motor work = wall kinetic + elastic + column kinetic + wall and fluid dissipation + jet
+/// energy, to the integrator's error, which falls with the step.
+#[test]
+fn energy_balance_closes_and_converges() {
+    let mut errors = Vec::new();
+    for h in [2e-3, 1e-3] {
+        let mut p = coarse_params(32);
+        p.integrator.time_step = h;
+        let model = run(p, 0.4);
+        let d = model.diagnostics_now();
+        let e = model.state().energy;
+        println!(
+            "h {h}: motor work {:.4e} J, balance {:.3e} J, relative {:.3e}; kinetic {:.3e}, \
+             elastic {:.3e}, dissipated {:.3e}, jet {:.3e}",
+            e.motor_work,
+            d.energy_balance,
+            d.relative_energy_balance_error,
+            d.wall_kinetic + d.column_kinetic,
+            d.elastic,
+            e.wall_dissipated + e.fluid_dissipated,
+            e.jet_energy
+        );
+        assert!(e.motor_work > 0.0 && e.jet_energy > 0.0);
+        errors.push(d.relative_energy_balance_error);
+    }
+    assert!(
+        errors[1] < 2e-3,
+        "relative energy balance error {:.3e}",
+        errors[1]
+    );
+    assert!(
+        errors[1] < 0.7 * errors[0],
+        "error falls with the step: {errors:?}"
+    );
+}
+
+/// A short swim of the robot (test 1): during the release the rod pays out cable faster than
+/// the wall recovers, so every cable goes slack (paper Fig. 6b); the next pull re-tightens
+/// them; the refill opens the valve and draws water back through the nozzle; the body moves
+/// forward.
+#[test]
+fn robot_cables_slacken_and_retighten_valve_opens_body_swims() {
+    let mut p = coarse_params(32);
+    p.integrator.time_step = 4e-3;
+    let period = std::f64::consts::TAU / p.rod.angular_velocity;
+    let h = p.integrator.time_step;
+    let mut model = CoupledModel::try_new(p).unwrap();
+    let n_cables = 4;
+    let mut slack_at = vec![None; n_cables];
+    let mut retaut_at = vec![None; n_cables];
+    let (mut max_opening, mut min_flow, mut max_expelled) = (0.0_f64, 0.0_f64, 0.0_f64);
+    let n = (1.3 * period / h).round() as usize;
+    for k in 1..=n {
+        model.advance(k as f64 * h - model.state().time).unwrap();
+        let t = model.state().time;
+        for i in 0..n_cables {
+            let taut = model.state().taut[i];
+            if !taut && slack_at[i].is_none() {
+                slack_at[i] = Some(t);
+            }
+            if taut && slack_at[i].is_some() && retaut_at[i].is_none() {
+                retaut_at[i] = Some(t);
+            }
+        }
+        max_opening = max_opening.max(model.fluid(fi::OPENING));
+        min_flow = min_flow.min(model.fluid(fi::NOZZLE_FLOW));
+        max_expelled = max_expelled.max(model.reference_volume() - model.fluid(fi::VOLUME));
+    }
+    let x = model.fluid(fi::POSITION);
+    let info = model.info();
+    println!(
+        "slack at {slack_at:?}, re-taut at {retaut_at:?}; max opening {max_opening:.3}, \
+         min nozzle flow {min_flow:.3e}, max expelled {:.2} ml, x {x:.4} m, U {:.4} m/s, {info:?}",
+        max_expelled * 1e6,
+        model.fluid(fi::VELOCITY)
+    );
+    for i in 0..n_cables {
+        let s = slack_at[i].expect("every cable goes slack");
+        assert!(
+            s > 0.5 * period && s < period,
+            "cable {i} slack at {s} s, in the release"
+        );
+        let r = retaut_at[i].expect("every cable re-tightens");
+        assert!(
+            r > period,
+            "cable {i} re-tightens at {r} s, on the next pull"
+        );
+    }
+    assert!(
+        max_opening > 0.1,
+        "valve opens during refill: {max_opening}"
+    );
+    assert!(min_flow < 0.0, "backflow through the nozzle during refill");
+    assert!(
+        (90e-6..110e-6).contains(&max_expelled),
+        "full stroke expels ≈ 100 ml: {max_expelled}"
+    );
+    assert!(x > 0.01, "body moved forward: {x} m");
+}
