@@ -61,8 +61,8 @@ fn jacobian_matches_central_differences() {
             ]
         );
         let mut x = model.state().unknowns.clone();
-        for i in 0..n {
-            x[i] += 1e-3 * model.scales()[i] * noise(&mut seed);
+        for (xi, s) in x.iter_mut().zip(model.scales()) {
+            *xi += 1e-3 * s * noise(&mut seed);
         }
         let mut r = vec![0.0; n];
         model.assemble(&ctx, &x, &mut r).unwrap();
