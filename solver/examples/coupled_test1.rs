@@ -18,10 +18,14 @@ fn main() {
             .unwrap_or(default)
     };
     let end_time = arg(1, 40.0);
+    if std::env::var_os("SOFTJET_FAER_SEQ").is_some() {
+        faer::set_global_parallelism(faer::Par::Seq);
+    }
     let mut params = CoupledParams::robot_test1();
     params.integrator.time_step = arg(2, 2e-3);
     params.ring.n_elements = arg(3, 64.0) as usize;
     params.rod.angular_velocity = arg(4, params.rod.angular_velocity);
+    params.integrator.simplified_newton = std::env::var_os("SOFTJET_FULL_NEWTON").is_none();
     let h = params.integrator.time_step;
     let period = std::f64::consts::TAU / params.rod.angular_velocity;
     let mut model = CoupledModel::try_new(params).expect("valid parameters");
@@ -93,8 +97,8 @@ fn main() {
         info.active_set_changes
     );
     println!(
-        "  assembly {:.3} s, factorisation+solve {:.3} s",
-        info.assembly_s, info.linear_solve_s
+        "  assembly {:.3} s, factorisation {:.3} s ({} factorisations), solve {:.3} s",
+        info.assembly_s, info.factorisation_s, info.factorisations, info.solve_s
     );
     println!(
         "  final position            {x_end:.4} m, final speed {:.4} m/s",

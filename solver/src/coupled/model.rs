@@ -94,6 +94,10 @@ pub struct IntegratorParams {
     pub max_step_cuts: usize,
     /// Cable active-set changes per step before the step counts as failed. Default 8.
     pub max_active_set_changes: usize,
+    /// Reuse the LU factors across Newton iterations and steps (same step size and cable set)
+    /// while the update shrinks fast (×0.2 per iteration), refreshing them otherwise.
+    /// Default true.
+    pub simplified_newton: bool,
 }
 
 impl Default for IntegratorParams {
@@ -104,6 +108,7 @@ impl Default for IntegratorParams {
             tolerance: 1e-9,
             max_step_cuts: 8,
             max_active_set_changes: 8,
+            simplified_newton: true,
         }
     }
 }
@@ -225,8 +230,11 @@ pub struct CoupledInfo {
     /// Largest mass balance residual / max expelled volume seen (−).
     pub max_relative_mass_balance_error: f64,
     pub max_expelled_volume: f64,
+    /// LU factorisations (fewer than Newton iterations with simplified Newton).
+    pub factorisations: usize,
     pub assembly_s: f64,
-    pub linear_solve_s: f64,
+    pub factorisation_s: f64,
+    pub solve_s: f64,
 }
 
 /// Everything fixed during one step attempt.
@@ -261,6 +269,8 @@ pub struct CoupledModel {
     state: CoupledState,
     /// ż of the fluid unknowns from the last step's BDF formula (zero at t = 0).
     rates: [f64; fi::COUNT],
+    /// Scratch: (step, cable modes) of the LU factors held by the assembler.
+    factors_for: Option<(f64, Vec<CableMode>)>,
     last: StepDiagnostics,
     info: CoupledInfo,
 }
@@ -402,6 +412,7 @@ impl CoupledModel {
                 energy: EnergyLedger::default(),
             },
             rates: [0.0; fi::COUNT],
+            factors_for: None,
             last: StepDiagnostics::default(),
             info: CoupledInfo::default(),
         };
@@ -574,12 +585,18 @@ impl CoupledModel {
         result
     }
 
-    /// Newton on the step problem from `x`; returns the iterations.
+    /// Newton on the step problem from `x`; returns the iterations. With
+    /// `IntegratorParams::simplified_newton` the LU factors of the first iteration are reused
+    /// while the update shrinks by at least `REFACTOR_RATIO` per iteration, else refreshed.
     fn newton(&mut self, ctx: &StepContext, x: &mut [f64]) -> Result<usize, String> {
+        const REFACTOR_RATIO: f64 = 0.2;
         let n = x.len();
         let mut residual = vec![0.0; n];
         let ip = self.params.integrator;
         let mut norm = f64::INFINITY;
+        // Factors from an earlier step are reusable only for the same step size and cable set.
+        let mut refactor =
+            !(ip.simplified_newton && self.factors_for == Some((ctx.step, ctx.modes.clone())));
         for iteration in 1..=ip.max_newton_iterations {
             self.assemble(ctx, x, &mut residual)
                 .map_err(|e| format!("iteration {iteration}: {e}"))?;
@@ -589,10 +606,20 @@ impl CoupledModel {
                 ));
             }
             residual.iter_mut().for_each(|r| *r = -*r);
+            if refactor || !ip.simplified_newton {
+                let start = Instant::now();
+                let factorised = self.assembler.factorise();
+                self.info.factorisation_s += start.elapsed().as_secs_f64();
+                self.info.factorisations += 1;
+                self.factors_for = None;
+                factorised.map_err(|e| format!("iteration {iteration}: {e}"))?;
+                self.factors_for = Some((ctx.step, ctx.modes.clone()));
+            }
             let start = Instant::now();
-            let solved = self.assembler.solve_in_place(&mut residual);
-            self.info.linear_solve_s += start.elapsed().as_secs_f64();
+            let solved = self.assembler.solve_factored_in_place(&mut residual);
+            self.info.solve_s += start.elapsed().as_secs_f64();
             solved.map_err(|e| format!("iteration {iteration}: {e}"))?;
+            let previous_norm = norm;
             norm = 0.0;
             for i in 0..n {
                 x[i] += residual[i];
@@ -601,6 +628,7 @@ impl CoupledModel {
             if norm <= ip.tolerance {
                 return Ok(iteration);
             }
+            refactor = norm.is_nan() || norm >= REFACTOR_RATIO * previous_norm;
         }
         Err(format!(
             "Newton: scaled update {norm:.3e} after {} iterations",
@@ -1089,7 +1117,8 @@ impl Model for CoupledModel {
     fn stage_times(&self) -> Vec<(&'static str, f64)> {
         vec![
             ("assembly", self.info.assembly_s),
-            ("factorisation_and_solve", self.info.linear_solve_s),
+            ("factorisation", self.info.factorisation_s),
+            ("solve", self.info.solve_s),
         ]
     }
 }

@@ -17,7 +17,6 @@
 use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
-use faer::Mat;
 
 /// A kernel refused a state (e.g. a fibre stretch that is not positive).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -164,6 +163,8 @@ pub struct SparseAssembler {
     /// For kernel `k`, element `e`, local entry `(a, b)`: slot in `values`.
     slots: Vec<Vec<usize>>,
     symbolic_lu: Option<SymbolicLu<usize>>,
+    /// Numeric factors of the last factorisation.
+    lu: Option<Lu<usize, f64>>,
 }
 
 impl SparseAssembler {
@@ -217,6 +218,7 @@ impl SparseAssembler {
             matrix: SparseColMat::new(symbolic, vec![0.0; nnz]),
             slots,
             symbolic_lu: None,
+            lu: None,
         }
     }
 
@@ -290,6 +292,13 @@ impl SparseAssembler {
 
     /// Solves `K x = rhs` with the last assembled tangent, `rhs` overwritten by `x`.
     pub fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolveError> {
+        self.factorise()?;
+        self.solve_factored_in_place(rhs)
+    }
+
+    /// LU-factorises the last assembled tangent (symbolic factorisation on the first call,
+    /// reused afterwards) and keeps the factors for [`Self::solve_factored_in_place`].
+    pub fn factorise(&mut self) -> Result<(), LinearSolveError> {
         if self.symbolic_lu.is_none() {
             let symbolic = SymbolicLu::try_new(self.matrix.symbolic()).map_err(|e| {
                 LinearSolveError::Factorisation {
@@ -304,11 +313,18 @@ impl SparseAssembler {
                 message: format!("{e:?}"),
             }
         })?;
-        let mut x = Mat::<f64>::from_fn(rhs.len(), 1, |i, _| rhs[i]);
+        self.lu = Some(lu);
+        Ok(())
+    }
+
+    /// Solves with the factors of the last [`Self::factorise`] (which may be older than the
+    /// last assembly: simplified Newton), `rhs` overwritten by `x`.
+    pub fn solve_factored_in_place(&self, rhs: &mut [f64]) -> Result<(), LinearSolveError> {
+        let lu = self.lu.as_ref().ok_or(LinearSolveError::Factorisation {
+            message: "solve before any factorisation".to_string(),
+        })?;
+        let mut x = faer::MatMut::from_column_major_slice_mut(rhs, self.n_dofs, 1);
         lu.solve_in_place(x.as_mut());
-        for (i, r) in rhs.iter_mut().enumerate() {
-            *r = x[(i, 0)];
-        }
         if rhs.iter().all(|v| v.is_finite()) {
             Ok(())
         } else {
