@@ -118,7 +118,7 @@ fn main() {
         info.max_relative_mass_balance_error
     );
     println!(
-        "  energy balance error      {:.3e} now, {:.3e} max after 10 ms",
+        "  energy balance error      {:.3e} now, {:.3e} max after 0.1 s",
         model.diagnostics_now().relative_energy_balance_error,
         info.max_relative_energy_balance_error
     );

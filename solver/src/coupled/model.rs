@@ -60,7 +60,8 @@ impl Default for RingParams {
     }
 }
 
-/// The rod: prescribed angle α(t) = α₀ + w t, contraction 2 l |sin(α/2)|.
+/// The rod: prescribed angle α(t) = α₀ + w (t − t_s (1 − e^{−t/t_s})), i.e. the speed
+/// w (1 − e^{−t/t_s}) spins up from rest with time constant t_s; contraction 2 l |sin(α/2)|.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RodParams {
     /// Rod length l (m). Default 0.014 (Table I). Valid: > 0.
@@ -69,6 +70,11 @@ pub struct RodParams {
     pub angular_velocity: f64,
     /// Angle α₀ at t = 0 (rad). Default 0 (cables at full length).
     pub initial_angle: f64,
+    /// Spin-up time constant t_s (s). Default 0.02 (lag w t_s = 0.075 rad afterwards). With
+    /// t_s = 0 the rod starts at full speed, which jerks the resting wall (an impulsive cable
+    /// pull: the attachment velocity jumps) and leaves an O(h) residue in the energy balance.
+    /// Valid: ≥ 0.
+    pub spin_up_time: f64,
 }
 
 impl Default for RodParams {
@@ -77,6 +83,7 @@ impl Default for RodParams {
             length: 0.014,
             angular_velocity: 3.76,
             initial_angle: 0.0,
+            spin_up_time: 0.02,
         }
     }
 }
@@ -225,7 +232,8 @@ pub struct CoupledInfo {
     pub cut_steps: usize,
     pub newton_iterations: usize,
     pub active_set_changes: usize,
-    /// Largest relative energy balance error seen after the first 10 ms (−).
+    /// Largest relative energy balance error seen after the first 0.1 s (−): earlier, every
+    /// energy is so small that the ratio says little.
     pub max_relative_energy_balance_error: f64,
     /// Largest mass balance residual / max expelled volume seen (−).
     pub max_relative_mass_balance_error: f64,
@@ -291,10 +299,13 @@ impl CoupledModel {
                 ip.time_step, ip.tolerance
             )));
         }
-        if !(params.rod.length > 0.0 && params.rod.angular_velocity.is_finite()) {
+        if !(params.rod.length > 0.0
+            && params.rod.angular_velocity.is_finite()
+            && params.rod.spin_up_time >= 0.0)
+        {
             return Err(CoupledError::Invalid(format!(
-                "rod: length {} must be > 0 and angular velocity {} finite",
-                params.rod.length, params.rod.angular_velocity
+                "rod: length {} must be > 0, angular velocity {} finite, spin-up time {} >= 0",
+                params.rod.length, params.rod.angular_velocity, params.rod.spin_up_time
             )));
         }
         let mesh = ring_mesh(&RingMeshParams {
@@ -468,8 +479,28 @@ impl CoupledModel {
         &self.state.unknowns[self.dofs.cables.clone()]
     }
 
-    fn rod_angle(&self, time: f64) -> f64 {
-        self.params.rod.initial_angle + self.params.rod.angular_velocity * time
+    /// Rod angle α(t) (rad), see [`RodParams`].
+    pub fn rod_angle(&self, time: f64) -> f64 {
+        let r = &self.params.rod;
+        let ts = r.spin_up_time;
+        let lag = if ts > 0.0 {
+            ts * (-(-time / ts).exp_m1())
+        } else {
+            0.0
+        };
+        r.initial_angle + r.angular_velocity * (time - lag)
+    }
+
+    /// Rod angular velocity dα/dt (rad/s).
+    pub fn rod_speed(&self, time: f64) -> f64 {
+        let r = &self.params.rod;
+        let ts = r.spin_up_time;
+        let ramp = if ts > 0.0 {
+            -(-time / ts).exp_m1()
+        } else {
+            1.0
+        };
+        r.angular_velocity * ramp
     }
 
     /// Builds the step context for a step of length `h` from the current state.
@@ -541,11 +572,23 @@ impl CoupledModel {
     }
 
     /// Assembles residual and Jacobian of the step problem at `x`.
+    #[cfg(test)]
     pub(super) fn assemble(
         &mut self,
         ctx: &StepContext,
         x: &[f64],
         residual: &mut [f64],
+    ) -> Result<(), KernelError> {
+        self.evaluate(ctx, x, residual, true)
+    }
+
+    /// Residual at `x`, and the Jacobian values into the assembler when `jacobian`.
+    fn evaluate(
+        &mut self,
+        ctx: &StepContext,
+        x: &[f64],
+        residual: &mut [f64],
+        jacobian: bool,
     ) -> Result<(), KernelError> {
         let start = Instant::now();
         let wall = WallKernel {
@@ -580,7 +623,11 @@ impl CoupledModel {
             body_volume_offset: self.body_volume_offset,
         };
         let kernels: [&dyn ElementKernel; 5] = [&wall, &inertia, &cable_kernel, &coupling, &fluid];
-        let result = self.assembler.assemble(&kernels, x, residual);
+        let result = if jacobian {
+            self.assembler.assemble(&kernels, x, residual)
+        } else {
+            assemble_residual_into(&kernels, x, residual)
+        };
         self.info.assembly_s += start.elapsed().as_secs_f64();
         result
     }
@@ -598,7 +645,8 @@ impl CoupledModel {
         let mut refactor =
             !(ip.simplified_newton && self.factors_for == Some((ctx.step, ctx.modes.clone())));
         for iteration in 1..=ip.max_newton_iterations {
-            self.assemble(ctx, x, &mut residual)
+            refactor = refactor || !ip.simplified_newton;
+            self.evaluate(ctx, x, &mut residual, refactor)
                 .map_err(|e| format!("iteration {iteration}: {e}"))?;
             if let Some(i) = residual.iter().position(|r| !r.is_finite()) {
                 return Err(format!(
@@ -606,7 +654,7 @@ impl CoupledModel {
                 ));
             }
             residual.iter_mut().for_each(|r| *r = -*r);
-            if refactor || !ip.simplified_newton {
+            if refactor {
                 let start = Instant::now();
                 let factorised = self.assembler.factorise();
                 self.info.factorisation_s += start.elapsed().as_secs_f64();
@@ -756,7 +804,7 @@ impl CoupledModel {
         self.info.steps += 1;
         self.info.newton_iterations += iterations;
         self.last = self.diagnostics(iterations)?;
-        if self.state.time > 0.01 {
+        if self.state.time > 0.1 {
             self.info.max_relative_energy_balance_error = self
                 .info
                 .max_relative_energy_balance_error
@@ -778,8 +826,8 @@ impl CoupledModel {
         let q = &self.state.unknowns[self.dofs.wall.clone()];
         let v = &self.state.wall_velocity;
         let alpha = self.rod_angle(self.state.time);
-        let c_rate = rod::contraction_slope(self.params.rod.length, alpha)
-            * self.params.rod.angular_velocity;
+        let c_rate =
+            rod::contraction_slope(self.params.rod.length, alpha) * self.rod_speed(self.state.time);
         let motor: f64 = self.tensions().iter().map(|t| t * c_rate).sum();
         let viscous = WallKernel {
             ring: &self.ring,
@@ -1017,12 +1065,17 @@ impl Model for CoupledModel {
                 flag: true,
                 description: "cable in the taut (active) set",
             },
-            ch("rod/angle", "rad", 1, "rod angle α = α₀ + w t"),
+            ch(
+                "rod/angle",
+                "rad",
+                1,
+                "rod angle α (prescribed, with spin-up)",
+            ),
             ch(
                 "rod/angular_velocity",
                 "rad/s",
                 1,
-                "rod angular velocity w (prescribed)",
+                "rod angular velocity w (1 − e^(−t/t_s))",
             ),
             ch(
                 "rod/torque",
@@ -1085,7 +1138,7 @@ impl Model for CoupledModel {
         out.extend(self.state.taut.iter().map(|&t| if t { 1.0 } else { 0.0 }));
         out.extend_from_slice(&[
             d.rod_angle,
-            self.params.rod.angular_velocity,
+            self.rod_speed(self.state.time),
             d.rod_torque,
             d.wall_kinetic + d.column_kinetic,
             d.elastic,

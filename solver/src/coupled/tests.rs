@@ -140,7 +140,8 @@ fn mass_balance_holds_to_round_off() {
 }
 
 /// Motor work = wall kinetic + elastic + column kinetic + wall and fluid dissipation + jet
-/// energy, to the integrator's error, which falls with the step.
+/// energy, to the integrator's error, which falls at second order with the step (with the
+/// rod's spin-up; an impulsive start leaves an O(h) residue).
 #[test]
 fn energy_balance_closes_and_converges() {
     let mut errors = Vec::new();
@@ -175,9 +176,9 @@ fn energy_balance_closes_and_converges() {
     );
 }
 
-/// A short swim of the robot (test 1): during the release the rod pays out cable faster than
-/// the wall recovers, so every cable goes slack (paper Fig. 6b); the next pull re-tightens
-/// them; the refill opens the valve and draws water back through the nozzle; the body moves
+/// A short swim of the robot (test 1): at the end of the release (rod angle near 2π, where the
+/// rod pays out cable fastest) the wall no longer keeps up and every cable goes slack (paper
+/// Fig. 6b); the next pull re-tightens them; the refill opens the valve and draws water back through the nozzle; the body moves
 /// forward.
 #[test]
 fn robot_cables_slacken_and_retighten_valve_opens_body_swims() {
@@ -196,11 +197,12 @@ fn robot_cables_slacken_and_retighten_valve_opens_body_swims() {
         let t = model.state().time;
         for i in 0..n_cables {
             let taut = model.state().taut[i];
+            let alpha = model.rod_angle(t);
             if !taut && slack_at[i].is_none() {
-                slack_at[i] = Some(t);
+                slack_at[i] = Some(alpha);
             }
             if taut && slack_at[i].is_some() && retaut_at[i].is_none() {
-                retaut_at[i] = Some(t);
+                retaut_at[i] = Some(alpha);
             }
         }
         max_opening = max_opening.max(model.fluid(fi::OPENING));
@@ -210,21 +212,22 @@ fn robot_cables_slacken_and_retighten_valve_opens_body_swims() {
     let x = model.fluid(fi::POSITION);
     let info = model.info();
     println!(
-        "slack at {slack_at:?}, re-taut at {retaut_at:?}; max opening {max_opening:.3}, \
+        "slack at rod angle {slack_at:?}, re-taut at {retaut_at:?} rad; max opening {max_opening:.3}, \
          min nozzle flow {min_flow:.3e}, max expelled {:.2} ml, x {x:.4} m, U {:.4} m/s, {info:?}",
         max_expelled * 1e6,
         model.fluid(fi::VELOCITY)
     );
+    let tau = std::f64::consts::TAU;
     for i in 0..n_cables {
         let s = slack_at[i].expect("every cable goes slack");
         assert!(
-            s > 0.5 * period && s < period,
-            "cable {i} slack at {s} s, in the release"
+            s > 0.5 * tau && s <= tau,
+            "cable {i} slack at rod angle {s} rad, not in the release (π, 2π]"
         );
         let r = retaut_at[i].expect("every cable re-tightens");
         assert!(
-            r > period,
-            "cable {i} re-tightens at {r} s, on the next pull"
+            r > tau,
+            "cable {i} re-tightens at rod angle {r} rad, on the next pull"
         );
     }
     assert!(
