@@ -61,8 +61,8 @@ mod model;
 mod tests;
 
 pub use model::{
-    CoupledError, CoupledInfo, CoupledModel, CoupledParams, CoupledState, EnergyLedger,
-    IntegratorParams, RingParams, RodParams, StepDiagnostics,
+    free_inflation, CoupledError, CoupledInfo, CoupledModel, CoupledParams, CoupledState,
+    EnergyLedger, FreeInflationInfo, IntegratorParams, RingParams, RodParams, StepDiagnostics,
 };
 
 use std::ops::Range;

@@ -75,6 +75,9 @@ pub struct RodParams {
     /// pull: the attachment velocity jumps) and leaves an O(h) residue in the energy balance.
     /// Valid: ≥ 0.
     pub spin_up_time: f64,
+    /// If set, the cables are let go at this time (s): c = 0 afterwards, so they go slack and
+    /// the wall inflates freely (the free-inflation analysis). Default `None`.
+    pub release_time: Option<f64>,
 }
 
 impl Default for RodParams {
@@ -84,6 +87,7 @@ impl Default for RodParams {
             angular_velocity: 3.76,
             initial_angle: 0.0,
             spin_up_time: 0.02,
+            release_time: None,
         }
     }
 }
@@ -491,6 +495,14 @@ impl CoupledModel {
         r.initial_angle + r.angular_velocity * (time - lag)
     }
 
+    /// Cable contraction c(t) (m): 2 l |sin(α/2)|, and 0 after `release_time`.
+    pub fn contraction(&self, time: f64) -> f64 {
+        match self.params.rod.release_time {
+            Some(t) if time > t => 0.0,
+            _ => rod::contraction(self.params.rod.length, self.rod_angle(time)),
+        }
+    }
+
     /// Rod angular velocity dα/dt (rad/s).
     pub fn rod_speed(&self, time: f64) -> f64 {
         let r = &self.params.rod;
@@ -553,16 +565,35 @@ impl CoupledModel {
         self.vortex
             .begin_step(&mut pulse, self.fluid(fi::STROKE), u, s.time);
         let time = s.time + h;
+        let contraction = self.contraction(time);
+        // A taut cable whose gap at the start of the step exceeds twice what the rod can pay
+        // out in the step (|dc/dt| ≤ l w) was let go (release): start it slack rather than
+        // let Newton pull the wall out to the cable's length in one step.
+        let step_change = self.params.rod.length * self.params.rod.angular_velocity.abs() * h;
+        let gaps = CableKernel {
+            cables: &self.cables,
+            contraction,
+            modes: Vec::new(),
+            tension_offset: self.dofs.cables.start,
+        };
+        let modes = (0..self.cables.len())
+            .map(|i| {
+                let x = self
+                    .ring
+                    .node_position(&s.unknowns, self.cables[i].attachment_node);
+                if s.taut[i] && gaps.gap(i, x) <= 2.0 * step_change + 1e-12 {
+                    CableMode::Taut
+                } else {
+                    CableMode::Slack
+                }
+            })
+            .collect();
         StepContext {
             time,
             step: h,
             rate_factor: c,
-            contraction: rod::contraction(self.params.rod.length, self.rod_angle(time)),
-            modes: s
-                .taut
-                .iter()
-                .map(|&t| if t { CableMode::Taut } else { CableMode::Slack })
-                .collect(),
+            contraction,
+            modes,
             viscous,
             inertia_factor: c * c,
             inertia_predictor: predictor,
@@ -826,8 +857,12 @@ impl CoupledModel {
         let q = &self.state.unknowns[self.dofs.wall.clone()];
         let v = &self.state.wall_velocity;
         let alpha = self.rod_angle(self.state.time);
-        let c_rate =
-            rod::contraction_slope(self.params.rod.length, alpha) * self.rod_speed(self.state.time);
+        let released = matches!(self.params.rod.release_time, Some(t) if self.state.time > t);
+        let c_rate = if released {
+            0.0
+        } else {
+            rod::contraction_slope(self.params.rod.length, alpha) * self.rod_speed(self.state.time)
+        };
         let motor: f64 = self.tensions().iter().map(|t| t * c_rate).sum();
         let viscous = WallKernel {
             ring: &self.ring,
@@ -905,7 +940,7 @@ impl CoupledModel {
             + (v - area_volume).abs();
         Ok(StepDiagnostics {
             rod_angle: alpha,
-            contraction: rod::contraction(self.params.rod.length, alpha),
+            contraction: self.contraction(s.time),
             rod_torque: self.tensions().iter().map(|t| t * slope).sum(),
             forces,
             acceleration: rates[fi::VELOCITY].history,
@@ -1173,5 +1208,73 @@ impl Model for CoupledModel {
             ("factorisation", self.info.factorisation_s),
             ("solve", self.info.solve_s),
         ]
+    }
+}
+
+/// Result of [`free_inflation`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FreeInflationInfo {
+    /// Release time (s): when the rod reached the full stroke α = π.
+    pub release_time_s: f64,
+    /// Expelled volume at release (m³).
+    pub max_expelled_volume_m3: f64,
+    /// Release to 95 % recovery of the expelled volume (s).
+    pub inflation_time_s: f64,
+    /// Release to 99 % recovery (s).
+    pub inflation_time_99_s: f64,
+    pub steps: usize,
+}
+
+/// Free inflation: the rod contracts the cables to the full stroke (α from 0 to π at the
+/// case's w, with its spin-up), the cables are then let go (c = 0, they go slack) and the wall
+/// springs back against the water, refilling through valve and nozzle. Reports the time from
+/// release to 95 % and 99 % recovery of the expelled volume (linear interpolation between
+/// steps). Fails with `CoupledError::Invalid` if 99 % is not reached within `max_time` after
+/// release.
+pub fn free_inflation(
+    mut params: CoupledParams,
+    max_time: f64,
+) -> Result<FreeInflationInfo, CoupledError> {
+    let probe = CoupledModel::try_new(params.clone())?;
+    // α(t) = π: invert the spin-up law by Newton on α(t) − π.
+    let w = params.rod.angular_velocity;
+    let mut t_release = std::f64::consts::PI / w + params.rod.spin_up_time;
+    for _ in 0..50 {
+        let f = probe.rod_angle(t_release) - std::f64::consts::PI;
+        t_release -= f / probe.rod_speed(t_release);
+    }
+    params.rod.release_time = Some(t_release);
+    let h = params.integrator.time_step;
+    let mut model = CoupledModel::try_new(params)?;
+    model.advance(t_release)?;
+    let expelled = |m: &CoupledModel| m.reference_volume() - m.fluid(fi::VOLUME);
+    let v_max = expelled(&model);
+    let (mut t95, mut t99) = (None, None);
+    let mut previous = (model.state().time, v_max);
+    while model.state().time < t_release + max_time && t99.is_none() {
+        model.advance(h)?;
+        let now = (model.state().time, expelled(&model));
+        for (level, slot) in [(0.05, &mut t95), (0.01, &mut t99)] {
+            let target = level * v_max;
+            if slot.is_none() && now.1 <= target {
+                let f = (previous.1 - target) / (previous.1 - now.1);
+                *slot = Some(previous.0 + f * (now.0 - previous.0) - t_release);
+            }
+        }
+        previous = now;
+    }
+    match (t95, t99) {
+        (Some(a), Some(b)) => Ok(FreeInflationInfo {
+            release_time_s: t_release,
+            max_expelled_volume_m3: v_max,
+            inflation_time_s: a,
+            inflation_time_99_s: b,
+            steps: model.info().steps,
+        }),
+        _ => Err(CoupledError::Invalid(format!(
+            "free inflation: 99 % recovery not reached within {max_time} s after release \
+             (expelled {:.3e} of {v_max:.3e} m³ left)",
+            expelled(&model)
+        ))),
     }
 }
