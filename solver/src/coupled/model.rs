@@ -106,7 +106,7 @@ pub struct IntegratorParams {
     /// Cable active-set changes per step before the step counts as failed. Default 8.
     pub max_active_set_changes: usize,
     /// Reuse the LU factors across Newton iterations and steps (same step size and cable set)
-    /// while the update shrinks fast (×0.2 per iteration), refreshing them otherwise.
+    /// while the update shrinks fast (×0.3 per iteration), refreshing them otherwise.
     /// Default true.
     pub simplified_newton: bool,
 }
@@ -667,14 +667,19 @@ impl CoupledModel {
     /// `IntegratorParams::simplified_newton` the LU factors of the first iteration are reused
     /// while the update shrinks by at least `REFACTOR_RATIO` per iteration, else refreshed.
     fn newton(&mut self, ctx: &StepContext, x: &mut [f64]) -> Result<usize, String> {
-        const REFACTOR_RATIO: f64 = 0.2;
+        const REFACTOR_RATIO: f64 = 0.3;
         let n = x.len();
         let mut residual = vec![0.0; n];
         let ip = self.params.integrator;
         let mut norm = f64::INFINITY;
         // Factors from an earlier step are reusable only for the same step size and cable set.
-        let mut refactor =
-            !(ip.simplified_newton && self.factors_for == Some((ctx.step, ctx.modes.clone())));
+        let reusable = match &self.factors_for {
+            Some((step, modes)) => {
+                (step - ctx.step).abs() <= 1e-6 * ctx.step && *modes == ctx.modes
+            }
+            None => false,
+        };
+        let mut refactor = !(ip.simplified_newton && reusable);
         for iteration in 1..=ip.max_newton_iterations {
             refactor = refactor || !ip.simplified_newton;
             self.evaluate(ctx, x, &mut residual, refactor)
@@ -745,7 +750,14 @@ impl CoupledModel {
     /// One step attempt of length `h`: on success the new unknowns, context and counts.
     fn attempt(&mut self, h: f64) -> Result<(Vec<f64>, StepContext, usize, usize), String> {
         let mut ctx = self.context(h);
+        // Initial guess: linear extrapolation from the last two levels (error O(h²)).
         let mut x = self.state.unknowns.clone();
+        if let Some(prev) = &self.state.previous {
+            let omega = h / prev.step;
+            for (xi, p) in x.iter_mut().zip(&prev.unknowns) {
+                *xi += omega * (*xi - p);
+            }
+        }
         let mut iterations = 0;
         for changes in 0..=self.params.integrator.max_active_set_changes {
             iterations += self.newton(&ctx, &mut x)?;
