@@ -771,7 +771,8 @@ impl CoupledModel {
         ))
     }
 
-    /// Advances by exactly `dt`, cutting the step on failure.
+    /// Advances by exactly `dt` as one step (the caller chooses dt ≤ the integrator's step),
+    /// halving it on failure and growing back after successes.
     pub fn advance(&mut self, dt: f64) -> Result<(), CoupledError> {
         let t_end = self.state.time + dt;
         let mut h = dt;
@@ -1258,7 +1259,11 @@ pub fn free_inflation(
     params.rod.release_time = Some(t_release);
     let h = params.integrator.time_step;
     let mut model = CoupledModel::try_new(params)?;
-    model.advance(t_release)?;
+    let n_contract = (t_release / h).ceil() as usize;
+    for k in 1..=n_contract {
+        let t = (k as f64 * t_release / n_contract as f64).min(t_release);
+        model.advance(t - model.state().time)?;
+    }
     let expelled = |m: &CoupledModel| m.reference_volume() - m.fluid(fi::VOLUME);
     let v_max = expelled(&model);
     let (mut t95, mut t99) = (None, None);

@@ -243,7 +243,7 @@ fn robot_cables_slacken_and_retighten_valve_opens_body_swims() {
 }
 
 /// Free inflation of the robot: contract to the full stroke, let go, time the recovery. The
-/// wall springs back in 0.2 s, far faster than the paper's empirical 0.67 s (the figure
+/// wall springs back in 0.2 s (95 %), far faster than the paper's empirical 0.67 s (the figure
 /// to compare with in docs/validation.md); 99 % takes longer than 95 %.
 #[test]
 fn free_inflation_recovers_the_expelled_volume() {
@@ -254,7 +254,7 @@ fn free_inflation_recovers_the_expelled_volume() {
     assert!((90e-6..110e-6).contains(&info.max_expelled_volume_m3));
     assert!(
         (0.15..0.3).contains(&info.inflation_time_s),
-        "95 % recovery {} s (measured 0.200 s at 32 elements, 2 ms)",
+        "95 % recovery {} s (measured 0.199 s at 32 elements, 2 ms)",
         info.inflation_time_s
     );
     assert!(info.inflation_time_99_s > info.inflation_time_s);
