@@ -259,3 +259,68 @@ fn free_inflation_recovers_the_expelled_volume() {
     );
     assert!(info.inflation_time_99_s > info.inflation_time_s);
 }
+
+/// The model runs under the time-loop driver, lands on output times, and every sample has
+/// exactly as many values as its channels declare (what the HDF5 writer relies on).
+#[test]
+fn model_runs_under_the_driver_with_consistent_channels() {
+    use crate::simulation::{nan_check, Model, Schedule, Simulation};
+    let model = CoupledModel::try_new(coarse_params(16)).unwrap();
+    let width: usize = model.channels().iter().map(|c| c.width).sum();
+    let mut samples = Vec::new();
+    let mut sim = Simulation::new(model, 0.05);
+    sim.add_callback("nan_check", Schedule::EveryStep, nan_check());
+    sim.add_callback(
+        "output",
+        Schedule::TimeInterval(0.0125),
+        |m: &CoupledModel, _| {
+            let mut out = Vec::new();
+            m.record_into(&mut out);
+            samples.push((m.time(), out));
+            Ok(crate::simulation::Flow::Continue)
+        },
+    );
+    let info = sim.run().unwrap();
+    drop(sim);
+    assert_eq!(info.steps, 28, "4 output intervals of 12.5 ms, 7 steps (≤ 2 ms) each");
+    assert_eq!(samples.len(), 5);
+    for (k, (t, out)) in samples.iter().enumerate() {
+        assert!((t - 0.0125 * k as f64).abs() < 1e-12, "sample at {t} s");
+        assert_eq!(out.len(), width);
+    }
+    let paths: Vec<&str> = CoupledModel::try_new(coarse_params(16))
+        .unwrap()
+        .channels()
+        .iter()
+        .map(|c| c.path)
+        .collect();
+    for required in [
+        "body/position",
+        "body/velocity",
+        "body/acceleration",
+        "body/thrust",
+        "body/drag",
+        "chamber/volume",
+        "chamber/pressure",
+        "chamber/expelled_volume",
+        "nozzle/velocity",
+        "nozzle/flow_rate",
+        "nozzle/overpressure",
+        "nozzle/formation_time",
+        "valve/opening",
+        "valve/flow_rate",
+        "cables/contraction",
+        "cables/tension",
+        "cables/taut",
+        "rod/angle",
+        "rod/angular_velocity",
+        "rod/torque",
+        "energy/kinetic",
+        "energy/elastic",
+        "energy/dissipated",
+        "energy/jet",
+        "energy/motor_work",
+    ] {
+        assert!(paths.contains(&required), "missing channel {required}");
+    }
+}
