@@ -282,7 +282,10 @@ fn model_runs_under_the_driver_with_consistent_channels() {
     );
     let info = sim.run().unwrap();
     drop(sim);
-    assert_eq!(info.steps, 28, "4 output intervals of 12.5 ms, 7 steps (≤ 2 ms) each");
+    assert_eq!(
+        info.steps, 28,
+        "4 output intervals of 12.5 ms, 7 steps (≤ 2 ms) each"
+    );
     assert_eq!(samples.len(), 5);
     for (k, (t, out)) in samples.iter().enumerate() {
         assert!((t - 0.0125 * k as f64).abs() < 1e-12, "sample at {t} s");
@@ -323,4 +326,36 @@ fn model_runs_under_the_driver_with_consistent_channels() {
     ] {
         assert!(paths.contains(&required), "missing channel {required}");
     }
+}
+
+/// When cutting the step does not help, the model reports a typed error with the time, the
+/// last step size, the number of cuts and the reason (the CLI maps it to exit code 3).
+#[test]
+fn failure_after_step_cuts_is_a_typed_error() {
+    let mut p = coarse_params(16);
+    p.integrator.max_newton_iterations = 1;
+    p.integrator.max_step_cuts = 2;
+    let mut model = CoupledModel::try_new(p).unwrap();
+    let err = model.advance(2e-3).unwrap_err();
+    println!("{err}");
+    match err {
+        CoupledError::NoConvergence {
+            time,
+            time_step,
+            cuts,
+            ref reason,
+        } => {
+            assert_eq!(time, 0.0);
+            assert_eq!(cuts, 2);
+            assert!((time_step - 0.5e-3).abs() < 1e-15);
+            assert!(reason.contains("Newton"), "{reason}");
+        }
+        other => panic!("unexpected error {other:?}"),
+    }
+    assert!(CoupledModel::try_new({
+        let mut p = coarse_params(16);
+        p.ring.width = -1.0;
+        p
+    })
+    .is_err());
 }
