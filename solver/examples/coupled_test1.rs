@@ -26,6 +26,17 @@ fn main() {
     params.ring.n_elements = arg(3, 64.0) as usize;
     params.rod.angular_velocity = arg(4, params.rod.angular_velocity);
     params.integrator.simplified_newton = std::env::var_os("SOFTJET_FULL_NEWTON").is_none();
+    let env = |name: &str| {
+        std::env::var(name)
+            .ok()
+            .map(|v| v.parse::<f64>().expect(name))
+    };
+    if let Some(r) = env("SOFTJET_REFACTOR_RATIO") {
+        params.integrator.refactor_ratio = r;
+    }
+    if let Some(t) = env("SOFTJET_NEWTON_TOL") {
+        params.integrator.tolerance = t;
+    }
     let h = params.integrator.time_step;
     let period = std::f64::consts::TAU / params.rod.angular_velocity;
     let mut model = CoupledModel::try_new(params).expect("valid parameters");
@@ -123,6 +134,10 @@ fn main() {
         info.max_relative_energy_balance_error
     );
     println!("  cables slack seen {slack_seen:?}, re-tightened {retaut_after_slack:?}");
+    println!(
+        "  self-contact steps {} (first at {:?} s)",
+        info.self_contact_steps, info.first_self_contact_time
+    );
     println!("  total slack time per cable {slack_time:.3?} s");
     println!(
         "  max valve opening {max_opening:.3}, min nozzle flow {:.3e} m^3/s",

@@ -20,6 +20,7 @@ use crate::structure::assembly::{
 };
 use crate::structure::beam::ViscousVelocity;
 use crate::structure::dynamics::InertiaKernel;
+use crate::structure::ring::first_self_intersection;
 use crate::structure::{
     inner_area, RingModel, SparseAssembler, WallKernel, WallMaterial, WallSection,
 };
@@ -109,6 +110,9 @@ pub struct IntegratorParams {
     /// while the update shrinks fast (×0.3 per iteration), refreshing them otherwise.
     /// Default true.
     pub simplified_newton: bool,
+    /// Largest ratio of successive Newton updates accepted with reused factors (−).
+    /// Default 0.3. Valid: (0, 1).
+    pub refactor_ratio: f64,
 }
 
 impl Default for IntegratorParams {
@@ -120,6 +124,7 @@ impl Default for IntegratorParams {
             max_step_cuts: 8,
             max_active_set_changes: 8,
             simplified_newton: true,
+            refactor_ratio: 0.3,
         }
     }
 }
@@ -242,6 +247,11 @@ pub struct CoupledInfo {
     /// Largest mass balance residual / max expelled volume seen (−).
     pub max_relative_mass_balance_error: f64,
     pub max_expelled_volume: f64,
+    /// Accepted steps after which the inner or outer wall surface intersects itself (the
+    /// model has no contact: such states are reported, not prevented).
+    pub self_contact_steps: usize,
+    /// Time of the first such step (s).
+    pub first_self_contact_time: Option<f64>,
     /// LU factorisations (fewer than Newton iterations with simplified Newton).
     pub factorisations: usize,
     pub assembly_s: f64,
@@ -297,10 +307,14 @@ impl CoupledModel {
             )));
         }
         let ip = &params.integrator;
-        if !(ip.time_step > 0.0 && ip.tolerance > 0.0) {
+        if !(ip.time_step > 0.0
+            && ip.tolerance > 0.0
+            && ip.refactor_ratio > 0.0
+            && ip.refactor_ratio < 1.0)
+        {
             return Err(CoupledError::Invalid(format!(
-                "integrator: time_step ({}) and tolerance ({}) must be > 0",
-                ip.time_step, ip.tolerance
+                "integrator: time_step ({}) and tolerance ({}) must be > 0, refactor_ratio ({}) in (0, 1)",
+                ip.time_step, ip.tolerance, ip.refactor_ratio
             )));
         }
         if !(params.rod.length > 0.0
@@ -664,10 +678,9 @@ impl CoupledModel {
     }
 
     /// Newton on the step problem from `x`; returns the iterations. With
-    /// `IntegratorParams::simplified_newton` the LU factors of the first iteration are reused
-    /// while the update shrinks by at least `REFACTOR_RATIO` per iteration, else refreshed.
+    /// `IntegratorParams::simplified_newton` the LU factors are reused while each update is
+    /// at most `refactor_ratio` times the previous one, else refreshed.
     fn newton(&mut self, ctx: &StepContext, x: &mut [f64]) -> Result<usize, String> {
-        const REFACTOR_RATIO: f64 = 0.3;
         let n = x.len();
         let mut residual = vec![0.0; n];
         let ip = self.params.integrator;
@@ -712,7 +725,7 @@ impl CoupledModel {
             if norm <= ip.tolerance {
                 return Ok(iteration);
             }
-            refactor = norm.is_nan() || norm >= REFACTOR_RATIO * previous_norm;
+            refactor = norm.is_nan() || norm >= ip.refactor_ratio * previous_norm;
         }
         Err(format!(
             "Newton: scaled update {norm:.3e} after {} iterations",
@@ -853,6 +866,17 @@ impl CoupledModel {
                 .info
                 .max_relative_energy_balance_error
                 .max(self.last.relative_energy_balance_error);
+        }
+        let q = &self.state.unknowns[self.dofs.wall.clone()];
+        let h_wall = self.params.ring.thickness;
+        let touches = [0.5 * h_wall, -0.5 * h_wall]
+            .iter()
+            .any(|&z| first_self_intersection(&self.ring.surface_points(q, z)).is_some());
+        if touches {
+            self.info.self_contact_steps += 1;
+            self.info
+                .first_self_contact_time
+                .get_or_insert(self.state.time);
         }
         let expelled = self.reference_volume - self.fluid(fi::VOLUME);
         self.info.max_expelled_volume = self.info.max_expelled_volume.max(expelled);
