@@ -315,3 +315,154 @@ impl ElementKernel for FluidBodyKernel<'_> {
         Ok(())
     }
 }
+
+/// c(α) = 2 l |sin(α/2)| and its first two derivatives (the pulling-side values on the kink
+/// at α = 0 mod 2π).
+pub(super) fn contraction_derivatives(rod_length: f64, angle: f64) -> [f64; 3] {
+    let a = angle.rem_euclid(std::f64::consts::TAU);
+    let (s, c) = (0.5 * a).sin_cos();
+    [2.0 * rod_length * s, rod_length * c, -0.5 * rod_length * s]
+}
+
+/// With the motor model, the cable rows' contraction term: cable i on `[T_i, α]` adds
+/// `+c(α)` to the taut row `d_i − L_i0` (the `CableKernel` runs with zero contraction).
+pub(super) struct CableRodKernel<'a> {
+    pub modes: &'a [crate::cables::CableMode],
+    pub tension_offset: usize,
+    pub angle_dof: usize,
+    pub rod_length: f64,
+}
+
+impl ElementKernel for CableRodKernel<'_> {
+    fn n_elements(&self) -> usize {
+        self.modes.len()
+    }
+    fn n_local_dofs(&self) -> usize {
+        2
+    }
+    fn local_dofs_into(&self, element: usize, dofs: &mut [usize]) {
+        dofs[0] = self.tension_offset + element;
+        dofs[1] = self.angle_dof;
+    }
+    fn energy(&self, _element: usize, _local: &[f64]) -> Result<f64, KernelError> {
+        Ok(0.0)
+    }
+    fn internal_force_into(
+        &self,
+        element: usize,
+        local: &[f64],
+        force: &mut [f64],
+    ) -> Result<(), KernelError> {
+        let mut k = [0.0; 4];
+        self.force_and_stiffness_into(element, local, force, &mut k)
+    }
+    fn stiffness_into(
+        &self,
+        element: usize,
+        local: &[f64],
+        stiffness: &mut [f64],
+    ) -> Result<(), KernelError> {
+        let mut f = [0.0; 2];
+        self.force_and_stiffness_into(element, local, &mut f, stiffness)
+    }
+    fn force_and_stiffness_into(
+        &self,
+        element: usize,
+        local: &[f64],
+        force: &mut [f64],
+        stiffness: &mut [f64],
+    ) -> Result<(), KernelError> {
+        force.iter_mut().for_each(|f| *f = 0.0);
+        stiffness.iter_mut().for_each(|k| *k = 0.0);
+        if self.modes[element] == crate::cables::CableMode::Taut {
+            let [c, dc, _] = contraction_derivatives(self.rod_length, local[1]);
+            force[0] = c;
+            stiffness[1] = dc;
+        }
+        Ok(())
+    }
+}
+
+/// DC gearmotor on the rod, one element on `[α, ω, T_0 .. T_{n−1}]`:
+/// `r_α = dα/dt − ω`, `r_ω = J dω/dt − τ_s (1 − ω/ω₀) + Σ T_i c'(α)` (N m, weighted).
+pub(super) struct RodMotorKernel {
+    pub angle_dof: usize,
+    pub tension_offset: usize,
+    pub n_cables: usize,
+    pub rod_length: f64,
+    pub inertia: f64,
+    pub stall_torque: f64,
+    pub no_load_speed: f64,
+    pub rate_factor: f64,
+    pub rates: [Rate; 2],
+}
+
+/// Row weight of the motor torque balance (1 / typical torque 0.1 N m).
+const TORQUE_WEIGHT: f64 = 10.0;
+
+impl ElementKernel for RodMotorKernel {
+    fn n_elements(&self) -> usize {
+        1
+    }
+    fn n_local_dofs(&self) -> usize {
+        2 + self.n_cables
+    }
+    fn local_dofs_into(&self, _element: usize, dofs: &mut [usize]) {
+        dofs[0] = self.angle_dof;
+        dofs[1] = self.angle_dof + 1;
+        for i in 0..self.n_cables {
+            dofs[2 + i] = self.tension_offset + i;
+        }
+    }
+    fn energy(&self, _element: usize, _local: &[f64]) -> Result<f64, KernelError> {
+        Ok(0.0)
+    }
+    fn internal_force_into(
+        &self,
+        element: usize,
+        local: &[f64],
+        force: &mut [f64],
+    ) -> Result<(), KernelError> {
+        let n = self.n_local_dofs();
+        let mut k = vec![0.0; n * n];
+        self.force_and_stiffness_into(element, local, force, &mut k)
+    }
+    fn stiffness_into(
+        &self,
+        element: usize,
+        local: &[f64],
+        stiffness: &mut [f64],
+    ) -> Result<(), KernelError> {
+        let mut f = vec![0.0; self.n_local_dofs()];
+        self.force_and_stiffness_into(element, local, &mut f, stiffness)
+    }
+    fn force_and_stiffness_into(
+        &self,
+        _element: usize,
+        y: &[f64],
+        r: &mut [f64],
+        jac: &mut [f64],
+    ) -> Result<(), KernelError> {
+        let n = self.n_local_dofs();
+        let c = self.rate_factor;
+        r.iter_mut().for_each(|v| *v = 0.0);
+        jac.iter_mut().for_each(|v| *v = 0.0);
+        let rate = |k: usize| c * (y[k] - self.rates[k].start) + self.rates[k].history;
+        r[0] = rate(0) - y[1];
+        jac[0] = c;
+        jac[1] = -1.0;
+        let [_, dc, ddc] = contraction_derivatives(self.rod_length, y[0]);
+        let tensions = &y[2..];
+        let load: f64 = tensions.iter().sum::<f64>() * dc;
+        let w = TORQUE_WEIGHT;
+        r[1] = w
+            * (self.inertia * rate(1) - self.stall_torque * (1.0 - y[1] / self.no_load_speed)
+                + load);
+        jac[n] = w * tensions.iter().sum::<f64>() * ddc;
+        jac[n + 1] = w * (self.inertia * c + self.stall_torque / self.no_load_speed);
+        for i in 0..self.n_cables {
+            jac[n + 2 + i] = w * dc;
+        }
+        Ok(())
+    }
+}

@@ -14,7 +14,9 @@
 //! volume constraint), Q_n nozzle flow (+ out), Q_v valve flow (+ in), y_v valve opening, p_o
 //! exit over-pressure, S stroke ∫u dt, x_b and U body position and velocity (+x forward),
 //! W_n = ∫Q_n dt and W_v = ∫Q_v dt (volume bookkeeping). The rod angle α(t) = α₀ + w t is
-//! prescribed; the cable contraction is c(t) = 2 l |sin(α/2)| (`crate::rod`).
+//! prescribed, or with the optional DC gearmotor ([`MotorParams`]) α and ω = dα/dt are unknowns
+//! in a fourth range: dα/dt − ω = 0 and J dω/dt = τ_s (1 − ω/ω₀) − Σ T_i dc/dα (the cable
+//! load through the rod). The cable contraction is c = 2 l |sin(α/2)| (`crate::rod`).
 //!
 //! Equations (rows in the same ranges):
 //!
@@ -62,7 +64,8 @@ mod tests;
 
 pub use model::{
     free_inflation, CoupledError, CoupledInfo, CoupledModel, CoupledParams, CoupledState,
-    EnergyLedger, FreeInflationInfo, IntegratorParams, RingParams, RodParams, StepDiagnostics,
+    EnergyLedger, FreeInflationInfo, IntegratorParams, MotorParams, RingParams, RodParams,
+    StepDiagnostics,
 };
 
 use std::ops::Range;
@@ -95,6 +98,16 @@ pub mod fluid_index {
     pub const COUNT: usize = 11;
 }
 
+/// Local positions of the rod unknowns inside [`DofMap::rod`] (motor model only).
+pub mod rod_index {
+    /// Rod angle α (rad).
+    pub const ANGLE: usize = 0;
+    /// Rod angular velocity ω (rad/s).
+    pub const SPEED: usize = 1;
+    /// Number of rod unknowns.
+    pub const COUNT: usize = 2;
+}
+
 /// Contiguous index ranges of the subsystems in the global unknown vector.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct DofMap {
@@ -104,24 +117,34 @@ pub struct DofMap {
     pub cables: Range<usize>,
     /// Fluid and body unknowns in [`fluid_index`] order.
     pub fluid: Range<usize>,
+    /// Rod angle and speed ([`rod_index`]) with the DC gearmotor model; empty when the rod
+    /// is prescribed.
+    pub rod: Range<usize>,
 }
 
 impl DofMap {
-    /// The map for a ring of `n_nodes` nodes and `n_cables` cables.
+    /// The map for a ring of `n_nodes` nodes and `n_cables` cables, prescribed rod.
     pub fn new(n_nodes: usize, n_cables: usize) -> Self {
+        Self::with_motor(n_nodes, n_cables, false)
+    }
+
+    /// As [`DofMap::new`], with the rod unknowns when `motor`.
+    pub fn with_motor(n_nodes: usize, n_cables: usize, motor: bool) -> Self {
         let wall = 0..3 * n_nodes;
         let cables = wall.end..wall.end + n_cables;
         let fluid = cables.end..cables.end + fluid_index::COUNT;
+        let rod = fluid.end..fluid.end + if motor { rod_index::COUNT } else { 0 };
         Self {
             wall,
             cables,
             fluid,
+            rod,
         }
     }
 
     /// Total number of unknowns.
     pub fn n_dofs(&self) -> usize {
-        self.fluid.end
+        self.rod.end
     }
 
     /// Global index of fluid unknown `local` ([`fluid_index`]).

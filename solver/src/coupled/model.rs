@@ -5,7 +5,9 @@ use std::f64::consts::PI;
 use std::time::Instant;
 
 use super::fluid_index as fi;
+use super::kernels::{CableRodKernel, RodMotorKernel};
 use super::kernels::{ChamberCouplingKernel, FluidBodyKernel, Rate};
+use super::rod_index as ri;
 use super::DofMap;
 use crate::body::{Body, BodyForces, BodyParams};
 use crate::cables::{Cable, CableKernel, CableMode};
@@ -93,6 +95,32 @@ impl Default for RodParams {
     }
 }
 
+/// Optional DC gearmotor driving the rod (DESIGN §4.3): linear torque-speed line
+/// τ_m = τ_s (1 − ω/ω₀), loaded by the cables through dc/dα; rod inertia J (reflected rotor and
+/// gear). Replaces the prescribed rod angle (and its spin-up) when set.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotorParams {
+    /// Unloaded speed ω₀ (rad/s). Default 85 rpm = 8.90 rad/s (Table I, 3 V; 169 rpm at 6 V).
+    /// Valid: > 0.
+    pub no_load_speed: f64,
+    /// Stall torque τ_s (N m). Default 0.110 (Table I, 3 V; 0.192 at 6 V). Valid: > 0.
+    pub stall_torque: f64,
+    /// Inertia J on the rod shaft (kg m²). Default 1e-3 [F]: a small rotor (~1e-7 kg m²)
+    /// through a ~100:1 gear; spin-up time J ω₀/τ_s ≈ 0.08 s. Valid: ≥ 0 (0: quasi-static,
+    /// the speed then jumps at t = 0).
+    pub inertia: f64,
+}
+
+impl Default for MotorParams {
+    fn default() -> Self {
+        Self {
+            no_load_speed: 85.0 * std::f64::consts::TAU / 60.0,
+            stall_torque: 0.110,
+            inertia: 1e-3,
+        }
+    }
+}
+
 /// Time integration and Newton.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IntegratorParams {
@@ -140,6 +168,8 @@ pub struct CoupledParams {
     pub vortex: VortexParams,
     pub body: BodyParams,
     pub integrator: IntegratorParams,
+    /// DC gearmotor; `None` (default): the rod angle is prescribed by `rod`.
+    pub motor: Option<MotorParams>,
 }
 
 impl CoupledParams {
@@ -270,6 +300,7 @@ pub(super) struct StepContext {
     inertia_factor: f64,
     inertia_predictor: Vec<f64>,
     rates: [Rate; fi::COUNT],
+    rod_rates: [Rate; ri::COUNT],
     pulse: PulseState,
 }
 
@@ -326,6 +357,19 @@ impl CoupledModel {
                 params.rod.length, params.rod.angular_velocity, params.rod.spin_up_time
             )));
         }
+        if let Some(m) = &params.motor {
+            if !(m.no_load_speed > 0.0 && m.stall_torque > 0.0 && m.inertia >= 0.0) {
+                return Err(CoupledError::Invalid(format!(
+                    "motor: no-load speed {} and stall torque {} must be > 0, inertia {} >= 0",
+                    m.no_load_speed, m.stall_torque, m.inertia
+                )));
+            }
+            if params.rod.release_time.is_some() {
+                return Err(CoupledError::Invalid(
+                    "rod.release_time needs the prescribed rod (no motor)".to_string(),
+                ));
+            }
+        }
         let mesh = ring_mesh(&RingMeshParams {
             mid_radius: rp.outer_radius - 0.5 * rp.thickness,
             attachment_angles_rad: rp.attachment_angles.clone(),
@@ -348,7 +392,7 @@ impl CoupledModel {
             nozzle.area(),
             nozzle.internal_column_length(),
         )?;
-        let dofs = DofMap::new(ring.n_nodes(), cables.len());
+        let dofs = DofMap::with_motor(ring.n_nodes(), cables.len(), params.motor.is_some());
         let masses: Vec<f64> = ring
             .lumped_masses()
             .iter()
@@ -366,12 +410,16 @@ impl CoupledModel {
             1e-4, 1e2, 1e-4, 1e-4, 1.0, 1e1, 1e-2, 1e-2, 1e-2, 1e-4, 1e-4,
         ];
         scales[dofs.fluid.clone()].copy_from_slice(&fluid_scales);
+        scales[dofs.rod.clone()].iter_mut().for_each(|s| *s = 1.0);
 
         let q0 = ring.reference_state();
         let reference_volume = rp.width * inner_area(&ring, &q0);
         let mut unknowns = vec![0.0; dofs.n_dofs()];
         unknowns[dofs.wall.clone()].copy_from_slice(&q0);
         unknowns[dofs.fluid_dof(fi::VOLUME)] = reference_volume;
+        if params.motor.is_some() {
+            unknowns[dofs.rod.start + ri::ANGLE] = params.rod.initial_angle;
+        }
         let n_ring = dofs.wall.len();
 
         let assembler = {
@@ -411,8 +459,15 @@ impl CoupledModel {
                 rates: [Rate::default(); fi::COUNT],
                 body_volume_offset: 0.0,
             };
-            let kernels: [&dyn ElementKernel; 5] =
-                [&wall, &inertia, &cable_kernel, &coupling, &fluid];
+            let modes = vec![CableMode::Taut; cables.len()];
+            let (cable_rod, motor) =
+                motor_kernels(&params, &dofs, &modes, 1.0, [Rate::default(); 2]);
+            let mut kernels: Vec<&dyn ElementKernel> =
+                vec![&wall, &inertia, &cable_kernel, &coupling, &fluid];
+            if let (Some(a), Some(b)) = (&cable_rod, &motor) {
+                kernels.push(a);
+                kernels.push(b);
+            }
             SparseAssembler::new(dofs.n_dofs(), &kernels)
         };
         let body_volume_offset = params.body.reference_chamber_volume - reference_volume;
@@ -497,7 +552,7 @@ impl CoupledModel {
         &self.state.unknowns[self.dofs.cables.clone()]
     }
 
-    /// Rod angle α(t) (rad), see [`RodParams`].
+    /// Prescribed rod angle α(t) (rad), see [`RodParams`].
     pub fn rod_angle(&self, time: f64) -> f64 {
         let r = &self.params.rod;
         let ts = r.spin_up_time;
@@ -517,7 +572,24 @@ impl CoupledModel {
         }
     }
 
-    /// Rod angular velocity dα/dt (rad/s).
+    /// Rod angle and angular velocity now (rad, rad/s): the unknowns with the motor, the
+    /// prescribed programme otherwise.
+    pub fn rod_now(&self) -> (f64, f64) {
+        if self.params.motor.is_some() {
+            let i = self.dofs.rod.start;
+            (
+                self.state.unknowns[i + ri::ANGLE],
+                self.state.unknowns[i + ri::SPEED],
+            )
+        } else {
+            (
+                self.rod_angle(self.state.time),
+                self.rod_speed(self.state.time),
+            )
+        }
+    }
+
+    /// Prescribed rod angular velocity dα/dt (rad/s).
     pub fn rod_speed(&self, time: f64) -> f64 {
         let r = &self.params.rod;
         let ts = r.spin_up_time;
@@ -574,16 +646,34 @@ impl CoupledModel {
                 history: history(&s.unknowns, prev_x, i),
             };
         }
+        let mut rod_rates = [Rate::default(); ri::COUNT];
+        for (k, rate) in rod_rates.iter_mut().enumerate().take(self.dofs.rod.len()) {
+            let i = self.dofs.rod.start + k;
+            *rate = Rate {
+                start: s.unknowns[i],
+                history: history(&s.unknowns, prev_x, i),
+            };
+        }
         let mut pulse = s.pulse;
         let u = self.nozzle.velocity(self.fluid(fi::NOZZLE_FLOW));
         self.vortex
             .begin_step(&mut pulse, self.fluid(fi::STROKE), u, s.time);
         let time = s.time + h;
-        let contraction = self.contraction(time);
+        let contraction = if self.params.motor.is_some() {
+            // Predicted from the current rod state (the rod is an unknown).
+            let (angle, speed) = self.rod_now();
+            rod::contraction(self.params.rod.length, angle + h * speed)
+        } else {
+            self.contraction(time)
+        };
         // A taut cable whose gap at the start of the step exceeds twice what the rod can pay
         // out in the step (|dc/dt| ≤ l w) was let go (release): start it slack rather than
         // let Newton pull the wall out to the cable's length in one step.
-        let step_change = self.params.rod.length * self.params.rod.angular_velocity.abs() * h;
+        let top_speed = match &self.params.motor {
+            Some(m) => m.no_load_speed,
+            None => self.params.rod.angular_velocity.abs(),
+        };
+        let step_change = self.params.rod.length * top_speed * h;
         let gaps = CableKernel {
             cables: &self.cables,
             contraction,
@@ -612,6 +702,7 @@ impl CoupledModel {
             inertia_factor: c * c,
             inertia_predictor: predictor,
             rates,
+            rod_rates,
             pulse,
         }
     }
@@ -645,9 +736,11 @@ impl CoupledModel {
             predictor: &ctx.inertia_predictor,
             factor: ctx.inertia_factor,
         };
+        let motor_on = self.params.motor.is_some();
         let cable_kernel = CableKernel {
             cables: &self.cables,
-            contraction: ctx.contraction,
+            // With the motor the contraction c(α) enters through `CableRodKernel`.
+            contraction: if motor_on { 0.0 } else { ctx.contraction },
             modes: ctx.modes.clone(),
             tension_offset: self.dofs.cables.start,
         };
@@ -667,7 +760,19 @@ impl CoupledModel {
             rates: ctx.rates,
             body_volume_offset: self.body_volume_offset,
         };
-        let kernels: [&dyn ElementKernel; 5] = [&wall, &inertia, &cable_kernel, &coupling, &fluid];
+        let (cable_rod, motor) = motor_kernels(
+            &self.params,
+            &self.dofs,
+            &ctx.modes,
+            ctx.rate_factor,
+            ctx.rod_rates,
+        );
+        let mut kernels: Vec<&dyn ElementKernel> =
+            vec![&wall, &inertia, &cable_kernel, &coupling, &fluid];
+        if let (Some(a), Some(b)) = (&cable_rod, &motor) {
+            kernels.push(a);
+            kernels.push(b);
+        }
         let result = if jacobian {
             self.assembler.assemble(&kernels, x, residual)
         } else {
@@ -736,9 +841,14 @@ impl CoupledModel {
     /// Cable set after a solve: release taut cables in compression, engage slack ones that
     /// would be stretched. Returns whether anything changed.
     fn update_active_set(&self, ctx: &mut StepContext, x: &[f64]) -> bool {
+        let contraction = if self.params.motor.is_some() {
+            rod::contraction(self.params.rod.length, x[self.dofs.rod.start + ri::ANGLE])
+        } else {
+            ctx.contraction
+        };
         let kernel = CableKernel {
             cables: &self.cables,
-            contraction: ctx.contraction,
+            contraction,
             modes: ctx.modes.clone(),
             tension_offset: self.dofs.cables.start,
         };
@@ -893,12 +1003,12 @@ impl CoupledModel {
     fn powers(&self, ctx: &StepContext) -> Result<[f64; 4], CoupledError> {
         let q = &self.state.unknowns[self.dofs.wall.clone()];
         let v = &self.state.wall_velocity;
-        let alpha = self.rod_angle(self.state.time);
+        let (alpha, speed) = self.rod_now();
         let released = matches!(self.params.rod.release_time, Some(t) if self.state.time > t);
         let c_rate = if released {
             0.0
         } else {
-            rod::contraction_slope(self.params.rod.length, alpha) * self.rod_speed(self.state.time)
+            rod::contraction_slope(self.params.rod.length, alpha) * speed
         };
         let motor: f64 = self.tensions().iter().map(|t| t * c_rate).sum();
         let viscous = WallKernel {
@@ -949,7 +1059,7 @@ impl CoupledModel {
         let energy_balance =
             e.motor_work - stored - e.wall_dissipated - e.fluid_dissipated - e.jet_energy;
         let scale = e.motor_work.abs().max(stored.abs());
-        let alpha = self.rod_angle(s.time);
+        let (alpha, _) = self.rod_now();
         let slope = rod::contraction_slope(self.params.rod.length, alpha);
         let rates: [Rate; fi::COUNT] = std::array::from_fn(|k| Rate {
             start: 0.0,
@@ -977,7 +1087,11 @@ impl CoupledModel {
             + (v - area_volume).abs();
         Ok(StepDiagnostics {
             rod_angle: alpha,
-            contraction: self.contraction(s.time),
+            contraction: if self.params.motor.is_some() {
+                rod::contraction(self.params.rod.length, alpha)
+            } else {
+                self.contraction(s.time)
+            },
             rod_torque: self.tensions().iter().map(|t| t * slope).sum(),
             forces,
             acceleration: rates[fi::VELOCITY].history,
@@ -1210,7 +1324,7 @@ impl Model for CoupledModel {
         out.extend(self.state.taut.iter().map(|&t| if t { 1.0 } else { 0.0 }));
         out.extend_from_slice(&[
             d.rod_angle,
-            self.rod_speed(self.state.time),
+            self.rod_now().1,
             d.rod_torque,
             d.wall_kinetic + d.column_kinetic,
             d.elastic,
@@ -1318,4 +1432,37 @@ pub fn free_inflation(
             expelled(&model)
         ))),
     }
+}
+
+/// The motor model's kernels (cable contraction through α, rod torque balance), if enabled.
+fn motor_kernels<'a>(
+    params: &CoupledParams,
+    dofs: &DofMap,
+    modes: &'a [CableMode],
+    rate_factor: f64,
+    rates: [Rate; ri::COUNT],
+) -> (Option<CableRodKernel<'a>>, Option<RodMotorKernel>) {
+    let Some(m) = &params.motor else {
+        return (None, None);
+    };
+    let angle_dof = dofs.rod.start + ri::ANGLE;
+    (
+        Some(CableRodKernel {
+            modes,
+            tension_offset: dofs.cables.start,
+            angle_dof,
+            rod_length: params.rod.length,
+        }),
+        Some(RodMotorKernel {
+            angle_dof,
+            tension_offset: dofs.cables.start,
+            n_cables: dofs.cables.len(),
+            rod_length: params.rod.length,
+            inertia: m.inertia,
+            stall_torque: m.stall_torque,
+            no_load_speed: m.no_load_speed,
+            rate_factor,
+            rates,
+        }),
+    )
 }

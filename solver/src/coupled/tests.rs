@@ -19,86 +19,135 @@ fn noise(seed: &mut u64) -> f64 {
     (*seed >> 11) as f64 / (1u64 << 52) as f64 - 1.0
 }
 
-/// The assembled Jacobian equals central differences of the assembled residual, with two
-/// cables taut and two slack, the valve open and the nozzle in backflow (first state) or in
-/// outflow during vortex formation (second state), on a BDF2 step (history present).
-#[test]
-fn jacobian_matches_central_differences() {
-    let mut model = CoupledModel::try_new(coarse_params(16)).unwrap();
-    for _ in 0..3 {
-        model.advance(2e-3).unwrap();
-    }
+/// Sets up cables 1, 3 taut and 2, 4 slack, the valve half open, nozzle flow `qn`, chamber
+/// pressure `p`, body speed `u`, then returns the worst difference between the assembled
+/// Jacobian and central differences of the assembled residual at a perturbed state on a BDF2
+/// step, relative to the row's size in scaled unknowns.
+fn worst_jacobian_error(model: &mut CoupledModel, qn: f64, p: f64, u: f64, seed: &mut u64) -> f64 {
     let dofs = model.dofs().clone();
     let n = dofs.n_dofs();
-    let mut seed = 0x9e3779b97f4a7c15_u64;
-    for (case, (qn, p, u)) in [(-2e-4, -60.0, 0.05), (3e-4, 40.0, 0.08)]
-        .into_iter()
-        .enumerate()
     {
-        {
-            let state = model.state_mut();
-            state.taut = vec![true, false, true, false];
-            let x = &mut state.unknowns;
-            x[dofs.cables.start] = 0.2;
-            x[dofs.cables.start + 2] = 0.1;
-            let f = |k| dofs.fluid_dof(k);
-            x[f(fi::PRESSURE)] = p;
-            x[f(fi::NOZZLE_FLOW)] = qn;
-            x[f(fi::VALVE_FLOW)] = 2e-4;
-            x[f(fi::OPENING)] = 0.5;
-            x[f(fi::OVERPRESSURE)] = 3.0;
-            x[f(fi::STROKE)] = 0.1;
-            x[f(fi::VELOCITY)] = u;
+        let state = model.state_mut();
+        state.taut = vec![true, false, true, false];
+        let x = &mut state.unknowns;
+        x[dofs.cables.start] = 0.2;
+        x[dofs.cables.start + 2] = 0.1;
+        let f = |k| dofs.fluid_dof(k);
+        x[f(fi::PRESSURE)] = p;
+        x[f(fi::NOZZLE_FLOW)] = qn;
+        x[f(fi::VALVE_FLOW)] = 2e-4;
+        x[f(fi::OPENING)] = 0.5;
+        x[f(fi::OVERPRESSURE)] = 3.0;
+        x[f(fi::STROKE)] = 0.1;
+        x[f(fi::VELOCITY)] = u;
+        if !dofs.rod.is_empty() {
+            x[dofs.rod.start + rod_index::ANGLE] = 1.3;
+            x[dofs.rod.start + rod_index::SPEED] = 4.0;
         }
-        let ctx = model.context(1.5e-3);
-        assert_eq!(
-            ctx.modes,
-            vec![
-                CableMode::Taut,
-                CableMode::Slack,
-                CableMode::Taut,
-                CableMode::Slack
-            ]
-        );
-        let mut x = model.state().unknowns.clone();
-        for (xi, s) in x.iter_mut().zip(model.scales()) {
-            *xi += 1e-3 * s * noise(&mut seed);
-        }
-        let mut r = vec![0.0; n];
-        model.assemble(&ctx, &x, &mut r).unwrap();
-        let jac = model.jacobian_dense();
-        let mut worst: f64 = 0.0;
-        let mut worst_at = (0, 0);
-        let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
-        let mut fd = nalgebra::DMatrix::<f64>::zeros(n, n);
-        for j in 0..n {
-            let h = 1e-6 * model.scales()[j];
-            let mut xp = x.clone();
-            xp[j] += h;
-            model.assemble(&ctx, &xp, &mut rp).unwrap();
-            let mut xm = x.clone();
-            xm[j] -= h;
-            model.assemble(&ctx, &xm, &mut rm).unwrap();
-            for i in 0..n {
-                fd[(i, j)] = (rp[i] - rm[i]) / (2.0 * h);
-            }
-        }
-        for i in 0..n {
-            // Compare each entry with the row's size in scaled unknowns.
-            let row_scale = (0..n)
-                .map(|j| (jac[(i, j)] * model.scales()[j]).abs())
-                .fold(0.0, f64::max);
-            for j in 0..n {
-                let e = (fd[(i, j)] - jac[(i, j)]).abs() * model.scales()[j] / row_scale;
-                if e > worst {
-                    worst = e;
-                    worst_at = (i, j);
-                }
-            }
-        }
-        println!("case {case}: worst scaled Jacobian error {worst:.3e} at {worst_at:?} (n = {n})");
-        assert!(worst < 1e-6, "case {case}: {worst:.3e} at {worst_at:?}");
     }
+    let ctx = model.context(1.5e-3);
+    assert_eq!(
+        ctx.modes,
+        vec![
+            CableMode::Taut,
+            CableMode::Slack,
+            CableMode::Taut,
+            CableMode::Slack
+        ]
+    );
+    let mut x = model.state().unknowns.clone();
+    for (xi, s) in x.iter_mut().zip(model.scales()) {
+        *xi += 1e-3 * s * noise(seed);
+    }
+    let mut r = vec![0.0; n];
+    model.assemble(&ctx, &x, &mut r).unwrap();
+    let jac = model.jacobian_dense();
+    let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
+    let mut fd = nalgebra::DMatrix::<f64>::zeros(n, n);
+    for j in 0..n {
+        let h = 1e-6 * model.scales()[j];
+        let mut xp = x.clone();
+        xp[j] += h;
+        model.assemble(&ctx, &xp, &mut rp).unwrap();
+        let mut xm = x.clone();
+        xm[j] -= h;
+        model.assemble(&ctx, &xm, &mut rm).unwrap();
+        for i in 0..n {
+            fd[(i, j)] = (rp[i] - rm[i]) / (2.0 * h);
+        }
+    }
+    let mut worst: f64 = 0.0;
+    for i in 0..n {
+        let row_scale = (0..n)
+            .map(|j| (jac[(i, j)] * model.scales()[j]).abs())
+            .fold(0.0, f64::max);
+        for j in 0..n {
+            worst = worst.max((fd[(i, j)] - jac[(i, j)]).abs() * model.scales()[j] / row_scale);
+        }
+    }
+    worst
+}
+
+/// The assembled Jacobian equals central differences of the residual, with two cables taut
+/// and two slack, the valve open and the nozzle in backflow (first state) or in outflow during
+/// ring formation (second), for the prescribed rod and (third) with the DC gearmotor.
+#[test]
+fn jacobian_matches_central_differences() {
+    let mut seed = 0x9e3779b97f4a7c15_u64;
+    let mut prescribed = CoupledModel::try_new(coarse_params(16)).unwrap();
+    let mut p = coarse_params(16);
+    p.motor = Some(MotorParams::default());
+    let mut motor = CoupledModel::try_new(p).unwrap();
+    for model in [&mut prescribed, &mut motor] {
+        for _ in 0..3 {
+            model.advance(2e-3).unwrap();
+        }
+    }
+    let cases = [
+        ("prescribed, backflow", &mut prescribed, -2e-4, -60.0, 0.05),
+        ("motor, outflow", &mut motor, 3e-4, 40.0, 0.08),
+    ];
+    for (name, model, qn, p, u) in cases {
+        let worst = worst_jacobian_error(model, qn, p, u, &mut seed);
+        println!("{name}: worst scaled Jacobian error {worst:.3e}");
+        assert!(worst < 1e-6, "{name}: {worst:.3e}");
+    }
+    let worst = worst_jacobian_error(&mut prescribed, 3e-4, 40.0, 0.08, &mut seed);
+    println!("prescribed, outflow: worst scaled Jacobian error {worst:.3e}");
+    assert!(worst < 1e-6);
+}
+
+/// With the DC gearmotor (3 V line: 85 rpm unloaded, 0.110 N m stall) the rod spins up, runs
+/// below its no-load speed under the cable load, the cables pull and the body swims.
+#[test]
+fn motor_drives_the_rod_under_cable_load() {
+    let mut p = coarse_params(32);
+    p.motor = Some(MotorParams::default());
+    p.integrator.time_step = 4e-3;
+    let omega0 = MotorParams::default().no_load_speed;
+    let model = run(p, 1.2);
+    let (angle, speed) = model.rod_now();
+    let d = model.diagnostics_now();
+    let info = model.info();
+    println!(
+        "α {angle:.3} rad, ω {speed:.3} rad/s (ω0 {omega0:.3}), torque {:.4} N m, x {:.4} m, \
+         max expelled {:.2} ml, energy balance {:.3e}",
+        d.rod_torque,
+        model.fluid(fi::POSITION),
+        info.max_expelled_volume * 1e6,
+        d.relative_energy_balance_error
+    );
+    assert!(
+        speed > 0.3 * omega0 && speed < omega0,
+        "loaded speed {speed}"
+    );
+    assert!(
+        angle > 0.5 * omega0 && angle < 1.2 * omega0,
+        "angle {angle}"
+    );
+    assert!(info.max_expelled_volume > 50e-6);
+    assert!(model.fluid(fi::POSITION) > 0.0);
+    assert!(d.relative_energy_balance_error < 1e-2);
 }
 
 #[test]
