@@ -4,7 +4,9 @@
 //! ```text
 //! cargo run --release -p softjet-solver --example coupled_test1 -- [END_TIME_S] [STEP_S] [N_ELEMENTS] [W_RAD_PER_S]
 //! ```
-//! Defaults: 40 s, 2 ms, 64 elements, 3.76 rad/s (test 1; 5.32 for test 2).
+//! Defaults: 40 s, 2 ms, 64 elements, 3.76 rad/s (test 1; 5.32 for test 2). Environment:
+//! SOFTJET_MOTOR (DC gearmotor instead of the prescribed rod), SOFTJET_FULL_NEWTON,
+//! SOFTJET_REFACTOR_RATIO, SOFTJET_NEWTON_TOL, SOFTJET_FAER_SEQ (sequential faer).
 
 use softjet_solver::coupled::{fluid_index as fi, CoupledModel, CoupledParams};
 use softjet_solver::simulation::Model;
@@ -33,6 +35,9 @@ fn main() {
     };
     if let Some(r) = env("SOFTJET_REFACTOR_RATIO") {
         params.integrator.refactor_ratio = r;
+    }
+    if std::env::var_os("SOFTJET_MOTOR").is_some() {
+        params.motor = Some(softjet_solver::coupled::MotorParams::default());
     }
     if let Some(t) = env("SOFTJET_NEWTON_TOL") {
         params.integrator.tolerance = t;
