@@ -5,7 +5,7 @@
 //! cargo run --release -p softjet-solver --example coupled_test1 -- [END_TIME_S] [STEP_S] [N_ELEMENTS] [W_RAD_PER_S]
 //! ```
 //! Defaults: 40 s, 2 ms, 64 elements, 3.76 rad/s (test 1; 5.32 for test 2). Environment:
-//! SOFTJET_MOTOR (DC gearmotor instead of the prescribed rod), SOFTJET_FULL_NEWTON,
+//! SOFTJET_MOTOR (DC gearmotor instead of the prescribed rod), SOFTJET_NOZZLE=L,D (m), SOFTJET_FULL_NEWTON,
 //! SOFTJET_REFACTOR_RATIO, SOFTJET_NEWTON_TOL, SOFTJET_FAER_SEQ (sequential faer).
 
 use softjet_solver::coupled::{fluid_index as fi, CoupledModel, CoupledParams};
@@ -35,6 +35,15 @@ fn main() {
     };
     if let Some(r) = env("SOFTJET_REFACTOR_RATIO") {
         params.integrator.refactor_ratio = r;
+    }
+    if let Ok(spec) = std::env::var("SOFTJET_NOZZLE") {
+        // "LENGTH,DIAMETER" in m, e.g. "0.060,0.020" for Nozzle-3.
+        let v: Vec<f64> = spec
+            .split(',')
+            .map(|x| x.parse().expect("SOFTJET_NOZZLE"))
+            .collect();
+        params.nozzle.length = v[0];
+        params.nozzle.diameter = v[1];
     }
     if std::env::var_os("SOFTJET_MOTOR").is_some() {
         params.motor = Some(softjet_solver::coupled::MotorParams::default());
