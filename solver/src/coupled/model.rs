@@ -105,7 +105,7 @@ pub struct MotorParams {
     pub no_load_speed: f64,
     /// Stall torque τ_s (N m). Default 0.110 (Table I, 3 V; 0.192 at 6 V). Valid: > 0.
     pub stall_torque: f64,
-    /// Inertia J on the rod shaft (kg m²). Default 1e-3 [F]: a small rotor (~1e-7 kg m²)
+    /// Inertia J on the rod shaft (kg m²). Default 1e-3 \[F\]: a small rotor (~1e-7 kg m²)
     /// through a ~100:1 gear; spin-up time J ω₀/τ_s ≈ 0.08 s. Valid: ≥ 0 (0: quasi-static,
     /// the speed then jumps at t = 0).
     pub inertia: f64,
