@@ -5,7 +5,7 @@
 //! cargo run --release -p softjet-solver --example coupled_test1 -- [END_TIME_S] [STEP_S] [N_ELEMENTS] [W_RAD_PER_S]
 //! ```
 //! Defaults: 40 s, 2 ms, 64 elements, 3.76 rad/s (test 1; 5.32 for test 2). Environment:
-//! SOFTJET_MOTOR (DC gearmotor instead of the prescribed rod), SOFTJET_NOZZLE=L,D (m), SOFTJET_FULL_NEWTON,
+//! SOFTJET_MOTOR (DC gearmotor instead of the prescribed rod), SOFTJET_NOZZLE=L,D (m), SOFTJET_RTOL (local error control, STEP_S the largest step), SOFTJET_FULL_NEWTON,
 //! SOFTJET_REFACTOR_RATIO, SOFTJET_NEWTON_TOL, SOFTJET_FAER_SEQ (sequential faer).
 
 use softjet_solver::coupled::{fluid_index as fi, CoupledModel, CoupledParams};
@@ -48,6 +48,9 @@ fn main() {
     if std::env::var_os("SOFTJET_MOTOR").is_some() {
         params.motor = Some(softjet_solver::coupled::MotorParams::default());
     }
+    if let Some(r) = env("SOFTJET_RTOL") {
+        params.integrator.error_tolerance = Some(r);
+    }
     if let Some(t) = env("SOFTJET_NEWTON_TOL") {
         params.integrator.tolerance = t;
     }
@@ -68,6 +71,9 @@ fn main() {
     for k in 1..=n_steps {
         let t_target = k as f64 * h;
         let dt = t_target - model.time();
+        if dt <= 0.0 {
+            continue;
+        }
         if let Err(e) = model.step(dt) {
             eprintln!("failed: {e}");
             std::process::exit(3);
@@ -148,6 +154,7 @@ fn main() {
         info.max_relative_energy_balance_error
     );
     println!("  cables slack seen {slack_seen:?}, re-tightened {retaut_after_slack:?}");
+    println!("  rejected steps (error control) {}", info.rejected_steps);
     println!(
         "  self-contact steps {} (first at {:?} s)",
         info.self_contact_steps, info.first_self_contact_time

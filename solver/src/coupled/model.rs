@@ -138,6 +138,12 @@ pub struct IntegratorParams {
     /// while the update shrinks fast (×0.3 per iteration), refreshing them otherwise.
     /// Default true.
     pub simplified_newton: bool,
+    /// Local error control: `Some(rtol)` adapts the step (at most `time_step`) so that the
+    /// estimated BDF2 local error of every differential unknown stays below
+    /// rtol (s_i + |x_i|). Default `None` (fixed step).
+    pub error_tolerance: Option<f64>,
+    /// Smallest step error control may choose (s). Default 1e-5.
+    pub min_time_step: f64,
     /// Largest ratio of successive Newton updates accepted with reused factors (−).
     /// Default 0.3. Valid: (0, 1).
     pub refactor_ratio: f64,
@@ -153,6 +159,8 @@ impl Default for IntegratorParams {
             max_active_set_changes: 8,
             simplified_newton: true,
             refactor_ratio: 0.3,
+            error_tolerance: None,
+            min_time_step: 1e-5,
         }
     }
 }
@@ -238,6 +246,9 @@ pub struct CoupledState {
     pub taut: Vec<bool>,
     pub pulse: PulseState,
     pub previous: Option<PreviousLevel>,
+    /// The level before `previous` (only its time step and unknowns are used: local error
+    /// estimate).
+    pub older: Option<PreviousLevel>,
     pub energy: EnergyLedger,
 }
 
@@ -269,6 +280,8 @@ pub struct StepDiagnostics {
 pub struct CoupledInfo {
     pub steps: usize,
     pub cut_steps: usize,
+    /// Steps rejected by the local error control.
+    pub rejected_steps: usize,
     pub newton_iterations: usize,
     pub active_set_changes: usize,
     /// Largest relative energy balance error seen after the first 0.1 s (−): earlier, every
@@ -322,6 +335,8 @@ pub struct CoupledModel {
     state: CoupledState,
     /// ż of the fluid unknowns from the last step's BDF formula (zero at t = 0).
     rates: [f64; fi::COUNT],
+    /// Step the error control proposes next (s); the fixed step without it.
+    next_step: f64,
     /// Scratch: (step, cable modes) of the LU factors held by the assembler.
     factors_for: Option<(f64, Vec<CableMode>)>,
     last: StepDiagnostics,
@@ -493,13 +508,16 @@ impl CoupledModel {
                 taut: vec![true; n_cables],
                 pulse: PulseState::default(),
                 previous: None,
+                older: None,
                 energy: EnergyLedger::default(),
             },
             rates: [0.0; fi::COUNT],
             factors_for: None,
+            next_step: 0.0,
             last: StepDiagnostics::default(),
             info: CoupledInfo::default(),
         };
+        model.next_step = model.params.integrator.time_step;
         let (kinetic, elastic) =
             model.wall_energies(&model.state.unknowns, &model.state.wall_velocity)?;
         model.state.energy.initial_energy = kinetic + elastic;
@@ -904,6 +922,22 @@ impl CoupledModel {
             h = h.min(t_end - self.state.time);
             match self.attempt(h) {
                 Ok((x, ctx, iterations, changes)) => {
+                    if let Some(rtol) = self.params.integrator.error_tolerance {
+                        let err = self.local_error(&x, h, rtol);
+                        let ip = self.params.integrator;
+                        let factor = (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 2.0);
+                        if err > 1.0 && h > ip.min_time_step {
+                            self.info.rejected_steps += 1;
+                            h = (h * factor).max(ip.min_time_step);
+                            continue;
+                        }
+                        self.accept(x, ctx, iterations)?;
+                        self.info.active_set_changes += changes;
+                        self.next_step = (h * factor).clamp(ip.min_time_step, ip.time_step);
+                        h = self.next_step;
+                        cuts = 0;
+                        continue;
+                    }
                     self.accept(x, ctx, iterations)?;
                     self.info.active_set_changes += changes;
                     if cuts > 0 {
@@ -929,6 +963,42 @@ impl CoupledModel {
         Ok(())
     }
 
+    /// Estimated BDF2 local error of a candidate `x` for a step `h`, scaled by
+    /// rtol (s_i + |x_i|) and maximised over the differential unknowns (wall, Q_n, y_v, S,
+    /// x_b, U, W_n, W_v, V_c and the rod; not the multipliers p_c, p_o, Q_v, T). y''' comes from
+    /// the quadratic through the last three levels: x − x_pred = (y'''/6) Π_k (t − t_k); the
+    /// variable-step BDF2 error is (1+ω)²/(6ω(1+2ω)) h³ y''' (physics-fluid.md §8). 0 until
+    /// three levels exist.
+    fn local_error(&self, x: &[f64], h: f64, rtol: f64) -> f64 {
+        let s = &self.state;
+        let (Some(p1), Some(p2)) = (&s.previous, &s.older) else {
+            return 0.0;
+        };
+        let (h1, h2) = (p1.step, p2.step);
+        // Times relative to t_n: t_{n+1} = h, t_{n−1} = −h1, t_{n−2} = −h1 − h2.
+        let (t0, t1, t2) = (0.0, -h1, -h1 - h2);
+        let t = h;
+        let l0 = (t - t1) * (t - t2) / ((t0 - t1) * (t0 - t2));
+        let l1 = (t - t0) * (t - t2) / ((t1 - t0) * (t1 - t2));
+        let l2 = (t - t0) * (t - t1) / ((t2 - t0) * (t2 - t1));
+        let product = (t - t0) * (t - t1) * (t - t2);
+        let omega = h / h1;
+        let bdf = (1.0 + omega).powi(2) / (6.0 * omega * (1.0 + 2.0 * omega)) * h.powi(3);
+        let algebraic =
+            [fi::PRESSURE, fi::OVERPRESSURE, fi::VALVE_FLOW].map(|k| self.dofs.fluid_dof(k));
+        let mut worst: f64 = 0.0;
+        for i in 0..x.len() {
+            if self.dofs.cables.contains(&i) || algebraic.contains(&i) {
+                continue;
+            }
+            let predicted = l0 * s.unknowns[i] + l1 * p1.unknowns[i] + l2 * p2.unknowns[i];
+            let third = 6.0 * (x[i] - predicted) / product;
+            let lte = bdf * third.abs();
+            worst = worst.max(lte / (rtol * (self.scales[i] + x[i].abs())));
+        }
+        worst
+    }
+
     fn accept(
         &mut self,
         x: Vec<f64>,
@@ -948,6 +1018,7 @@ impl CoupledModel {
         });
         let old_x = std::mem::replace(&mut self.state.unknowns, x);
         let old_v = std::mem::replace(&mut self.state.wall_velocity, v);
+        self.state.older = self.state.previous.take();
         self.state.previous = Some(PreviousLevel {
             step: ctx.step,
             unknowns: old_x,
@@ -1125,7 +1196,7 @@ impl Model for CoupledModel {
     }
 
     fn max_step(&self) -> f64 {
-        self.params.integrator.time_step
+        self.next_step
     }
 
     fn step(&mut self, dt: f64) -> Result<(), StepError> {

@@ -408,3 +408,30 @@ fn failure_after_step_cuts_is_a_typed_error() {
     })
     .is_err());
 }
+
+/// Local error control: over the first pull and release (1 s) the adaptive run takes fewer
+/// steps than the fixed 2 ms run, rejects some, and lands within 1 % of its position and
+/// expelled volume.
+#[test]
+fn error_control_adapts_the_step_and_keeps_the_answer() {
+    let fixed = run(coarse_params(32), 1.0);
+    let mut p = coarse_params(32);
+    p.integrator.time_step = 0.02;
+    p.integrator.error_tolerance = Some(1e-4);
+    let adaptive = run(p, 1.0);
+    let (a, f) = (adaptive.info(), fixed.info());
+    let (xa, xf) = (adaptive.fluid(fi::POSITION), fixed.fluid(fi::POSITION));
+    println!(
+        "adaptive: {} steps ({} rejected), x {xa:.5} m, max expelled {:.3} ml; fixed: {} steps, \
+         x {xf:.5} m, {:.3} ml",
+        a.steps,
+        a.rejected_steps,
+        a.max_expelled_volume * 1e6,
+        f.steps,
+        f.max_expelled_volume * 1e6
+    );
+    assert!(a.steps < f.steps && a.rejected_steps > 0);
+    assert!((xa - xf).abs() < 0.01 * xf);
+    assert!((a.max_expelled_volume - f.max_expelled_volume).abs() < 0.01 * f.max_expelled_volume);
+    assert!(a.max_relative_mass_balance_error < 1e-9);
+}
