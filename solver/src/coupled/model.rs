@@ -987,14 +987,14 @@ impl CoupledModel {
         let algebraic =
             [fi::PRESSURE, fi::OVERPRESSURE, fi::VALVE_FLOW].map(|k| self.dofs.fluid_dof(k));
         let mut worst: f64 = 0.0;
-        for i in 0..x.len() {
+        for (i, &xi) in x.iter().enumerate() {
             if self.dofs.cables.contains(&i) || algebraic.contains(&i) {
                 continue;
             }
             let predicted = l0 * s.unknowns[i] + l1 * p1.unknowns[i] + l2 * p2.unknowns[i];
-            let third = 6.0 * (x[i] - predicted) / product;
+            let third = 6.0 * (xi - predicted) / product;
             let lte = bdf * third.abs();
-            worst = worst.max(lte / (rtol * (self.scales[i] + x[i].abs())));
+            worst = worst.max(lte / (rtol * (self.scales[i] + xi.abs())));
         }
         worst
     }
