@@ -54,8 +54,9 @@
 //! symbolic LU are built once (`structure::SparseAssembler`).
 //!
 //! Step control: fixed step with step cutting (halving) on Newton failure or active-set
-//! cycling; the step grows back by doubling after successes. No local error control, no event
-//! location (not done yet).
+//! cycling, growing back by doubling after successes; optionally local error control
+//! (`IntegratorParams::error_tolerance`: the BDF2 error from the quadratic through the last
+//! three levels). No event location (not done yet).
 
 mod kernels;
 mod model;
