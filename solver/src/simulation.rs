@@ -250,6 +250,11 @@ impl<'a, M: Model> Simulation<'a, M> {
         }
     }
 
+    /// The model, releasing the callbacks (and what they borrow).
+    pub fn into_model(self) -> M {
+        self.model
+    }
+
     /// Wall time so far by stage, as [`RunInfo::timings`] (for a run that failed).
     pub fn timings(&self) -> Vec<(String, f64)> {
         self.info(Outcome::Completed, 0, Instant::now()).timings

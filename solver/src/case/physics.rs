@@ -6,6 +6,7 @@
 use super::schema::*;
 use crate::body::{self, BodyParams};
 use crate::cables::Cable;
+use crate::coupled::{CoupledParams, IntegratorParams, MotorParams, RingParams, RodParams};
 use crate::fluid::nozzle::{EndCorrection, FrictionModel, NozzleParams};
 use crate::fluid::valve::ValveParams;
 use crate::fluid::vortex::VortexParams;
@@ -72,6 +73,20 @@ impl Case {
         d.hold_time.get_or_insert(0.0);
         d.release_time.get_or_insert(0.01);
         d.chamber_pressure.get_or_insert(0.0);
+
+        let md = MotorParams::default();
+        let a = &mut self.actuation;
+        a.drive.get_or_insert(Drive::Prescribed);
+        a.motor_no_load_speed.get_or_insert(md.no_load_speed);
+        a.motor_stall_torque.get_or_insert(md.stall_torque);
+        a.motor_inertia.get_or_insert(md.inertia);
+
+        let id = IntegratorParams::default();
+        let sv = &mut self.solver;
+        sv.newton_tolerance.get_or_insert(id.tolerance);
+        sv.max_step_cuts.get_or_insert(id.max_step_cuts);
+        sv.rod_spin_up_time
+            .get_or_insert(RodParams::default().spin_up_time);
 
         let period = TAU / self.actuation.angular_velocity;
         let p = &mut self.prescribed_volume;
@@ -219,5 +234,47 @@ impl Case {
             .map(|&node| Cable::taut_at_reference(node, ring.node_position(&q0, node), w.fairlead))
             .collect();
         Ok((ring, cables))
+    }
+
+    /// Parameters of the monolithic coupled model (a resolved case).
+    pub fn coupled_params(&self) -> CoupledParams {
+        let (w, a, sv) = (&self.wall, &self.actuation, &self.solver);
+        CoupledParams {
+            ring: RingParams {
+                outer_radius: self.body.outer_radius,
+                thickness: w.thickness,
+                width: w.effective_width,
+                n_elements: w.elements,
+                material: self.wall_material(),
+                attachment_angles: w.attachment_angles_rad(),
+                fairlead: w.fairlead,
+            },
+            rod: RodParams {
+                length: a.rod_length,
+                angular_velocity: a.angular_velocity,
+                spin_up_time: sv.rod_spin_up_time.expect("a resolved case"),
+                ..RodParams::default()
+            },
+            water: self.water_params(),
+            nozzle: self.nozzle_params(),
+            valve: self.valve_params(),
+            vortex: self.vortex_params(),
+            body: self.body_params(),
+            integrator: IntegratorParams {
+                time_step: self.time.step,
+                tolerance: sv.newton_tolerance.expect("a resolved case"),
+                max_step_cuts: sv.max_step_cuts.expect("a resolved case"),
+                error_tolerance: sv.error_tolerance,
+                ..IntegratorParams::default()
+            },
+            motor: match a.drive.expect("a resolved case") {
+                Drive::Prescribed => None,
+                Drive::Motor => Some(MotorParams {
+                    no_load_speed: a.motor_no_load_speed.expect("a resolved case"),
+                    stall_torque: a.motor_stall_torque.expect("a resolved case"),
+                    inertia: a.motor_inertia.expect("a resolved case"),
+                }),
+            },
+        }
     }
 }

@@ -51,6 +51,26 @@ pub struct Case {
     /// `[output]`: what is stored in the result file and how often.
     #[serde(default)]
     pub output: Output,
+    /// `[solver]`: the coupled (ring swim) solver's Newton and step control.
+    #[serde(default)]
+    pub solver: Solver,
+}
+
+/// `[solver]`: the monolithic coupled solver (ring model, swim and free-inflation). The time
+/// step is `time.step` (the largest step when error control is on).
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Solver {
+    /// Newton stops when every |Δx_i| <= tol (s_i + |x_i|). Default 1e-9. > 0.
+    pub newton_tolerance: Option<f64>,
+    /// Local error control: relative tolerance of the BDF2 error estimate; absent (default):
+    /// fixed steps. > 0.
+    pub error_tolerance: Option<f64>,
+    /// Halvings of a failed step before the run fails (exit 3). Default 8. 0 ..= 30.
+    pub max_step_cuts: Option<usize>,
+    /// Spin-up time constant of the prescribed rod speed w (1 − e^(−t/t_s)), s. Default 0.02
+    /// (a rod at full speed at t = 0 would jerk the resting wall). >= 0.
+    pub rod_spin_up_time: Option<f64>,
 }
 
 /// Which model answers the case.
@@ -393,6 +413,30 @@ pub struct Actuation {
     /// labels are w/2; see docs/physics.md). Default: none. > 0 if given.
     #[serde(default)]
     pub pulsation_label_hz: Option<f64>,
+    /// Ring model: `"prescribed"` (default: α = w t with a short spin-up) or `"motor"` (the DC
+    /// gearmotor's torque-speed line, loaded by the cables; `angular_velocity` is then unused
+    /// except for the cycle length of the metrics).
+    #[serde(default)]
+    pub drive: Option<Drive>,
+    /// Motor: unloaded speed, rad/s. Default 8.90 (85 rpm at 3 V, Table I). > 0.
+    #[serde(default)]
+    pub motor_no_load_speed: Option<f64>,
+    /// Motor: stall torque, N m. Default 0.110 (3 V, Table I). > 0.
+    #[serde(default)]
+    pub motor_stall_torque: Option<f64>,
+    /// Motor: inertia on the rod shaft, kg m². Default 1e-3 (assumed). >= 0.
+    #[serde(default)]
+    pub motor_inertia: Option<f64>,
+}
+
+/// How the rod is driven (ring model).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Drive {
+    /// The rod turns at the prescribed `angular_velocity`.
+    Prescribed,
+    /// The DC gearmotor drives the rod against the cable load.
+    Motor,
 }
 
 fn d_rod_length() -> f64 {
@@ -408,6 +452,10 @@ impl Default for Actuation {
             rod_length: d_rod_length(),
             angular_velocity: d_angular_velocity(),
             pulsation_label_hz: None,
+            drive: None,
+            motor_no_load_speed: None,
+            motor_stall_torque: None,
+            motor_inertia: None,
         }
     }
 }

@@ -303,14 +303,16 @@ impl Validator {
                 | (ModelKind::Lumped, AnalysisKind::PrescribedVolume)
                 | (ModelKind::Ring, AnalysisKind::Static)
                 | (ModelKind::Ring, AnalysisKind::DynamicWall)
+                | (ModelKind::Ring, AnalysisKind::Swim)
+                | (ModelKind::Ring, AnalysisKind::FreeInflation)
         );
         if !supported {
             self.push(
                 "case.analysis",
                 format!(
                     "analysis \"{}\" is not available for model \"{}\" in this version \
-                     (lumped: \"swim\", \"prescribed-volume\"; ring: \"static\", \
-                     \"dynamic-wall\")",
+                     (lumped: \"swim\", \"prescribed-volume\"; ring: \"swim\", \"static\", \
+                     \"dynamic-wall\", \"free-inflation\")",
                     a.as_str(),
                     m.as_str()
                 ),
@@ -456,6 +458,33 @@ impl Validator {
         }
         if let Some(t) = p.period {
             self.positive("prescribed_volume.period", t, "s");
+        }
+        let sv = &case.solver;
+        if let Some(t) = sv.newton_tolerance {
+            self.positive("solver.newton_tolerance", t, "");
+        }
+        if let Some(t) = sv.error_tolerance {
+            self.positive("solver.error_tolerance", t, "");
+        }
+        if let Some(n) = sv.max_step_cuts {
+            if n > 30 {
+                self.push("solver.max_step_cuts", format!("at most 30 (got {n})"));
+            }
+        }
+        if let Some(t) = sv.rod_spin_up_time {
+            self.non_negative("solver.rod_spin_up_time", t, "s");
+        }
+        let a = &case.actuation;
+        for (key, value) in [
+            ("actuation.motor_no_load_speed", a.motor_no_load_speed),
+            ("actuation.motor_stall_torque", a.motor_stall_torque),
+        ] {
+            if let Some(v) = value {
+                self.positive(key, v, "");
+            }
+        }
+        if let Some(j) = a.motor_inertia {
+            self.non_negative("actuation.motor_inertia", j, "kg m²");
         }
     }
 }

@@ -11,6 +11,7 @@ pub mod prescribed;
 mod ring;
 
 use crate::case::{AnalysisKind, LoadedCase, ModelKind};
+use crate::coupled::CoupledModel;
 use crate::lumped::{self, LumpedModel, LumpedParams};
 use crate::metrics::swim_metrics;
 use crate::output::{OutputError, ResultWriter, RunMeta, Status, Summary, SwimSummary};
@@ -69,6 +70,9 @@ pub fn run_case(loaded: &LoadedCase, options: RunOptions<'_>) -> Result<RunRepor
             return ring::run_dynamic_wall(loaded, options)
         }
         (_, AnalysisKind::PrescribedVolume) => return prescribed::run(loaded, options),
+        (ModelKind::Ring, AnalysisKind::FreeInflation) => {
+            return ring::run_free_inflation(loaded, options)
+        }
         _ => {}
     }
     match case.case.model {
@@ -79,13 +83,27 @@ pub fn run_case(loaded: &LoadedCase, options: RunOptions<'_>) -> Result<RunRepor
             let period = TAU / case.actuation.angular_velocity;
             let d = case.nozzle.diameter;
             let ad = 0.25 * PI * d * d * d;
-            run_model(loaded, options, model, Some(&reference), |h| {
+            run_model(loaded, options, model, Some(&reference), |_, h| {
                 SwimSummary::from_metrics(&swim_metrics(h, period, ad))
             })
         }
-        ModelKind::Ring => Err(RunError::Setup(
-            "the ring model is not available in this version".into(),
-        )),
+        ModelKind::Ring => {
+            let model = CoupledModel::try_new(case.coupled_params())
+                .map_err(|e| RunError::Setup(e.to_string()))?;
+            let mut reference = Vec::new();
+            model.outline_into(&mut reference);
+            let period = TAU / case.actuation.angular_velocity;
+            let d = case.nozzle.diameter;
+            let ad = 0.25 * PI * d * d * d;
+            run_model(loaded, options, model, Some(&reference), |m, h| {
+                let mut swim = SwimSummary::from_metrics(&swim_metrics(h, period, ad));
+                // The coupled model's own balances: the volume constraint and flow counters
+                // (mass) and the energy ledger (docs/physics.md §6).
+                swim.mass_balance_error = m.info().max_relative_mass_balance_error;
+                swim.energy_balance_error = Some(m.diagnostics_now().relative_energy_balance_error);
+                swim
+            })
+        }
     }
 }
 
@@ -94,7 +112,7 @@ fn run_model<M: Model>(
     options: RunOptions<'_>,
     model: M,
     reference_outline: Option<&[[f64; 2]]>,
-    swim: impl Fn(&[StepRecord]) -> SwimSummary,
+    swim: impl Fn(&M, &[StepRecord]) -> SwimSummary,
 ) -> Result<RunReport, RunError> {
     let case = &loaded.case;
     let dir = &options.output_dir;
@@ -164,7 +182,7 @@ fn run_model<M: Model>(
         Ok(info) => info.timings.clone(),
         Err(_) => sim.timings(),
     };
-    drop(sim);
+    let model = sim.into_model();
 
     let history = history.into_inner();
     let (status, message, steps, wall_time) = match &result {
@@ -184,7 +202,7 @@ fn run_model<M: Model>(
             f64::NAN,
         ),
     };
-    let swim = (history.len() >= 2).then(|| swim(&history));
+    let swim = (history.len() >= 2).then(|| swim(&model, &history));
     let summary = Summary {
         case: case.case.name.clone(),
         model: case.case.model.as_str().into(),

@@ -368,3 +368,45 @@ pub(super) fn run_dynamic_wall(
         result_path,
     })
 }
+
+/// `ring.free-inflation`: contract to the full stroke, let the cables go, time the recovery
+/// (`coupled::free_inflation`). The result file holds the summary.
+pub(super) fn run_free_inflation(
+    loaded: &LoadedCase,
+    options: RunOptions<'_>,
+) -> Result<RunReport, RunError> {
+    let case = &loaded.case;
+    create_output_dir(&options.output_dir)?;
+    let writer = ResultWriter::create(&options.output_dir, &run_meta(loaded, &options), &[], None)?;
+    let start = Instant::now();
+    let result = crate::coupled::free_inflation(case.coupled_params(), case.time.end);
+    let wall_time = start.elapsed().as_secs_f64();
+    let (status, message) = match &result {
+        Ok(_) => (Status::Completed, String::new()),
+        Err(e) => (Status::Failed, format!("coupled solver: {e}")),
+    };
+    let mut summary = base_summary(loaded, status, message.clone(), 0.0, wall_time, 0);
+    if let Ok(info) = &result {
+        summary.steps = info.steps;
+        summary.simulated_time_s = info.release_time_s + info.inflation_time_99_s;
+        summary
+            .extra
+            .insert("inflation_time_s".into(), json!(info.inflation_time_s));
+        summary.extra.insert(
+            "inflation_time_99_s".into(),
+            json!(info.inflation_time_99_s),
+        );
+        summary.extra.insert(
+            "max_expelled_volume_m3".into(),
+            json!(info.max_expelled_volume_m3),
+        );
+        summary
+            .extra
+            .insert("release_time_s".into(), json!(info.release_time_s));
+    }
+    let result_path = writer.finish(status, &message, &summary.to_json())?;
+    Ok(RunReport {
+        summary,
+        result_path,
+    })
+}
