@@ -11,13 +11,21 @@
 //! (entries of inactive cables stay in the pattern as explicit zeros), stores for every local
 //! entry its slot in the value array, and refills values each Newton iteration; the sparse LU
 //! symbolic factorisation is computed on the first factorisation and reused afterwards. The
-//! assembler knows no physics. Assembly is serial: for rings of at most a few hundred elements a
-//! kernel evaluation costs well under a microsecond and the LU dominates, so rayon does not pay.
+//! assembler knows no physics.
+//!
+//! Two assembly paths fill the same values: [`SparseAssembler::assemble`] (serial) and
+//! [`SparseAssembler::assemble_parallel`] (rayon). The parallel path evaluates every element of
+//! a kernel concurrently into its own slot of a per-kernel scratch buffer, then scatters the
+//! buffers serially in the serial path's order (kernel by kernel, element by element), so both
+//! paths perform the same floating-point additions in the same order and agree bitwise; a
+//! failing kernel reports the same (first) element in both. The analyses use the serial path;
+//! whether the parallel one pays is measured in `benches/assembly.rs` (docs/performance.md).
 
 use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
-use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMat};
 use faer::Mat;
+use rayon::prelude::*;
 
 /// A kernel refused a state (e.g. a fibre stretch that is not positive).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -35,7 +43,10 @@ pub enum KernelError {
 }
 
 /// One contribution to the global residual and tangent (see the module docs).
-pub trait ElementKernel {
+///
+/// Kernels are `Sync` (they are read-only descriptions of a state-dependent operator) so that
+/// [`SparseAssembler::assemble_parallel`] can evaluate elements on several threads.
+pub trait ElementKernel: Sync {
     /// Number of elements of this kernel.
     fn n_elements(&self) -> usize;
     /// Number of global unknowns each element acts on.
@@ -164,7 +175,14 @@ pub struct SparseAssembler {
     /// For kernel `k`, element `e`, local entry `(a, b)`: slot in `values`.
     slots: Vec<Vec<usize>>,
     symbolic_lu: Option<SymbolicLu<usize>>,
+    /// Scratch of the parallel path: for kernel `k`, element `e`, its force (`n`) followed by
+    /// its row-major tangent (`n²`).
+    element_buffers: Vec<Vec<f64>>,
 }
+
+/// Smallest number of elements one rayon task evaluates (a wall element costs about a
+/// microsecond, so smaller tasks would be dominated by scheduling).
+const PARALLEL_MIN_ELEMENTS: usize = 32;
 
 impl SparseAssembler {
     /// Builds the pattern of all kernels on `n_dofs` unknowns (every diagonal entry included).
@@ -217,6 +235,7 @@ impl SparseAssembler {
             matrix: SparseColMat::new(symbolic, vec![0.0; nnz]),
             slots,
             symbolic_lu: None,
+            element_buffers: Vec::new(),
         }
     }
 
@@ -271,6 +290,80 @@ impl SparseAssembler {
             }
         }
         Ok(())
+    }
+
+    /// Same values as [`Self::assemble`], bitwise, with the element evaluations on the rayon
+    /// thread pool (see the module docs).
+    pub fn assemble_parallel(
+        &mut self,
+        kernels: &[&dyn ElementKernel],
+        state: &[f64],
+        residual: &mut [f64],
+    ) -> Result<(), KernelError> {
+        assert_eq!(
+            kernels.len(),
+            self.slots.len(),
+            "assemble with the kernels of the pattern"
+        );
+        assert_eq!(
+            state.len(),
+            self.n_dofs,
+            "state length must match the pattern"
+        );
+        self.element_buffers.resize_with(kernels.len(), Vec::new);
+        for (kernel, buffer) in kernels.iter().zip(&mut self.element_buffers) {
+            let n = kernel.n_local_dofs();
+            let stride = n + n * n;
+            buffer.resize(kernel.n_elements() * stride, 0.0);
+            // The first failing element in element order, whichever thread found it.
+            let failure = buffer
+                .par_chunks_mut(stride)
+                .enumerate()
+                .with_min_len(PARALLEL_MIN_ELEMENTS)
+                .map_init(
+                    || (vec![0; n], vec![0.0; n]),
+                    |(dofs, local), (e, chunk)| {
+                        kernel.local_dofs_into(e, dofs);
+                        gather(state, dofs, local);
+                        let (force, k_local) = chunk.split_at_mut(n);
+                        kernel
+                            .force_and_stiffness_into(e, local, force, k_local)
+                            .err()
+                            .map(|error| (e, error))
+                    },
+                )
+                .filter_map(|failure| failure)
+                .min_by_key(|(e, _)| *e);
+            if let Some((_, error)) = failure {
+                return Err(error);
+            }
+        }
+        let values = self.matrix.val_mut();
+        values.iter_mut().for_each(|v| *v = 0.0);
+        residual.iter_mut().for_each(|r| *r = 0.0);
+        for (k, kernel) in kernels.iter().enumerate() {
+            let n = kernel.n_local_dofs();
+            let stride = n + n * n;
+            let mut dofs = vec![0; n];
+            for (e, chunk) in self.element_buffers[k].chunks_exact(stride).enumerate() {
+                kernel.local_dofs_into(e, &mut dofs);
+                let (force, k_local) = chunk.split_at(n);
+                for (a, &da) in dofs.iter().enumerate() {
+                    residual[da] += force[a];
+                }
+                let slots = &self.slots[k][e * n * n..(e + 1) * n * n];
+                for (slot, value) in slots.iter().zip(k_local) {
+                    values[*slot] += value;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The tangent of the last assembly (pattern fixed at construction), e.g. to factorise it
+    /// by other means in benches and tests.
+    pub fn matrix(&self) -> SparseColMatRef<'_, usize, f64> {
+        self.matrix.as_ref()
     }
 
     /// Solves `K x = rhs` with the last assembled tangent, `rhs` overwritten by `x`.

@@ -164,11 +164,16 @@ pub enum DynamicError {
     Invalid(String),
 }
 
-/// Lumped inertia `M (q − q*)/(β Δt²)` on the ring unknowns.
-struct InertiaKernel<'a> {
-    masses: &'a [f64],
-    predictor: &'a [f64],
-    factor: f64,
+/// Lumped inertia `M (q − q*)/(β Δt²)` on the ring unknowns: element `k` acts on unknown `k`
+/// alone. Public so that benches and tests can build the step's Newton system outside
+/// [`DynamicWallSolver`].
+pub struct InertiaKernel<'a> {
+    /// Lumped mass of every ring unknown (kg, or kg m² for rotations).
+    pub masses: &'a [f64],
+    /// Newmark predictor `q*` (global ring vector).
+    pub predictor: &'a [f64],
+    /// `1/(β Δt²)` (1/s²).
+    pub factor: f64,
 }
 
 impl ElementKernel for InertiaKernel<'_> {

@@ -1140,3 +1140,65 @@ fn runs_are_bitwise_deterministic() {
     assert_eq!(a.samples, b.samples);
     assert_eq!(a.final_state, b.final_state);
 }
+
+#[test]
+fn parallel_assembly_is_bitwise_the_serial_one() {
+    let model = robot_ring(200, WallMaterial::ecoflex_00_30());
+    let cables = robot_cables(&model, [0.001, 0.0]);
+    let n_ring = model.n_dofs();
+    let mut rng = Lcg::new(7);
+    let velocity: Vec<f64> = (0..n_ring).map(|_| 0.01 * rng.next()).collect();
+    let wall = WallKernel {
+        ring: &model,
+        viscous: Some(beam::ViscousVelocity {
+            velocity_offset: velocity,
+            state_offset: model.reference_state(),
+            rate: 2000.0,
+        }),
+    };
+    let pressure = SurfaceAreaKernel::chamber_pressure(&model, 150.0);
+    let cable_kernel = CableKernel {
+        cables: &cables,
+        contraction: 0.002,
+        modes: vec![CableMode::Taut; cables.len()],
+        tension_offset: n_ring,
+    };
+    let kernels: [&dyn ElementKernel; 3] = [&wall, &pressure, &cable_kernel];
+    let n_total = n_ring + cables.len();
+    let mut x = perturbed(&model, 0.2 / 200.0, 3);
+    x.extend((0..cables.len()).map(|i| 0.1 + 0.01 * i as f64));
+    let mut serial = SparseAssembler::new(n_total, &kernels);
+    let mut parallel = SparseAssembler::new(n_total, &kernels);
+    let (mut r_serial, mut r_parallel) = (vec![0.0; n_total], vec![0.0; n_total]);
+    // Twice, so that the parallel scratch is reused.
+    for _ in 0..2 {
+        serial.assemble(&kernels, &x, &mut r_serial).unwrap();
+        parallel
+            .assemble_parallel(&kernels, &x, &mut r_parallel)
+            .unwrap();
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&r_serial), bits(&r_parallel));
+        assert_eq!(
+            bits(serial.matrix().val()),
+            bits(parallel.matrix().val()),
+            "tangent values differ"
+        );
+    }
+    // A state folded at two elements: both paths report the first one.
+    for node in [41, 151] {
+        x[3 * node] = x[3 * (node - 1)];
+        x[3 * node + 1] = x[3 * (node - 1) + 1];
+    }
+    let e_serial = serial.assemble(&kernels, &x, &mut r_serial).unwrap_err();
+    let e_parallel = parallel
+        .assemble_parallel(&kernels, &x, &mut r_parallel)
+        .unwrap_err();
+    assert_eq!(e_serial, e_parallel);
+    assert!(
+        matches!(
+            e_serial,
+            KernelError::NonPositiveStretch { element: 40, .. }
+        ),
+        "{e_serial:?}"
+    );
+}
