@@ -210,6 +210,12 @@ pub fn solve_lobe_angle(chord: f64, arc: f64, lobe: usize) -> Result<(f64, usize
     const MAX_ITERATIONS: usize = 100;
     for it in 1..=MAX_ITERATIONS {
         let gx = g(x);
+        // sin x / x − k is computed with an absolute error of about one ulp of 1 (sinc x and k
+        // are O(1)), so once |g| is at that level x is as accurate as the data allow; further
+        // steps only follow rounding noise (they cost 15-25 iterations per lobe before this test).
+        if gx.abs() <= 2.0 * f64::EPSILON {
+            return Ok((2.0 * x, it));
+        }
         if gx > 0.0 {
             lo = x;
         } else {
