@@ -1,4 +1,5 @@
 //! The lumped model's full 40 s swim of Table II test 1 (target: under 50 ms).
+//! Measured figures and what bounds them: docs/performance.md.
 //!
 //! `cargo bench --bench lumped`; in the test suite (`cargo test`) it runs once.
 
