@@ -180,9 +180,51 @@ pub struct SparseAssembler {
     element_buffers: Vec<Vec<f64>>,
 }
 
-/// Smallest number of elements one rayon task evaluates (a wall element costs about a
+/// Smallest number of elements one rayon task evaluates (a wall element costs about half a
 /// microsecond, so smaller tasks would be dominated by scheduling).
 const PARALLEL_MIN_ELEMENTS: usize = 32;
+/// Smallest number of local tangent entries one rayon task fills, so that kernels with tiny
+/// elements (inertia: one entry each) get correspondingly longer tasks.
+const PARALLEL_MIN_ENTRIES: usize = 2048;
+
+/// Fills `buffer` with every element's force and tangent (layout of `element_buffers`), on the
+/// rayon pool when the kernel has enough work for two tasks; returns the error of the first
+/// failing element in element order, whichever thread found it.
+fn evaluate_elements(
+    kernel: &dyn ElementKernel,
+    state: &[f64],
+    buffer: &mut Vec<f64>,
+) -> Option<KernelError> {
+    let n = kernel.n_local_dofs();
+    let stride = n + n * n;
+    buffer.resize(kernel.n_elements() * stride, 0.0);
+    let evaluate = |(dofs, local): &mut (Vec<usize>, Vec<f64>), (e, chunk): (usize, &mut [f64])| {
+        kernel.local_dofs_into(e, dofs);
+        gather(state, dofs, local);
+        let (force, k_local) = chunk.split_at_mut(n);
+        kernel
+            .force_and_stiffness_into(e, local, force, k_local)
+            .err()
+            .map(|error| (e, error))
+    };
+    let min_len = PARALLEL_MIN_ELEMENTS.max(PARALLEL_MIN_ENTRIES / (n * n).max(1));
+    let failure = if kernel.n_elements() < 2 * min_len {
+        let mut scratch = (vec![0; n], vec![0.0; n]);
+        buffer
+            .chunks_mut(stride)
+            .enumerate()
+            .find_map(|item| evaluate(&mut scratch, item))
+    } else {
+        buffer
+            .par_chunks_mut(stride)
+            .enumerate()
+            .with_min_len(min_len)
+            .map_init(|| (vec![0; n], vec![0.0; n]), evaluate)
+            .filter_map(|failure| failure)
+            .min_by_key(|(e, _)| *e)
+    };
+    failure.map(|(_, error)| error)
+}
 
 impl SparseAssembler {
     /// Builds the pattern of all kernels on `n_dofs` unknowns (every diagonal entry included).
@@ -311,32 +353,19 @@ impl SparseAssembler {
             "state length must match the pattern"
         );
         self.element_buffers.resize_with(kernels.len(), Vec::new);
-        for (kernel, buffer) in kernels.iter().zip(&mut self.element_buffers) {
-            let n = kernel.n_local_dofs();
-            let stride = n + n * n;
-            buffer.resize(kernel.n_elements() * stride, 0.0);
-            // The first failing element in element order, whichever thread found it.
-            let failure = buffer
-                .par_chunks_mut(stride)
-                .enumerate()
-                .with_min_len(PARALLEL_MIN_ELEMENTS)
-                .map_init(
-                    || (vec![0; n], vec![0.0; n]),
-                    |(dofs, local), (e, chunk)| {
-                        kernel.local_dofs_into(e, dofs);
-                        gather(state, dofs, local);
-                        let (force, k_local) = chunk.split_at_mut(n);
-                        kernel
-                            .force_and_stiffness_into(e, local, force, k_local)
-                            .err()
-                            .map(|error| (e, error))
-                    },
-                )
-                .filter_map(|failure| failure)
-                .min_by_key(|(e, _)| *e);
-            if let Some((_, error)) = failure {
-                return Err(error);
+        let buffers = &mut self.element_buffers;
+        // One entry into the pool per assembly (not one per kernel): the parallel iterators
+        // inside the scope run on its worker without another cross-thread hand-off.
+        let failure = rayon::scope(|_| {
+            for (kernel, buffer) in kernels.iter().zip(buffers.iter_mut()) {
+                if let Some(error) = evaluate_elements(*kernel, state, buffer) {
+                    return Some(error);
+                }
             }
+            None
+        });
+        if let Some(error) = failure {
+            return Err(error);
         }
         let values = self.matrix.val_mut();
         values.iter_mut().for_each(|v| *v = 0.0);
