@@ -46,7 +46,7 @@
 //! W_n, W_v) hold to round-off after each Newton iteration, so the discrete mass balance
 //! (V_c − V_c(0)) − (W_v − W_n) is exact. Its price is O(h²) numerical damping of the wall's
 //! undamped high modes, which the Kelvin-Voigt viscosity damps physically anyway; it shows in
-//! the energy balance as an O(h²) residue. Details and energy terms: docs/physics-coupled.md.
+//! the energy balance as an O(h²) residue. Details and energy terms: docs/physics.md §6.
 //!
 //! Cables: active set per step (as in `structure::dynamics`): solve with the current set,
 //! release taut cables with T < 0, engage slack ones with negative gap, re-solve. The Jacobian

@@ -36,7 +36,7 @@ pub struct RingParams {
     /// Wall thickness h (m). Default 0.005 (Table I). Valid: > 0.
     pub thickness: f64,
     /// Effective slice width w_eff (m). Default 1e-4 / (0.8075 π 0.035²) = 0.0322: the ring's
-    /// A/A₀ at 28 mm contraction is 0.1925 (docs/validation-ring.md), so the full stroke
+    /// A/A₀ at 28 mm contraction is 0.1925 (docs/validation.md §2), so the full stroke
     /// expels 100 ml (Table I). Valid: > 0.
     pub width: f64,
     /// Ring elements. Default 64. Valid: ≥ 3 and ≥ the number of cables.

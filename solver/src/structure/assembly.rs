@@ -11,12 +11,20 @@
 //! (entries of inactive cables stay in the pattern as explicit zeros), stores for every local
 //! entry its slot in the value array, and refills values each Newton iteration; the sparse LU
 //! symbolic factorisation is computed on the first factorisation and reused afterwards. The
-//! assembler knows no physics. Assembly is serial: for rings of at most a few hundred elements a
-//! kernel evaluation costs well under a microsecond and the LU dominates, so rayon does not pay.
+//! assembler knows no physics.
+//!
+//! Two assembly paths fill the same values: [`SparseAssembler::assemble`] (serial) and
+//! [`SparseAssembler::assemble_parallel`] (rayon). The parallel path evaluates every element of
+//! a kernel concurrently into its own slot of a per-kernel scratch buffer, then scatters the
+//! buffers serially in the serial path's order (kernel by kernel, element by element), so both
+//! paths perform the same floating-point additions in the same order and agree bitwise; a
+//! failing kernel reports the same (first) element in both. The analyses use the serial path;
+//! whether the parallel one pays is measured in `benches/assembly.rs` (docs/performance.md).
 
 use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
-use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMat};
+use rayon::prelude::*;
 
 /// A kernel refused a state (e.g. a fibre stretch that is not positive).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -34,7 +42,10 @@ pub enum KernelError {
 }
 
 /// One contribution to the global residual and tangent (see the module docs).
-pub trait ElementKernel {
+///
+/// Kernels are `Sync` (they are read-only descriptions of a state-dependent operator) so that
+/// [`SparseAssembler::assemble_parallel`] can evaluate elements on several threads.
+pub trait ElementKernel: Sync {
     /// Number of elements of this kernel.
     fn n_elements(&self) -> usize;
     /// Number of global unknowns each element acts on.
@@ -165,6 +176,55 @@ pub struct SparseAssembler {
     symbolic_lu: Option<SymbolicLu<usize>>,
     /// Numeric factors of the last factorisation.
     lu: Option<Lu<usize, f64>>,
+    /// Scratch of the parallel path: for kernel `k`, element `e`, its force (`n`) followed by
+    /// its row-major tangent (`n²`).
+    element_buffers: Vec<Vec<f64>>,
+}
+
+/// Smallest number of elements one rayon task evaluates (a wall element costs about half a
+/// microsecond, so smaller tasks would be dominated by scheduling).
+const PARALLEL_MIN_ELEMENTS: usize = 32;
+/// Smallest number of local tangent entries one rayon task fills, so that kernels with tiny
+/// elements (inertia: one entry each) get correspondingly longer tasks.
+const PARALLEL_MIN_ENTRIES: usize = 2048;
+
+/// Fills `buffer` with every element's force and tangent (layout of `element_buffers`), on the
+/// rayon pool when the kernel has enough work for two tasks; returns the error of the first
+/// failing element in element order, whichever thread found it.
+fn evaluate_elements(
+    kernel: &dyn ElementKernel,
+    state: &[f64],
+    buffer: &mut Vec<f64>,
+) -> Option<KernelError> {
+    let n = kernel.n_local_dofs();
+    let stride = n + n * n;
+    buffer.resize(kernel.n_elements() * stride, 0.0);
+    let evaluate = |(dofs, local): &mut (Vec<usize>, Vec<f64>), (e, chunk): (usize, &mut [f64])| {
+        kernel.local_dofs_into(e, dofs);
+        gather(state, dofs, local);
+        let (force, k_local) = chunk.split_at_mut(n);
+        kernel
+            .force_and_stiffness_into(e, local, force, k_local)
+            .err()
+            .map(|error| (e, error))
+    };
+    let min_len = PARALLEL_MIN_ELEMENTS.max(PARALLEL_MIN_ENTRIES / (n * n).max(1));
+    let failure = if kernel.n_elements() < 2 * min_len {
+        let mut scratch = (vec![0; n], vec![0.0; n]);
+        buffer
+            .chunks_mut(stride)
+            .enumerate()
+            .find_map(|item| evaluate(&mut scratch, item))
+    } else {
+        buffer
+            .par_chunks_mut(stride)
+            .enumerate()
+            .with_min_len(min_len)
+            .map_init(|| (vec![0; n], vec![0.0; n]), evaluate)
+            .filter_map(|failure| failure)
+            .min_by_key(|(e, _)| *e)
+    };
+    failure.map(|(_, error)| error)
 }
 
 impl SparseAssembler {
@@ -219,6 +279,7 @@ impl SparseAssembler {
             slots,
             symbolic_lu: None,
             lu: None,
+            element_buffers: Vec::new(),
         }
     }
 
@@ -288,6 +349,67 @@ impl SparseAssembler {
             }
         }
         Ok(())
+    }
+
+    /// Same values as [`Self::assemble`], bitwise, with the element evaluations on the rayon
+    /// thread pool (see the module docs).
+    pub fn assemble_parallel(
+        &mut self,
+        kernels: &[&dyn ElementKernel],
+        state: &[f64],
+        residual: &mut [f64],
+    ) -> Result<(), KernelError> {
+        assert_eq!(
+            kernels.len(),
+            self.slots.len(),
+            "assemble with the kernels of the pattern"
+        );
+        assert_eq!(
+            state.len(),
+            self.n_dofs,
+            "state length must match the pattern"
+        );
+        self.element_buffers.resize_with(kernels.len(), Vec::new);
+        let buffers = &mut self.element_buffers;
+        // One entry into the pool per assembly (not one per kernel): the parallel iterators
+        // inside the scope run on its worker without another cross-thread hand-off.
+        let failure = rayon::scope(|_| {
+            for (kernel, buffer) in kernels.iter().zip(buffers.iter_mut()) {
+                if let Some(error) = evaluate_elements(*kernel, state, buffer) {
+                    return Some(error);
+                }
+            }
+            None
+        });
+        if let Some(error) = failure {
+            return Err(error);
+        }
+        let values = self.matrix.val_mut();
+        values.iter_mut().for_each(|v| *v = 0.0);
+        residual.iter_mut().for_each(|r| *r = 0.0);
+        for (k, kernel) in kernels.iter().enumerate() {
+            let n = kernel.n_local_dofs();
+            let stride = n + n * n;
+            let mut dofs = vec![0; n];
+            for (e, chunk) in self.element_buffers[k].chunks_exact(stride).enumerate() {
+                kernel.local_dofs_into(e, &mut dofs);
+                let (force, k_local) = chunk.split_at(n);
+                for (a, &da) in dofs.iter().enumerate() {
+                    residual[da] += force[a];
+                }
+                let slots = &self.slots[k][e * n * n..(e + 1) * n * n];
+                for (slot, value) in slots.iter().zip(k_local) {
+                    values[*slot] += value;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The tangent of the last assembly (pattern fixed at construction), e.g. to factorise it
+    /// by other means in benches and tests.
+    pub fn matrix(&self) -> SparseColMatRef<'_, usize, f64> {
+        self.matrix.as_ref()
     }
 
     /// Solves `K x = rhs` with the last assembled tangent, `rhs` overwritten by `x`.
