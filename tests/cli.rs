@@ -612,3 +612,40 @@ fn post_compare_tabulates_and_plots_speed_versus_rate() {
         .unwrap()
         .contains("| serchi2013-test2 |"));
 }
+
+#[test]
+fn compare_runs_both_models_and_prints_one_json_object() {
+    let dir = scratch("compare");
+    let case = dir.join("case.toml");
+    let text = std::fs::read_to_string(repo().join("cases/serchi2013/test1.toml"))
+        .unwrap()
+        .replace("end = 40.0", "end = 2.0");
+    std::fs::write(&case, text).unwrap();
+    let out_dir = dir.join("out");
+    let out = softjet(&[
+        "compare",
+        case.to_str().unwrap(),
+        "-o",
+        out_dir.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(text.trim().lines().count(), 1, "one JSON object: {text}");
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["lumped"]["model"], "lumped");
+    assert_eq!(v["ring"]["model"], "ring");
+    for model in ["lumped", "ring"] {
+        assert_eq!(v[model]["status"], "completed");
+        assert!(
+            v[model]["mean_speed_m_per_s"].as_f64().unwrap() > 0.0,
+            "{model}"
+        );
+        assert!(out_dir.join(model).join("result.h5").is_file());
+    }
+    // Only the ring model has refill paths to split.
+    assert!(v["lumped"].get("refill_valve_fraction").is_none());
+    assert!(v["ring"]["refill_valve_fraction"].as_f64().is_some());
+    assert!(out_dir.join("figures/compare-velocity.svg").is_file());
+    assert!(out_dir.join("compare.md").is_file());
+}

@@ -30,6 +30,10 @@ pub struct SwimMetrics {
     pub mass_balance_error: f64,
     /// The averaging window [t_a, t_b], s.
     pub window: (f64, f64),
+    /// Refill through the valve over the window, per cycle, m³ (∫ max(Q_in, 0) dt).
+    pub refill_valve_per_cycle: f64,
+    /// Refill back through the nozzle over the window, per cycle, m³ (∫ max(−Q_n, 0) dt).
+    pub refill_nozzle_per_cycle: f64,
 }
 
 /// Computes the swim metrics. `history[0]` is the initial state; `period` is the rod
@@ -79,11 +83,14 @@ pub fn swim_metrics(
     let mut peak_thrust = f64::NEG_INFINITY;
     let mut max_expelled_volume = f64::NEG_INFINITY;
     let mut net_outflow = 0.0;
+    let (mut refill_valve, mut refill_nozzle) = (0.0, 0.0);
     for w in history.windows(2) {
         let (a, b) = (w[0], w[1]);
         let dt = b.time - a.time;
         if b.time > ta + 1e-12 && b.time <= tb + 1e-12 {
             impulse += b.thrust * dt;
+            refill_valve += b.inflow_rate.max(0.0) * dt;
+            refill_nozzle += (-b.nozzle_flow_rate).max(0.0) * dt;
         }
         peak_thrust = peak_thrust.max(b.thrust);
         net_outflow += (b.nozzle_flow_rate - b.inflow_rate) * dt;
@@ -106,6 +113,8 @@ pub fn swim_metrics(
         mean_thrust: impulse / (tb - ta),
         mass_balance_error: (net_outflow - change).abs() / scale,
         window,
+        refill_valve_per_cycle: refill_valve * period / (tb - ta),
+        refill_nozzle_per_cycle: refill_nozzle * period / (tb - ta),
     }
 }
 

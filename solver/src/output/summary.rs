@@ -88,6 +88,16 @@ pub struct SwimSummary {
     pub energy_balance_error: Option<f64>,
     /// Start and end of the averaging window, s.
     pub averaging_window_s: [f64; 2],
+    /// Refill through the valve per cycle (last half), m³; absent where the model has no
+    /// refill paths (lumped).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub refill_valve_per_cycle_m3: Option<f64>,
+    /// Refill back through the nozzle per cycle (last half), m³.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub refill_nozzle_per_cycle_m3: Option<f64>,
+    /// Valve share of the refill, valve / (valve + nozzle).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub refill_valve_fraction: Option<f64>,
 }
 
 impl SwimSummary {
@@ -105,7 +115,19 @@ impl SwimSummary {
             mass_balance_error: m.mass_balance_error,
             energy_balance_error: None,
             averaging_window_s: [m.window.0, m.window.1],
+            refill_valve_per_cycle_m3: None,
+            refill_nozzle_per_cycle_m3: None,
+            refill_valve_fraction: None,
         }
+    }
+
+    /// Adds the refill split (models with a valve and a nozzle that can flow back).
+    pub fn with_refill_split(mut self, m: &crate::metrics::SwimMetrics) -> Self {
+        let (v, n) = (m.refill_valve_per_cycle, m.refill_nozzle_per_cycle);
+        self.refill_valve_per_cycle_m3 = Some(v);
+        self.refill_nozzle_per_cycle_m3 = Some(n);
+        self.refill_valve_fraction = Some(if v + n > 0.0 { v / (v + n) } else { f64::NAN });
+        self
     }
 }
 

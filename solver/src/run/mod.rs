@@ -96,7 +96,8 @@ pub fn run_case(loaded: &LoadedCase, options: RunOptions<'_>) -> Result<RunRepor
             let d = case.nozzle.diameter;
             let ad = 0.25 * PI * d * d * d;
             run_model(loaded, options, model, Some(&reference), |m, h| {
-                let mut swim = SwimSummary::from_metrics(&swim_metrics(h, period, ad));
+                let metrics = swim_metrics(h, period, ad);
+                let mut swim = SwimSummary::from_metrics(&metrics).with_refill_split(&metrics);
                 // The coupled model's own balances: the volume constraint and flow counters
                 // (mass) and the energy ledger (docs/physics.md §6).
                 swim.mass_balance_error = m.info().max_relative_mass_balance_error;
