@@ -649,3 +649,38 @@ fn compare_runs_both_models_and_prints_one_json_object() {
     assert!(out_dir.join("figures/compare-velocity.svg").is_file());
     assert!(out_dir.join("compare.md").is_file());
 }
+
+#[test]
+fn post_draws_every_figure_for_a_coupled_ring_result() {
+    let dir = scratch("post-ring");
+    let text = std::fs::read_to_string(repo().join("cases/serchi2013/test1-ring.toml"))
+        .unwrap()
+        .replace("end = 40.0", "end = 2.0");
+    let case = dir.join("case.toml");
+    std::fs::write(&case, text).unwrap();
+    let run = dir.join("run");
+    let out = softjet(&["run", case.to_str().unwrap(), "-o", run.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let out = softjet(&["post", run.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    for name in [
+        "motion",
+        "thrust",
+        "chamber",
+        "valve",
+        "cables",
+        "rod",
+        "energy",
+        "filmstrip",
+    ] {
+        for ext in ["png", "svg"] {
+            let f = run.join("figures").join(format!("{name}.{ext}"));
+            let len = std::fs::metadata(&f)
+                .unwrap_or_else(|_| panic!("{name}.{ext} missing: {}", stderr(&out)))
+                .len();
+            assert!(len > 5_000, "{name}.{ext} is only {len} bytes");
+        }
+    }
+    let valve = std::fs::read_to_string(run.join("figures/valve.svg")).unwrap();
+    assert!(valve.contains("opening"), "valve.svg lacks its axis label");
+}
