@@ -23,6 +23,32 @@ pub struct Channel {
     pub description: &'static str,
 }
 
+impl Channel {
+    /// A dataset of `width` f64 values per sample.
+    pub fn new(
+        path: &'static str,
+        units: &'static str,
+        width: usize,
+        description: &'static str,
+    ) -> Self {
+        Channel {
+            path,
+            units,
+            width,
+            flag: false,
+            description,
+        }
+    }
+
+    /// A dataset of `width` flags (u8, 0 or 1) per sample.
+    pub fn flags(path: &'static str, width: usize, description: &'static str) -> Self {
+        Channel {
+            flag: true,
+            ..Channel::new(path, "1", width, description)
+        }
+    }
+}
+
 /// The quantities the swim metrics need, per step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct StepRecord {

@@ -1207,13 +1207,7 @@ impl Model for CoupledModel {
 
     fn channels(&self) -> Vec<Channel> {
         let n = self.cables.len();
-        let ch = |path, units, width, description| Channel {
-            path,
-            units,
-            width,
-            flag: false,
-            description,
-        };
+        let ch = Channel::new;
         vec![
             ch("body/position", "m", 1, "body position along +x"),
             ch("body/velocity", "m/s", 1, "body velocity along +x"),
@@ -1315,13 +1309,7 @@ impl Model for CoupledModel {
                 "rod contraction c = 2 l |sin(α/2)|",
             ),
             ch("cables/tension", "N", n, "cable tension T_i (0 when slack)"),
-            Channel {
-                path: "cables/taut",
-                units: "1",
-                width: n,
-                flag: true,
-                description: "cable in the taut (active) set",
-            },
+            Channel::flags("cables/taut", n, "cable in the taut (active) set"),
             ch(
                 "rod/angle",
                 "rad",

@@ -268,13 +268,7 @@ impl Model for LumpedModel {
 
     fn channels(&self) -> Vec<Channel> {
         let n = self.geometry.n_cables();
-        let ch = |path, units, width, description| Channel {
-            path,
-            units,
-            width,
-            flag: false,
-            description,
-        };
+        let ch = Channel::new;
         vec![
             ch("body/position", "m", 1, "body position along +x"),
             ch("body/velocity", "m/s", 1, "body velocity along +x"),
@@ -328,13 +322,11 @@ impl Model for LumpedModel {
                 1,
                 "rod contraction c_rod = 2 l sin(α/2)",
             ),
-            Channel {
-                path: "cables/taut",
-                units: "1",
-                width: n,
-                flag: true,
-                description: "cable taut (rod holds the shell) rather than slack (shell lags)",
-            },
+            Channel::flags(
+                "cables/taut",
+                n,
+                "cable taut (rod holds the shell) rather than slack (shell lags)",
+            ),
             ch("rod/angle", "rad", 1, "rod angle α = w t"),
             ch("rod/angular_velocity", "rad/s", 1, "rod angular velocity w"),
         ]

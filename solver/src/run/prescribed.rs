@@ -167,13 +167,7 @@ pub(super) fn run(loaded: &LoadedCase, options: RunOptions<'_>) -> Result<RunRep
     let result = solve(loaded)?;
     let wall_time = start.elapsed().as_secs_f64();
 
-    let ch = |path, units, description| Channel {
-        path,
-        units,
-        width: 1,
-        flag: false,
-        description,
-    };
+    let ch = |path, units, description| Channel::new(path, units, 1, description);
     let channels = vec![
         ch("body/position", "m", "body position along +x"),
         ch("body/velocity", "m/s", "body velocity along +x"),

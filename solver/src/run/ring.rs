@@ -209,11 +209,8 @@ pub(super) fn run_dynamic_wall(
     };
     let reference = mid_surface(&ring, &ring.reference_state());
     let ch = |path, units, width, flag, description| Channel {
-        path,
-        units,
-        width,
         flag,
-        description,
+        ..Channel::new(path, units, width, description)
     };
     let channels = vec![
         ch(
