@@ -309,7 +309,11 @@ impl<'a> DynamicWallSolver<'a> {
         self.run_from(initial)
     }
 
-    /// Runs from `initial` (its acceleration is recomputed) to `end_time`.
+    /// Runs from `initial` (its acceleration is recomputed) to `end_time`, in steps of
+    /// `time_step` from the state's own time. The cables restart taut at zero tension: a
+    /// [`WallState`] carries no cable multipliers, so a state saved with taut, loaded cables does
+    /// not continue exactly (a faithful restart needs the tensions and the active set in the
+    /// state).
     pub fn run_from(&mut self, mut state: WallState) -> Result<DynamicResult, DynamicError> {
         let ring = self.ring;
         let n_cables = self.loads.cables.len();
@@ -327,9 +331,14 @@ impl<'a> DynamicWallSolver<'a> {
         }
         let mut energy_scale = initial_energy.abs();
         let mut ledger = EnergyLedger::default();
-        let n_steps = (self.params.end_time / self.params.time_step - 1e-9).ceil() as usize;
+        // Steps count from the state's own time, so that a run continued from a saved state
+        // lands on the same time levels as the run it continues.
+        let t_start = state.time;
+        let n_steps = ((self.params.end_time - t_start) / self.params.time_step - 1e-9)
+            .ceil()
+            .max(0.0) as usize;
         for step in 1..=n_steps {
-            let t_end = (step as f64 * self.params.time_step).min(self.params.end_time);
+            let t_end = (t_start + step as f64 * self.params.time_step).min(self.params.end_time);
             let dt = t_end - state.time;
             let iterations = self.advance(
                 &mut state,

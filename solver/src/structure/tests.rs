@@ -1202,3 +1202,38 @@ fn parallel_assembly_is_bitwise_the_serial_one() {
         "{e_serial:?}"
     );
 }
+
+#[test]
+fn a_dynamic_run_continued_from_its_own_state_lands_on_the_same_time_levels() {
+    // Continuing from the state at 0.2 s must take the steps 0.201, 0.202, ... (not steps
+    // counted from t = 0, which made the first step negative) and end where one run ends.
+    let model = robot_ring(24, WallMaterial::ecoflex_00_30());
+    let cables = robot_cables(&model, [0.0, 0.0]);
+    let programme = |t: f64| 0.010 * (t / 0.3).min(1.0);
+    let no_pressure = |_t: f64| 0.0;
+    let loads = dynamics::DynamicLoads {
+        cables,
+        contraction: &programme,
+        chamber_pressure: &no_pressure,
+    };
+    let params = |end_time| dynamics::DynamicParams {
+        time_step: 1e-3,
+        end_time,
+        ..Default::default()
+    };
+    let whole = dynamics::run_dynamic_wall(&model, &loads, params(0.4)).unwrap();
+    assert_eq!(whole.info.steps, 400);
+    let first = dynamics::run_dynamic_wall(&model, &loads, params(0.2)).unwrap();
+    let rest = dynamics::DynamicWallSolver::try_new(&model, &loads, params(0.4))
+        .unwrap()
+        .run_from(first.final_state.clone())
+        .unwrap();
+    assert_eq!(rest.info.steps, 200);
+    let t: Vec<f64> = rest.samples.iter().map(|s| s.time).collect();
+    assert!((t[1] - 0.201).abs() < 1e-12, "first step ends at {}", t[1]);
+    assert!(t.windows(2).all(|w| w[1] > w[0]), "time goes forward");
+    assert!((t[t.len() - 1] - whole.samples[whole.samples.len() - 1].time).abs() < 1e-12);
+    // Not asserted: the continued run's answer. `WallState` holds no cable tensions or active
+    // set, so `run_from` restarts the cables slack-free at zero tension and recomputes the
+    // acceleration; a faithful restart needs the multipliers in the state (docs/physics.md §4.6).
+}
