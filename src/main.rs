@@ -157,11 +157,10 @@ fn check(path: &Path, json: bool) -> Result<ExitCode, Failure> {
     } else {
         println!("# {} is valid.", path.display());
         let c = &loaded.case;
-        let d = c.nozzle.diameter;
         println!(
             "# stroke ratio of the nominal {:.1} ml stroke: L/D = {:.1}",
             1e6 * c.body.max_expelled_volume,
-            c.body.max_expelled_volume / (0.25 * std::f64::consts::PI * d * d * d)
+            c.body.max_expelled_volume / c.nozzle.area_times_diameter()
         );
         println!("# Resolved case (every default filled in):\n");
         println!("{}", loaded.resolved_toml());
@@ -179,19 +178,15 @@ fn check(path: &Path, json: bool) -> Result<ExitCode, Failure> {
 fn derived_quantities(loaded: &LoadedCase) -> Result<serde_json::Value, Failure> {
     use std::f64::consts::{PI, TAU};
     let c = &loaded.case;
-    let d = c.nozzle.diameter;
-    let area = 0.25 * PI * d * d;
+    let (area, ad) = (c.nozzle.area(), c.nozzle.area_times_diameter());
     let w = c.actuation.angular_velocity;
     let mut out = serde_json::Map::new();
     let mut put = |k: &str, v: f64| {
         out.insert(k.to_string(), serde_json::json!(round_sig(v, 6)));
     };
     put("nozzle_area_m2", area);
-    put("nozzle_area_times_diameter_m3", area * d);
-    put(
-        "nominal_stroke_ratio",
-        c.body.max_expelled_volume / (area * d),
-    );
+    put("nozzle_area_times_diameter_m3", ad);
+    put("nominal_stroke_ratio", c.body.max_expelled_volume / ad);
     put("nominal_stroke_volume_m3", c.body.max_expelled_volume);
     put("rod_revolution_period_s", TAU / w);
     put("release_half_turn_s", PI / w);
@@ -204,7 +199,7 @@ fn derived_quantities(loaded: &LoadedCase) -> Result<serde_json::Value, Failure>
             .expelled_volume(2.0 * c.actuation.rod_length)
             .map_err(|e| bad_input(anyhow::anyhow!("lumped geometry: {}", e.message)))?;
         put("lumped_full_stroke_volume_m3", v);
-        put("lumped_full_stroke_ratio", v / (area * d));
+        put("lumped_full_stroke_ratio", v / ad);
         put("inflation_time_s", c.lumped.inflation_time);
     }
     Ok(serde_json::Value::Object(out))

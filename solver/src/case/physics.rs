@@ -13,7 +13,7 @@ use crate::fluid::vortex::VortexParams;
 use crate::fluid::WaterParams;
 use crate::structure::{MaterialModel, RingModel, WallMaterial, WallSection};
 use softjet_mesh::{ring_mesh, RingMeshParams};
-use std::f64::consts::{PI, TAU};
+use std::f64::consts::PI;
 
 impl Case {
     /// Fills every optional key with the value the physics will use.
@@ -88,7 +88,7 @@ impl Case {
         sv.rod_spin_up_time
             .get_or_insert(RodParams::default().spin_up_time);
 
-        let period = TAU / self.actuation.angular_velocity;
+        let period = self.actuation.revolution_period();
         let p = &mut self.prescribed_volume;
         p.programme.get_or_insert(VolumeProgrammeKind::Lumped);
         p.amplitude.get_or_insert(self.body.max_expelled_volume);
@@ -159,7 +159,7 @@ impl Case {
     pub fn body_params(&self) -> BodyParams {
         let b = &self.body;
         let r = b.outer_radius;
-        let displaced = PI * r * r * (b.length - 2.0 * r).max(0.0) + 4.0 / 3.0 * PI * r.powi(3);
+        let displaced = b.torpedo_volume();
         BodyParams {
             mass: b.mass,
             length: b.length,

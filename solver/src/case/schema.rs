@@ -207,6 +207,15 @@ pub struct Body {
     pub backflow_momentum_recovery: Option<f64>,
 }
 
+impl Body {
+    /// Outer volume of the torpedo: a cylinder of length L − 2R with hemispherical ends, m³.
+    pub fn torpedo_volume(&self) -> f64 {
+        use std::f64::consts::PI;
+        let (len, r) = (self.length, self.outer_radius);
+        PI * r * r * (len - 2.0 * r).max(0.0) + 4.0 / 3.0 * PI * r.powi(3)
+    }
+}
+
 fn d_mass() -> f64 {
     0.550
 }
@@ -439,6 +448,13 @@ pub enum Drive {
     Motor,
 }
 
+impl Actuation {
+    /// One rod revolution (one pulse) 2π/w, s.
+    pub fn revolution_period(&self) -> f64 {
+        std::f64::consts::TAU / self.angular_velocity
+    }
+}
+
 fn d_rod_length() -> f64 {
     0.014
 }
@@ -514,6 +530,18 @@ pub enum FrictionKind {
     None,
     /// Laminar 64/Re blended into Blasius.
     LaminarTurbulent,
+}
+
+impl Nozzle {
+    /// Exit area A_n = π D²/4, m².
+    pub fn area(&self) -> f64 {
+        0.25 * std::f64::consts::PI * self.diameter * self.diameter
+    }
+
+    /// A_n D_n, the volume of a unit stroke ratio, m³.
+    pub fn area_times_diameter(&self) -> f64 {
+        self.area() * self.diameter
+    }
 }
 
 fn d_flow_coefficient() -> f64 {

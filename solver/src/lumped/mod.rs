@@ -76,7 +76,7 @@ pub fn added_mass(case: &Case) -> f64 {
     let b = &case.body;
     let rho = case.fluid.density;
     let (len, r) = (b.length, b.outer_radius);
-    let displaced = PI * r * r * (len - 2.0 * r).max(0.0) + 4.0 / 3.0 * PI * r.powi(3);
+    let displaced = b.torpedo_volume();
     match b.added_mass {
         AddedMassModel::Daniel => body::daniel_coefficient(len, 2.0 * r) * rho * displaced,
         AddedMassModel::Lamb => {
@@ -101,7 +101,7 @@ impl LumpedParams {
             drag_coefficient: b.drag_coefficient,
             reference_area: b.reference_area.unwrap_or(PI * r * r),
             density: case.fluid.density,
-            nozzle_area: 0.25 * PI * n.diameter * n.diameter,
+            nozzle_area: n.area(),
             flow_coefficient: n.flow_coefficient,
             volume_coefficient: l.volume_coefficient,
             travel: l.attachment_travel.factor(),

@@ -17,7 +17,6 @@ use crate::metrics::swim_metrics;
 use crate::output::{OutputError, ResultWriter, RunMeta, Status, Summary, SwimSummary};
 use crate::simulation::{nan_check, Flow, Model, Outcome, Schedule, Simulation, StepRecord};
 use std::cell::RefCell;
-use std::f64::consts::{PI, TAU};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -80,9 +79,10 @@ pub fn run_case(loaded: &LoadedCase, options: RunOptions<'_>) -> Result<RunRepor
             let params = LumpedParams::from_case(case);
             let model = LumpedModel::new(params).map_err(|e| RunError::Setup(e.message))?;
             let reference = lumped::reference_outline(&model);
-            let period = TAU / case.actuation.angular_velocity;
-            let d = case.nozzle.diameter;
-            let ad = 0.25 * PI * d * d * d;
+            let (period, ad) = (
+                case.actuation.revolution_period(),
+                case.nozzle.area_times_diameter(),
+            );
             run_model(loaded, options, model, Some(&reference), |_, h| {
                 SwimSummary::from_metrics(&swim_metrics(h, period, ad))
             })
@@ -92,9 +92,10 @@ pub fn run_case(loaded: &LoadedCase, options: RunOptions<'_>) -> Result<RunRepor
                 .map_err(|e| RunError::Setup(e.to_string()))?;
             let mut reference = Vec::new();
             model.outline_into(&mut reference);
-            let period = TAU / case.actuation.angular_velocity;
-            let d = case.nozzle.diameter;
-            let ad = 0.25 * PI * d * d * d;
+            let (period, ad) = (
+                case.actuation.revolution_period(),
+                case.nozzle.area_times_diameter(),
+            );
             run_model(loaded, options, model, Some(&reference), |m, h| {
                 let metrics = swim_metrics(h, period, ad);
                 let mut swim = SwimSummary::from_metrics(&metrics).with_refill_split(&metrics);
@@ -227,6 +228,31 @@ fn run_model<M: Model>(
     })
 }
 
+/// Which samples of a finished batch run to store: the first at or after each multiple of the
+/// output interval, and the last (the solvers' steps may be cut, so counting steps would not do).
+struct OutputThinning {
+    interval: f64,
+    next: f64,
+}
+
+impl OutputThinning {
+    fn new(interval: f64) -> Self {
+        OutputThinning {
+            interval,
+            next: 0.0,
+        }
+    }
+
+    /// Whether to store the sample at `time`; `last` marks the run's final sample.
+    fn keep(&mut self, time: f64, last: bool) -> bool {
+        if time < self.next - 1e-9 * self.interval && !last {
+            return false;
+        }
+        self.next = ((time / self.interval + 1e-9).floor() + 1.0) * self.interval;
+        true
+    }
+}
+
 /// The result file's identification of a run.
 fn run_meta(loaded: &LoadedCase, options: &RunOptions<'_>) -> RunMeta {
     let case = &loaded.case;
@@ -300,10 +326,9 @@ pub fn lumped_swim_metrics(
     });
     sim.run()?;
     drop(sim);
-    let d = case.nozzle.diameter;
     Ok(swim_metrics(
         &history,
-        TAU / case.actuation.angular_velocity,
-        0.25 * PI * d * d * d,
+        case.actuation.revolution_period(),
+        case.nozzle.area_times_diameter(),
     ))
 }

@@ -2,7 +2,9 @@
 //! V_e(t) for this case, or a sinusoid) and the nozzle, valve, vortex and body respond
 //! (`crate::fluid::prescribed_volume`). Written to the result file when the run ends.
 
-use super::{base_summary, create_output_dir, run_meta, RunError, RunOptions, RunReport};
+use super::{
+    base_summary, create_output_dir, run_meta, OutputThinning, RunError, RunOptions, RunReport,
+};
 use crate::case::{LoadedCase, VolumeProgrammeKind};
 use crate::fluid::prescribed_volume::{
     run_prescribed_volume, PrescribedVolumeError, PrescribedVolumeModel, PrescribedVolumeParams,
@@ -13,7 +15,6 @@ use crate::metrics::swim_metrics;
 use crate::output::{ResultWriter, Status, SwimSummary};
 use crate::simulation::{Channel, Model, StepRecord};
 use serde_json::json;
-use std::f64::consts::{PI, TAU};
 use std::time::Instant;
 
 /// Width of the moving average applied to the lumped programme, s.
@@ -152,7 +153,9 @@ pub fn solve(
             let programme = SinusoidalVolume {
                 full_volume: case.body.chamber_volume,
                 max_expelled_volume: p.amplitude.unwrap_or(case.body.max_expelled_volume),
-                period: p.period.unwrap_or(TAU / case.actuation.angular_velocity),
+                period: p
+                    .period
+                    .unwrap_or_else(|| case.actuation.revolution_period()),
             };
             run_prescribed_volume(&model, &programme, &params)
         }
@@ -248,7 +251,7 @@ pub(super) fn run(loaded: &LoadedCase, options: RunOptions<'_>) -> Result<RunRep
     let mut summary = base_summary(loaded, status, message.clone(), 0.0, wall_time, 0);
     if let Ok(res) = &result {
         let s = &res.series;
-        let mut next_output = 0.0;
+        let mut thinning = OutputThinning::new(case.output.interval);
         let mut history = Vec::with_capacity(s.time.len());
         let mut row = Vec::new();
         for i in 0..s.time.len() {
@@ -261,11 +264,9 @@ pub(super) fn run(loaded: &LoadedCase, options: RunOptions<'_>) -> Result<RunRep
                 nozzle_flow_rate: s.nozzle_flow[i],
                 inflow_rate: s.valve_flow[i],
             });
-            if s.time[i] < next_output - 1e-9 * case.output.interval && i + 1 != s.time.len() {
+            if !thinning.keep(s.time[i], i + 1 == s.time.len()) {
                 continue;
             }
-            next_output =
-                ((s.time[i] / case.output.interval + 1e-9).floor() + 1.0) * case.output.interval;
             row.clear();
             row.extend_from_slice(&[
                 s.position[i],
@@ -295,15 +296,18 @@ pub(super) fn run(loaded: &LoadedCase, options: RunOptions<'_>) -> Result<RunRep
         summary.simulated_time_s = s.time.last().copied().unwrap_or(0.0);
         summary.steps = res.info.steps;
         if history.len() >= 2 {
-            let d = case.nozzle.diameter;
+            // Resolved: the sinusoid's period, which defaults to the rod revolution.
             let period = match p.programme.unwrap_or(VolumeProgrammeKind::Lumped) {
-                VolumeProgrammeKind::Lumped => TAU / case.actuation.angular_velocity,
-                VolumeProgrammeKind::Sinusoid => {
-                    p.period.unwrap_or(TAU / case.actuation.angular_velocity)
-                }
+                VolumeProgrammeKind::Lumped => case.actuation.revolution_period(),
+                VolumeProgrammeKind::Sinusoid => p
+                    .period
+                    .unwrap_or_else(|| case.actuation.revolution_period()),
             };
-            let mut swim =
-                SwimSummary::from_metrics(&swim_metrics(&history, period, 0.25 * PI * d * d * d));
+            let mut swim = SwimSummary::from_metrics(&swim_metrics(
+                &history,
+                period,
+                case.nozzle.area_times_diameter(),
+            ));
             // The fluid solver's own discrete balances are the ones to report.
             swim.mass_balance_error = res.info.mass_balance_error;
             swim.energy_balance_error = Some(res.info.energy_balance_error);

@@ -6,7 +6,9 @@
 //! `[dynamic_wall]`, stored as time series at `output.interval` and snapshots at
 //! `output.snapshot_interval`.
 
-use super::{base_summary, create_output_dir, run_meta, RunError, RunOptions, RunReport};
+use super::{
+    base_summary, create_output_dir, run_meta, OutputThinning, RunError, RunOptions, RunReport,
+};
 use crate::case::{LoadedCase, WallProgramme};
 use crate::output::{ResultWriter, StaticSummary, Status};
 use crate::rod;
@@ -302,7 +304,7 @@ pub(super) fn run_dynamic_wall(
     };
     let mut summary = base_summary(loaded, status, message.clone(), 0.0, wall_time, 0);
     if let Ok(res) = &result {
-        let every = (case.output.interval / step).round().max(1.0) as usize;
+        let mut thinning = OutputThinning::new(case.output.interval);
         let mut row = Vec::new();
         let mut slack_samples = 0;
         let mut max_expelled: f64 = 0.0;
@@ -312,7 +314,7 @@ pub(super) fn run_dynamic_wall(
             if s.gaps.iter().any(|&g| g > 1e-9) {
                 slack_samples += 1;
             }
-            if i % every != 0 && i + 1 != res.samples.len() {
+            if !thinning.keep(s.time, i + 1 == res.samples.len()) {
                 continue;
             }
             row.clear();
