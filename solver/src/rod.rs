@@ -25,6 +25,14 @@ pub fn contraction_slope(rod_length: f64, angle: f64) -> f64 {
     rod_length * (0.5 * a).cos()
 }
 
+/// c(α) = 2 l |sin(α/2)| and its first two derivatives in α, from one `sin_cos` (the
+/// pulling-side values on the kink at α = 0 mod 2π): what a Newton on the rod angle needs.
+pub fn contraction_derivatives(rod_length: f64, angle: f64) -> [f64; 3] {
+    let a = angle.rem_euclid(TAU);
+    let (s, c) = (0.5 * a).sin_cos();
+    [2.0 * rod_length * s, rod_length * c, -0.5 * rod_length * s]
+}
+
 /// Whether the rod is releasing the cables (π < α < 2π mod 2π) rather than pulling them.
 pub fn is_releasing(angle: f64) -> bool {
     angle.rem_euclid(TAU) > std::f64::consts::PI
@@ -40,6 +48,19 @@ mod tests {
         assert_eq!(contraction(0.014, 0.0), 0.0);
         assert!((contraction(0.014, PI) - 0.028).abs() < 1e-15);
         assert!((contraction(0.014, 2.0 * PI + 0.3) - contraction(0.014, 0.3)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn derivatives_agree_with_contraction_and_slope() {
+        for &a in &[0.1, 1.0, 2.5, 3.5, 5.0, 6.2, 9.0] {
+            let [c, dc, ddc] = contraction_derivatives(0.014, a);
+            assert!((c - contraction(0.014, a)).abs() < 1e-15, "α = {a}");
+            assert!((dc - contraction_slope(0.014, a)).abs() < 1e-15, "α = {a}");
+            let h = 1e-5;
+            let fd =
+                (contraction_slope(0.014, a + h) - contraction_slope(0.014, a - h)) / (2.0 * h);
+            assert!((fd - ddc).abs() < 1e-9, "α = {a}");
+        }
     }
 
     #[test]

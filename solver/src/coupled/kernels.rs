@@ -316,14 +316,6 @@ impl ElementKernel for FluidBodyKernel<'_> {
     }
 }
 
-/// c(α) = 2 l |sin(α/2)| and its first two derivatives (the pulling-side values on the kink
-/// at α = 0 mod 2π).
-pub(super) fn contraction_derivatives(rod_length: f64, angle: f64) -> [f64; 3] {
-    let a = angle.rem_euclid(std::f64::consts::TAU);
-    let (s, c) = (0.5 * a).sin_cos();
-    [2.0 * rod_length * s, rod_length * c, -0.5 * rod_length * s]
-}
-
 /// With the motor model, the cable rows' contraction term: cable i on `[T_i, α]` adds
 /// `+c(α)` to the taut row `d_i − L_i0` (the `CableKernel` runs with zero contraction).
 pub(super) struct CableRodKernel<'a> {
@@ -375,7 +367,7 @@ impl ElementKernel for CableRodKernel<'_> {
         force.iter_mut().for_each(|f| *f = 0.0);
         stiffness.iter_mut().for_each(|k| *k = 0.0);
         if self.modes[element] == crate::cables::CableMode::Taut {
-            let [c, dc, _] = contraction_derivatives(self.rod_length, local[1]);
+            let [c, dc, _] = crate::rod::contraction_derivatives(self.rod_length, local[1]);
             force[0] = c;
             stiffness[1] = dc;
         }
@@ -451,7 +443,7 @@ impl ElementKernel for RodMotorKernel {
         r[0] = rate(0) - y[1];
         jac[0] = c;
         jac[1] = -1.0;
-        let [_, dc, ddc] = contraction_derivatives(self.rod_length, y[0]);
+        let [_, dc, ddc] = crate::rod::contraction_derivatives(self.rod_length, y[0]);
         let tensions = &y[2..];
         let load: f64 = tensions.iter().sum::<f64>() * dc;
         let w = TORQUE_WEIGHT;
