@@ -90,6 +90,11 @@ pub trait Model {
     fn stage_times(&self) -> Vec<(&'static str, f64)> {
         Vec::new()
     }
+    /// The solver's counters so far (e.g. Newton iterations, factorisations, rejected steps),
+    /// for the summary's `solver` object.
+    fn solver_counts(&self) -> Vec<(&'static str, u64)> {
+        Vec::new()
+    }
 }
 
 /// A model step that failed.

@@ -1419,6 +1419,18 @@ impl Model for CoupledModel {
             ("solve", self.info.solve_s),
         ]
     }
+
+    fn solver_counts(&self) -> Vec<(&'static str, u64)> {
+        let i = &self.info;
+        vec![
+            ("accepted_steps", i.steps as u64),
+            ("newton_iterations", i.newton_iterations as u64),
+            ("factorisations", i.factorisations as u64),
+            ("rejected_steps", i.rejected_steps as u64),
+            ("cut_steps", i.cut_steps as u64),
+            ("active_set_changes", i.active_set_changes as u64),
+        ]
+    }
 }
 
 /// Result of [`free_inflation`].

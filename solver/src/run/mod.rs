@@ -205,6 +205,15 @@ fn run_model<M: Model>(
         ),
     };
     let swim = (history.len() >= 2).then(|| swim(&model, &history));
+    let mut extra = std::collections::BTreeMap::new();
+    let counts = model.solver_counts();
+    if !counts.is_empty() {
+        let counts: serde_json::Map<String, serde_json::Value> = counts
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), serde_json::json!(v)))
+            .collect();
+        extra.insert("solver".to_string(), serde_json::Value::Object(counts));
+    }
     let summary = Summary {
         case: case.case.name.clone(),
         model: case.case.model.as_str().into(),
@@ -216,7 +225,7 @@ fn run_model<M: Model>(
         steps,
         swim,
         statics: None,
-        extra: Default::default(),
+        extra,
         timings_s: timings.into_iter().collect(),
     };
     let result_path = writer
