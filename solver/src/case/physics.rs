@@ -85,6 +85,7 @@ impl Case {
         let sv = &mut self.solver;
         sv.newton_tolerance.get_or_insert(id.tolerance);
         sv.max_step_cuts.get_or_insert(id.max_step_cuts);
+        sv.event_location.get_or_insert(id.event_location);
         sv.rod_spin_up_time
             .get_or_insert(RodParams::default().spin_up_time);
 
@@ -265,6 +266,7 @@ impl Case {
                 tolerance: sv.newton_tolerance.expect("a resolved case"),
                 max_step_cuts: sv.max_step_cuts.expect("a resolved case"),
                 error_tolerance: sv.error_tolerance,
+                event_location: sv.event_location.expect("a resolved case"),
                 ..IntegratorParams::default()
             },
             motor: match a.drive.expect("a resolved case") {

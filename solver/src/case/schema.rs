@@ -68,6 +68,9 @@ pub struct Solver {
     pub error_tolerance: Option<f64>,
     /// Halvings of a failed step before the run fails (exit 3). Default 8. 0 ..= 30.
     pub max_step_cuts: Option<usize>,
+    /// Shorten steps to end on cable slack/taut, valve corners, nozzle flow reversal and rod
+    /// turns. Default true.
+    pub event_location: Option<bool>,
     /// Spin-up time constant of the prescribed rod speed w (1 − e^(−t/t_s)), s. Default 0.02
     /// (a rod at full speed at t = 0 would jerk the resting wall). >= 0.
     pub rod_spin_up_time: Option<f64>,

@@ -56,7 +56,8 @@
 //! Step control: fixed step with step cutting (halving) on Newton failure or active-set
 //! cycling, growing back by doubling after successes; optionally local error control
 //! (`IntegratorParams::error_tolerance`: the BDF2 error from the quadratic through the last
-//! three levels). No event location (not done yet).
+//! three levels). Event location (`model::events`): steps end on cable slack/taut, the
+//! valve's cracking and full-open pressures, nozzle flow reversal and rod turns.
 
 mod kernels;
 mod model;
@@ -65,8 +66,8 @@ mod tests;
 
 pub use model::{
     free_inflation, CoupledError, CoupledInfo, CoupledModel, CoupledParams, CoupledState,
-    EnergyLedger, FreeInflationInfo, IntegratorParams, MotorParams, RingParams, RodParams,
-    StepDiagnostics,
+    EnergyLedger, EventKind, FreeInflationInfo, IntegratorParams, MotorParams, RingParams,
+    RodParams, StepDiagnostics,
 };
 
 use std::ops::Range;

@@ -28,6 +28,9 @@ use crate::structure::{
 };
 use softjet_mesh::{ring_mesh, RingMeshParams};
 
+mod events;
+pub use events::EventKind;
+
 /// The wall ring and its cables.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RingParams {
@@ -147,6 +150,9 @@ pub struct IntegratorParams {
     /// Largest ratio of successive Newton updates accepted with reused factors (−).
     /// Default 0.3. Valid: (0, 1).
     pub refactor_ratio: f64,
+    /// Shorten steps to end on cable slack/taut, valve corners, flow reversal and rod turns
+    /// (`model::events`). Default true.
+    pub event_location: bool,
 }
 
 impl Default for IntegratorParams {
@@ -161,6 +167,7 @@ impl Default for IntegratorParams {
             refactor_ratio: 0.3,
             error_tolerance: None,
             min_time_step: 1e-5,
+            event_location: true,
         }
     }
 }
@@ -229,6 +236,9 @@ pub struct EnergyLedger {
     pub fluid_dissipated: f64,
     /// ∫ exit_loss ½ρu² Q_n⁺ dt: kinetic energy carried away by the jet.
     pub jet_energy: f64,
+    /// Σ ½ m ġ²: kinetic energy lost when a slack cable goes taut (a perfectly plastic
+    /// impact of its attachment node, of lumped mass m, closing its gap at rate ġ < 0).
+    pub impact_dissipated: f64,
     /// Kinetic + elastic energy at t = 0.
     pub initial_energy: f64,
     powers: [f64; 4],
@@ -297,9 +307,27 @@ pub struct CoupledInfo {
     pub first_self_contact_time: Option<f64>,
     /// LU factorisations (fewer than Newton iterations with simplified Newton).
     pub factorisations: usize,
+    /// Located events: cable slack or taut, valve cracking or full-open, flow reversal, rod
+    /// turn (`EventKind`).
+    pub cable_events: usize,
+    pub valve_events: usize,
+    pub flow_reversal_events: usize,
+    pub rod_turn_events: usize,
     pub assembly_s: f64,
     pub factorisation_s: f64,
     pub solve_s: f64,
+}
+
+/// Largest ratio of successive steps h_{n+1}/h_n.
+pub const MAX_STEP_RATIO: f64 = 2.0;
+
+/// A solved step, not yet accepted.
+struct Attempt {
+    unknowns: Vec<f64>,
+    context: StepContext,
+    iterations: usize,
+    active_set_changes: usize,
+    event: Option<EventKind>,
 }
 
 /// Everything fixed during one step attempt.
@@ -337,10 +365,12 @@ pub struct CoupledModel {
     rates: [f64; fi::COUNT],
     /// Step the error control proposes next (s); the fixed step without it.
     next_step: f64,
-    /// Scratch: (step, cable modes) of the LU factors held by the assembler.
+    /// Scratch: (BDF rate factor a0/h, cable modes) of the LU factors held by the assembler.
     factors_for: Option<(f64, Vec<CableMode>)>,
     last: StepDiagnostics,
     info: CoupledInfo,
+    /// Every located event: the time its step ends (s) and what switched.
+    events: Vec<(f64, EventKind)>,
 }
 
 impl CoupledModel {
@@ -516,6 +546,7 @@ impl CoupledModel {
             next_step: 0.0,
             last: StepDiagnostics::default(),
             info: CoupledInfo::default(),
+            events: Vec::new(),
         };
         model.next_step = model.params.integrator.time_step;
         let (kinetic, elastic) =
@@ -540,6 +571,11 @@ impl CoupledModel {
     pub fn diagnostics_now(&self) -> &StepDiagnostics {
         &self.last
     }
+    /// Every event located so far: the time its step ends on (s) and its kind.
+    pub fn located_events(&self) -> &[(f64, EventKind)] {
+        &self.events
+    }
+
     pub fn info(&self) -> CoupledInfo {
         self.info
     }
@@ -808,10 +844,11 @@ impl CoupledModel {
         let mut residual = vec![0.0; n];
         let ip = self.params.integrator;
         let mut norm = f64::INFINITY;
-        // Factors from an earlier step are reusable only for the same step size and cable set.
+        // Factors from an earlier step are reusable only for the same BDF rate factor a0/h
+        // (step size and formula) and cable set.
         let reusable = match &self.factors_for {
-            Some((step, modes)) => {
-                (step - ctx.step).abs() <= 1e-6 * ctx.step && *modes == ctx.modes
+            Some((rate, modes)) => {
+                (rate - ctx.rate_factor).abs() <= 1e-6 * ctx.rate_factor && *modes == ctx.modes
             }
             None => false,
         };
@@ -833,7 +870,7 @@ impl CoupledModel {
                 self.info.factorisations += 1;
                 self.factors_for = None;
                 factorised.map_err(|e| format!("iteration {iteration}: {e}"))?;
-                self.factors_for = Some((ctx.step, ctx.modes.clone()));
+                self.factors_for = Some((ctx.rate_factor, ctx.modes.clone()));
             }
             let start = Instant::now();
             let solved = self.assembler.solve_factored_in_place(&mut residual);
@@ -888,9 +925,10 @@ impl CoupledModel {
         changed
     }
 
-    /// One step attempt of length `h`: on success the new unknowns, context and counts.
-    fn attempt(&mut self, h: f64) -> Result<(Vec<f64>, StepContext, usize, usize), String> {
-        let mut ctx = self.context(h);
+    /// The step of length `h` solved with the cable set it starts with: unknowns, context and
+    /// Newton iterations.
+    fn solve_fixed_set(&mut self, h: f64) -> Result<(Vec<f64>, StepContext, usize), String> {
+        let ctx = self.context(h);
         // Initial guess: linear extrapolation from the last two levels (error O(h²)).
         let mut x = self.state.unknowns.clone();
         if let Some(prev) = &self.state.previous {
@@ -899,11 +937,35 @@ impl CoupledModel {
                 *xi += omega * (*xi - p);
             }
         }
-        let mut iterations = 0;
+        let iterations = self.newton(&ctx, &mut x)?;
+        Ok((x, ctx, iterations))
+    }
+
+    /// One step attempt of at most `h`: shortened to the earliest event inside it when event
+    /// location is on, then the cable active set settled. On success the new unknowns,
+    /// context, Newton iterations, active-set changes and the located event.
+    fn attempt(&mut self, h: f64) -> Result<Attempt, String> {
+        let (mut x, mut ctx, mut iterations) = self.solve_fixed_set(h)?;
+        let mut event = None;
+        if self.params.integrator.event_location {
+            let located;
+            let spent;
+            (x, ctx, spent, located) = self.locate_event(h, x, ctx);
+            iterations += spent;
+            event = located;
+        }
         for changes in 0..=self.params.integrator.max_active_set_changes {
-            iterations += self.newton(&ctx, &mut x)?;
+            if changes > 0 {
+                iterations += self.newton(&ctx, &mut x)?;
+            }
             if !self.update_active_set(&mut ctx, &x) {
-                return Ok((x, ctx, iterations, changes));
+                return Ok(Attempt {
+                    unknowns: x,
+                    context: ctx,
+                    iterations,
+                    active_set_changes: changes,
+                    event,
+                });
             }
         }
         Err(format!(
@@ -912,55 +974,139 @@ impl CoupledModel {
         ))
     }
 
-    /// Advances by exactly `dt` as one step (the caller chooses dt ≤ the integrator's step),
-    /// halving it on failure and growing back after successes.
+    /// Advances by exactly `dt` (the caller chooses dt ≤ the integrator's step), in one step
+    /// unless an event, a failed Newton (the step is halved, then grows back by doubling) or
+    /// the error control ask for shorter ones. Successive steps never grow by more than
+    /// [`MAX_STEP_RATIO`] (variable-step BDF2 is zero-stable for ratios below 1 + √2).
     pub fn advance(&mut self, dt: f64) -> Result<(), CoupledError> {
         let t_end = self.state.time + dt;
+        // The step the failures (halving) and the error control allow.
         let mut h = dt;
         let mut cuts = 0;
         while self.state.time < t_end - 1e-12 * dt.max(1e-300) {
-            h = h.min(t_end - self.state.time);
-            match self.attempt(h) {
-                Ok((x, ctx, iterations, changes)) => {
-                    if let Some(rtol) = self.params.integrator.error_tolerance {
-                        let err = self.local_error(&x, h, rtol);
-                        let ip = self.params.integrator;
-                        let factor = (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 2.0);
-                        if err > 1.0 && h > ip.min_time_step {
-                            self.info.rejected_steps += 1;
-                            h = (h * factor).max(ip.min_time_step);
-                            continue;
-                        }
-                        self.accept(x, ctx, iterations)?;
-                        self.info.active_set_changes += changes;
-                        self.next_step = (h * factor).clamp(ip.min_time_step, ip.time_step);
-                        h = self.next_step;
-                        cuts = 0;
-                        continue;
-                    }
-                    self.accept(x, ctx, iterations)?;
-                    self.info.active_set_changes += changes;
-                    if cuts > 0 {
-                        self.info.cut_steps += 1;
-                        h *= 2.0;
-                        cuts -= 1;
-                    }
-                }
+            let remaining = t_end - self.state.time;
+            let mut cap = h;
+            if let Some(prev) = &self.state.previous {
+                cap = cap.min(MAX_STEP_RATIO * prev.step);
+            }
+            // Land on t_end without a sliver step: the last two steps share what is left.
+            let step = if remaining <= cap * (1.0 + 1e-9) {
+                remaining
+            } else if remaining < 2.0 * cap {
+                0.5 * remaining
+            } else {
+                cap
+            };
+            let attempt = match self.attempt(step) {
+                Ok(attempt) => attempt,
                 Err(reason) => {
                     cuts += 1;
                     if cuts > self.params.integrator.max_step_cuts {
                         return Err(CoupledError::NoConvergence {
                             time: self.state.time,
-                            time_step: h,
+                            time_step: step,
                             cuts: cuts - 1,
                             reason,
                         });
                     }
-                    h *= 0.5;
+                    h = 0.5 * step;
+                    continue;
                 }
+            };
+            let taken = attempt.context.step;
+            let ip = self.params.integrator;
+            if let Some(rtol) = ip.error_tolerance {
+                let err = self.local_error(&attempt.unknowns, taken, rtol);
+                let factor = (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 2.0);
+                if err > 1.0 && taken > ip.min_time_step {
+                    self.info.rejected_steps += 1;
+                    h = (taken * factor).max(ip.min_time_step);
+                    continue;
+                }
+                self.accept_attempt(attempt)?;
+                self.next_step = (taken * factor).clamp(ip.min_time_step, ip.time_step);
+                h = self.next_step;
+                cuts = 0;
+                continue;
+            }
+            self.accept_attempt(attempt)?;
+            if cuts > 0 {
+                self.info.cut_steps += 1;
+                h *= 2.0;
+                cuts -= 1;
             }
         }
         Ok(())
+    }
+
+    fn accept_attempt(&mut self, attempt: Attempt) -> Result<(), CoupledError> {
+        self.info.active_set_changes += attempt.active_set_changes;
+        // A cable that goes taut stops its node (a velocity jump): BDF2 restarts after it.
+        let restart = matches!(attempt.event, Some(EventKind::CableTaut(_)));
+        match attempt.event {
+            Some(EventKind::CableSlack(_) | EventKind::CableTaut(_)) => self.info.cable_events += 1,
+            Some(EventKind::ValveCracking | EventKind::ValveFullOpen) => {
+                self.info.valve_events += 1
+            }
+            Some(EventKind::FlowReversal) => self.info.flow_reversal_events += 1,
+            Some(EventKind::RodTurn) => self.info.rod_turn_events += 1,
+            None => {}
+        }
+        if let Some(kind) = attempt.event {
+            self.events.push((attempt.context.time, kind));
+        }
+        let impact = self.impact_loss(&attempt.unknowns, &attempt.context);
+        self.accept(attempt.unknowns, attempt.context, attempt.iterations)?;
+        if impact > 0.0 {
+            self.state.energy.impact_dissipated += impact;
+            self.last = self.diagnostics(self.last.newton_iterations)?;
+        }
+        if restart {
+            self.state.previous = None;
+            self.state.older = None;
+        }
+        Ok(())
+    }
+
+    /// Kinetic energy lost (J) by the cables that are slack now and taut at the end of the
+    /// step to `x` (context `ctx`): Σ ½ m ġ² over those closing their gap (ġ < 0), with m the
+    /// attachment node's lumped mass and ġ = −dc/dt − e·v the gap rate with the node's
+    /// velocity v now (before the impact) and the rod's dc/dt at the step's end (after a rod
+    /// turn, which is where the cables re-engage); e is the unit vector from the fairlead to
+    /// the node. With lumped masses the plastic impulse stops the node alone, so this is the
+    /// loss of the discrete system as h → 0 (docs/physics.md §6.8).
+    fn impact_loss(&self, x: &[f64], ctx: &StepContext) -> f64 {
+        let s = &self.state;
+        let (angle, speed) = match self.params.motor {
+            Some(_) => {
+                let i = self.dofs.rod.start;
+                (x[i + ri::ANGLE], x[i + ri::SPEED])
+            }
+            None => (self.rod_angle(ctx.time), self.rod_speed(ctx.time)),
+        };
+        let released = matches!(self.params.rod.release_time, Some(t) if ctx.time > t);
+        let contraction_rate = if released && self.params.motor.is_none() {
+            0.0
+        } else {
+            rod::contraction_slope(self.params.rod.length, angle) * speed
+        };
+        let mut loss = 0.0;
+        for (i, mode) in ctx.modes.iter().enumerate() {
+            if s.taut[i] || *mode != CableMode::Taut {
+                continue;
+            }
+            let node = self.cables[i].attachment_node;
+            let x = self.ring.node_position(&s.unknowns, node);
+            let o = self.cables[i].fairlead;
+            let d = (x[0] - o[0]).hypot(x[1] - o[1]);
+            let v = [s.wall_velocity[3 * node], s.wall_velocity[3 * node + 1]];
+            let along = ((x[0] - o[0]) * v[0] + (x[1] - o[1]) * v[1]) / d;
+            let gap_rate = -contraction_rate - along;
+            if gap_rate < 0.0 {
+                loss += 0.5 * self.masses[3 * node] * gap_rate * gap_rate;
+            }
+        }
+        loss
     }
 
     /// Estimated BDF2 local error of a candidate `x` for a step `h`, scaled by
@@ -1127,8 +1273,12 @@ impl CoupledModel {
         let column_kinetic = 0.5 * self.nozzle.inertance() * qn * qn;
         let e = &s.energy;
         let stored = wall_kinetic + elastic + column_kinetic - e.initial_energy;
-        let energy_balance =
-            e.motor_work - stored - e.wall_dissipated - e.fluid_dissipated - e.jet_energy;
+        let energy_balance = e.motor_work
+            - stored
+            - e.wall_dissipated
+            - e.fluid_dissipated
+            - e.impact_dissipated
+            - e.jet_energy;
         let scale = e.motor_work.abs().max(stored.abs());
         let (alpha, _) = self.rod_now();
         let slope = rod::contraction_slope(self.params.rod.length, alpha);
@@ -1339,7 +1489,7 @@ impl Model for CoupledModel {
                 "energy/dissipated",
                 "J",
                 1,
-                "∫ wall Kelvin-Voigt + nozzle and valve losses dt",
+                "∫ wall Kelvin-Voigt + nozzle and valve losses dt + cable impact losses",
             ),
             ch("energy/jet", "J", 1, "∫ kinetic-energy flux of the jet dt"),
             ch("energy/motor_work", "J", 1, "∫ Σ T_i dc/dt dt"),
@@ -1387,7 +1537,7 @@ impl Model for CoupledModel {
             d.rod_torque,
             d.wall_kinetic + d.column_kinetic,
             d.elastic,
-            e.wall_dissipated + e.fluid_dissipated,
+            e.wall_dissipated + e.fluid_dissipated + e.impact_dissipated,
             e.jet_energy,
             e.motor_work,
             d.relative_energy_balance_error,
@@ -1429,6 +1579,10 @@ impl Model for CoupledModel {
             ("rejected_steps", i.rejected_steps as u64),
             ("cut_steps", i.cut_steps as u64),
             ("active_set_changes", i.active_set_changes as u64),
+            ("cable_events", i.cable_events as u64),
+            ("valve_events", i.valve_events as u64),
+            ("flow_reversal_events", i.flow_reversal_events as u64),
+            ("rod_turn_events", i.rod_turn_events as u64),
         ]
     }
 }

@@ -435,3 +435,42 @@ fn error_control_adapts_the_step_and_keeps_the_answer() {
     assert!((a.max_expelled_volume - f.max_expelled_volume).abs() < 0.01 * f.max_expelled_volume);
     assert!(a.max_relative_mass_balance_error < 1e-9);
 }
+
+/// Event location puts a step end on the valve's cracking pressure: the first opening time
+/// converges at second order in h (it is located on the BDF2 solution), while without event
+/// location it is only known to within a step. And with location the step ending on it has
+/// Δp within the event tolerance of the cracking pressure.
+#[test]
+fn events_are_located_on_the_valve_opening() {
+    let first_opening = |h: f64, locate: bool| {
+        let mut p = coarse_params(32);
+        p.integrator.time_step = h;
+        p.integrator.event_location = locate;
+        let model = run(p, 0.7);
+        let located = model
+            .located_events()
+            .iter()
+            .find(|(_, k)| *k == EventKind::ValveCracking)
+            .map(|(t, _)| *t);
+        (located, model)
+    };
+    let mut times = Vec::new();
+    for h in [4e-3, 2e-3, 1e-3] {
+        let (t, model) = first_opening(h, true);
+        let t = t.expect("the valve cracks open before 0.7 s");
+        let info = model.info();
+        println!(
+            "h {h}: valve cracks at {t:.7} s; events: valve {}, flow reversal {}, cable {}",
+            info.valve_events, info.flow_reversal_events, info.cable_events
+        );
+        times.push(t);
+    }
+    let (d1, d2) = ((times[0] - times[1]).abs(), (times[1] - times[2]).abs());
+    let order = (d1 / d2).log2();
+    println!("differences {d1:.3e} {d2:.3e} s, order {order:.2}");
+    // Without location the opening is only known to within a step (1e-3 s here).
+    assert!(d2 < 1e-4, "opening time moves by {d2:.3e} s from 2 to 1 ms");
+    assert!(order > 1.5, "observed order {order:.2}");
+    let (none, _) = first_opening(2e-3, false);
+    assert!(none.is_none(), "no events are located when location is off");
+}

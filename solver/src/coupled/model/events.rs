@@ -1,0 +1,185 @@
+//! Event location: steps end where a switch of the model happens.
+//!
+//! The model has switches that a fixed step would otherwise step over: a cable goes slack
+//! (its tension T_i reaches zero) or taut again (its gap d reaches zero), the valve starts to
+//! open or saturates (Δp = p_amb − p_c crosses the cracking or the full-open pressure, the two
+//! corners of its opening law), the nozzle flow reverses (Q_n = 0, where the loss law changes
+//! branch), and the prescribed or motor-driven rod passes α = 2πk, where the contraction
+//! c = 2 l |sin(α/2)| turns round with a jump in dc/dt. Each is the sign change of an event
+//! function g(x) that is positive on one side.
+//!
+//! A step from x_n to x_{n+1} is first solved with the cable set it starts with. When some g
+//! changes sign over it (and did not start at its zero), the step is shortened to the earliest
+//! such zero by the Illinois variant of regula falsi on the step length, each trial a full
+//! Newton solve of the shortened step, until |g| ≤ its tolerance or the bracket is 10⁻⁶ h.
+//! The step then ends at the event; the cable active set (and the smooth regularisations of
+//! the valve and the nozzle) take the new branch in the next step, whose g starts at zero.
+//!
+//! A cable that goes taut stops its attachment node, a plastic impact whose kinetic-energy
+//! loss the ledger books (`CoupledModel::impact_loss`); the node's velocity jumps, so the
+//! multistep history is not smooth across it, and BDF2 restarts there with a BDF1 step.
+
+use super::{CoupledModel, StepContext};
+use crate::cables::{CableKernel, CableMode};
+use crate::coupled::fluid_index as fi;
+use crate::coupled::rod_index as ri;
+use crate::rod;
+
+/// Which switch an event is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EventKind {
+    /// Cable `i`, taut, reaches zero tension.
+    CableSlack(usize),
+    /// Cable `i`, slack, reaches its length.
+    CableTaut(usize),
+    /// The valve's pressure difference crosses the cracking pressure.
+    ValveCracking,
+    /// The valve's pressure difference crosses the full-open pressure.
+    ValveFullOpen,
+    /// The nozzle flow changes direction.
+    FlowReversal,
+    /// The rod passes α = 2πk (contraction zero, dc/dt changes sign).
+    RodTurn,
+}
+
+/// Regula-falsi trials per located event.
+const MAX_TRIALS: usize = 6;
+
+/// One event function: kind, value, tolerance.
+type EventValue = (EventKind, f64, f64);
+
+impl CoupledModel {
+    /// The event functions at `x` (time `time`, cable set `modes`), each positive on the side
+    /// the step starts on when the cable set is `modes`.
+    pub(super) fn event_functions(
+        &self,
+        x: &[f64],
+        time: f64,
+        modes: &[CableMode],
+    ) -> Vec<EventValue> {
+        let angle = match self.params.motor {
+            Some(_) => x[self.dofs.rod.start + ri::ANGLE],
+            None => self.rod_angle(time),
+        };
+        let contraction = match (self.params.motor, self.params.rod.release_time) {
+            (None, Some(t)) if time > t => 0.0,
+            _ => rod::contraction(self.params.rod.length, angle),
+        };
+        let kernel = CableKernel {
+            cables: &self.cables,
+            contraction,
+            modes: modes.to_vec(),
+            tension_offset: self.dofs.cables.start,
+        };
+        let r_m = self.params.ring.outer_radius - 0.5 * self.params.ring.thickness;
+        let mut g = Vec::with_capacity(modes.len() + 4);
+        for (i, mode) in modes.iter().enumerate() {
+            let dof = self.dofs.cables.start + i;
+            g.push(match mode {
+                CableMode::Taut => (EventKind::CableSlack(i), x[dof], 1e-8 * self.scales[dof]),
+                CableMode::Slack => {
+                    let node = self.cables[i].attachment_node;
+                    let gap = kernel.gap(i, self.ring.node_position(x, node));
+                    (EventKind::CableTaut(i), gap, 1e-8 * r_m)
+                }
+                // A prescribed tension has no switch.
+                CableMode::PrescribedTension(_) => continue,
+            });
+        }
+        let pressure = self.dofs.fluid_dof(fi::PRESSURE);
+        let vp = self.valve.params();
+        let dp = vp.ambient_pressure - x[pressure];
+        let p_tol = 1e-8 * self.scales[pressure];
+        g.push((EventKind::ValveCracking, dp - vp.cracking_pressure, p_tol));
+        g.push((EventKind::ValveFullOpen, dp - vp.full_open_pressure, p_tol));
+        let flow = self.dofs.fluid_dof(fi::NOZZLE_FLOW);
+        g.push((EventKind::FlowReversal, x[flow], 1e-8 * self.scales[flow]));
+        if self.params.rod.release_time.is_none() || self.params.motor.is_some() {
+            g.push((EventKind::RodTurn, (0.5 * angle).sin(), 1e-12));
+        }
+        g
+    }
+
+    /// The earliest event over a step: its index in the event list and the fraction θ of the
+    /// step at which the linear interpolation of g crosses zero.
+    fn earliest_event(start: &[EventValue], end: &[EventValue]) -> Option<(usize, f64)> {
+        let mut earliest: Option<(usize, f64)> = None;
+        for (k, (&(_, g0, tol), &(_, g1, _))) in start.iter().zip(end).enumerate() {
+            if g0.abs() > tol && g0.signum() != g1.signum() && g1 != 0.0 {
+                let theta = g0 / (g0 - g1);
+                if earliest.is_none_or(|(_, t)| theta < t) {
+                    earliest = Some((k, theta));
+                }
+            }
+        }
+        earliest
+    }
+
+    /// Shortens the step of length `h` whose solution with the starting cable set is `x` so
+    /// that it ends at the earliest event inside it (module docs). Returns the solution, its
+    /// context, the Newton iterations spent locating, and the event, or the full step
+    /// unchanged when nothing switches, the event is too close to the start, or a trial fails.
+    pub(super) fn locate_event(
+        &mut self,
+        h: f64,
+        x: Vec<f64>,
+        ctx: StepContext,
+    ) -> (Vec<f64>, StepContext, usize, Option<EventKind>) {
+        let modes = ctx.modes.clone();
+        let start = self.event_functions(&self.state.unknowns, self.state.time, &modes);
+        let end = self.event_functions(&x, ctx.time, &modes);
+        let Some((k, theta)) = Self::earliest_event(&start, &end) else {
+            return (x, ctx, 0, None);
+        };
+        let shortest = self.params.integrator.min_time_step.max(1e-3 * h);
+        if theta * h < shortest {
+            return (x, ctx, 0, None);
+        }
+        let (kind, g_start, tol) = start[k];
+        // Bracket on the step length: `before` still on the starting side, `past` beyond the
+        // event (with its solution, the fallback).
+        let (mut before, mut g_before) = (0.0, g_start);
+        let (mut past, mut g_past) = (h, end[k].1);
+        let mut past_solution = (x, ctx);
+        let mut iterations = 0;
+        let mut side = 0i8;
+        for _ in 0..MAX_TRIALS {
+            let trial = before + (past - before) * g_before / (g_before - g_past);
+            if !(trial > before && trial < past) || trial < shortest {
+                break;
+            }
+            let Ok((xt, ct, it)) = self.solve_fixed_set(trial) else {
+                break;
+            };
+            iterations += it;
+            let g = self.event_functions(&xt, ct.time, &modes)[k].1;
+            if g.abs() <= tol {
+                return (xt, ct, iterations, Some(kind));
+            }
+            if g.signum() == g_start.signum() {
+                (before, g_before) = (trial, g);
+                if side == -1 {
+                    g_past *= 0.5;
+                }
+                side = -1;
+            } else {
+                (past, g_past) = (trial, g);
+                past_solution = (xt, ct);
+                if side == 1 {
+                    g_before *= 0.5;
+                }
+                side = 1;
+            }
+            if past - before <= 1e-6 * h {
+                break;
+            }
+        }
+        if past < h {
+            let (xt, ct) = past_solution;
+            (xt, ct, iterations, Some(kind))
+        } else {
+            let (xt, ct) = past_solution;
+            (xt, ct, iterations, None)
+        }
+    }
+}
