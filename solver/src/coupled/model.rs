@@ -929,13 +929,29 @@ impl CoupledModel {
     /// Newton iterations.
     fn solve_fixed_set(&mut self, h: f64) -> Result<(Vec<f64>, StepContext, usize), String> {
         let ctx = self.context(h);
-        // Initial guess: linear extrapolation from the last two levels (error O(h²)).
-        let mut x = self.state.unknowns.clone();
-        if let Some(prev) = &self.state.previous {
-            let omega = h / prev.step;
-            for (xi, p) in x.iter_mut().zip(&prev.unknowns) {
-                *xi += omega * (*xi - p);
+        // Initial guess: quadratic extrapolation through the last three levels (error O(h³)),
+        // linear through two after a (re)start.
+        let s = &self.state;
+        let mut x = s.unknowns.clone();
+        match (&s.previous, &s.older) {
+            (Some(p1), Some(p2)) => {
+                // Lagrange weights at t_n + h for levels t_n, t_n − h1, t_n − h1 − h2.
+                let (h1, h2) = (p1.step, p2.step);
+                let (t1, t2) = (-h1, -h1 - h2);
+                let l0 = (h - t1) * (h - t2) / (t1 * t2);
+                let l1 = h * (h - t2) / (t1 * (t1 - t2));
+                let l2 = h * (h - t1) / (t2 * (t2 - t1));
+                for ((xi, a), b) in x.iter_mut().zip(&p1.unknowns).zip(&p2.unknowns) {
+                    *xi = l0 * *xi + l1 * a + l2 * b;
+                }
             }
+            (Some(p1), None) => {
+                let omega = h / p1.step;
+                for (xi, p) in x.iter_mut().zip(&p1.unknowns) {
+                    *xi += omega * (*xi - p);
+                }
+            }
+            _ => {}
         }
         let iterations = self.newton(&ctx, &mut x)?;
         Ok((x, ctx, iterations))
