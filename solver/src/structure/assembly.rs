@@ -11,7 +11,9 @@
 //! (entries of inactive cables stay in the pattern as explicit zeros), stores for every local
 //! entry its slot in the value array, and refills values each Newton iteration; the sparse LU
 //! symbolic factorisation is computed on the first factorisation and reused afterwards. The
-//! assembler knows no physics.
+//! assembler knows no physics. With [`SparseAssembler::use_bordered_band`] it factorises with
+//! [`BorderedBandLu`] instead (a banded interior plus a dense border eliminated last, linear in
+//! the ring size; see [`super::bordered`]).
 //!
 //! Two assembly paths fill the same values: [`SparseAssembler::assemble`] (serial) and
 //! [`SparseAssembler::assemble_parallel`] (rayon). The parallel path evaluates every element of
@@ -25,6 +27,8 @@ use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMat};
 use rayon::prelude::*;
+
+use super::bordered::BorderedBandLu;
 
 /// A kernel refused a state (e.g. a fibre stretch that is not positive).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -164,6 +168,31 @@ pub enum LinearSolveError {
     Factorisation { message: String },
     #[error("tangent is singular: the solution of the Newton system is not finite")]
     Singular,
+    /// The bordered band LU ([`super::bordered`]) met a zero or non-finite pivot.
+    #[error("tangent is singular: pivot {pivot} in the column of unknown {unknown} ({block})")]
+    ZeroPivot {
+        /// Global index of the unknown whose column had no usable pivot.
+        unknown: usize,
+        /// The pivot found (0 or not finite).
+        pivot: f64,
+        /// Which factor failed: "interior band" or "Schur complement".
+        block: &'static str,
+    },
+    /// The interior block of a bordered band LU ([`super::bordered`]) is not banded: its
+    /// bandwidths are as large as the block itself, so the border misses a coupling (e.g. the
+    /// ring's wrap-around node).
+    #[error(
+        "interior block of {n_interior} unknowns is not banded (lower bandwidth {lower}, \
+         upper {upper}): the border misses a coupling"
+    )]
+    NotBanded {
+        /// Number of interior unknowns.
+        n_interior: usize,
+        /// Lower bandwidth of the interior block.
+        lower: usize,
+        /// Upper bandwidth of the interior block.
+        upper: usize,
+    },
 }
 
 /// Sparse assembler with a fixed pattern and a reused symbolic LU (see the module docs).
@@ -176,6 +205,8 @@ pub struct SparseAssembler {
     symbolic_lu: Option<SymbolicLu<usize>>,
     /// Numeric factors of the last factorisation.
     lu: Option<Lu<usize, f64>>,
+    /// The bordered band LU, when chosen instead of the sparse LU.
+    bordered: Option<BorderedBandLu>,
     /// Scratch of the parallel path: for kernel `k`, element `e`, its force (`n`) followed by
     /// its row-major tangent (`n²`).
     element_buffers: Vec<Vec<f64>>,
@@ -279,6 +310,7 @@ impl SparseAssembler {
             slots,
             symbolic_lu: None,
             lu: None,
+            bordered: None,
             element_buffers: Vec::new(),
         }
     }
@@ -418,9 +450,24 @@ impl SparseAssembler {
         self.solve_factored_in_place(rhs)
     }
 
-    /// LU-factorises the last assembled tangent (symbolic factorisation on the first call,
-    /// reused afterwards) and keeps the factors for [`Self::solve_factored_in_place`].
+    /// From now on factorise with a [`BorderedBandLu`] on `border` (global indices, strictly
+    /// increasing; for a ring [`super::bordered::ring_border`]) instead of the sparse LU.
+    /// Discards any earlier factors. Fails when the unknowns outside the border are not banded
+    /// ([`LinearSolveError::NotBanded`]).
+    pub fn use_bordered_band(&mut self, border: &[usize]) -> Result<(), LinearSolveError> {
+        self.bordered = Some(BorderedBandLu::try_new(self.matrix.symbolic(), border)?);
+        self.lu = None;
+        Ok(())
+    }
+
+    /// LU-factorises the last assembled tangent and keeps the factors for
+    /// [`Self::solve_factored_in_place`]: the sparse LU (symbolic factorisation on the first
+    /// call, reused afterwards), or the bordered band LU after [`Self::use_bordered_band`]. A
+    /// failed bordered factorisation leaves no factors to solve with.
     pub fn factorise(&mut self) -> Result<(), LinearSolveError> {
+        if let Some(bordered) = &mut self.bordered {
+            return bordered.factorise(self.matrix.as_ref());
+        }
         if self.symbolic_lu.is_none() {
             let symbolic = SymbolicLu::try_new(self.matrix.symbolic()).map_err(|e| {
                 LinearSolveError::Factorisation {
@@ -442,6 +489,9 @@ impl SparseAssembler {
     /// Solves with the factors of the last [`Self::factorise`] (which may be older than the
     /// last assembly: simplified Newton), `rhs` overwritten by `x`.
     pub fn solve_factored_in_place(&self, rhs: &mut [f64]) -> Result<(), LinearSolveError> {
+        if let Some(bordered) = &self.bordered {
+            return bordered.solve_in_place(rhs);
+        }
         let lu = self.lu.as_ref().ok_or(LinearSolveError::Factorisation {
             message: "solve before any factorisation".to_string(),
         })?;

@@ -15,6 +15,7 @@
 //! Files: [`section`] (materials and section laws), [`beam`] (element kinematics and kernel),
 //! [`area`] (enclosed area, exact gradient and Hessian, follower pressure), [`constraints`]
 //! (gauge constraints and dead loads), [`assembly`] (kernel trait, sparse assembler),
+//! [`bordered`] (bordered band LU, the linear-cost alternative to the sparse LU),
 //! [`ring`] (discretised ring and geometric queries), [`statics`], [`dynamics`], [`modal`].
 //! The cables are in `crate::cables`. Derivations: docs/physics.md §4; verification:
 //! docs/validation.md §2.
@@ -50,6 +51,7 @@
 pub mod area;
 pub mod assembly;
 pub mod beam;
+pub mod bordered;
 pub mod constraints;
 pub mod dynamics;
 pub mod modal;
@@ -61,6 +63,7 @@ pub use area::SurfaceAreaKernel;
 pub use area::{inner_area, inner_area_gradient_into, inner_area_hessian};
 pub use assembly::{ElementKernel, KernelError, SparseAssembler};
 pub use beam::WallKernel;
+pub use bordered::{ring_border, BorderedBandLu};
 pub use dynamics::{
     run_dynamic_wall, DynamicError, DynamicInfo, DynamicLoads, DynamicParams, DynamicResult,
     DynamicSample, DynamicWallSolver, Snapshot, WallState,

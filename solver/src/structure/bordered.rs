@@ -1,0 +1,564 @@
+//! Bordered band LU: a direct solver for a banded block with a few dense rows and columns.
+//!
+//! The Newton matrix of the ring models is, up to a symmetric permutation,
+//!
+//! ```text
+//!     K = [ A  B ]    A  interior (n_I × n_I), banded: kl sub-, ku super-diagonals
+//!         [ C  D ]    B  interior × border,  C  border × interior,  D  border × border (m × m)
+//! ```
+//!
+//! with the "border" a short list of unknowns chosen by the caller: for the ring, node 0's three
+//! dofs (which cuts the wrap-around coupling node N−1 ↔ node 0, leaving the rest of the wall
+//! block-tridiagonal) and every unknown outside the wall (cable tensions, chamber volume and
+//! pressure, flows, body, rod); [`ring_border`] builds that list. A general sparse LU with a
+//! fill-reducing ordering does not keep the dense pressure column and volume row last, so its
+//! factors fill; this solver keeps them last by construction. Block elimination gives
+//!
+//! ```text
+//!     A = P L U                       banded LU with partial pivoting (LAPACK dgbtf2)
+//!     Z = A⁻¹ B                       only the k border columns whose B column is non-zero
+//!     S = D − C Z                     Schur complement, m × m, only rows with non-zero C rows
+//!     S = P_S L_S U_S                 dense LU with partial pivoting
+//! ```
+//!
+//! and a solve `K x = r` is `y = A⁻¹ r_I`, `x_B = S⁻¹ (r_B − C y)`, `x_I = y − Z x_B`.
+//!
+//! Storage: `A` in LAPACK band layout (`2 kl + ku + 1` rows per column; the top `kl` rows take
+//! the fill of the row interchanges, which widen `U` to `kl + ku` super-diagonals), `Z` dense
+//! `n_I × k`, `C` compressed by rows, `S` dense. Every array is allocated at construction;
+//! [`BorderedBandLu::factorise`] allocates nothing, [`BorderedBandLu::solve_in_place`] one work
+//! vector of `n` values.
+//!
+//! Cost: factorisation `O(n_I kl (kl + ku))` for the band, `O(n_I (2 kl + ku) k)` for `Z`,
+//! `O(nnz(C) k + m³)` for the Schur complement; a solve `O(n_I (2 kl + ku) + nnz(C) + k n_I +
+//! m²)`. For the ring (kl = ku = 5 with 3 dofs per node, k ≈ m ≈ 15–20) both are linear in the
+//! number of nodes.
+//!
+//! When it is appropriate: the interior block must be banded after removing the border
+//! (checked: [`LinearSolveError::NotBanded`] when `kl + ku ≥ n_I`, where a dense LU would be as
+//! cheap) and non-singular on its own, because its pivots are chosen inside the band only; the
+//! border is eliminated last. For the wall block (mass/h² + stiffness + viscosity) that holds
+//! with a wide margin. A static problem whose wall block is singular without the border
+//! (rigid-body modes held only by gauge constraints) is a case for the general sparse LU. A
+//! pivot that is exactly zero or not finite is reported ([`LinearSolveError::ZeroPivot`]), as
+//! is a solution that is not finite ([`LinearSolveError::Singular`]); like LAPACK, no relative
+//! pivot threshold is applied.
+
+use super::assembly::LinearSolveError;
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+
+/// Where an unknown sits in the block partition.
+#[derive(Debug, Clone, Copy)]
+enum Place {
+    /// Interior unknown with this position in the interior block.
+    Interior(usize),
+    /// Border unknown with this position in the border list.
+    Border(usize),
+}
+
+/// The border for a ring of `n_nodes` nodes (wall unknowns `[0, 3 n_nodes)`) in a system of
+/// `n_dofs` unknowns: node 0's three dofs, which cut the wrap-around coupling, and every
+/// unknown after the wall.
+pub fn ring_border(n_nodes: usize, n_dofs: usize) -> Vec<usize> {
+    assert!(
+        n_nodes >= 1 && 3 * n_nodes <= n_dofs,
+        "the ring's {n_nodes} nodes must fit in the {n_dofs} unknowns"
+    );
+    (0..3).chain(3 * n_nodes..n_dofs).collect()
+}
+
+/// LU factors of a bordered band matrix with a pattern fixed at construction (see the module
+/// docs for the algorithm and when it applies).
+#[derive(Debug, Clone)]
+pub struct BorderedBandLu {
+    n_dofs: usize,
+    /// Global indices of the interior unknowns, increasing.
+    interior: Vec<usize>,
+    /// Global indices of the border unknowns, increasing.
+    border: Vec<usize>,
+    /// Lower bandwidth `kl` of the interior block.
+    lower: usize,
+    /// Upper bandwidth `ku` of the interior block (before pivoting).
+    upper: usize,
+    /// Band storage of the interior block (column-major, `A(i, j)` at row `kl + ku + i − j`
+    /// of column `j`), overwritten by its LU factors.
+    band: Vec<f64>,
+    /// Row interchanges of the band LU: row `j` was swapped with `band_pivots[j] ≥ j`.
+    band_pivots: Vec<usize>,
+    /// `(value slot, position in band)` of every interior × interior entry.
+    band_slots: Vec<(usize, usize)>,
+    /// Border positions whose column of B is non-zero in the pattern.
+    coupled_columns: Vec<usize>,
+    /// `B` and then `Z = A⁻¹ B`, `n_I × k` column-major, in `coupled_columns` order.
+    z: Vec<f64>,
+    /// `(value slot, position in z)` of every interior × border entry.
+    z_slots: Vec<(usize, usize)>,
+    /// Border positions whose row of C is non-zero in the pattern.
+    coupled_rows: Vec<usize>,
+    /// Row starts of C (compressed rows, in `coupled_rows` order), length `coupled_rows + 1`.
+    c_row_start: Vec<usize>,
+    /// Interior position of every stored entry of C.
+    c_columns: Vec<usize>,
+    /// Values of C.
+    c_values: Vec<f64>,
+    /// `(value slot, position in c_values)` of every border × interior entry.
+    c_slots: Vec<(usize, usize)>,
+    /// `D` and then the LU factors of `S = D − C Z`, `m × m` column-major.
+    schur: Vec<f64>,
+    /// Row interchanges of the Schur LU.
+    schur_pivots: Vec<usize>,
+    /// `(value slot, position in schur)` of every border × border entry.
+    d_slots: Vec<(usize, usize)>,
+    /// Whether the factors belong to the last successful [`Self::factorise`].
+    factorised: bool,
+}
+
+impl BorderedBandLu {
+    /// Analyses the square `pattern` with the given `border` (global indices, strictly
+    /// increasing, each below the dimension): partition, bandwidths of the interior block and
+    /// all storage. Fails with [`LinearSolveError::NotBanded`] when the interior block is not
+    /// banded (`kl + ku ≥ n_I`).
+    pub fn try_new(
+        pattern: SymbolicSparseColMatRef<'_, usize>,
+        border: &[usize],
+    ) -> Result<Self, LinearSolveError> {
+        let n_dofs = pattern.nrows();
+        assert_eq!(
+            pattern.ncols(),
+            n_dofs,
+            "a bordered LU needs a square matrix"
+        );
+        assert!(
+            border.windows(2).all(|w| w[0] < w[1]),
+            "the border indices must be strictly increasing"
+        );
+        assert!(
+            border.last().is_none_or(|&last| last < n_dofs),
+            "the border indices must be below the dimension {n_dofs}"
+        );
+
+        let mut places = vec![Place::Interior(0); n_dofs];
+        let mut interior = Vec::with_capacity(n_dofs - border.len());
+        let mut next_border = 0;
+        for (global, place) in places.iter_mut().enumerate() {
+            if border.get(next_border) == Some(&global) {
+                *place = Place::Border(next_border);
+                next_border += 1;
+            } else {
+                *place = Place::Interior(interior.len());
+                interior.push(global);
+            }
+        }
+        let n_interior = interior.len();
+        let m = border.len();
+
+        // Bandwidths and which border columns (B) and rows (C) are coupled to the interior.
+        let (mut lower, mut upper) = (0, 0);
+        let mut column_coupled = vec![false; m];
+        let mut row_entries = vec![0usize; m];
+        for col in 0..n_dofs {
+            for &row in &pattern.row_idx()[pattern.col_range(col)] {
+                match (places[row], places[col]) {
+                    (Place::Interior(i), Place::Interior(j)) => {
+                        lower = lower.max(i.saturating_sub(j));
+                        upper = upper.max(j.saturating_sub(i));
+                    }
+                    (Place::Interior(_), Place::Border(b)) => column_coupled[b] = true,
+                    (Place::Border(b), Place::Interior(_)) => row_entries[b] += 1,
+                    (Place::Border(_), Place::Border(_)) => {}
+                }
+            }
+        }
+        if n_interior > 1 && lower + upper >= n_interior {
+            return Err(LinearSolveError::NotBanded {
+                n_interior,
+                lower,
+                upper,
+            });
+        }
+        let band_rows = 2 * lower + upper + 1;
+        let diagonal_row = lower + upper;
+
+        let coupled_columns: Vec<usize> = (0..m).filter(|&b| column_coupled[b]).collect();
+        let mut z_column = vec![usize::MAX; m];
+        for (k, &b) in coupled_columns.iter().enumerate() {
+            z_column[b] = k;
+        }
+        let coupled_rows: Vec<usize> = (0..m).filter(|&b| row_entries[b] > 0).collect();
+        let mut c_row_start = Vec::with_capacity(coupled_rows.len() + 1);
+        let mut c_fill = vec![0usize; m];
+        c_row_start.push(0);
+        for &b in &coupled_rows {
+            c_fill[b] = *c_row_start.last().expect("starts with 0");
+            c_row_start.push(c_fill[b] + row_entries[b]);
+        }
+        let nnz_c = *c_row_start.last().expect("starts with 0");
+        let mut c_columns = vec![0; nnz_c];
+
+        let (mut band_slots, mut z_slots, mut c_slots, mut d_slots) = (
+            Vec::new(),
+            Vec::new(),
+            Vec::with_capacity(nnz_c),
+            Vec::new(),
+        );
+        for col in 0..n_dofs {
+            let range = pattern.col_range(col);
+            for (slot, &row) in range.clone().zip(&pattern.row_idx()[range]) {
+                match (places[row], places[col]) {
+                    (Place::Interior(i), Place::Interior(j)) => {
+                        band_slots.push((slot, j * band_rows + diagonal_row + i - j));
+                    }
+                    (Place::Interior(i), Place::Border(b)) => {
+                        z_slots.push((slot, z_column[b] * n_interior + i));
+                    }
+                    (Place::Border(b), Place::Interior(j)) => {
+                        // Columns are visited in increasing order, so every row of C comes
+                        // out sorted by interior position.
+                        c_columns[c_fill[b]] = j;
+                        c_slots.push((slot, c_fill[b]));
+                        c_fill[b] += 1;
+                    }
+                    (Place::Border(a), Place::Border(b)) => d_slots.push((slot, b * m + a)),
+                }
+            }
+        }
+
+        Ok(Self {
+            n_dofs,
+            interior,
+            border: border.to_vec(),
+            lower,
+            upper,
+            band: vec![0.0; band_rows * n_interior],
+            band_pivots: vec![0; n_interior],
+            band_slots,
+            z: vec![0.0; coupled_columns.len() * n_interior],
+            coupled_columns,
+            z_slots,
+            coupled_rows,
+            c_row_start,
+            c_columns,
+            c_values: vec![0.0; nnz_c],
+            c_slots,
+            schur: vec![0.0; m * m],
+            schur_pivots: vec![0; m],
+            d_slots,
+            factorised: false,
+        })
+    }
+
+    /// Number of unknowns.
+    pub fn n_dofs(&self) -> usize {
+        self.n_dofs
+    }
+
+    /// Global indices of the border unknowns.
+    pub fn border(&self) -> &[usize] {
+        &self.border
+    }
+
+    /// Lower bandwidth `kl` of the interior block.
+    pub fn lower_bandwidth(&self) -> usize {
+        self.lower
+    }
+
+    /// Upper bandwidth `ku` of the interior block.
+    pub fn upper_bandwidth(&self) -> usize {
+        self.upper
+    }
+
+    /// Number `k` of border columns coupled to the interior (columns of `Z = A⁻¹ B`).
+    pub fn n_coupled_columns(&self) -> usize {
+        self.coupled_columns.len()
+    }
+
+    /// Factorises `matrix`, whose pattern must be the one given to [`Self::try_new`]. On
+    /// failure the previous factors are gone: [`Self::solve_in_place`] refuses until the next
+    /// successful factorisation.
+    pub fn factorise(
+        &mut self,
+        matrix: SparseColMatRef<'_, usize, f64>,
+    ) -> Result<(), LinearSolveError> {
+        assert!(
+            matrix.nrows() == self.n_dofs && matrix.ncols() == self.n_dofs,
+            "factorise a matrix of the analysed pattern"
+        );
+        self.factorised = false;
+        let values = matrix.val();
+        scatter(values, &self.band_slots, &mut self.band);
+        scatter(values, &self.z_slots, &mut self.z);
+        scatter(values, &self.c_slots, &mut self.c_values);
+        scatter(values, &self.d_slots, &mut self.schur);
+
+        let n_interior = self.interior.len();
+        band_lu_in_place(
+            &mut self.band,
+            n_interior,
+            self.lower,
+            self.upper,
+            &mut self.band_pivots,
+        )
+        .map_err(|(j, pivot)| LinearSolveError::ZeroPivot {
+            unknown: self.interior[j],
+            pivot,
+            block: "interior band",
+        })?;
+
+        if n_interior > 0 {
+            for z_column in self.z.chunks_exact_mut(n_interior) {
+                band_solve_in_place(
+                    &self.band,
+                    n_interior,
+                    self.lower,
+                    self.upper,
+                    &self.band_pivots,
+                    z_column,
+                );
+            }
+        }
+
+        let m = self.border.len();
+        for (r, &row) in self.coupled_rows.iter().enumerate() {
+            let entries = self.c_row_start[r]..self.c_row_start[r + 1];
+            let c_columns = &self.c_columns[entries.clone()];
+            let c_values = &self.c_values[entries];
+            for (k, &col) in self.coupled_columns.iter().enumerate() {
+                let z_column = &self.z[k * n_interior..(k + 1) * n_interior];
+                let cz: f64 = c_columns
+                    .iter()
+                    .zip(c_values)
+                    .map(|(&j, &c)| c * z_column[j])
+                    .sum();
+                self.schur[col * m + row] -= cz;
+            }
+        }
+        dense_lu_in_place(&mut self.schur, m, &mut self.schur_pivots).map_err(|(j, pivot)| {
+            LinearSolveError::ZeroPivot {
+                unknown: self.border[j],
+                pivot,
+                block: "Schur complement",
+            }
+        })?;
+        self.factorised = true;
+        Ok(())
+    }
+
+    /// Solves `K x = rhs` with the factors of the last [`Self::factorise`], `rhs` overwritten
+    /// by `x` (original ordering).
+    pub fn solve_in_place(&self, rhs: &mut [f64]) -> Result<(), LinearSolveError> {
+        if !self.factorised {
+            return Err(LinearSolveError::Factorisation {
+                message: "bordered band solve without valid factors".to_string(),
+            });
+        }
+        assert_eq!(
+            rhs.len(),
+            self.n_dofs,
+            "right-hand side of the pattern's size"
+        );
+        let n_interior = self.interior.len();
+        let mut work: Vec<f64> = self
+            .interior
+            .iter()
+            .chain(&self.border)
+            .map(|&i| rhs[i])
+            .collect();
+        let (y, x_border) = work.split_at_mut(n_interior);
+        band_solve_in_place(
+            &self.band,
+            n_interior,
+            self.lower,
+            self.upper,
+            &self.band_pivots,
+            y,
+        );
+        for (r, &row) in self.coupled_rows.iter().enumerate() {
+            let entries = self.c_row_start[r]..self.c_row_start[r + 1];
+            let cy: f64 = self.c_columns[entries.clone()]
+                .iter()
+                .zip(&self.c_values[entries])
+                .map(|(&j, &c)| c * y[j])
+                .sum();
+            x_border[row] -= cy;
+        }
+        dense_solve_in_place(&self.schur, self.border.len(), &self.schur_pivots, x_border);
+        for (k, &col) in self.coupled_columns.iter().enumerate() {
+            let x_col = x_border[col];
+            if x_col != 0.0 {
+                let z_column = &self.z[k * n_interior..(k + 1) * n_interior];
+                for (yi, zi) in y.iter_mut().zip(z_column) {
+                    *yi -= zi * x_col;
+                }
+            }
+        }
+        for (&i, &value) in self.interior.iter().chain(&self.border).zip(&work) {
+            rhs[i] = value;
+        }
+        if rhs.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(LinearSolveError::Singular)
+        }
+    }
+}
+
+/// Zeroes `target` and adds `values[slot]` at every `(slot, position)`.
+fn scatter(values: &[f64], slots: &[(usize, usize)], target: &mut [f64]) {
+    target.iter_mut().for_each(|t| *t = 0.0);
+    for &(slot, position) in slots {
+        target[position] += values[slot];
+    }
+}
+
+/// LU factorisation with partial pivoting of the `n × n` band matrix in LAPACK layout `ab`
+/// (`2 kl + ku + 1` rows per column, entry `(i, j)` at row `kl + ku + i − j`; the top `kl` rows
+/// zero on entry), in place, as LAPACK's unblocked `dgbtf2`: `L` (unit, multipliers below the
+/// diagonal row) and `U` (`kl + ku` super-diagonals). Fails with the column and the pivot when
+/// a pivot is zero or not finite.
+fn band_lu_in_place(
+    ab: &mut [f64],
+    n: usize,
+    kl: usize,
+    ku: usize,
+    pivots: &mut [usize],
+) -> Result<(), (usize, f64)> {
+    let ldab = 2 * kl + ku + 1;
+    let kv = kl + ku;
+    // Last column touched by the row interchanges so far.
+    let mut last_column = 0;
+    for j in 0..n {
+        let km = kl.min(n - 1 - j);
+        let column = &ab[j * ldab + kv..j * ldab + kv + km + 1];
+        let mut jp = 0;
+        let mut largest = column[0].abs();
+        for (r, v) in column.iter().enumerate().skip(1) {
+            if v.abs() > largest {
+                largest = v.abs();
+                jp = r;
+            }
+        }
+        pivots[j] = j + jp;
+        let pivot = column[jp];
+        if pivot == 0.0 || !pivot.is_finite() {
+            return Err((j, pivot));
+        }
+        last_column = last_column.max((j + ku + jp).min(n - 1));
+        if jp != 0 {
+            for c in j..=last_column {
+                ab.swap(c * ldab + kv + j - c, c * ldab + kv + j + jp - c);
+            }
+        }
+        if km > 0 {
+            let (left, right) = ab.split_at_mut((j + 1) * ldab);
+            let multipliers = &mut left[j * ldab + kv + 1..j * ldab + kv + km + 1];
+            multipliers.iter_mut().for_each(|l| *l /= pivot);
+            for c in j + 1..=last_column {
+                let base = (c - j - 1) * ldab + kv + j - c;
+                let u = right[base];
+                if u != 0.0 {
+                    for (a, l) in right[base + 1..base + 1 + km].iter_mut().zip(&*multipliers) {
+                        *a -= l * u;
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Solves `A x = b` in place with the factors of [`band_lu_in_place`] (LAPACK's `dgbtrs`).
+fn band_solve_in_place(
+    ab: &[f64],
+    n: usize,
+    kl: usize,
+    ku: usize,
+    pivots: &[usize],
+    b: &mut [f64],
+) {
+    let ldab = 2 * kl + ku + 1;
+    let kv = kl + ku;
+    for j in 0..n {
+        b.swap(j, pivots[j]);
+        let bj = b[j];
+        // Leading zeros (a column of B that starts late) cost nothing.
+        if bj != 0.0 {
+            let km = kl.min(n - 1 - j);
+            let multipliers = &ab[j * ldab + kv + 1..j * ldab + kv + km + 1];
+            for (bi, l) in b[j + 1..j + 1 + km].iter_mut().zip(multipliers) {
+                *bi -= l * bj;
+            }
+        }
+    }
+    for j in (0..n).rev() {
+        b[j] /= ab[j * ldab + kv];
+        let bj = b[j];
+        if bj != 0.0 {
+            let top = j.saturating_sub(kv);
+            let column = &ab[j * ldab + kv - (j - top)..j * ldab + kv];
+            for (bi, u) in b[top..j].iter_mut().zip(column) {
+                *bi -= u * bj;
+            }
+        }
+    }
+}
+
+/// LU factorisation with partial pivoting of the dense column-major `m × m` matrix `a`, in
+/// place; row interchanges swap whole rows (as LAPACK's `dgetf2`). Fails with the column and the pivot when a pivot is zero or not finite.
+fn dense_lu_in_place(a: &mut [f64], m: usize, pivots: &mut [usize]) -> Result<(), (usize, f64)> {
+    for j in 0..m {
+        let mut p = j;
+        let mut largest = a[j * m + j].abs();
+        for i in j + 1..m {
+            if a[j * m + i].abs() > largest {
+                largest = a[j * m + i].abs();
+                p = i;
+            }
+        }
+        pivots[j] = p;
+        let pivot = a[j * m + p];
+        if pivot == 0.0 || !pivot.is_finite() {
+            return Err((j, pivot));
+        }
+        if p != j {
+            for c in 0..m {
+                a.swap(c * m + j, c * m + p);
+            }
+        }
+        let (left, right) = a.split_at_mut((j + 1) * m);
+        let multipliers = &mut left[j * m + j + 1..(j + 1) * m];
+        multipliers.iter_mut().for_each(|l| *l /= pivot);
+        for column in right.chunks_exact_mut(m) {
+            let u = column[j];
+            if u != 0.0 {
+                for (a, l) in column[j + 1..].iter_mut().zip(&*multipliers) {
+                    *a -= l * u;
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Solves `S x = b` in place with the factors of [`dense_lu_in_place`].
+fn dense_solve_in_place(lu: &[f64], m: usize, pivots: &[usize], b: &mut [f64]) {
+    // The factorisation swapped whole rows (L included), so all interchanges come first.
+    for (j, &p) in pivots.iter().enumerate() {
+        b.swap(j, p);
+    }
+    for j in 0..m {
+        let bj = b[j];
+        for (bi, l) in b[j + 1..].iter_mut().zip(&lu[j * m + j + 1..(j + 1) * m]) {
+            *bi -= l * bj;
+        }
+    }
+    for j in (0..m).rev() {
+        b[j] /= lu[j * m + j];
+        let bj = b[j];
+        for (bi, u) in b[..j].iter_mut().zip(&lu[j * m..j * m + j]) {
+            *bi -= u * bj;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,495 @@
+//! The bordered band LU against dense LU (nalgebra) and the sparse LU (faer).
+
+use super::*;
+use crate::cables::{Cable, CableKernel, CableMode};
+use crate::structure::assembly::{ElementKernel, KernelError, SparseAssembler};
+use crate::structure::beam::ViscousVelocity;
+use crate::structure::dynamics::InertiaKernel;
+use crate::structure::tests::{robot_ring, Lcg};
+use crate::structure::{RingModel, SurfaceAreaKernel, WallKernel, WallMaterial};
+use faer::sparse::{SparseColMat, Triplet};
+use nalgebra::{DMatrix, DVector};
+use std::collections::BTreeMap;
+
+/// Dimension and entries of a test matrix, with its border.
+struct TestMatrix {
+    n: usize,
+    entries: BTreeMap<(usize, usize), f64>,
+    border: Vec<usize>,
+}
+
+impl TestMatrix {
+    fn sparse(&self) -> SparseColMat<usize, f64> {
+        let triplets: Vec<_> = self
+            .entries
+            .iter()
+            .map(|(&(i, j), &v)| Triplet::new(i, j, v))
+            .collect();
+        SparseColMat::try_new_from_triplets(self.n, self.n, &triplets).expect("valid triplets")
+    }
+
+    fn dense(&self) -> DMatrix<f64> {
+        let mut dense = DMatrix::zeros(self.n, self.n);
+        for (&(i, j), &v) in &self.entries {
+            dense[(i, j)] += v;
+        }
+        dense
+    }
+}
+
+/// A ring-like bordered matrix: `n_nodes` nodes of 3 unknowns, random 6 × 6 element blocks
+/// coupling nodes `i` and `i + 1 mod n_nodes` (so node 0 couples to the last node), made
+/// diagonally strong; `n_extra ≥ 4` global unknowns placed after node `split` (at the end
+/// when `split == n_nodes`): extra 0 has a dense column over the wall (a pressure), extra 1 a
+/// dense row (a volume constraint), extras 2.. up to the last couple to two wall unknowns each
+/// in row and column with a zero diagonal (cables), the last couples to the other extras only.
+/// Border: node 0 and the extras.
+fn ring_like(n_nodes: usize, n_extra: usize, split: usize, seed: u64) -> TestMatrix {
+    assert!(n_extra >= 4 && split <= n_nodes && split >= 1);
+    let mut rng = Lcg::new(seed);
+    let wall = |node: usize, d: usize| 3 * node + d + if node >= split { n_extra } else { 0 };
+    let extra = |k: usize| 3 * split + k;
+    let n = 3 * n_nodes + n_extra;
+    let mut entries = BTreeMap::new();
+    let mut add = |i: usize, j: usize, v: f64| *entries.entry((i, j)).or_insert(0.0) += v;
+    for e in 0..n_nodes {
+        let nodes = [e, (e + 1) % n_nodes];
+        let dofs: Vec<usize> = nodes
+            .iter()
+            .flat_map(|&node| (0..3).map(move |d| wall(node, d)))
+            .collect();
+        for &i in &dofs {
+            for &j in &dofs {
+                add(i, j, rng.next());
+            }
+        }
+    }
+    for node in 0..n_nodes {
+        for d in 0..3 {
+            add(wall(node, d), wall(node, d), 12.0);
+        }
+    }
+    for node in 0..n_nodes {
+        for d in 0..3 {
+            add(wall(node, d), extra(0), rng.next());
+            add(extra(1), wall(node, d), rng.next());
+        }
+    }
+    for k in 2..n_extra - 1 {
+        let node = (k * 5 + 1) % n_nodes;
+        for d in 0..2 {
+            let v = rng.next();
+            add(wall(node, d), extra(k), v);
+            add(extra(k), wall(node, d), v);
+        }
+    }
+    for a in 0..n_extra {
+        for b in 0..n_extra {
+            let cable = (2..n_extra - 1).contains(&a) || (2..n_extra - 1).contains(&b);
+            if !cable {
+                add(
+                    extra(a),
+                    extra(b),
+                    rng.next() + if a == b { 4.0 } else { 0.0 },
+                );
+            }
+        }
+    }
+    // The pressure column also feeds the dense row, as p_c does the mass balance.
+    add(extra(1), extra(0), 1.0);
+    let mut border: Vec<usize> = (0..3)
+        .map(|d| wall(0, d))
+        .chain((0..n_extra).map(extra))
+        .collect();
+    border.sort_unstable();
+    TestMatrix { n, entries, border }
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+fn random_rhs(n: usize, seed: u64) -> Vec<f64> {
+    let mut rng = Lcg::new(seed);
+    (0..n).map(|_| rng.next()).collect()
+}
+
+/// Solves with the bordered LU and returns (relative error against nalgebra's dense LU,
+/// relative residual ‖Ax − b‖ / (‖A‖_F ‖x‖)).
+fn errors_against_dense(test: &TestMatrix, lu: &mut BorderedBandLu, seed: u64) -> (f64, f64) {
+    let sparse = test.sparse();
+    lu.factorise(sparse.as_ref()).expect("non-singular");
+    let rhs = random_rhs(test.n, seed);
+    let mut x = rhs.clone();
+    lu.solve_in_place(&mut x).expect("finite solution");
+    let dense = test.dense();
+    let reference = dense
+        .clone()
+        .lu()
+        .solve(&DVector::from_vec(rhs.clone()))
+        .unwrap();
+    let difference: Vec<f64> = x.iter().zip(reference.iter()).map(|(a, b)| a - b).collect();
+    let residual = &dense * DVector::from_vec(x.clone()) - DVector::from_vec(rhs);
+    (
+        norm(&difference) / reference.norm(),
+        residual.norm() / (dense.norm() * norm(&x)),
+    )
+}
+
+#[test]
+fn bordered_ring_like_matrices_match_dense_lu() {
+    for (n_nodes, n_extra, split, seed) in [(12, 6, 12, 1), (40, 9, 40, 2), (25, 5, 13, 3)] {
+        let test = ring_like(n_nodes, n_extra, split, seed);
+        let sparse = test.sparse();
+        let mut lu = BorderedBandLu::try_new(sparse.symbolic(), &test.border).unwrap();
+        // Node blocks of 3 coupled to the next node: 5 sub- and super-diagonals.
+        assert_eq!((lu.lower_bandwidth(), lu.upper_bandwidth()), (5, 5));
+        // Node 0 (3), the pressure, the volume row's own column and the cables; the last
+        // extra has no interior column entries.
+        assert_eq!(lu.n_coupled_columns(), 3 + 1 + (n_extra - 3));
+        let (error, residual) = errors_against_dense(&test, &mut lu, seed + 10);
+        println!("N = {n_nodes}, m = {n_extra}, split {split}: error {error:.1e}, residual {residual:.1e}");
+        assert!(error < 1e-12, "relative error {error:e}");
+        assert!(residual < 1e-14, "relative residual {residual:e}");
+    }
+}
+
+#[test]
+fn bordered_refactorisation_with_new_values_matches_dense_lu() {
+    let first = ring_like(20, 6, 20, 4);
+    let mut second = ring_like(20, 6, 20, 5);
+    // Same pattern, other values: one analysis serves both.
+    second
+        .entries
+        .retain(|key, _| first.entries.contains_key(key));
+    assert_eq!(second.entries.len(), first.entries.len());
+    let mut lu = BorderedBandLu::try_new(first.sparse().symbolic(), &first.border).unwrap();
+    for test in [&first, &second] {
+        let (error, residual) = errors_against_dense(test, &mut lu, 7);
+        assert!(error < 1e-12 && residual < 1e-14, "{error:e} {residual:e}");
+    }
+}
+
+#[test]
+fn bordered_empty_border_and_empty_interior_match_dense_lu() {
+    // Without border: a plain band (an open chain of nodes, no wrap-around).
+    let mut chain = ring_like(10, 4, 10, 6);
+    let wall_end = 30;
+    chain
+        .entries
+        .retain(|&(i, j), _| i < wall_end && j < wall_end);
+    chain
+        .entries
+        .retain(|&(i, j), _| !(i < 3 && j >= 27 || j < 3 && i >= 27));
+    chain.n = wall_end;
+    chain.border.clear();
+    let mut lu = BorderedBandLu::try_new(chain.sparse().symbolic(), &[]).unwrap();
+    let (error, residual) = errors_against_dense(&chain, &mut lu, 8);
+    assert!(error < 1e-12 && residual < 1e-14, "{error:e} {residual:e}");
+    // Everything border: a dense LU.
+    let test = ring_like(3, 4, 3, 9);
+    let all: Vec<usize> = (0..test.n).collect();
+    let mut lu = BorderedBandLu::try_new(test.sparse().symbolic(), &all).unwrap();
+    let (error, residual) = errors_against_dense(&test, &mut lu, 10);
+    assert!(error < 1e-12 && residual < 1e-14, "{error:e} {residual:e}");
+}
+
+#[test]
+fn bordered_zero_diagonal_in_the_band_is_pivoted() {
+    // Interior: tridiagonal with a zero diagonal (non-singular for an even size), so every
+    // step needs a row interchange; border: two unknowns coupled densely.
+    let (n_interior, n) = (40, 42);
+    let mut rng = Lcg::new(11);
+    let mut entries = BTreeMap::new();
+    for i in 0..n_interior {
+        entries.insert((i, i), 0.0);
+        if i + 1 < n_interior {
+            entries.insert((i, i + 1), 1.0 + 0.5 * rng.next());
+            entries.insert((i + 1, i), 1.0 + 0.5 * rng.next());
+        }
+        for b in n_interior..n {
+            entries.insert((i, b), rng.next());
+            entries.insert((b, i), rng.next());
+        }
+    }
+    for a in n_interior..n {
+        for b in n_interior..n {
+            entries.insert((a, b), rng.next() + if a == b { 3.0 } else { 0.0 });
+        }
+    }
+    let test = TestMatrix {
+        n,
+        entries,
+        border: (n_interior..n).collect(),
+    };
+    let mut lu = BorderedBandLu::try_new(test.sparse().symbolic(), &test.border).unwrap();
+    let (error, residual) = errors_against_dense(&test, &mut lu, 12);
+    let swaps = lu
+        .band_pivots
+        .iter()
+        .enumerate()
+        .filter(|&(j, &p)| p != j)
+        .count();
+    println!("{swaps} row interchanges, error {error:.1e}, residual {residual:.1e}");
+    assert!(swaps >= n_interior / 2, "only {swaps} row interchanges");
+    assert!(error < 1e-12 && residual < 1e-14, "{error:e} {residual:e}");
+}
+
+#[test]
+fn bordered_singular_matrices_are_errors_not_nan() {
+    let test = ring_like(12, 6, 12, 13);
+    let sparse = test.sparse();
+    let mut lu = BorderedBandLu::try_new(sparse.symbolic(), &test.border).unwrap();
+    let mut rhs = random_rhs(test.n, 14);
+    assert!(
+        lu.solve_in_place(&mut rhs).is_err(),
+        "no solve before a factorisation"
+    );
+
+    // A zero column of an interior unknown (border rows included): the band has no pivot.
+    let column = 3 * 5 + 1;
+    let mut values = sparse.val().to_vec();
+    for k in sparse.symbolic().col_range(column) {
+        values[k] = 0.0;
+    }
+    let singular = SparseColMat::new(sparse.symbolic().to_owned().unwrap(), values);
+    match lu.factorise(singular.as_ref()) {
+        Err(LinearSolveError::ZeroPivot { unknown, block, .. }) => {
+            assert_eq!((unknown, block), (column, "interior band"));
+        }
+        other => panic!("expected a zero interior pivot, got {other:?}"),
+    }
+    assert!(lu.solve_in_place(&mut rhs).is_err(), "failed factors solve");
+    assert!(rhs.iter().all(|v| v.is_finite()));
+
+    // A zero row of a border unknown: the Schur complement has a zero row.
+    let row = test.border[4];
+    let mut values = sparse.val().to_vec();
+    for col in 0..test.n {
+        let range = sparse.symbolic().col_range(col);
+        for (k, &r) in range.clone().zip(&sparse.symbolic().row_idx()[range]) {
+            if r == row {
+                values[k] = 0.0;
+            }
+        }
+    }
+    let singular = SparseColMat::new(sparse.symbolic().to_owned().unwrap(), values);
+    match lu.factorise(singular.as_ref()) {
+        Err(LinearSolveError::ZeroPivot { block, .. }) => assert_eq!(block, "Schur complement"),
+        other => panic!("expected a zero Schur pivot, got {other:?}"),
+    }
+
+    // A NaN entry is an error somewhere, never a NaN solution.
+    let mut values = sparse.val().to_vec();
+    values[sparse.symbolic().col_range(test.border[5]).start] = f64::NAN;
+    let poisoned = SparseColMat::new(sparse.symbolic().to_owned().unwrap(), values);
+    let mut rhs = random_rhs(test.n, 15);
+    let result = lu
+        .factorise(poisoned.as_ref())
+        .and_then(|()| lu.solve_in_place(&mut rhs));
+    assert!(result.is_err(), "NaN entry gave {result:?}");
+}
+
+#[test]
+fn bordered_uncut_ring_is_not_banded() {
+    let test = ring_like(12, 6, 12, 16);
+    // The extras only: node 0 stays interior and the wrap-around coupling spans the block.
+    let extras: Vec<usize> = (36..42).collect();
+    let result = BorderedBandLu::try_new(test.sparse().symbolic(), &extras);
+    assert!(
+        matches!(
+            result,
+            Err(LinearSolveError::NotBanded { n_interior: 36, .. })
+        ),
+        "{result:?}"
+    );
+}
+
+/// The chamber volume constraint on a ring element `[q_e (6), V, p]`: wall rows
+/// `−p w ∂A_e/∂q_e`, V row `−w A_e` (as the coupled model's chamber coupling).
+struct ChamberCoupling<'a> {
+    ring: &'a RingModel,
+    volume: usize,
+    pressure: usize,
+}
+
+impl ElementKernel for ChamberCoupling<'_> {
+    fn n_elements(&self) -> usize {
+        self.ring.n_elements()
+    }
+    fn n_local_dofs(&self) -> usize {
+        8
+    }
+    fn local_dofs_into(&self, element: usize, dofs: &mut [usize]) {
+        SurfaceAreaKernel::inner_area(self.ring).local_dofs_into(element, &mut dofs[..6]);
+        dofs[6] = self.volume;
+        dofs[7] = self.pressure;
+    }
+    fn energy(&self, _element: usize, _local: &[f64]) -> Result<f64, KernelError> {
+        Ok(0.0)
+    }
+    fn internal_force_into(
+        &self,
+        element: usize,
+        local: &[f64],
+        force: &mut [f64],
+    ) -> Result<(), KernelError> {
+        let area = SurfaceAreaKernel::inner_area(self.ring);
+        let w = self.ring.section.width;
+        area.internal_force_into(element, &local[..6], &mut force[..6])?;
+        force[..6].iter_mut().for_each(|f| *f *= -local[7] * w);
+        force[6] = -w * area.energy(element, &local[..6])?;
+        force[7] = 0.0;
+        Ok(())
+    }
+    fn stiffness_into(
+        &self,
+        element: usize,
+        local: &[f64],
+        stiffness: &mut [f64],
+    ) -> Result<(), KernelError> {
+        let area = SurfaceAreaKernel::inner_area(self.ring);
+        let w = self.ring.section.width;
+        let mut gradient = [0.0; 6];
+        let mut hessian = [0.0; 36];
+        area.internal_force_into(element, &local[..6], &mut gradient)?;
+        area.stiffness_into(element, &local[..6], &mut hessian)?;
+        stiffness.iter_mut().for_each(|k| *k = 0.0);
+        for a in 0..6 {
+            for b in 0..6 {
+                stiffness[a * 8 + b] = -local[7] * w * hessian[a * 6 + b];
+            }
+            stiffness[a * 8 + 7] = -w * gradient[a];
+            stiffness[6 * 8 + a] = -w * gradient[a];
+        }
+        Ok(())
+    }
+}
+
+/// The rest of the chamber rows on `[V, p]`: `+V` in the volume row, `rate (V − V₀)` as the
+/// mass balance (the pressure row has no diagonal, as a multiplier's).
+struct ChamberRows {
+    volume: usize,
+    pressure: usize,
+    reference_volume: f64,
+    rate: f64,
+}
+
+impl ElementKernel for ChamberRows {
+    fn n_elements(&self) -> usize {
+        1
+    }
+    fn n_local_dofs(&self) -> usize {
+        2
+    }
+    fn local_dofs_into(&self, _element: usize, dofs: &mut [usize]) {
+        dofs.copy_from_slice(&[self.volume, self.pressure]);
+    }
+    fn energy(&self, _element: usize, _local: &[f64]) -> Result<f64, KernelError> {
+        Ok(0.0)
+    }
+    fn internal_force_into(
+        &self,
+        _element: usize,
+        local: &[f64],
+        force: &mut [f64],
+    ) -> Result<(), KernelError> {
+        force[0] = local[0];
+        force[1] = self.rate * (local[0] - self.reference_volume);
+        Ok(())
+    }
+    fn stiffness_into(
+        &self,
+        _element: usize,
+        _local: &[f64],
+        stiffness: &mut [f64],
+    ) -> Result<(), KernelError> {
+        stiffness.copy_from_slice(&[1.0, 0.0, self.rate, 0.0]);
+        Ok(())
+    }
+}
+
+#[test]
+fn bordered_assembler_matches_sparse_lu_on_a_ring_with_cables_and_chamber() {
+    let n_elements = 24;
+    let ring = robot_ring(n_elements, WallMaterial::ecoflex_00_30());
+    let n_ring = ring.n_dofs();
+    let cables: Vec<Cable> = ring
+        .mesh
+        .attachment_nodes
+        .iter()
+        .map(|&node| Cable::taut_at_reference(node, ring.mesh.nodes[node], [0.0, 0.0]))
+        .collect();
+    let (volume, pressure) = (n_ring + cables.len(), n_ring + cables.len() + 1);
+    let n_dofs = pressure + 1;
+    let masses: Vec<f64> = ring
+        .lumped_masses()
+        .iter()
+        .flat_map(|m| [m[0], m[0], m[1]])
+        .collect();
+    let h = 1e-3;
+    let mut rng = Lcg::new(17);
+    let predictor = ring.reference_state();
+    let wall = WallKernel {
+        ring: &ring,
+        viscous: Some(ViscousVelocity {
+            velocity_offset: (0..n_ring).map(|_| 0.01 * rng.next()).collect(),
+            state_offset: predictor.clone(),
+            rate: 1.5 / h,
+        }),
+    };
+    let inertia = InertiaKernel {
+        masses: &masses,
+        predictor: &predictor,
+        factor: 2.25 / (h * h),
+    };
+    let cable_kernel = CableKernel {
+        cables: &cables,
+        contraction: 0.002,
+        modes: vec![CableMode::Taut; cables.len()],
+        tension_offset: n_ring,
+    };
+    let coupling = ChamberCoupling {
+        ring: &ring,
+        volume,
+        pressure,
+    };
+    let reference_volume = ring.section.width * crate::structure::inner_area(&ring, &predictor);
+    let rows = ChamberRows {
+        volume,
+        pressure,
+        reference_volume,
+        rate: 1.5 / h,
+    };
+    let kernels: [&dyn ElementKernel; 5] = [&wall, &inertia, &cable_kernel, &coupling, &rows];
+    let mut faer_lu = SparseAssembler::new(n_dofs, &kernels);
+    let mut bordered = SparseAssembler::new(n_dofs, &kernels);
+    bordered
+        .use_bordered_band(&ring_border(ring.n_nodes(), n_dofs))
+        .unwrap();
+
+    let noise = 0.01 * ring.elements[0].length;
+    for state_seed in [18, 19] {
+        let mut rng = Lcg::new(state_seed);
+        let mut state = predictor.clone();
+        state.iter_mut().enumerate().for_each(|(k, q)| {
+            *q += if k % 3 == 2 { 0.01 } else { noise } * rng.next();
+        });
+        state.extend((0..cables.len()).map(|i| 0.05 + 0.01 * i as f64));
+        state.extend([reference_volume, 200.0]);
+        let mut residual = vec![0.0; n_dofs];
+        faer_lu.assemble(&kernels, &state, &mut residual).unwrap();
+        bordered.assemble(&kernels, &state, &mut residual).unwrap();
+        let mut expected = residual.clone();
+        faer_lu.solve_in_place(&mut expected).unwrap();
+        let mut x = residual.clone();
+        bordered.factorise().unwrap();
+        bordered.solve_factored_in_place(&mut x).unwrap();
+        let difference: Vec<f64> = x.iter().zip(&expected).map(|(a, b)| a - b).collect();
+        let error = norm(&difference) / norm(&expected);
+        println!("state {state_seed}: relative difference to the sparse LU {error:.1e}");
+        assert!(error < 1e-10, "relative difference {error:e}");
+        // Every unknown is solved for, the border ones included.
+        assert!(x[pressure] != 0.0 && x[n_ring] != 0.0);
+    }
+}
