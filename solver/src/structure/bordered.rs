@@ -25,7 +25,7 @@
 //!
 //! Storage: `A` in LAPACK band layout (`2 kl + ku + 1` rows per column; the top `kl` rows take
 //! the fill of the row interchanges, which widen `U` to `kl + ku` super-diagonals), `Z` dense
-//! `n_I × k`, `C` compressed by rows, `S` dense. Every array is allocated at construction;
+//! `n_I × k` by rows (its `k` columns are solved together), `C` compressed by rows, `S` dense. Every array is allocated at construction;
 //! [`BorderedBandLu::factorise`] allocates nothing, [`BorderedBandLu::solve_in_place`] one work
 //! vector of `n` values.
 //!
@@ -83,13 +83,16 @@ pub struct BorderedBandLu {
     /// Band storage of the interior block (column-major, `A(i, j)` at row `kl + ku + i − j`
     /// of column `j`), overwritten by its LU factors.
     band: Vec<f64>,
+    /// Super-diagonals of the band's `U` factor (`ku` up to `kl + ku`, widened by pivoting).
+    factor_upper: usize,
     /// Row interchanges of the band LU: row `j` was swapped with `band_pivots[j] ≥ j`.
     band_pivots: Vec<usize>,
     /// `(value slot, position in band)` of every interior × interior entry.
     band_slots: Vec<(usize, usize)>,
     /// Border positions whose column of B is non-zero in the pattern.
     coupled_columns: Vec<usize>,
-    /// `B` and then `Z = A⁻¹ B`, `n_I × k` column-major, in `coupled_columns` order.
+    /// `B` and then `Z = A⁻¹ B`, `n_I × k` row-major (the `k` columns are solved together,
+    /// so the inner loops run over contiguous rows), columns in `coupled_columns` order.
     z: Vec<f64>,
     /// `(value slot, position in z)` of every interior × border entry.
     z_slots: Vec<(usize, usize)>,
@@ -209,7 +212,7 @@ impl BorderedBandLu {
                         band_slots.push((slot, j * band_rows + diagonal_row + i - j));
                     }
                     (Place::Interior(i), Place::Border(b)) => {
-                        z_slots.push((slot, z_column[b] * n_interior + i));
+                        z_slots.push((slot, i * coupled_columns.len() + z_column[b]));
                     }
                     (Place::Border(b), Place::Interior(j)) => {
                         // Columns are visited in increasing order, so every row of C comes
@@ -229,6 +232,7 @@ impl BorderedBandLu {
             border: border.to_vec(),
             lower,
             upper,
+            factor_upper: upper,
             band: vec![0.0; band_rows * n_interior],
             band_pivots: vec![0; n_interior],
             band_slots,
@@ -272,6 +276,16 @@ impl BorderedBandLu {
         self.coupled_columns.len()
     }
 
+    /// Layout of the band storage and the current width of its `U` factor.
+    fn band_shape(&self) -> BandShape {
+        BandShape {
+            n: self.interior.len(),
+            lower: self.lower,
+            upper: self.upper,
+            factor_upper: self.factor_upper,
+        }
+    }
+
     /// Factorises `matrix`, whose pattern must be the one given to [`Self::try_new`]. On
     /// failure the previous factors are gone: [`Self::solve_in_place`] refuses until the next
     /// successful factorisation.
@@ -290,46 +304,34 @@ impl BorderedBandLu {
         scatter(values, &self.c_slots, &mut self.c_values);
         scatter(values, &self.d_slots, &mut self.schur);
 
-        let n_interior = self.interior.len();
-        band_lu_in_place(
-            &mut self.band,
-            n_interior,
-            self.lower,
-            self.upper,
-            &mut self.band_pivots,
-        )
-        .map_err(|(j, pivot)| LinearSolveError::ZeroPivot {
-            unknown: self.interior[j],
-            pivot,
-            block: "interior band",
-        })?;
+        let shape = self.band_shape();
+        let interior = &self.interior;
+        self.factor_upper = band_lu_in_place(&mut self.band, shape, &mut self.band_pivots)
+            .map_err(|(j, pivot)| LinearSolveError::ZeroPivot {
+                unknown: interior[j],
+                pivot,
+                block: "interior band",
+            })?;
 
-        if n_interior > 0 {
-            for z_column in self.z.chunks_exact_mut(n_interior) {
-                band_solve_in_place(
-                    &self.band,
-                    n_interior,
-                    self.lower,
-                    self.upper,
-                    &self.band_pivots,
-                    z_column,
-                );
-            }
-        }
+        let k = self.coupled_columns.len();
+        band_solve_rows_in_place(
+            &self.band,
+            self.band_shape(),
+            &self.band_pivots,
+            &mut self.z,
+            k,
+        );
 
         let m = self.border.len();
         for (r, &row) in self.coupled_rows.iter().enumerate() {
             let entries = self.c_row_start[r]..self.c_row_start[r + 1];
-            let c_columns = &self.c_columns[entries.clone()];
-            let c_values = &self.c_values[entries];
-            for (k, &col) in self.coupled_columns.iter().enumerate() {
-                let z_column = &self.z[k * n_interior..(k + 1) * n_interior];
-                let cz: f64 = c_columns
-                    .iter()
-                    .zip(c_values)
-                    .map(|(&j, &c)| c * z_column[j])
-                    .sum();
-                self.schur[col * m + row] -= cz;
+            for (&j, &c) in self.c_columns[entries.clone()]
+                .iter()
+                .zip(&self.c_values[entries])
+            {
+                for (&col, &z) in self.coupled_columns.iter().zip(&self.z[j * k..(j + 1) * k]) {
+                    self.schur[col * m + row] -= c * z;
+                }
             }
         }
         dense_lu_in_place(&mut self.schur, m, &mut self.schur_pivots).map_err(|(j, pivot)| {
@@ -364,14 +366,7 @@ impl BorderedBandLu {
             .map(|&i| rhs[i])
             .collect();
         let (y, x_border) = work.split_at_mut(n_interior);
-        band_solve_in_place(
-            &self.band,
-            n_interior,
-            self.lower,
-            self.upper,
-            &self.band_pivots,
-            y,
-        );
+        band_solve_in_place(&self.band, self.band_shape(), &self.band_pivots, y);
         for (r, &row) in self.coupled_rows.iter().enumerate() {
             let entries = self.c_row_start[r]..self.c_row_start[r + 1];
             let cy: f64 = self.c_columns[entries.clone()]
@@ -382,13 +377,15 @@ impl BorderedBandLu {
             x_border[row] -= cy;
         }
         dense_solve_in_place(&self.schur, self.border.len(), &self.schur_pivots, x_border);
-        for (k, &col) in self.coupled_columns.iter().enumerate() {
-            let x_col = x_border[col];
-            if x_col != 0.0 {
-                let z_column = &self.z[k * n_interior..(k + 1) * n_interior];
-                for (yi, zi) in y.iter_mut().zip(z_column) {
-                    *yi -= zi * x_col;
-                }
+        let k = self.coupled_columns.len();
+        if k > 0 {
+            for (yi, z_row) in y.iter_mut().zip(self.z.chunks_exact(k)) {
+                let zx: f64 = z_row
+                    .iter()
+                    .zip(&self.coupled_columns)
+                    .map(|(z, &col)| z * x_border[col])
+                    .sum();
+                *yi -= zx;
             }
         }
         for (&i, &value) in self.interior.iter().chain(&self.border).zip(&work) {
@@ -410,20 +407,40 @@ fn scatter(values: &[f64], slots: &[(usize, usize)], target: &mut [f64]) {
     }
 }
 
+/// Size and bandwidths of a band matrix in LAPACK layout.
+#[derive(Debug, Clone, Copy)]
+struct BandShape {
+    /// Dimension `n`.
+    n: usize,
+    /// Sub-diagonals `kl`.
+    lower: usize,
+    /// Super-diagonals `ku` of the matrix (the layout has room for `kl + ku`).
+    upper: usize,
+    /// Super-diagonals of the `U` factor actually filled by the factorisation (`ku` without
+    /// row interchanges), so that the solves skip the unused fill rows.
+    factor_upper: usize,
+}
+
 /// LU factorisation with partial pivoting of the `n × n` band matrix in LAPACK layout `ab`
 /// (`2 kl + ku + 1` rows per column, entry `(i, j)` at row `kl + ku + i − j`; the top `kl` rows
 /// zero on entry), in place, as LAPACK's unblocked `dgbtf2`: `L` (unit, multipliers below the
-/// diagonal row) and `U` (`kl + ku` super-diagonals). Fails with the column and the pivot when
-/// a pivot is zero or not finite.
+/// diagonal row) and `U` (at most `kl + ku` super-diagonals; returns how many it has). Fails
+/// with the column and the pivot when a pivot is zero or not finite. `shape.factor_upper` is
+/// not read.
 fn band_lu_in_place(
     ab: &mut [f64],
-    n: usize,
-    kl: usize,
-    ku: usize,
+    shape: BandShape,
     pivots: &mut [usize],
-) -> Result<(), (usize, f64)> {
+) -> Result<usize, (usize, f64)> {
+    let BandShape {
+        n,
+        lower: kl,
+        upper: ku,
+        ..
+    } = shape;
     let ldab = 2 * kl + ku + 1;
     let kv = kl + ku;
+    let mut factor_upper = ku;
     // Last column touched by the row interchanges so far.
     let mut last_column = 0;
     for j in 0..n {
@@ -443,6 +460,7 @@ fn band_lu_in_place(
             return Err((j, pivot));
         }
         last_column = last_column.max((j + ku + jp).min(n - 1));
+        factor_upper = factor_upper.max(last_column - j);
         if jp != 0 {
             for c in j..=last_column {
                 ab.swap(c * ldab + kv + j - c, c * ldab + kv + j + jp - c);
@@ -463,18 +481,17 @@ fn band_lu_in_place(
             }
         }
     }
-    Ok(())
+    Ok(factor_upper)
 }
 
 /// Solves `A x = b` in place with the factors of [`band_lu_in_place`] (LAPACK's `dgbtrs`).
-fn band_solve_in_place(
-    ab: &[f64],
-    n: usize,
-    kl: usize,
-    ku: usize,
-    pivots: &[usize],
-    b: &mut [f64],
-) {
+fn band_solve_in_place(ab: &[f64], shape: BandShape, pivots: &[usize], b: &mut [f64]) {
+    let BandShape {
+        n,
+        lower: kl,
+        upper: ku,
+        factor_upper,
+    } = shape;
     let ldab = 2 * kl + ku + 1;
     let kv = kl + ku;
     for j in 0..n {
@@ -493,9 +510,63 @@ fn band_solve_in_place(
         b[j] /= ab[j * ldab + kv];
         let bj = b[j];
         if bj != 0.0 {
-            let top = j.saturating_sub(kv);
+            let top = j.saturating_sub(factor_upper);
             let column = &ab[j * ldab + kv - (j - top)..j * ldab + kv];
             for (bi, u) in b[top..j].iter_mut().zip(column) {
+                *bi -= u * bj;
+            }
+        }
+    }
+}
+
+/// [`band_solve_in_place`] for the `k` right-hand sides of the row-major `n × k` matrix `b`.
+fn band_solve_rows_in_place(
+    ab: &[f64],
+    shape: BandShape,
+    pivots: &[usize],
+    b: &mut [f64],
+    k: usize,
+) {
+    if k == 0 {
+        return;
+    }
+    let BandShape {
+        n,
+        lower: kl,
+        upper: ku,
+        factor_upper,
+    } = shape;
+    let ldab = 2 * kl + ku + 1;
+    let kv = kl + ku;
+    for j in 0..n {
+        let p = pivots[j];
+        if p != j {
+            let (upper, lower) = b.split_at_mut(p * k);
+            upper[j * k..(j + 1) * k].swap_with_slice(&mut lower[..k]);
+        }
+        let (done, rest) = b.split_at_mut((j + 1) * k);
+        let row_j = &done[j * k..];
+        // Leading zero rows (columns of B that start late) cost nothing.
+        if row_j.iter().all(|&v| v == 0.0) {
+            continue;
+        }
+        let km = kl.min(n - 1 - j);
+        let multipliers = &ab[j * ldab + kv + 1..j * ldab + kv + km + 1];
+        for (row, &l) in rest.chunks_exact_mut(k).zip(multipliers) {
+            for (bi, bj) in row.iter_mut().zip(row_j) {
+                *bi -= l * bj;
+            }
+        }
+    }
+    for j in (0..n).rev() {
+        let (before, from_j) = b.split_at_mut(j * k);
+        let row_j = &mut from_j[..k];
+        let diagonal = ab[j * ldab + kv];
+        row_j.iter_mut().for_each(|v| *v /= diagonal);
+        let top = j.saturating_sub(factor_upper);
+        let column = &ab[j * ldab + kv - (j - top)..j * ldab + kv];
+        for (row, &u) in before[top * k..].chunks_exact_mut(k).zip(column) {
+            for (bi, bj) in row.iter_mut().zip(&*row_j) {
                 *bi -= u * bj;
             }
         }
