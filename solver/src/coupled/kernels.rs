@@ -72,8 +72,20 @@ impl ElementKernel for ChamberCouplingKernel<'_> {
         local: &[f64],
         force: &mut [f64],
     ) -> Result<(), KernelError> {
-        let mut stiffness = [0.0; 64];
-        self.force_and_stiffness_into(element, local, force, &mut stiffness)
+        // The residual alone: no area Hessian (Newton's residual-only passes are most of the
+        // coupled step's assemblies).
+        let area = self.area();
+        let q = &local[..6];
+        let w = self.ring.section.width;
+        let p = local[7];
+        let mut g = [0.0; 6];
+        area.internal_force_into(element, q, &mut g)?;
+        for a in 0..6 {
+            force[a] = -p * w * g[a];
+        }
+        force[6] = -ROW_WEIGHTS[fi::VOLUME] * w * area.energy(element, q)?;
+        force[7] = 0.0;
+        Ok(())
     }
     fn stiffness_into(
         &self,

@@ -24,7 +24,7 @@ use crate::structure::beam::ViscousVelocity;
 use crate::structure::dynamics::InertiaKernel;
 use crate::structure::ring::first_self_intersection;
 use crate::structure::{
-    inner_area, RingModel, SparseAssembler, WallKernel, WallMaterial, WallSection,
+    inner_area, ring_border, RingModel, SparseAssembler, WallKernel, WallMaterial, WallSection,
 };
 use softjet_mesh::{ring_mesh, RingMeshParams};
 
@@ -150,6 +150,10 @@ pub struct IntegratorParams {
     /// Largest ratio of successive Newton updates accepted with reused factors (−).
     /// Default 0.3. Valid: (0, 1).
     pub refactor_ratio: f64,
+    /// Factorise the Newton matrix as a banded wall block with a dense border
+    /// (`structure::bordered`), linear in the ring size, instead of faer's general sparse LU.
+    /// Default true.
+    pub bordered_band_lu: bool,
     /// Shorten steps to end on cable slack/taut, valve corners, flow reversal and rod turns
     /// (`model::events`). Default true.
     pub event_location: bool,
@@ -168,6 +172,7 @@ impl Default for IntegratorParams {
             error_tolerance: None,
             min_time_step: 1e-5,
             event_location: true,
+            bordered_band_lu: true,
         }
     }
 }
@@ -513,7 +518,15 @@ impl CoupledModel {
                 kernels.push(a);
                 kernels.push(b);
             }
-            SparseAssembler::new(dofs.n_dofs(), &kernels)
+            let mut assembler = SparseAssembler::new(dofs.n_dofs(), &kernels);
+            // Node 0 cuts the ring's wrap-around; the cables, chamber, fluid, body and rod
+            // unknowns are the dense border (their rows and columns reach every wall dof).
+            if params.integrator.bordered_band_lu {
+                assembler
+                    .use_bordered_band(&ring_border(ring.n_nodes(), dofs.n_dofs()))
+                    .map_err(|e| CoupledError::Invalid(format!("bordered band LU: {e}")))?;
+            }
+            assembler
         };
         let body_volume_offset = params.body.reference_chamber_volume - reference_volume;
         let n_cables = cables.len();
@@ -770,6 +783,17 @@ impl CoupledModel {
         residual: &mut [f64],
     ) -> Result<(), KernelError> {
         self.evaluate(ctx, x, residual, true)
+    }
+
+    /// The residual of the step problem at `x` alone (Newton's residual-only path).
+    #[cfg(test)]
+    pub(super) fn residual(
+        &mut self,
+        ctx: &StepContext,
+        x: &[f64],
+        residual: &mut [f64],
+    ) -> Result<(), KernelError> {
+        self.evaluate(ctx, x, residual, false)
     }
 
     /// Residual at `x`, and the Jacobian values into the assembler when `jacobian`.

@@ -474,3 +474,32 @@ fn events_are_located_on_the_valve_opening() {
     let (none, _) = first_opening(2e-3, false);
     assert!(none.is_none(), "no events are located when location is off");
 }
+
+/// Newton's residual-only assemblies (each kernel's `internal_force_into`) give the residual
+/// of the full residual-and-Jacobian assembly, bit for bit up to summation order, at a state
+/// with taut and slack cables, an open valve and outflow.
+#[test]
+fn residual_only_assembly_equals_the_full_one() {
+    let mut model = CoupledModel::try_new(coarse_params(16)).unwrap();
+    let mut seed = 7;
+    let _ = worst_jacobian_error(&mut model, 1e-4, 150.0, 0.05, &mut seed);
+    let ctx = model.context(1.5e-3);
+    let mut x = model.state().unknowns.clone();
+    for (xi, s) in x.iter_mut().zip(model.scales()) {
+        *xi += 1e-3 * s * noise(&mut seed);
+    }
+    let n = x.len();
+    let (mut full, mut alone) = (vec![0.0; n], vec![0.0; n]);
+    model.assemble(&ctx, &x, &mut full).unwrap();
+    model.residual(&ctx, &x, &mut alone).unwrap();
+    let largest = full.iter().fold(0.0f64, |m, r| m.max(r.abs()));
+    for i in 0..n {
+        let tol = 1e-12 * full[i].abs().max(1e-9 * largest);
+        assert!(
+            (full[i] - alone[i]).abs() <= tol,
+            "row {i}: full {:.6e}, residual-only {:.6e}",
+            full[i],
+            alone[i]
+        );
+    }
+}
