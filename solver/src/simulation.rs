@@ -292,7 +292,9 @@ impl<'a, M: Model> Simulation<'a, M> {
     }
 
     /// The model's step, shortened to land on the next scheduled time or the stop time; a
-    /// step that would end just short of such a time is stretched onto it instead.
+    /// step that would end just short of such a time is stretched onto it instead, and when
+    /// the gap is between one and two steps the two steps share it (no sliver step, which an
+    /// implicit model with a step-size ratio limit would pay for with many small steps).
     fn next_step(&self) -> f64 {
         let t = self.model.time();
         let mut target = self.stop_time;
@@ -305,6 +307,8 @@ impl<'a, M: Model> Simulation<'a, M> {
         let gap = target - t;
         if gap <= dt * (1.0 + LANDING_SLACK) {
             gap
+        } else if gap < 2.0 * dt {
+            0.5 * gap
         } else {
             dt
         }
@@ -411,6 +415,53 @@ mod tests {
         assert_eq!(info.outcome, Outcome::Completed);
         assert!((sim.model.t - 1.0).abs() < 1e-15);
         drop(sim);
+        assert_eq!(times.len(), 11);
+        for (k, t) in times.iter().enumerate() {
+            assert!((t - 0.1 * k as f64).abs() < 1e-14, "sample {k} at {t}");
+        }
+    }
+
+    /// A step that does not divide the output interval: no step shorter than half the
+    /// model's step is ever taken, and the samples still land exactly.
+    #[test]
+    fn no_sliver_steps_before_a_scheduled_time() {
+        struct Recorder {
+            clock: Clock,
+            steps: Vec<f64>,
+        }
+        impl Model for Recorder {
+            fn time(&self) -> f64 {
+                self.clock.t
+            }
+            fn max_step(&self) -> f64 {
+                self.clock.dt
+            }
+            fn step(&mut self, dt: f64) -> Result<(), StepError> {
+                self.steps.push(dt);
+                self.clock.step(dt)
+            }
+            fn channels(&self) -> Vec<Channel> {
+                vec![]
+            }
+            fn record_into(&self, _out: &mut Vec<f64>) {}
+            fn step_record(&self) -> StepRecord {
+                StepRecord::default()
+            }
+        }
+        let model = Recorder {
+            clock: Clock { t: 0.0, dt: 0.0299 },
+            steps: Vec::new(),
+        };
+        let mut times = Vec::new();
+        let mut sim = Simulation::new(model, 1.0);
+        sim.add_callback("sample", Schedule::TimeInterval(0.1), |m: &Recorder, _| {
+            times.push(m.clock.t);
+            Ok(Flow::Continue)
+        });
+        sim.run().unwrap();
+        let model = sim.into_model();
+        let shortest = model.steps.iter().cloned().fold(f64::INFINITY, f64::min);
+        assert!(shortest >= 0.5 * 0.0299 - 1e-15, "shortest step {shortest}");
         assert_eq!(times.len(), 11);
         for (k, t) in times.iter().enumerate() {
             assert!((t - 0.1 * k as f64).abs() < 1e-14, "sample {k} at {t}");

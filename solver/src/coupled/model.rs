@@ -1095,6 +1095,7 @@ impl CoupledModel {
         if let Some(kind) = attempt.event {
             self.events.push((attempt.context.time, kind));
         }
+        let attempt_event = attempt.event;
         let impact = self.impact_loss(&attempt.unknowns, &attempt.context);
         self.accept(attempt.unknowns, attempt.context, attempt.iterations)?;
         if impact > 0.0 {
@@ -1103,6 +1104,10 @@ impl CoupledModel {
         }
         if restart {
             self.state.previous = None;
+        }
+        if attempt_event.is_some() {
+            // The solution's higher derivatives jump at an event: the error estimate must
+            // not reach across it (its quadratic through three levels would see the jump).
             self.state.older = None;
         }
         Ok(())
