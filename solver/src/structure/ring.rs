@@ -153,9 +153,55 @@ pub fn polygon_area(points: &[[f64; 2]]) -> f64 {
         .sum::<f64>()
 }
 
-/// First pair of non-adjacent polygon edges `(i, j)` (edge `i` from point `i` to `i + 1`)
-/// that intersect, if any.
+/// First pair of non-adjacent polygon edges `(i, j)`, i < j (edge `i` from point `i` to
+/// `i + 1`), that intersect, if any; "first" in the order of (i, j).
+///
+/// Sort and sweep: edges sorted by the left end of their bounding box, each compared only with
+/// the edges whose x-range overlaps its own (and then only when the y-ranges overlap too). For
+/// a wall outline that is O(N log N) instead of the O(N²) of all pairs; the coupled model runs
+/// it after every step.
 pub fn first_self_intersection(points: &[[f64; 2]]) -> Option<(usize, usize)> {
+    let n = points.len();
+    let edge = |i: usize| (points[i], points[(i + 1) % n]);
+    let boxes: Vec<[f64; 4]> = (0..n)
+        .map(|i| {
+            let (a, b) = edge(i);
+            [
+                a[0].min(b[0]),
+                a[0].max(b[0]),
+                a[1].min(b[1]),
+                a[1].max(b[1]),
+            ]
+        })
+        .collect();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&i, &j| boxes[i][0].total_cmp(&boxes[j][0]));
+    let mut first: Option<(usize, usize)> = None;
+    for (k, &i) in order.iter().enumerate() {
+        for &j in &order[k + 1..] {
+            if boxes[j][0] > boxes[i][1] {
+                break;
+            }
+            if boxes[j][2] > boxes[i][3] || boxes[i][2] > boxes[j][3] {
+                continue;
+            }
+            let (lo, hi) = (i.min(j), i.max(j));
+            let adjacent = hi == lo + 1 || (lo == 0 && hi == n - 1);
+            if adjacent {
+                continue;
+            }
+            let ((a, b), (c, d)) = (edge(lo), edge(hi));
+            if segments_intersect(a, b, c, d) && first.is_none_or(|f| (lo, hi) < f) {
+                first = Some((lo, hi));
+            }
+        }
+    }
+    first
+}
+
+/// All pairs, O(N²): the reference for [`first_self_intersection`] in tests.
+#[cfg(test)]
+pub(crate) fn first_self_intersection_all_pairs(points: &[[f64; 2]]) -> Option<(usize, usize)> {
     let n = points.len();
     for i in 0..n {
         let (a, b) = (points[i], points[(i + 1) % n]);

@@ -1237,3 +1237,50 @@ fn a_dynamic_run_continued_from_its_own_state_lands_on_the_same_time_levels() {
     // set, so `run_from` restarts the cables slack-free at zero tension and recomputes the
     // acceleration; a faithful restart needs the multipliers in the state (docs/physics.md §4.6).
 }
+
+/// The sort-and-sweep self-intersection test finds the same first pair as the test of all
+/// pairs: on circles (none), on rough and on strongly squeezed four-lobe outlines (some cross
+/// themselves), and on figure-eights.
+#[test]
+fn sweep_self_intersection_matches_all_pairs() {
+    use super::ring::{first_self_intersection, first_self_intersection_all_pairs};
+    let mut rng = Lcg::new(11);
+    let mut crossing = 0;
+    let mut cases = 0;
+    for n in [8, 16, 64, 256] {
+        for amplitude in [0.0, 0.05, 0.6, 1.2, 2.5] {
+            for _ in 0..6 {
+                let points: Vec<[f64; 2]> = (0..n)
+                    .map(|k| {
+                        let t = 2.0 * PI * k as f64 / n as f64;
+                        let r = 1.0 - amplitude * (2.0 * t).cos().powi(2)
+                            + 0.2 * amplitude * rng.next();
+                        [r * t.cos(), r * t.sin()]
+                    })
+                    .collect();
+                let reference = first_self_intersection_all_pairs(&points);
+                assert_eq!(
+                    first_self_intersection(&points),
+                    reference,
+                    "n {n}, amplitude {amplitude}"
+                );
+                crossing += reference.is_some() as usize;
+                cases += 1;
+            }
+        }
+        let eight: Vec<[f64; 2]> = (0..n)
+            .map(|k| {
+                let t = 2.0 * PI * k as f64 / n as f64 + 0.1;
+                [t.sin(), (2.0 * t).sin()]
+            })
+            .collect();
+        let reference = first_self_intersection_all_pairs(&eight);
+        assert!(reference.is_some(), "a figure-eight crosses itself");
+        assert_eq!(first_self_intersection(&eight), reference);
+    }
+    println!("{crossing} of {cases} random outlines cross themselves");
+    assert!(
+        crossing > cases / 4 && crossing < cases,
+        "{crossing} of {cases}"
+    );
+}
