@@ -291,10 +291,9 @@ impl<'a, M: Model> Simulation<'a, M> {
         self.info(Outcome::Completed, 0, Instant::now()).timings
     }
 
-    /// The model's step, shortened to land on the next scheduled time or the stop time; a
-    /// step that would end just short of such a time is stretched onto it instead, and when
-    /// the gap is between one and two steps the two steps share it (no sliver step, which an
-    /// implicit model with a step-size ratio limit would pay for with many small steps).
+    /// The model's step towards the next scheduled time or the stop time ([`landing_step`]:
+    /// no sliver step, which an implicit model with a step-size ratio limit would pay for with
+    /// many small steps).
     fn next_step(&self) -> f64 {
         let t = self.model.time();
         let mut target = self.stop_time;
@@ -303,15 +302,7 @@ impl<'a, M: Model> Simulation<'a, M> {
                 target = target.min(e.next_time);
             }
         }
-        let dt = self.model.max_step();
-        let gap = target - t;
-        if gap <= dt * (1.0 + LANDING_SLACK) {
-            gap
-        } else if gap < 2.0 * dt {
-            0.5 * gap
-        } else {
-            dt
-        }
+        landing_step(target - t, self.model.max_step())
     }
 
     fn call_due(&mut self, steps: usize, first: bool) -> Result<Option<String>, SimulationError> {
@@ -340,6 +331,19 @@ impl<'a, M: Model> Simulation<'a, M> {
             }
         }
         Ok(interrupt)
+    }
+}
+
+/// The next step towards a time `gap` ahead with steps of at most `step`: the whole gap when
+/// it is within a step (stretched onto it when just longer), half of it when it is between one
+/// and two steps (so that no sliver step is left), else `step`.
+pub fn landing_step(gap: f64, step: f64) -> f64 {
+    if gap <= step * (1.0 + LANDING_SLACK) {
+        gap
+    } else if gap < 2.0 * step {
+        0.5 * gap
+    } else {
+        step
     }
 }
 

@@ -103,27 +103,24 @@ impl ElementKernel for ChamberCouplingKernel<'_> {
         force: &mut [f64],
         stiffness: &mut [f64],
     ) -> Result<(), KernelError> {
+        self.internal_force_into(element, local, force)?;
         let area = self.area();
         let q = &local[..6];
         let w = self.ring.section.width;
         let p = local[7];
         let wv = ROW_WEIGHTS[fi::VOLUME];
-        let a_e = area.energy(element, q)?;
         let mut g = [0.0; 6];
         let mut h = [0.0; 36];
         area.internal_force_into(element, q, &mut g)?;
         area.stiffness_into(element, q, &mut h)?;
         stiffness.iter_mut().for_each(|k| *k = 0.0);
         for a in 0..6 {
-            force[a] = -p * w * g[a];
             for b in 0..6 {
                 stiffness[a * 8 + b] = -p * w * h[a * 6 + b];
             }
             stiffness[a * 8 + 7] = -w * g[a];
             stiffness[6 * 8 + a] = -wv * w * g[a];
         }
-        force[6] = -wv * w * a_e;
-        force[7] = 0.0;
         Ok(())
     }
 }

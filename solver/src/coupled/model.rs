@@ -16,7 +16,7 @@ use crate::fluid::valve::{Valve, ValveParams};
 use crate::fluid::vortex::{PulseState, Vortex, VortexParams};
 use crate::fluid::{FluidError, WaterParams};
 use crate::rod;
-use crate::simulation::{Channel, Model, StepError, StepRecord};
+use crate::simulation::{landing_step, Channel, Model, StepError, StepRecord};
 use crate::structure::assembly::{
     assemble_residual_into, total_energy, ElementKernel, KernelError,
 };
@@ -312,15 +312,20 @@ pub struct CoupledInfo {
     pub first_self_contact_time: Option<f64>,
     /// LU factorisations (fewer than Newton iterations with simplified Newton).
     pub factorisations: usize,
-    /// Located events: cable slack or taut, valve cracking or full-open, flow reversal, rod
-    /// turn (`EventKind`).
-    pub cable_events: usize,
-    pub valve_events: usize,
-    pub flow_reversal_events: usize,
-    pub rod_turn_events: usize,
     pub assembly_s: f64,
     pub factorisation_s: f64,
     pub solve_s: f64,
+}
+
+/// Weights of the quadratic through the levels t_n, t_n − h1, t_n − h1 − h2 at t_n + h
+/// (Lagrange): the Newton predictor and the error estimate's reference.
+fn quadratic_extrapolation(h: f64, h1: f64, h2: f64) -> [f64; 3] {
+    let (t1, t2) = (-h1, -h1 - h2);
+    [
+        (h - t1) * (h - t2) / (t1 * t2),
+        h * (h - t2) / (t1 * (t1 - t2)),
+        h * (h - t1) / (t2 * (t2 - t1)),
+    ]
 }
 
 /// Largest ratio of successive steps h_{n+1}/h_n.
@@ -642,18 +647,33 @@ impl CoupledModel {
     /// Rod angle and angular velocity now (rad, rad/s): the unknowns with the motor, the
     /// prescribed programme otherwise.
     pub fn rod_now(&self) -> (f64, f64) {
+        self.rod_at(&self.state.unknowns, self.state.time)
+    }
+
+    /// Rod angle and angular velocity (rad, rad/s) of the unknowns `x` at `time`: `x`'s rod
+    /// unknowns with the motor, the prescribed programme at `time` otherwise.
+    fn rod_at(&self, x: &[f64], time: f64) -> (f64, f64) {
         if self.params.motor.is_some() {
             let i = self.dofs.rod.start;
-            (
-                self.state.unknowns[i + ri::ANGLE],
-                self.state.unknowns[i + ri::SPEED],
-            )
+            (x[i + ri::ANGLE], x[i + ri::SPEED])
         } else {
-            (
-                self.rod_angle(self.state.time),
-                self.rod_speed(self.state.time),
-            )
+            (self.rod_angle(time), self.rod_speed(time))
         }
+    }
+
+    /// Cable contraction c (m) and its rate dc/dt (m/s) of the unknowns `x` at `time`
+    /// ([`Self::rod_at`]); both 0 after the prescribed rod's `release_time`.
+    fn contraction_at(&self, x: &[f64], time: f64) -> (f64, f64) {
+        let released = matches!(self.params.rod.release_time, Some(t) if time > t);
+        if released && self.params.motor.is_none() {
+            return (0.0, 0.0);
+        }
+        let (angle, speed) = self.rod_at(x, time);
+        let l = self.params.rod.length;
+        (
+            rod::contraction(l, angle),
+            rod::contraction_slope(l, angle) * speed,
+        )
     }
 
     /// Prescribed rod angular velocity dα/dt (rad/s).
@@ -920,15 +940,11 @@ impl CoupledModel {
     /// Cable set after a solve: release taut cables in compression, engage slack ones that
     /// would be stretched. Returns whether anything changed.
     fn update_active_set(&self, ctx: &mut StepContext, x: &[f64]) -> bool {
-        let contraction = if self.params.motor.is_some() {
-            rod::contraction(self.params.rod.length, x[self.dofs.rod.start + ri::ANGLE])
-        } else {
-            ctx.contraction
-        };
+        let contraction = self.contraction_at(x, ctx.time).0;
         let kernel = CableKernel {
             cables: &self.cables,
             contraction,
-            modes: ctx.modes.clone(),
+            modes: Vec::new(),
             tension_offset: self.dofs.cables.start,
         };
         let mut changed = false;
@@ -959,12 +975,7 @@ impl CoupledModel {
         let mut x = s.unknowns.clone();
         match (&s.previous, &s.older) {
             (Some(p1), Some(p2)) => {
-                // Lagrange weights at t_n + h for levels t_n, t_n − h1, t_n − h1 − h2.
-                let (h1, h2) = (p1.step, p2.step);
-                let (t1, t2) = (-h1, -h1 - h2);
-                let l0 = (h - t1) * (h - t2) / (t1 * t2);
-                let l1 = h * (h - t2) / (t1 * (t1 - t2));
-                let l2 = h * (h - t1) / (t2 * (t2 - t1));
+                let [l0, l1, l2] = quadratic_extrapolation(h, p1.step, p2.step);
                 for ((xi, a), b) in x.iter_mut().zip(&p1.unknowns).zip(&p2.unknowns) {
                     *xi = l0 * *xi + l1 * a + l2 * b;
                 }
@@ -985,15 +996,13 @@ impl CoupledModel {
     /// location is on, then the cable active set settled. On success the new unknowns,
     /// context, Newton iterations, active-set changes and the located event.
     fn attempt(&mut self, h: f64) -> Result<Attempt, String> {
-        let (mut x, mut ctx, mut iterations) = self.solve_fixed_set(h)?;
-        let mut event = None;
-        if self.params.integrator.event_location {
-            let located;
-            let spent;
-            (x, ctx, spent, located) = self.locate_event(h, x, ctx);
-            iterations += spent;
-            event = located;
-        }
+        let (x, ctx, iterations) = self.solve_fixed_set(h)?;
+        let (mut x, mut ctx, spent, event) = if self.params.integrator.event_location {
+            self.locate_event(h, x, ctx)
+        } else {
+            (x, ctx, 0, None)
+        };
+        let mut iterations = iterations + spent;
         for changes in 0..=self.params.integrator.max_active_set_changes {
             if changes > 0 {
                 iterations += self.newton(&ctx, &mut x)?;
@@ -1030,13 +1039,7 @@ impl CoupledModel {
                 cap = cap.min(MAX_STEP_RATIO * prev.step);
             }
             // Land on t_end without a sliver step: the last two steps share what is left.
-            let step = if remaining <= cap * (1.0 + 1e-9) {
-                remaining
-            } else if remaining < 2.0 * cap {
-                0.5 * remaining
-            } else {
-                cap
-            };
+            let step = landing_step(remaining, cap);
             let attempt = match self.attempt(step) {
                 Ok(attempt) => attempt,
                 Err(reason) => {
@@ -1081,31 +1084,21 @@ impl CoupledModel {
 
     fn accept_attempt(&mut self, attempt: Attempt) -> Result<(), CoupledError> {
         self.info.active_set_changes += attempt.active_set_changes;
-        // A cable that goes taut stops its node (a velocity jump): BDF2 restarts after it.
-        let restart = matches!(attempt.event, Some(EventKind::CableTaut(_)));
-        match attempt.event {
-            Some(EventKind::CableSlack(_) | EventKind::CableTaut(_)) => self.info.cable_events += 1,
-            Some(EventKind::ValveCracking | EventKind::ValveFullOpen) => {
-                self.info.valve_events += 1
-            }
-            Some(EventKind::FlowReversal) => self.info.flow_reversal_events += 1,
-            Some(EventKind::RodTurn) => self.info.rod_turn_events += 1,
-            None => {}
-        }
-        if let Some(kind) = attempt.event {
+        let event = attempt.event;
+        if let Some(kind) = event {
             self.events.push((attempt.context.time, kind));
         }
-        let attempt_event = attempt.event;
         let impact = self.impact_loss(&attempt.unknowns, &attempt.context);
         self.accept(attempt.unknowns, attempt.context, attempt.iterations)?;
         if impact > 0.0 {
             self.state.energy.impact_dissipated += impact;
             self.last = self.diagnostics(self.last.newton_iterations)?;
         }
-        if restart {
+        // A cable that goes taut stops its node (a velocity jump): BDF2 restarts after it.
+        if matches!(event, Some(EventKind::CableTaut(_))) {
             self.state.previous = None;
         }
-        if attempt_event.is_some() {
+        if event.is_some() {
             // The solution's higher derivatives jump at an event: the error estimate must
             // not reach across it (its quadratic through three levels would see the jump).
             self.state.older = None;
@@ -1122,19 +1115,7 @@ impl CoupledModel {
     /// loss of the discrete system as h → 0 (docs/physics.md §6.8).
     fn impact_loss(&self, x: &[f64], ctx: &StepContext) -> f64 {
         let s = &self.state;
-        let (angle, speed) = match self.params.motor {
-            Some(_) => {
-                let i = self.dofs.rod.start;
-                (x[i + ri::ANGLE], x[i + ri::SPEED])
-            }
-            None => (self.rod_angle(ctx.time), self.rod_speed(ctx.time)),
-        };
-        let released = matches!(self.params.rod.release_time, Some(t) if ctx.time > t);
-        let contraction_rate = if released && self.params.motor.is_none() {
-            0.0
-        } else {
-            rod::contraction_slope(self.params.rod.length, angle) * speed
-        };
+        let contraction_rate = self.contraction_at(x, ctx.time).1;
         let mut loss = 0.0;
         for (i, mode) in ctx.modes.iter().enumerate() {
             if s.taut[i] || *mode != CableMode::Taut {
@@ -1166,13 +1147,8 @@ impl CoupledModel {
             return 0.0;
         };
         let (h1, h2) = (p1.step, p2.step);
-        // Times relative to t_n: t_{n+1} = h, t_{n−1} = −h1, t_{n−2} = −h1 − h2.
-        let (t0, t1, t2) = (0.0, -h1, -h1 - h2);
-        let t = h;
-        let l0 = (t - t1) * (t - t2) / ((t0 - t1) * (t0 - t2));
-        let l1 = (t - t0) * (t - t2) / ((t1 - t0) * (t1 - t2));
-        let l2 = (t - t0) * (t - t1) / ((t2 - t0) * (t2 - t1));
-        let product = (t - t0) * (t - t1) * (t - t2);
+        let [l0, l1, l2] = quadratic_extrapolation(h, h1, h2);
+        let product = h * (h + h1) * (h + h1 + h2);
         let omega = h / h1;
         let bdf = (1.0 + omega).powi(2) / (6.0 * omega * (1.0 + 2.0 * omega)) * h.powi(3);
         let algebraic =
@@ -1265,13 +1241,7 @@ impl CoupledModel {
     fn powers(&self, ctx: &StepContext) -> Result<[f64; 4], CoupledError> {
         let q = &self.state.unknowns[self.dofs.wall.clone()];
         let v = &self.state.wall_velocity;
-        let (alpha, speed) = self.rod_now();
-        let released = matches!(self.params.rod.release_time, Some(t) if self.state.time > t);
-        let c_rate = if released {
-            0.0
-        } else {
-            rod::contraction_slope(self.params.rod.length, alpha) * speed
-        };
+        let c_rate = self.contraction_at(&self.state.unknowns, self.state.time).1;
         let motor: f64 = self.tensions().iter().map(|t| t * c_rate).sum();
         let viscous = WallKernel {
             ring: &self.ring,
@@ -1353,11 +1323,7 @@ impl CoupledModel {
             + (v - area_volume).abs();
         Ok(StepDiagnostics {
             rod_angle: alpha,
-            contraction: if self.params.motor.is_some() {
-                rod::contraction(self.params.rod.length, alpha)
-            } else {
-                self.contraction(s.time)
-            },
+            contraction: self.contraction_at(&s.unknowns, s.time).0,
             rod_torque: self.tensions().iter().map(|t| t * slope).sum(),
             forces,
             acceleration: rates[fi::VELOCITY].history,
@@ -1617,6 +1583,9 @@ impl Model for CoupledModel {
 
     fn solver_counts(&self) -> Vec<(&'static str, u64)> {
         let i = &self.info;
+        let located = |of: fn(&EventKind) -> bool| {
+            self.events.iter().filter(|(_, kind)| of(kind)).count() as u64
+        };
         vec![
             ("accepted_steps", i.steps as u64),
             ("newton_iterations", i.newton_iterations as u64),
@@ -1624,10 +1593,19 @@ impl Model for CoupledModel {
             ("rejected_steps", i.rejected_steps as u64),
             ("cut_steps", i.cut_steps as u64),
             ("active_set_changes", i.active_set_changes as u64),
-            ("cable_events", i.cable_events as u64),
-            ("valve_events", i.valve_events as u64),
-            ("flow_reversal_events", i.flow_reversal_events as u64),
-            ("rod_turn_events", i.rod_turn_events as u64),
+            (
+                "cable_events",
+                located(|k| matches!(k, EventKind::CableSlack(_) | EventKind::CableTaut(_))),
+            ),
+            (
+                "valve_events",
+                located(|k| matches!(k, EventKind::ValveCracking | EventKind::ValveFullOpen)),
+            ),
+            (
+                "flow_reversal_events",
+                located(|k| *k == EventKind::FlowReversal),
+            ),
+            ("rod_turn_events", located(|k| *k == EventKind::RodTurn)),
         ]
     }
 }

@@ -458,10 +458,9 @@ fn events_are_located_on_the_valve_opening() {
     for h in [4e-3, 2e-3, 1e-3] {
         let (t, model) = first_opening(h, true);
         let t = t.expect("the valve cracks open before 0.7 s");
-        let info = model.info();
         println!(
-            "h {h}: valve cracks at {t:.7} s; events: valve {}, flow reversal {}, cable {}",
-            info.valve_events, info.flow_reversal_events, info.cable_events
+            "h {h}: valve cracks at {t:.7} s; {} events located",
+            model.located_events().len()
         );
         times.push(t);
     }

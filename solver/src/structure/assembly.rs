@@ -202,14 +202,23 @@ pub struct SparseAssembler {
     matrix: SparseColMat<usize, f64>,
     /// For kernel `k`, element `e`, local entry `(a, b)`: slot in `values`.
     slots: Vec<Vec<usize>>,
-    symbolic_lu: Option<SymbolicLu<usize>>,
-    /// Numeric factors of the last factorisation.
-    lu: Option<Lu<usize, f64>>,
-    /// The bordered band LU, when chosen instead of the sparse LU.
-    bordered: Option<BorderedBandLu>,
+    /// How the tangent is factorised, with the factors of the last factorisation.
+    factoriser: Factoriser,
     /// Scratch of the parallel path: for kernel `k`, element `e`, its force (`n`) followed by
     /// its row-major tangent (`n²`).
     element_buffers: Vec<Vec<f64>>,
+}
+
+/// The assembler's linear solver.
+enum Factoriser {
+    /// faer's sparse LU: the symbolic analysis of the first factorisation, reused, and the
+    /// numeric factors of the last.
+    Sparse {
+        symbolic: Option<SymbolicLu<usize>>,
+        lu: Option<Lu<usize, f64>>,
+    },
+    /// The bordered band LU ([`super::bordered`]), which holds its own factors.
+    BorderedBand(BorderedBandLu),
 }
 
 /// Smallest number of elements one rayon task evaluates (a wall element costs about half a
@@ -308,9 +317,10 @@ impl SparseAssembler {
             n_dofs,
             matrix: SparseColMat::new(symbolic, vec![0.0; nnz]),
             slots,
-            symbolic_lu: None,
-            lu: None,
-            bordered: None,
+            factoriser: Factoriser::Sparse {
+                symbolic: None,
+                lu: None,
+            },
             element_buffers: Vec::new(),
         }
     }
@@ -455,8 +465,8 @@ impl SparseAssembler {
     /// Discards any earlier factors. Fails when the unknowns outside the border are not banded
     /// ([`LinearSolveError::NotBanded`]).
     pub fn use_bordered_band(&mut self, border: &[usize]) -> Result<(), LinearSolveError> {
-        self.bordered = Some(BorderedBandLu::try_new(self.matrix.symbolic(), border)?);
-        self.lu = None;
+        let bordered = BorderedBandLu::try_new(self.matrix.symbolic(), border)?;
+        self.factoriser = Factoriser::BorderedBand(bordered);
         Ok(())
     }
 
@@ -465,34 +475,31 @@ impl SparseAssembler {
     /// call, reused afterwards), or the bordered band LU after [`Self::use_bordered_band`]. A
     /// failed bordered factorisation leaves no factors to solve with.
     pub fn factorise(&mut self) -> Result<(), LinearSolveError> {
-        if let Some(bordered) = &mut self.bordered {
-            return bordered.factorise(self.matrix.as_ref());
-        }
-        if self.symbolic_lu.is_none() {
-            let symbolic = SymbolicLu::try_new(self.matrix.symbolic()).map_err(|e| {
-                LinearSolveError::Factorisation {
-                    message: format!("{e:?}"),
-                }
-            })?;
-            self.symbolic_lu = Some(symbolic);
-        }
-        let symbolic = self.symbolic_lu.clone().expect("set above");
-        let lu = Lu::try_new_with_symbolic(symbolic, self.matrix.as_ref()).map_err(|e| {
+        let (symbolic, lu) = match &mut self.factoriser {
+            Factoriser::BorderedBand(bordered) => return bordered.factorise(self.matrix.as_ref()),
+            Factoriser::Sparse { symbolic, lu } => (symbolic, lu),
+        };
+        fn failed(e: impl std::fmt::Debug) -> LinearSolveError {
             LinearSolveError::Factorisation {
                 message: format!("{e:?}"),
             }
-        })?;
-        self.lu = Some(lu);
+        }
+        if symbolic.is_none() {
+            *symbolic = Some(SymbolicLu::try_new(self.matrix.symbolic()).map_err(failed)?);
+        }
+        let analysis = symbolic.clone().expect("set above");
+        *lu = Some(Lu::try_new_with_symbolic(analysis, self.matrix.as_ref()).map_err(failed)?);
         Ok(())
     }
 
     /// Solves with the factors of the last [`Self::factorise`] (which may be older than the
     /// last assembly: simplified Newton), `rhs` overwritten by `x`.
     pub fn solve_factored_in_place(&self, rhs: &mut [f64]) -> Result<(), LinearSolveError> {
-        if let Some(bordered) = &self.bordered {
-            return bordered.solve_in_place(rhs);
-        }
-        let lu = self.lu.as_ref().ok_or(LinearSolveError::Factorisation {
+        let lu = match &self.factoriser {
+            Factoriser::BorderedBand(bordered) => return bordered.solve_in_place(rhs),
+            Factoriser::Sparse { lu, .. } => lu.as_ref(),
+        };
+        let lu = lu.ok_or(LinearSolveError::Factorisation {
             message: "solve before any factorisation".to_string(),
         })?;
         let mut x = faer::MatMut::from_column_major_slice_mut(rhs, self.n_dofs, 1);

@@ -22,8 +22,6 @@
 use super::{CoupledModel, StepContext};
 use crate::cables::{CableKernel, CableMode};
 use crate::coupled::fluid_index as fi;
-use crate::coupled::rod_index as ri;
-use crate::rod;
 
 /// Which switch an event is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -57,18 +55,11 @@ impl CoupledModel {
         time: f64,
         modes: &[CableMode],
     ) -> Vec<EventValue> {
-        let angle = match self.params.motor {
-            Some(_) => x[self.dofs.rod.start + ri::ANGLE],
-            None => self.rod_angle(time),
-        };
-        let contraction = match (self.params.motor, self.params.rod.release_time) {
-            (None, Some(t)) if time > t => 0.0,
-            _ => rod::contraction(self.params.rod.length, angle),
-        };
+        let (angle, _) = self.rod_at(x, time);
         let kernel = CableKernel {
             cables: &self.cables,
-            contraction,
-            modes: modes.to_vec(),
+            contraction: self.contraction_at(x, time).0,
+            modes: Vec::new(),
             tension_offset: self.dofs.cables.start,
         };
         let r_m = self.params.ring.outer_radius - 0.5 * self.params.ring.thickness;
