@@ -165,12 +165,8 @@ impl CoupledModel {
                 break;
             }
         }
-        if past < h {
-            let (xt, ct) = past_solution;
-            (xt, ct, iterations, Some(kind))
-        } else {
-            let (xt, ct) = past_solution;
-            (xt, ct, iterations, None)
-        }
+        // The shortest step found past the event; the full step when no trial got there.
+        let (xt, ct) = past_solution;
+        (xt, ct, iterations, (past < h).then_some(kind))
     }
 }
