@@ -8,7 +8,7 @@ mod common;
 
 use common::{StepSystem, RING_SIZES};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use softjet_solver::structure::SparseAssembler;
+use softjet_solver::assembly::SparseAssembler;
 use std::hint::black_box;
 
 fn pattern(c: &mut Criterion) {

@@ -10,7 +10,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use softjet_solver::coupled::{CoupledModel, CoupledParams};
-use softjet_solver::simulation::Model;
+use softjet_solver::time::Model;
 use std::hint::black_box;
 
 fn params(n_elements: usize) -> CoupledParams {

@@ -9,7 +9,7 @@ mod common;
 
 use common::{StepSystem, RING_SIZES, TIME_STEP};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use softjet_solver::structure::ElementKernel;
+use softjet_solver::assembly::ElementKernel;
 use std::hint::black_box;
 
 fn single_element(c: &mut Criterion) {

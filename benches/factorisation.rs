@@ -16,7 +16,8 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Samplin
 use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::SparseColMat;
-use softjet_solver::structure::{ring_border, BorderedBandLu, SparseAssembler};
+use softjet_solver::assembly::SparseAssembler;
+use softjet_solver::linalg::{ring_border, BorderedBandLu};
 use std::hint::black_box;
 
 /// Largest ring whose tangent is also factorised densely.

@@ -4,8 +4,8 @@
 //! `cargo bench --bench lumped`; in the test suite (`cargo test`) it runs once.
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use softjet_solver::analyses::lumped_swim_metrics;
 use softjet_solver::case;
-use softjet_solver::run::lumped_swim_metrics;
 use std::hint::black_box;
 use std::path::Path;
 

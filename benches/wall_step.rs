@@ -11,9 +11,8 @@ mod common;
 
 use common::{robot_cables, robot_ring, StepSystem, RING_SIZES, TIME_STEP};
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion};
-use softjet_solver::structure::{
-    DynamicLoads, DynamicParams, DynamicWallSolver, SparseAssembler, WallState,
-};
+use softjet_solver::analyses::{DynamicLoads, DynamicParams, DynamicWallSolver, WallState};
+use softjet_solver::assembly::SparseAssembler;
 use std::hint::black_box;
 
 /// Contraction programme of the dynamic step: a smooth pull to 10 mm in 0.2 s.

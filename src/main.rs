@@ -8,10 +8,10 @@ use anyhow::Context;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use softjet_postproc as postproc;
+use softjet_solver::analyses::{self, RunOptions};
 use softjet_solver::case::{self, CaseError, LoadedCase, ModelKind};
 use softjet_solver::lumped::{self, LumpedModel, LumpedParams};
 use softjet_solver::output::{Status, Summary};
-use softjet_solver::run::{self, RunOptions};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -220,8 +220,8 @@ fn run(
     timings: bool,
 ) -> Result<ExitCode, Failure> {
     let loaded = load(path)?;
-    let dir =
-        output.unwrap_or_else(|| run::default_output_dir(Path::new("."), &loaded.case.case.name));
+    let dir = output
+        .unwrap_or_else(|| analyses::default_output_dir(Path::new("."), &loaded.case.case.name));
     ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::Relaxed))
         .context("cannot install the Ctrl-C handler")?;
 
@@ -247,8 +247,8 @@ fn run(
         interrupt: &INTERRUPTED,
         progress: Some(progress),
     };
-    let report = run::run_case(&loaded, options).map_err(|e| match e {
-        run::RunError::Setup(_) => bad_input(e),
+    let report = analyses::run_case(&loaded, options).map_err(|e| match e {
+        analyses::RunError::Setup(_) => bad_input(e),
         other => Failure::from(other),
     })?;
     bar.finish_and_clear();
@@ -361,7 +361,7 @@ fn compare(path: &Path, output: Option<PathBuf>, json: bool) -> Result<ExitCode,
         )));
     }
     let dir = output.unwrap_or_else(|| {
-        run::default_output_dir(
+        analyses::default_output_dir(
             Path::new("."),
             &format!("{}-compare", loaded.case.case.name),
         )
@@ -389,8 +389,8 @@ fn compare(path: &Path, output: Option<PathBuf>, json: bool) -> Result<ExitCode,
             interrupt: &INTERRUPTED,
             progress: None,
         };
-        let report = run::run_case(&variant, options).map_err(|e| match e {
-            run::RunError::Setup(_) => bad_input(e),
+        let report = analyses::run_case(&variant, options).map_err(|e| match e {
+            analyses::RunError::Setup(_) => bad_input(e),
             other => Failure::from(other),
         })?;
         if report.summary.status != Status::Completed {

@@ -11,11 +11,12 @@
 #![allow(dead_code)]
 
 use softjet_mesh::{ring_mesh, RingMeshParams};
+use softjet_solver::assembly::ElementKernel;
 use softjet_solver::cables::{Cable, CableKernel, CableMode};
 use softjet_solver::structure::beam::ViscousVelocity;
-use softjet_solver::structure::dynamics::InertiaKernel;
+use softjet_solver::structure::InertiaKernel;
 use softjet_solver::structure::{
-    ElementKernel, RingModel, SurfaceAreaKernel, WallKernel, WallMaterial, WallSection,
+    RingModel, SurfaceAreaKernel, WallKernel, WallMaterial, WallSection,
 };
 use std::f64::consts::FRAC_PI_4;
 

@@ -3,11 +3,11 @@
 //! docs/figures/{ring-vs-lumped-area, ring-vs-lumped-shapes, vortex-impulse-ratio}.{png,svg}.
 
 use softjet_postproc::plot::{self, Filmstrip, Frame, Line, Panel, StackedFigure};
+use softjet_solver::analyses::{contraction_sweep, StaticParams};
 use softjet_solver::case;
+use softjet_solver::common::WaterParams;
 use softjet_solver::fluid::vortex::{impulsive, Vortex, VortexParams};
-use softjet_solver::fluid::WaterParams;
 use softjet_solver::lumped::lobes::LobeGeometry;
-use softjet_solver::structure::{contraction_sweep, StaticParams};
 use std::f64::consts::PI;
 use std::path::Path;
 
@@ -41,7 +41,7 @@ fn main() {
         [0.0, 0.0],
     );
     let a0 = lobes.reference_area();
-    let ratio = |sols: &[softjet_solver::structure::StaticSolution]| -> Vec<f64> {
+    let ratio = |sols: &[softjet_solver::analyses::StaticSolution]| -> Vec<f64> {
         sols.iter()
             .map(|s| s.enclosed_area / s.reference_area)
             .collect()

@@ -12,8 +12,8 @@
 //! stored samples, so that `post` and `run` agree by construction.
 
 use crate::result::RunResult;
-use softjet_solver::metrics::{swim_metrics, SwimMetrics};
-use softjet_solver::simulation::StepRecord;
+use softjet_solver::output::metrics::{swim_metrics, SwimMetrics};
+use softjet_solver::time::StepRecord;
 use std::collections::BTreeMap;
 use std::f64::consts::{PI, TAU};
 

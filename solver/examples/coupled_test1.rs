@@ -9,7 +9,7 @@
 //! SOFTJET_REFACTOR_RATIO, SOFTJET_NEWTON_TOL, SOFTJET_FAER_SEQ (sequential faer).
 
 use softjet_solver::coupled::{fluid_index as fi, CoupledModel, CoupledParams};
-use softjet_solver::simulation::Model;
+use softjet_solver::time::Model;
 use std::time::Instant;
 
 fn main() {

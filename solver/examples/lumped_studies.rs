@@ -6,8 +6,8 @@
 //! 3. The readings the paper leaves open: attachment travel (c or c/2), the recovery law's
 //!    shape and clock, for tests 1 and 2 (Nozzle-1 at both rates).
 
+use softjet_solver::analyses::lumped_swim_metrics;
 use softjet_solver::case::{self, AttachmentTravel, Case, RecoveryClock, RecoveryShape};
-use softjet_solver::run::lumped_swim_metrics;
 use std::path::Path;
 
 fn load(test: usize) -> Case {

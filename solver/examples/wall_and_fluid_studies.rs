@@ -6,10 +6,10 @@
 //! 2. Prescribed-volume runs driven by the lumped model's V_e(t) for Table II tests 1, 2, 5, 6:
 //!    over-pressure benefit per pulse and the valve/nozzle split of the refill.
 
+use softjet_solver::analyses::prescribed_runs;
+use softjet_solver::analyses::{contraction_sweep, StaticParams};
 use softjet_solver::case::{self, Case, LoadedCase};
 use softjet_solver::lumped::lobes::LobeGeometry;
-use softjet_solver::run::prescribed;
-use softjet_solver::structure::{contraction_sweep, StaticParams};
 use std::f64::consts::PI;
 use std::path::Path;
 
@@ -76,7 +76,7 @@ fn main() {
             loaded.case.actuation.pulsation_label_hz = Some(2.66);
             loaded.case.prescribed_volume.period = Some(2.0 * PI / 5.32);
         }
-        let res = prescribed::solve(&loaded)
+        let res = prescribed_runs::solve(&loaded)
             .unwrap()
             .expect("the run converges");
         // Whole pulses only: drop the last, cut by the end of the run.

@@ -37,8 +37,8 @@
 //!
 //! Units: SI. Paper: Serchi et al. ICRA 2013, eq. 1 and Table I.
 
-use crate::fluid::{
-    check, non_negative, positive, smooth_positive_part, FluidError, ParamProblem, WaterParams,
+use crate::common::{
+    check, non_negative, positive, smooth_positive_part, ParamError, ParamProblem, WaterParams,
 };
 
 /// Axial added-mass model.
@@ -251,7 +251,7 @@ impl Body {
         water: WaterParams,
         nozzle_area: f64,
         column_length: f64,
-    ) -> Result<Self, FluidError> {
+    ) -> Result<Self, ParamError> {
         let mut problems = params.validate();
         problems.extend(water.validate());
         positive(&mut problems, "nozzle_area", nozzle_area);
@@ -374,7 +374,7 @@ impl Body {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fluid::central_difference;
+    use crate::common::central_difference;
 
     #[test]
     fn lamb_k1_table() {
@@ -567,7 +567,7 @@ mod tests {
         inputs: BodyInputs,
     }
 
-    impl crate::fluid::bdf::DaeSystem for ConstantJet {
+    impl crate::time::bdf::DaeSystem for ConstantJet {
         fn dimension(&self) -> usize {
             2
         }
@@ -601,7 +601,7 @@ mod tests {
 
     #[test]
     fn constant_jet_reaches_the_closed_form_terminal_speed() {
-        use crate::fluid::bdf::{Bdf2, History, NewtonParams};
+        use crate::time::bdf::{Bdf2, History, NewtonParams};
         let area = 7.0686e-4;
         let body =
             Body::try_new(BodyParams::default(), WaterParams::default(), area, 0.032).unwrap();

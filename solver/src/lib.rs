@@ -1,21 +1,30 @@
 //! softjet-solver: the physics and numerics of softjet.
 //!
-//! Module map (each module is one piece of the physics, see `docs/physics.md`):
-//! [`case`] (schema, validation), [`rod`] (rod kinematics), [`lumped`] (the paper's model),
-//! [`structure`] (finite-element ring of the wall), [`cables`] (tension-only cables),
-//! [`fluid`] (chamber, nozzle, valve, vortex, prescribed-volume driver), [`body`] (swimming
-//! dynamics), [`coupled`] (ring + cables + fluid + body in one implicit Newton), [`simulation`] (the time-loop driver), [`metrics`] (swim metrics), [`output`]
-//! (HDF5 writer and summary), [`run`] (a case end to end).
+//! The folders are layers; every import runs downward (docs/architecture.md, checked by
+//! `tests/layers.rs`):
+//!
+//! ```text
+//! analyses   statics, modal, dynamic wall, prescribed volume, free inflation, swim; run_case
+//! setup      the one path from a case to every model's parameters
+//! coupled    ring + cables + fluid + body in one implicit Newton per step
+//! lumped · structure · cables · fluid · body      the physics
+//! time       the driver (Simulation, Model), Newton, BDF2
+//! assembly   element-kernel trait, sparse assembler, DofMap
+//! output     channels, HDF5 writer, summary, metrics
+//! linalg · case · common                          no physics / leaves
+//! ```
 
+pub mod analyses;
+pub mod assembly;
 pub mod body;
 pub mod cables;
 pub mod case;
+pub mod common;
 pub mod coupled;
 pub mod fluid;
+pub mod linalg;
 pub mod lumped;
-pub mod metrics;
 pub mod output;
-pub mod rod;
-pub mod run;
-pub mod simulation;
+pub mod setup;
 pub mod structure;
+pub mod time;

@@ -1,8 +1,8 @@
 //! The lumped model end to end: convergence in the time step, the paper's volume, and the
 //! physical regressions docs/validation.md reports.
 
+use softjet_solver::analyses::lumped_swim_metrics;
 use softjet_solver::case::{self, Case};
-use softjet_solver::run::lumped_swim_metrics;
 use std::path::Path;
 
 fn load(test: usize) -> Case {

@@ -7,7 +7,6 @@
 //! every problem, not just the first. Each problem is mapped back to its place in the file
 //! through a spanned parse tree, so the user reads `test1.toml:14:12: nozzle.diameter: ...`.
 
-mod physics;
 mod schema;
 mod spans;
 mod validate;

@@ -12,12 +12,12 @@
 
 use super::fluid_index as fi;
 use super::DofMap;
+use crate::assembly::{ElementKernel, KernelError};
 use crate::body::{Body, BodyInputs};
 use crate::fluid::chamber::mass_balance_residual;
 use crate::fluid::nozzle::Nozzle;
 use crate::fluid::valve::Valve;
 use crate::fluid::vortex::{PulseState, Vortex};
-use crate::structure::assembly::{ElementKernel, KernelError};
 use crate::structure::{RingModel, SurfaceAreaKernel};
 
 /// Row weight of each fluid equation (1 / typical residual, with 1 N as the wall's scale).
@@ -376,7 +376,7 @@ impl ElementKernel for CableRodKernel<'_> {
         force.iter_mut().for_each(|f| *f = 0.0);
         stiffness.iter_mut().for_each(|k| *k = 0.0);
         if self.modes[element] == crate::cables::CableMode::Taut {
-            let [c, dc, _] = crate::rod::contraction_derivatives(self.rod_length, local[1]);
+            let [c, dc, _] = crate::cables::rod::contraction_derivatives(self.rod_length, local[1]);
             force[0] = c;
             stiffness[1] = dc;
         }
@@ -452,7 +452,7 @@ impl ElementKernel for RodMotorKernel {
         r[0] = rate(0) - y[1];
         jac[0] = c;
         jac[1] = -1.0;
-        let [_, dc, ddc] = crate::rod::contraction_derivatives(self.rod_length, y[0]);
+        let [_, dc, ddc] = crate::cables::rod::contraction_derivatives(self.rod_length, y[0]);
         let tensions = &y[2..];
         let load: f64 = tensions.iter().sum::<f64>() * dc;
         let w = TORQUE_WEIGHT;

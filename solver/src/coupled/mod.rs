@@ -70,7 +70,7 @@ pub use model::{
     RodParams, StepDiagnostics,
 };
 
-use std::ops::Range;
+pub use crate::assembly::DofMap;
 
 /// Local positions of the fluid and body unknowns inside [`DofMap::fluid`].
 pub mod fluid_index {
@@ -108,53 +108,4 @@ pub mod rod_index {
     pub const SPEED: usize = 1;
     /// Number of rod unknowns.
     pub const COUNT: usize = 2;
-}
-
-/// Contiguous index ranges of the subsystems in the global unknown vector.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct DofMap {
-    /// Ring unknowns (x, y, θ per node); they start at 0, as the structure kernels expect.
-    pub wall: Range<usize>,
-    /// Cable tensions, one per cable.
-    pub cables: Range<usize>,
-    /// Fluid and body unknowns in [`fluid_index`] order.
-    pub fluid: Range<usize>,
-    /// Rod angle and speed ([`rod_index`]) with the DC gearmotor model; empty when the rod
-    /// is prescribed.
-    pub rod: Range<usize>,
-}
-
-impl DofMap {
-    /// The map for a ring of `n_nodes` nodes and `n_cables` cables, prescribed rod.
-    pub fn new(n_nodes: usize, n_cables: usize) -> Self {
-        Self::with_motor(n_nodes, n_cables, false)
-    }
-
-    /// As [`DofMap::new`], with the rod unknowns when `motor`.
-    pub fn with_motor(n_nodes: usize, n_cables: usize, motor: bool) -> Self {
-        let wall = 0..3 * n_nodes;
-        let cables = wall.end..wall.end + n_cables;
-        let fluid = cables.end..cables.end + fluid_index::COUNT;
-        let rod = fluid.end..fluid.end + if motor { rod_index::COUNT } else { 0 };
-        Self {
-            wall,
-            cables,
-            fluid,
-            rod,
-        }
-    }
-
-    /// Total number of unknowns.
-    pub fn n_dofs(&self) -> usize {
-        self.rod.end
-    }
-
-    /// Global index of fluid unknown `local` ([`fluid_index`]).
-    pub fn fluid_dof(&self, local: usize) -> usize {
-        assert!(
-            local < fluid_index::COUNT,
-            "fluid index {local} out of range"
-        );
-        self.fluid.start + local
-    }
 }

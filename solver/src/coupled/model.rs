@@ -9,23 +9,22 @@ use super::kernels::{CableRodKernel, RodMotorKernel};
 use super::kernels::{ChamberCouplingKernel, FluidBodyKernel, Rate};
 use super::rod_index as ri;
 use super::DofMap;
+use crate::assembly::{
+    assemble_residual_into, total_energy, ElementKernel, KernelError, SparseAssembler,
+};
 use crate::body::{Body, BodyForces, BodyParams};
+use crate::cables::rod;
 use crate::cables::{Cable, CableKernel, CableMode};
+use crate::common::{ParamError, WaterParams};
 use crate::fluid::nozzle::{Nozzle, NozzleParams};
 use crate::fluid::valve::{Valve, ValveParams};
 use crate::fluid::vortex::{PulseState, Vortex, VortexParams};
-use crate::fluid::{FluidError, WaterParams};
-use crate::rod;
-use crate::simulation::{landing_step, Channel, Model, StepError, StepRecord};
-use crate::structure::assembly::{
-    assemble_residual_into, total_energy, ElementKernel, KernelError,
-};
+use crate::linalg::ring_border;
 use crate::structure::beam::ViscousVelocity;
-use crate::structure::dynamics::InertiaKernel;
+use crate::structure::inertia::InertiaKernel;
 use crate::structure::ring::first_self_intersection;
-use crate::structure::{
-    inner_area, ring_border, RingModel, SparseAssembler, WallKernel, WallMaterial, WallSection,
-};
+use crate::structure::{inner_area, RingModel, WallKernel, WallMaterial, WallSection};
+use crate::time::{landing_step, Channel, Model, StepError, StepRecord};
 use softjet_mesh::{ring_mesh, RingMeshParams};
 
 mod events;
@@ -217,7 +216,7 @@ pub enum CoupledError {
     #[error("invalid coupled model: {0}")]
     Invalid(String),
     #[error(transparent)]
-    Fluid(#[from] FluidError),
+    Fluid(#[from] ParamError),
 }
 
 /// The state at the previous time level (for the two-step formula).
@@ -447,7 +446,12 @@ impl CoupledModel {
             nozzle.area(),
             nozzle.internal_column_length(),
         )?;
-        let dofs = DofMap::with_motor(ring.n_nodes(), cables.len(), params.motor.is_some());
+        let dofs = DofMap::from_sizes(
+            3 * ring.n_nodes(),
+            cables.len(),
+            fi::COUNT,
+            if params.motor.is_some() { ri::COUNT } else { 0 },
+        );
         let masses: Vec<f64> = ring
             .lumped_masses()
             .iter()

@@ -313,7 +313,7 @@ fn free_inflation_recovers_the_expelled_volume() {
 /// exactly as many values as its channels declare (what the HDF5 writer relies on).
 #[test]
 fn model_runs_under_the_driver_with_consistent_channels() {
-    use crate::simulation::{nan_check, Model, Schedule, Simulation};
+    use crate::time::{nan_check, Model, Schedule, Simulation};
     let model = CoupledModel::try_new(coarse_params(16)).unwrap();
     let width: usize = model.channels().iter().map(|c| c.width).sum();
     let mut samples = Vec::new();
@@ -326,7 +326,7 @@ fn model_runs_under_the_driver_with_consistent_channels() {
             let mut out = Vec::new();
             m.record_into(&mut out);
             samples.push((m.time(), out));
-            Ok(crate::simulation::Flow::Continue)
+            Ok(crate::time::Flow::Continue)
         },
     );
     let info = sim.run().unwrap();

@@ -36,7 +36,7 @@
 //! Levine & Schwinger 1948 (unflanged end correction 0.6133 a); Rayleigh / Norris & Sheng
 //! (flanged 0.8217 a); Blasius 1913.
 
-use super::{check, non_negative, positive, FluidError, ParamProblem, WaterParams};
+use crate::common::{check, non_negative, positive, ParamError, ParamProblem, WaterParams};
 
 /// End correction of one end of the nozzle, as a length added to the column.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -196,7 +196,7 @@ pub struct Nozzle {
 
 impl Nozzle {
     /// Validates the parameters and derives area and lengths.
-    pub fn try_new(params: NozzleParams, water: WaterParams) -> Result<Self, FluidError> {
+    pub fn try_new(params: NozzleParams, water: WaterParams) -> Result<Self, ParamError> {
         let mut problems = params.validate();
         problems.extend(water.validate());
         check("nozzle", problems)?;
@@ -273,7 +273,7 @@ impl Nozzle {
         let dm = if m > 0.0 { u / m } else { 0.0 };
 
         let (k_out, k_in) = self.minor_loss_coefficients();
-        let (s, ds) = super::smooth_step(u, eps);
+        let (s, ds) = crate::common::smooth_step(u, eps);
         let k = k_in + (k_out - k_in) * s;
         let dk = (k_out - k_in) * ds;
         let mut dp = k * 0.5 * rho * u * m;
@@ -292,7 +292,8 @@ impl Nozzle {
             } => {
                 let re = (rho * m * d / mu).max(1e-12);
                 let dre = rho * d / mu * dm;
-                let (w, dw) = super::smooth_step(re - transition_reynolds, transition_width);
+                let (w, dw) =
+                    crate::common::smooth_step(re - transition_reynolds, transition_width);
                 let lam_c = 32.0 * mu * p.length / (d * d);
                 let lam = lam_c * u;
                 let c = p.length / d * 0.5 * rho * 0.3164;
@@ -375,8 +376,8 @@ impl Nozzle {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fluid::bdf::{Bdf2, DaeSystem, History, NewtonParams};
-    use crate::fluid::central_difference;
+    use crate::common::central_difference;
+    use crate::time::bdf::{Bdf2, DaeSystem, History, NewtonParams};
     use nalgebra::DMatrix;
 
     fn nozzle(params: NozzleParams) -> Nozzle {
@@ -502,7 +503,7 @@ mod tests {
             WaterParams::default(),
         )
         .unwrap_err();
-        let FluidError::InvalidParams { problems, .. } = err;
+        let ParamError::InvalidParams { problems, .. } = err;
         let fields: Vec<_> = problems.iter().map(|p| p.0).collect();
         assert_eq!(fields, vec!["length", "outlet_end_correction"]);
     }

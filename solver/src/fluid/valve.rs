@@ -37,7 +37,7 @@
 //! transition by a critical Reynolds number, first-order opening dynamics) [R]; C_d 0.62 sharp
 //! orifice (Idelchik) [V].
 
-use super::{check, non_negative, positive, FluidError, ParamProblem, WaterParams};
+use crate::common::{check, non_negative, positive, ParamError, ParamProblem, WaterParams};
 
 /// Check-valve parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -155,7 +155,7 @@ pub struct Valve {
 }
 
 impl Valve {
-    pub fn try_new(params: ValveParams, water: WaterParams) -> Result<Self, FluidError> {
+    pub fn try_new(params: ValveParams, water: WaterParams) -> Result<Self, ParamError> {
         let mut problems = params.validate();
         problems.extend(water.validate());
         check("valve", problems)?;
@@ -271,8 +271,8 @@ fn softplus(x: f64, w: f64) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fluid::bdf::{Bdf2, DaeSystem, History, NewtonParams};
-    use crate::fluid::central_difference;
+    use crate::common::central_difference;
+    use crate::time::bdf::{Bdf2, DaeSystem, History, NewtonParams};
     use nalgebra::DMatrix;
 
     fn valve() -> Valve {
@@ -403,7 +403,7 @@ mod tests {
             WaterParams::default(),
         )
         .unwrap_err();
-        let FluidError::InvalidParams { problems, .. } = err;
+        let ParamError::InvalidParams { problems, .. } = err;
         let fields: Vec<_> = problems.iter().map(|p| p.0).collect();
         assert_eq!(fields, vec!["full_open_pressure", "discharge_coefficient"]);
         let shown = format!(

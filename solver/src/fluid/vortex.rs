@@ -43,7 +43,9 @@
 //! reset, so the integrator history stays valid); the pulse start stores S_start and
 //! t* = (S − S_start)/D. All of this is [`PulseState`], plain data.
 
-use super::{check, non_negative, positive, smooth_step, FluidError, ParamProblem, WaterParams};
+use crate::common::{
+    check, non_negative, positive, smooth_step, ParamError, ParamProblem, WaterParams,
+};
 
 /// Over-pressure and pulse parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -165,7 +167,7 @@ impl Vortex {
         params: VortexParams,
         water: WaterParams,
         nozzle_diameter: f64,
-    ) -> Result<Self, FluidError> {
+    ) -> Result<Self, ParamError> {
         let mut problems = params.validate();
         problems.extend(water.validate());
         positive(&mut problems, "nozzle_diameter", nozzle_diameter);
@@ -374,7 +376,7 @@ pub mod impulsive {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fluid::central_difference;
+    use crate::common::central_difference;
     use std::f64::consts::PI;
 
     const D: f64 = 0.030;

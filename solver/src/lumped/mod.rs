@@ -22,9 +22,9 @@ pub mod lobes;
 pub mod recovery;
 
 use crate::body;
+use crate::cables::rod;
 use crate::case::{AddedMassModel, Case, RecoveryClock};
-use crate::rod;
-use crate::simulation::{Channel, Model, StepError, StepRecord};
+use crate::time::{Channel, Model, StepError, StepRecord};
 use lobes::{LobeGeometry, LobeShape};
 use recovery::RecoveryLaw;
 use std::f64::consts::{PI, TAU};

@@ -10,7 +10,7 @@
 //! interrupted, so that a failing run never replaces a good result.
 
 use super::summary::Status;
-use crate::simulation::Channel;
+use crate::time::Channel;
 use hdf5::types::VarLenUnicode;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};

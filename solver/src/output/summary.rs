@@ -102,7 +102,7 @@ pub struct SwimSummary {
 
 impl SwimSummary {
     /// From the swim metrics of a run.
-    pub fn from_metrics(m: &crate::metrics::SwimMetrics) -> Self {
+    pub fn from_metrics(m: &crate::output::metrics::SwimMetrics) -> Self {
         SwimSummary {
             mean_speed_m_per_s: m.mean_speed,
             final_position_m: m.final_position,
@@ -122,7 +122,7 @@ impl SwimSummary {
     }
 
     /// Adds the refill split (models with a valve and a nozzle that can flow back).
-    pub fn with_refill_split(mut self, m: &crate::metrics::SwimMetrics) -> Self {
+    pub fn with_refill_split(mut self, m: &crate::output::metrics::SwimMetrics) -> Self {
         let (v, n) = (m.refill_valve_per_cycle, m.refill_nozzle_per_cycle);
         self.refill_valve_per_cycle_m3 = Some(v);
         self.refill_nozzle_per_cycle_m3 = Some(n);

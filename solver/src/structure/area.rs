@@ -18,8 +18,8 @@
 // Kernels index B[k][a], C[i][j] as in the formulas; iterators would hide the algebra.
 #![allow(clippy::needless_range_loop)]
 
-use super::assembly::{ElementKernel, KernelError};
 use super::ring::RingModel;
+use crate::assembly::{ElementKernel, KernelError};
 
 /// `scale · A(q)` of the surface at offset `z` as an [`ElementKernel`] on the ring unknowns.
 pub struct SurfaceAreaKernel<'a> {
@@ -152,13 +152,13 @@ pub fn inner_area(ring: &RingModel, q: &[f64]) -> f64 {
 
 /// Exact gradient `∂A_inner/∂q` (m² per unit of each unknown) into `gradient` (`3 n_nodes`).
 pub fn inner_area_gradient_into(ring: &RingModel, q: &[f64], gradient: &mut [f64]) {
-    super::assembly::assemble_residual_into(&[&SurfaceAreaKernel::inner_area(ring)], q, gradient)
+    crate::assembly::assemble_residual_into(&[&SurfaceAreaKernel::inner_area(ring)], q, gradient)
         .expect("the area kernel accepts every state");
 }
 
 /// Exact Hessian `∂²A_inner/∂q²` (dense, for analysis and tests; the sparse form is the
-/// kernel's stiffness in any [`super::assembly::SparseAssembler`]).
+/// kernel's stiffness in any [`crate::assembly::SparseAssembler`]).
 pub fn inner_area_hessian(ring: &RingModel, q: &[f64]) -> nalgebra::DMatrix<f64> {
-    super::assembly::assemble_dense_tangent(&[&SurfaceAreaKernel::inner_area(ring)], q)
+    crate::assembly::assemble_dense_tangent(&[&SurfaceAreaKernel::inner_area(ring)], q)
         .expect("the area kernel accepts every state")
 }

@@ -21,8 +21,8 @@
 // Kernels index B[k][a], C[i][j] as in the formulas; iterators would hide the algebra.
 #![allow(clippy::needless_range_loop)]
 
-use super::assembly::{ElementKernel, KernelError};
 use super::ring::RingModel;
+use crate::assembly::{ElementKernel, KernelError};
 
 /// Strains, their gradient and Hessians at the element midpoint.
 pub struct ElementStrains {

@@ -10,8 +10,8 @@
 //! Components not used (e.g. translations when taut cables already fix them) are pinned to
 //! `λ_k = 0` by a `−½ λ_k²` term, keeping the pattern fixed.
 
-use super::assembly::{ElementKernel, KernelError};
 use super::ring::RingModel;
+use crate::assembly::{ElementKernel, KernelError};
 
 /// Gauge constraint kernel: element `i < n` acts on `(x_i, y_i, λ_x, λ_y, λ_r)`, element `n`
 /// on `(λ_x, λ_y, λ_r)` alone. Multipliers at `multiplier_offset..+3`.

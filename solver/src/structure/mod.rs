@@ -14,19 +14,19 @@
 //!
 //! Files: [`section`] (materials and section laws), [`beam`] (element kinematics and kernel),
 //! [`area`] (enclosed area, exact gradient and Hessian, follower pressure), [`constraints`]
-//! (gauge constraints and dead loads), [`assembly`] (kernel trait, sparse assembler),
-//! [`bordered`] (bordered band LU, the linear-cost alternative to the sparse LU),
-//! [`ring`] (discretised ring and geometric queries), [`statics`], [`dynamics`], [`modal`].
-//! The cables are in `crate::cables`. Derivations: docs/physics.md §4; verification:
+//! (gauge constraints and dead loads), [`inertia`] (lumped inertia kernel), [`ring`]
+//! (discretised ring and geometric queries). The analyses that solve with these kernels
+//! (statics, dynamic wall, modal) are in `crate::analyses`; the kernel trait and assembler in
+//! `crate::assembly`; the cables in `crate::cables`. Derivations: docs/physics.md §4; verification:
 //! docs/validation.md §2.
 //!
-//! A static contraction of the robot's ring (4 cables at 45°, 135°, ..., centred fairlead):
+//! A static contraction of the robot's ring (4 cables at 45°, 135°, ..., centred fairlead), solved
+//! by `crate::analyses::statics`:
 //! ```
 //! use softjet_mesh::{ring_mesh, RingMeshParams};
 //! use softjet_solver::cables::Cable;
-//! use softjet_solver::structure::{
-//!     contraction_sweep, RingModel, StaticParams, WallMaterial, WallSection,
-//! };
+//! use softjet_solver::analyses::{contraction_sweep, StaticParams};
+//! use softjet_solver::structure::{RingModel, WallMaterial, WallSection};
 //! let angles = (0..4).map(|k| std::f64::consts::FRAC_PI_4 * (1 + 2 * k) as f64).collect();
 //! let mesh = ring_mesh(&RingMeshParams {
 //!     mid_radius: 0.040 - 0.0025,
@@ -49,35 +49,15 @@
 //! ```
 
 pub mod area;
-pub mod assembly;
 pub mod beam;
-pub mod bordered;
 pub mod constraints;
-pub mod dynamics;
-pub mod modal;
+pub mod inertia;
 pub mod ring;
 pub mod section;
-pub mod statics;
 
 pub use area::SurfaceAreaKernel;
 pub use area::{inner_area, inner_area_gradient_into, inner_area_hessian};
-pub use assembly::{ElementKernel, KernelError, SparseAssembler};
 pub use beam::WallKernel;
-pub use bordered::{ring_border, BorderedBandLu};
-pub use dynamics::{
-    run_dynamic_wall, DynamicError, DynamicInfo, DynamicLoads, DynamicParams, DynamicResult,
-    DynamicSample, DynamicWallSolver, Snapshot, WallState,
-};
-pub use modal::{
-    buckling_pressure, natural_modes, squared_natural_frequencies, BucklingError, BucklingInfo,
-    BucklingParams,
-};
+pub use inertia::InertiaKernel;
 pub use ring::RingModel;
 pub use section::{MaterialModel, WallMaterial, WallSection};
-pub use statics::{
-    contraction_sweep, solve_static, StaticError, StaticInfo, StaticLoads, StaticParams,
-    StaticSolution, StaticSolver,
-};
-
-#[cfg(test)]
-mod tests;

@@ -28,13 +28,13 @@
 //! Pulses: a pulse starts when outflow begins after a period without outflow ([`PulseState`]);
 //! per-pulse integrals run from one pulse start to the next (or to the end of the run).
 
-use super::bdf::{Bdf2, DaeSystem, History, NewtonError, NewtonParams};
-use super::chamber::mass_balance_residual;
-use super::nozzle::{Nozzle, NozzleParams};
-use super::valve::{Valve, ValveParams};
-use super::vortex::{PulseEvent, PulseState, Vortex, VortexParams};
-use super::{FluidError, ParamProblem, WaterParams};
 use crate::body::{Body, BodyInputs, BodyParams};
+use crate::common::{ParamError, ParamProblem, WaterParams};
+use crate::fluid::chamber::mass_balance_residual;
+use crate::fluid::nozzle::{Nozzle, NozzleParams};
+use crate::fluid::valve::{Valve, ValveParams};
+use crate::fluid::vortex::{PulseEvent, PulseState, Vortex, VortexParams};
+use crate::time::bdf::{Bdf2, DaeSystem, History, NewtonError, NewtonParams};
 use nalgebra::DMatrix;
 use thiserror::Error;
 
@@ -77,7 +77,7 @@ pub struct TabulatedVolume {
 
 impl TabulatedVolume {
     /// Times must be strictly increasing and finite, volumes finite and > 0, at least 2 rows.
-    pub fn try_new(times: Vec<f64>, volumes: Vec<f64>) -> Result<Self, FluidError> {
+    pub fn try_new(times: Vec<f64>, volumes: Vec<f64>) -> Result<Self, ParamError> {
         let mut problems: Vec<ParamProblem> = Vec::new();
         if times.len() != volumes.len() || times.len() < 2 {
             problems.push((
@@ -109,7 +109,7 @@ impl TabulatedVolume {
                 format!("must be finite and > 0, row {i} is {}", volumes[i]),
             ));
         }
-        super::check("tabulated volume", problems)?;
+        crate::common::check("tabulated volume", problems)?;
         Ok(Self { times, volumes })
     }
 
@@ -221,15 +221,15 @@ impl Default for PrescribedVolumeParams {
 impl PrescribedVolumeParams {
     pub fn validate(&self) -> Vec<ParamProblem> {
         let mut p = Vec::new();
-        super::positive(&mut p, "end_time", self.end_time);
-        super::positive(&mut p, "time_step", self.time_step);
-        super::positive(&mut p, "newton.tolerance", self.newton.tolerance);
+        crate::common::positive(&mut p, "end_time", self.end_time);
+        crate::common::positive(&mut p, "time_step", self.time_step);
+        crate::common::positive(&mut p, "newton.tolerance", self.newton.tolerance);
         if self.newton.max_iterations == 0 {
             p.push(("newton.max_iterations", "must be >= 1".into()));
         }
         if let Some(c) = &self.step_control {
-            super::positive(&mut p, "step_control.tolerance", c.tolerance);
-            super::positive(&mut p, "step_control.min_step", c.min_step);
+            crate::common::positive(&mut p, "step_control.tolerance", c.tolerance);
+            crate::common::positive(&mut p, "step_control.min_step", c.min_step);
             if c.max_step < c.min_step || c.max_step.is_nan() {
                 p.push((
                     "step_control.max_step",
@@ -245,7 +245,7 @@ impl PrescribedVolumeParams {
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum PrescribedVolumeError {
     #[error(transparent)]
-    InvalidParams(#[from] FluidError),
+    InvalidParams(#[from] ParamError),
     #[error("step {step} failed: {source}")]
     Step { step: usize, source: NewtonError },
     #[error("step control needs a step below min_step {min_step} s at t = {time} s (last error: {reason})")]
@@ -516,7 +516,7 @@ pub fn run_prescribed_volume(
     programme: &impl VolumeProgramme,
     params: &PrescribedVolumeParams,
 ) -> Result<PrescribedVolumeResult, PrescribedVolumeError> {
-    super::check("prescribed-volume run", params.validate())?;
+    crate::common::check("prescribed-volume run", params.validate())?;
     let nozzle = Nozzle::try_new(model.nozzle, model.water)?;
     let valve = Valve::try_new(model.valve, model.water)?;
     let vortex = Vortex::try_new(model.vortex, model.water, nozzle.diameter())?;

@@ -26,13 +26,14 @@
 //! the elastic term (`½ (f_n + f_{n+1})·Δq` vs `ΔU`, O(Δt³) per step) and by Newton tolerance: `kinetic + elastic + dissipated − cable − pressure =
 //! initial kinetic + elastic`.
 
-use super::area::SurfaceAreaKernel;
-use super::assembly::{
+use crate::assembly::{
     assemble_residual_into, total_energy, ElementKernel, KernelError, SparseAssembler,
 };
-use super::beam::{ViscousVelocity, WallKernel};
-use super::ring::{first_self_intersection, polygon_area, RingModel};
 use crate::cables::{Cable, CableKernel, CableMode};
+use crate::structure::area::SurfaceAreaKernel;
+use crate::structure::beam::{ViscousVelocity, WallKernel};
+use crate::structure::inertia::InertiaKernel;
+use crate::structure::ring::{first_self_intersection, polygon_area, RingModel};
 
 /// Prognostic state of the wall (plain data).
 #[derive(Debug, Clone, PartialEq)]
@@ -162,51 +163,6 @@ pub enum DynamicError {
     },
     #[error("invalid dynamic problem: {0}")]
     Invalid(String),
-}
-
-/// Lumped inertia `M (q − q*)/(β Δt²)` on the ring unknowns: element `k` acts on unknown `k`
-/// alone. Public so that benches, tests and the coupled model (with its BDF2 factor and
-/// predictor) can build the step's Newton system outside [`DynamicWallSolver`].
-pub struct InertiaKernel<'a> {
-    /// Lumped mass of every ring unknown (kg, or kg m² for rotations).
-    pub masses: &'a [f64],
-    /// Newmark predictor `q*` (global ring vector).
-    pub predictor: &'a [f64],
-    /// `1/(β Δt²)` (1/s²).
-    pub factor: f64,
-}
-
-impl ElementKernel for InertiaKernel<'_> {
-    fn n_elements(&self) -> usize {
-        self.masses.len()
-    }
-    fn n_local_dofs(&self) -> usize {
-        1
-    }
-    fn local_dofs_into(&self, element: usize, dofs: &mut [usize]) {
-        dofs[0] = element;
-    }
-    fn energy(&self, _element: usize, _local: &[f64]) -> Result<f64, KernelError> {
-        Ok(0.0)
-    }
-    fn internal_force_into(
-        &self,
-        element: usize,
-        local: &[f64],
-        force: &mut [f64],
-    ) -> Result<(), KernelError> {
-        force[0] = self.masses[element] * self.factor * (local[0] - self.predictor[element]);
-        Ok(())
-    }
-    fn stiffness_into(
-        &self,
-        element: usize,
-        _local: &[f64],
-        stiffness: &mut [f64],
-    ) -> Result<(), KernelError> {
-        stiffness[0] = self.masses[element] * self.factor;
-        Ok(())
-    }
 }
 
 /// Work and dissipation accumulated over the run (J per slice).

@@ -15,12 +15,13 @@
 //! Gauge: without constraint cables all three rigid motions are fixed; with cables only the
 //! rotation about the (first) fairlead, since taut cables fix the translations.
 
-use super::area::SurfaceAreaKernel;
-use super::assembly::{ElementKernel, KernelError, LinearSolveError, SparseAssembler};
-use super::beam::WallKernel;
-use super::constraints::{GaugeKernel, NodalForce, NodalForceKernel};
-use super::ring::{first_self_intersection, polygon_area, RingModel};
+use crate::assembly::{ElementKernel, KernelError, SparseAssembler};
 use crate::cables::{Cable, CableKernel, CableMode, CableState};
+use crate::linalg::LinearSolveError;
+use crate::structure::area::SurfaceAreaKernel;
+use crate::structure::beam::WallKernel;
+use crate::structure::constraints::{GaugeKernel, NodalForce, NodalForceKernel};
+use crate::structure::ring::{first_self_intersection, polygon_area, RingModel};
 
 /// Loads of a static analysis (all at load factor 1).
 #[derive(Debug, Clone, Default)]
@@ -299,9 +300,7 @@ impl<'a> StaticSolver<'a> {
                 for (t, (xi, di)) in trial.iter_mut().zip(x.iter().zip(&delta)) {
                     *t = xi + alpha * di;
                 }
-                if crate::structure::assembly::assemble_residual_into(&refs, &trial, &mut residual)
-                    .is_ok()
-                {
+                if crate::assembly::assemble_residual_into(&refs, &trial, &mut residual).is_ok() {
                     break;
                 }
                 alpha *= 0.5;

@@ -44,7 +44,7 @@
 //! is a solution that is not finite ([`LinearSolveError::Singular`]); like LAPACK, no relative
 //! pivot threshold is applied.
 
-use super::assembly::LinearSolveError;
+use super::LinearSolveError;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 
 /// Where an unknown sits in the block partition.
@@ -632,4 +632,4 @@ fn dense_solve_in_place(lu: &[f64], m: usize, pivots: &[usize], b: &mut [f64]) {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

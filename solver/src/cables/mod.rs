@@ -18,7 +18,9 @@
 //! A cable may instead carry a prescribed tension `T_p` (a follower load towards the fairlead,
 //! potential `T_p d_i`); its tension unknown then obeys `T_i − T_p = 0`.
 
-use crate::structure::assembly::{ElementKernel, KernelError};
+pub mod rod;
+
+use crate::assembly::{ElementKernel, KernelError};
 
 /// One cable: attachment node, fairlead point and rest (free) length at zero contraction.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -2,18 +2,18 @@
 //! V_e(t) for this case, or a sinusoid) and the nozzle, valve, vortex and body respond
 //! (`crate::fluid::prescribed_volume`). Written to the result file when the run ends.
 
+use super::prescribed_volume::{
+    run_prescribed_volume, PrescribedVolumeError, PrescribedVolumeModel, PrescribedVolumeParams,
+    PrescribedVolumeResult, SinusoidalVolume, StepControl, VolumeProgramme,
+};
 use super::{
     base_summary, create_output_dir, run_meta, OutputThinning, RunError, RunOptions, RunReport,
 };
 use crate::case::{LoadedCase, VolumeProgrammeKind};
-use crate::fluid::prescribed_volume::{
-    run_prescribed_volume, PrescribedVolumeError, PrescribedVolumeModel, PrescribedVolumeParams,
-    PrescribedVolumeResult, SinusoidalVolume, StepControl, VolumeProgramme,
-};
 use crate::lumped::{LumpedModel, LumpedParams};
-use crate::metrics::swim_metrics;
+use crate::output::metrics::swim_metrics;
 use crate::output::{ResultWriter, Status, SwimSummary};
-use crate::simulation::{Channel, Model, StepRecord};
+use crate::time::{Channel, Model, StepRecord};
 use serde_json::json;
 use std::time::Instant;
 

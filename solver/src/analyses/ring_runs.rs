@@ -6,15 +6,15 @@
 //! `[dynamic_wall]`, stored as time series at `output.interval` and snapshots at
 //! `output.snapshot_interval`.
 
+use super::dynamic_wall::{run_dynamic_wall as solve_dynamic, DynamicLoads, DynamicParams};
+use super::statics::{contraction_sweep, solve_static, StaticLoads, StaticParams};
 use super::{
     base_summary, create_output_dir, run_meta, OutputThinning, RunError, RunOptions, RunReport,
 };
+use crate::cables::rod;
 use crate::case::{LoadedCase, WallProgramme};
 use crate::output::{ResultWriter, StaticSummary, Status};
-use crate::rod;
-use crate::simulation::Channel;
-use crate::structure::dynamics::{run_dynamic_wall as solve_dynamic, DynamicLoads, DynamicParams};
-use crate::structure::{contraction_sweep, solve_static, StaticLoads, StaticParams};
+use crate::time::Channel;
 use serde_json::json;
 use std::time::Instant;
 

@@ -17,11 +17,11 @@
 
 use nalgebra::{DMatrix, SymmetricEigen};
 
-use super::area::SurfaceAreaKernel;
-use super::assembly::{assemble_dense_tangent, ElementKernel, KernelError};
-use super::beam::WallKernel;
-use super::ring::RingModel;
-use super::statics::{solve_static, StaticError, StaticLoads, StaticParams};
+use crate::analyses::statics::{solve_static, StaticError, StaticLoads, StaticParams};
+use crate::assembly::{assemble_dense_tangent, ElementKernel, KernelError};
+use crate::structure::area::SurfaceAreaKernel;
+use crate::structure::beam::WallKernel;
+use crate::structure::ring::RingModel;
 
 /// Sorted `ω²` (rad²/s²) of the elastic ring about state `q` (all `3 n_nodes` modes).
 pub fn squared_natural_frequencies(ring: &RingModel, q: &[f64]) -> Result<Vec<f64>, KernelError> {

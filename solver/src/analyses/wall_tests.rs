@@ -3,28 +3,15 @@
 // Kernels index B[k][a], C[i][j] as in the formulas; iterators would hide the algebra.
 #![allow(clippy::needless_range_loop)]
 
-use super::assembly::{assemble_dense_tangent, assemble_residual_into, total_energy};
 use super::*;
+use crate::assembly::{assemble_dense_tangent, assemble_residual_into, total_energy};
+use crate::assembly::{ElementKernel, KernelError, SparseAssembler};
 use crate::cables::{Cable, CableKernel, CableMode};
+use crate::common::Lcg;
 use crate::structure::constraints::NodalForce;
+use crate::structure::*;
 use softjet_mesh::{ring_mesh, RingMeshParams};
 use std::f64::consts::PI;
-
-/// Deterministic pseudo-random numbers in [−1, 1) (64-bit LCG, fixed seed).
-pub(crate) struct Lcg(u64);
-
-impl Lcg {
-    pub(crate) fn new(seed: u64) -> Self {
-        Self(seed)
-    }
-    pub(crate) fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    }
-}
 
 pub(crate) fn linear_material(youngs_modulus: f64, poisson_ratio: f64) -> WallMaterial {
     WallMaterial {
@@ -762,19 +749,19 @@ fn undamped_free_vibration_keeps_energy_to_second_order_over_100_periods() {
     for steps_per_period in [20usize, 40] {
         let no_contraction = |_t: f64| 0.0;
         let no_pressure = |_t: f64| 0.0;
-        let loads = dynamics::DynamicLoads {
+        let loads = dynamic_wall::DynamicLoads {
             cables: Vec::new(),
             contraction: &no_contraction,
             chamber_pressure: &no_pressure,
         };
-        let params = dynamics::DynamicParams {
+        let params = dynamic_wall::DynamicParams {
             time_step: period / steps_per_period as f64,
             end_time: 100.0 * period,
             check_self_contact: false,
             ..Default::default()
         };
-        let mut solver = dynamics::DynamicWallSolver::try_new(&model, &loads, params).unwrap();
-        let initial = dynamics::WallState {
+        let mut solver = dynamic_wall::DynamicWallSolver::try_new(&model, &loads, params).unwrap();
+        let initial = dynamic_wall::WallState {
             time: 0.0,
             position: model.reference_state(),
             velocity: shape.iter().map(|v| v * scale).collect(),
@@ -824,18 +811,18 @@ fn fast_release_slackens_the_cables_and_the_next_pull_retightens_them() {
         0.010 * (smooth(ramp(t, 0.0, 0.3)) - smooth(ramp(t, 0.5, 0.02)) + smooth(ramp(t, 0.8, 0.3)))
     };
     let no_pressure = |_t: f64| 0.0;
-    let loads = dynamics::DynamicLoads {
+    let loads = dynamic_wall::DynamicLoads {
         cables,
         contraction: &programme,
         chamber_pressure: &no_pressure,
     };
-    let params = dynamics::DynamicParams {
+    let params = dynamic_wall::DynamicParams {
         time_step: 1e-3,
         end_time: 1.1,
         snapshot_every: 100,
         ..Default::default()
     };
-    let result = dynamics::run_dynamic_wall(&model, &loads, params).unwrap();
+    let result = dynamic_wall::run_dynamic_wall(&model, &loads, params).unwrap();
     let at = |t: f64| {
         result
             .samples
@@ -948,17 +935,17 @@ fn damped_wall_under_a_pressure_pulse_closes_its_energy_balance() {
         }
     };
     let no_contraction = |_t: f64| 0.0;
-    let loads = dynamics::DynamicLoads {
+    let loads = dynamic_wall::DynamicLoads {
         cables: Vec::new(),
         contraction: &no_contraction,
         chamber_pressure: &pulse,
     };
-    let params = dynamics::DynamicParams {
+    let params = dynamic_wall::DynamicParams {
         time_step: 1e-3,
         end_time: 0.4,
         ..Default::default()
     };
-    let result = dynamics::run_dynamic_wall(&model, &loads, params).unwrap();
+    let result = dynamic_wall::run_dynamic_wall(&model, &loads, params).unwrap();
     let last = result.samples.last().unwrap();
     let peak_area = result
         .samples
@@ -1068,21 +1055,21 @@ fn dynamic_run_that_cannot_follow_reports_where_it_stopped() {
     let model = robot_ring(32, WallMaterial::ecoflex_00_30());
     let programme = |t: f64| 0.5 * t; // 50 mm in 0.1 s: past the fairlead
     let no_pressure = |_t: f64| 0.0;
-    let loads = dynamics::DynamicLoads {
+    let loads = dynamic_wall::DynamicLoads {
         cables: robot_cables(&model, [0.0, 0.0]),
         contraction: &programme,
         chamber_pressure: &no_pressure,
     };
-    let params = dynamics::DynamicParams {
+    let params = dynamic_wall::DynamicParams {
         time_step: 1e-3,
         end_time: 0.1,
         ..Default::default()
     };
-    let error = dynamics::run_dynamic_wall(&model, &loads, params).unwrap_err();
+    let error = dynamic_wall::run_dynamic_wall(&model, &loads, params).unwrap_err();
     println!("{error}");
     let time = match error {
-        dynamics::DynamicError::SelfContact { time, .. } => time,
-        dynamics::DynamicError::NoConvergence { time, .. } => time,
+        dynamic_wall::DynamicError::SelfContact { time, .. } => time,
+        dynamic_wall::DynamicError::NoConvergence { time, .. } => time,
         other => panic!("unexpected {other}"),
     };
     assert!(time > 0.05 && time < 0.076, "stopped at {time}");
@@ -1124,17 +1111,17 @@ fn runs_are_bitwise_deterministic() {
     let programme = |t: f64| 0.02 * (t / 0.05).min(1.0);
     let no_pressure = |_t: f64| 0.0;
     let run = || {
-        let loads = dynamics::DynamicLoads {
+        let loads = dynamic_wall::DynamicLoads {
             cables: robot_cables(&model, [0.001, 0.0]),
             contraction: &programme,
             chamber_pressure: &no_pressure,
         };
-        let params = dynamics::DynamicParams {
+        let params = dynamic_wall::DynamicParams {
             time_step: 2e-3,
             end_time: 0.06,
             ..Default::default()
         };
-        dynamics::run_dynamic_wall(&model, &loads, params).unwrap()
+        dynamic_wall::run_dynamic_wall(&model, &loads, params).unwrap()
     };
     let (a, b) = (run(), run());
     assert_eq!(a.samples, b.samples);
@@ -1211,20 +1198,20 @@ fn a_dynamic_run_continued_from_its_own_state_lands_on_the_same_time_levels() {
     let cables = robot_cables(&model, [0.0, 0.0]);
     let programme = |t: f64| 0.010 * (t / 0.3).min(1.0);
     let no_pressure = |_t: f64| 0.0;
-    let loads = dynamics::DynamicLoads {
+    let loads = dynamic_wall::DynamicLoads {
         cables,
         contraction: &programme,
         chamber_pressure: &no_pressure,
     };
-    let params = |end_time| dynamics::DynamicParams {
+    let params = |end_time| dynamic_wall::DynamicParams {
         time_step: 1e-3,
         end_time,
         ..Default::default()
     };
-    let whole = dynamics::run_dynamic_wall(&model, &loads, params(0.4)).unwrap();
+    let whole = dynamic_wall::run_dynamic_wall(&model, &loads, params(0.4)).unwrap();
     assert_eq!(whole.info.steps, 400);
-    let first = dynamics::run_dynamic_wall(&model, &loads, params(0.2)).unwrap();
-    let rest = dynamics::DynamicWallSolver::try_new(&model, &loads, params(0.4))
+    let first = dynamic_wall::run_dynamic_wall(&model, &loads, params(0.2)).unwrap();
+    let rest = dynamic_wall::DynamicWallSolver::try_new(&model, &loads, params(0.4))
         .unwrap()
         .run_from(first.final_state.clone())
         .unwrap();
@@ -1243,7 +1230,7 @@ fn a_dynamic_run_continued_from_its_own_state_lands_on_the_same_time_levels() {
 /// themselves), and on figure-eights.
 #[test]
 fn sweep_self_intersection_matches_all_pairs() {
-    use super::ring::{first_self_intersection, first_self_intersection_all_pairs};
+    use crate::structure::ring::{first_self_intersection, first_self_intersection_all_pairs};
     let mut rng = Lcg::new(11);
     let mut crossing = 0;
     let mut cases = 0;

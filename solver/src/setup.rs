@@ -3,14 +3,14 @@
 //! left out takes that value, and [`Case::resolve`] writes it back so that the resolved case
 //! shows every parameter that was used.
 
-use super::schema::*;
 use crate::body::{self, BodyParams};
 use crate::cables::Cable;
+use crate::case::*;
+use crate::common::WaterParams;
 use crate::coupled::{CoupledParams, IntegratorParams, MotorParams, RingParams, RodParams};
 use crate::fluid::nozzle::{EndCorrection, FrictionModel, NozzleParams};
 use crate::fluid::valve::ValveParams;
 use crate::fluid::vortex::VortexParams;
-use crate::fluid::WaterParams;
 use crate::structure::{MaterialModel, RingModel, WallMaterial, WallSection};
 use softjet_mesh::{ring_mesh, RingMeshParams};
 use std::f64::consts::PI;

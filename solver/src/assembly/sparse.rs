@@ -1,199 +1,10 @@
-//! Element kernels and the global assembler.
-//!
-//! Every contribution to the ring's equations (beam elements, the pressure/area functional,
-//! cables, gauge constraints, inertia) is an [`ElementKernel`]: a set of "elements", each acting
-//! on a fixed number of global unknowns, that fills local buffers with its energy, its force
-//! (the gradient of the energy, or a non-potential force such as inertia or viscosity) and its
-//! tangent `∂force/∂state` (row-major, `n_local × n_local`). The residual of the global system
-//! is the sum of the kernel forces; Newton solves `K δ = −r`.
-//!
-//! [`SparseAssembler`] builds the sparsity pattern once from the kernels' element dof lists
-//! (entries of inactive cables stay in the pattern as explicit zeros), stores for every local
-//! entry its slot in the value array, and refills values each Newton iteration; the sparse LU
-//! symbolic factorisation is computed on the first factorisation and reused afterwards. The
-//! assembler knows no physics. With [`SparseAssembler::use_bordered_band`] it factorises with
-//! [`BorderedBandLu`] instead (a banded interior plus a dense border eliminated last, linear in
-//! the ring size; see [`super::bordered`]).
-//!
-//! Two assembly paths fill the same values: [`SparseAssembler::assemble`] (serial) and
-//! [`SparseAssembler::assemble_parallel`] (rayon). The parallel path evaluates every element of
-//! a kernel concurrently into its own slot of a per-kernel scratch buffer, then scatters the
-//! buffers serially in the serial path's order (kernel by kernel, element by element), so both
-//! paths perform the same floating-point additions in the same order and agree bitwise; a
-//! failing kernel reports the same (first) element in both. The analyses use the serial path;
-//! whether the parallel one pays is measured in `benches/assembly.rs` (docs/performance.md).
+//! The sparse assembler: pattern once, values every Newton iteration (module docs of
+//! [`crate::assembly`]).
 
-use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
+use super::{gather, ElementKernel, KernelError};
+use crate::linalg::{BorderedBandLu, LinearSolveError, LinearSolver};
 use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMat};
 use rayon::prelude::*;
-
-use super::bordered::BorderedBandLu;
-
-/// A kernel refused a state (e.g. a fibre stretch that is not positive).
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum KernelError {
-    #[error(
-        "element {element}: fibre stretch {stretch} is not positive (wall folded through itself)"
-    )]
-    NonPositiveStretch { element: usize, stretch: f64 },
-    #[error(
-        "element {element}: cable attachment coincides with the fairlead (distance {distance} m)"
-    )]
-    CableAtFairlead { element: usize, distance: f64 },
-    #[error("element {element}: non-finite value in the kernel")]
-    NonFinite { element: usize },
-}
-
-/// One contribution to the global residual and tangent (see the module docs).
-///
-/// Kernels are `Sync` (they are read-only descriptions of a state-dependent operator) so that
-/// [`SparseAssembler::assemble_parallel`] can evaluate elements on several threads.
-pub trait ElementKernel: Sync {
-    /// Number of elements of this kernel.
-    fn n_elements(&self) -> usize;
-    /// Number of global unknowns each element acts on.
-    fn n_local_dofs(&self) -> usize;
-    /// Global unknown indices of `element`, in local order.
-    fn local_dofs_into(&self, element: usize, dofs: &mut [usize]);
-    /// Energy of the element (the potential whose gradient the force is; 0 for kernels that
-    /// are not potential, such as inertia and viscosity).
-    fn energy(&self, element: usize, local_state: &[f64]) -> Result<f64, KernelError>;
-    /// Fills `force` (length `n_local`) with the element's contribution to the residual.
-    fn internal_force_into(
-        &self,
-        element: usize,
-        local_state: &[f64],
-        force: &mut [f64],
-    ) -> Result<(), KernelError>;
-    /// Fills `stiffness` (row-major `n_local × n_local`) with `∂force/∂local_state`.
-    fn stiffness_into(
-        &self,
-        element: usize,
-        local_state: &[f64],
-        stiffness: &mut [f64],
-    ) -> Result<(), KernelError>;
-    /// Both at once (what the assembler calls); kernels override it to share the constitutive
-    /// evaluation.
-    fn force_and_stiffness_into(
-        &self,
-        element: usize,
-        local_state: &[f64],
-        force: &mut [f64],
-        stiffness: &mut [f64],
-    ) -> Result<(), KernelError> {
-        self.internal_force_into(element, local_state, force)?;
-        self.stiffness_into(element, local_state, stiffness)
-    }
-}
-
-/// Sum of all kernel energies at `state`.
-pub fn total_energy(kernels: &[&dyn ElementKernel], state: &[f64]) -> Result<f64, KernelError> {
-    let mut total = 0.0;
-    for kernel in kernels {
-        let n = kernel.n_local_dofs();
-        let mut dofs = vec![0; n];
-        let mut local = vec![0.0; n];
-        for e in 0..kernel.n_elements() {
-            kernel.local_dofs_into(e, &mut dofs);
-            gather(state, &dofs, &mut local);
-            total += kernel.energy(e, &local)?;
-        }
-    }
-    Ok(total)
-}
-
-/// Global residual (sum of kernel forces) at `state`, written into `residual`.
-pub fn assemble_residual_into(
-    kernels: &[&dyn ElementKernel],
-    state: &[f64],
-    residual: &mut [f64],
-) -> Result<(), KernelError> {
-    residual.iter_mut().for_each(|r| *r = 0.0);
-    for kernel in kernels {
-        let n = kernel.n_local_dofs();
-        let mut dofs = vec![0; n];
-        let mut local = vec![0.0; n];
-        let mut force = vec![0.0; n];
-        for e in 0..kernel.n_elements() {
-            kernel.local_dofs_into(e, &mut dofs);
-            gather(state, &dofs, &mut local);
-            kernel.internal_force_into(e, &local, &mut force)?;
-            for (a, &da) in dofs.iter().enumerate() {
-                residual[da] += force[a];
-            }
-        }
-    }
-    Ok(())
-}
-
-/// Dense global tangent (for eigenvalue analyses and tests), `n_dofs × n_dofs`.
-pub fn assemble_dense_tangent(
-    kernels: &[&dyn ElementKernel],
-    state: &[f64],
-) -> Result<nalgebra::DMatrix<f64>, KernelError> {
-    let n_dofs = state.len();
-    let mut k_global = nalgebra::DMatrix::zeros(n_dofs, n_dofs);
-    for kernel in kernels {
-        let n = kernel.n_local_dofs();
-        let mut dofs = vec![0; n];
-        let mut local = vec![0.0; n];
-        let mut k_local = vec![0.0; n * n];
-        for e in 0..kernel.n_elements() {
-            kernel.local_dofs_into(e, &mut dofs);
-            gather(state, &dofs, &mut local);
-            kernel.stiffness_into(e, &local, &mut k_local)?;
-            for a in 0..n {
-                for b in 0..n {
-                    k_global[(dofs[a], dofs[b])] += k_local[a * n + b];
-                }
-            }
-        }
-    }
-    Ok(k_global)
-}
-
-fn gather(state: &[f64], dofs: &[usize], local: &mut [f64]) {
-    for (l, &d) in local.iter_mut().zip(dofs) {
-        *l = state[d];
-    }
-}
-
-/// Why a linear solve failed.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum LinearSolveError {
-    #[error("kernel failed during assembly: {0}")]
-    Kernel(#[from] KernelError),
-    #[error("sparse LU failed: {message}")]
-    Factorisation { message: String },
-    #[error("tangent is singular: the solution of the Newton system is not finite")]
-    Singular,
-    /// The bordered band LU ([`super::bordered`]) met a zero or non-finite pivot.
-    #[error("tangent is singular: pivot {pivot} in the column of unknown {unknown} ({block})")]
-    ZeroPivot {
-        /// Global index of the unknown whose column had no usable pivot.
-        unknown: usize,
-        /// The pivot found (0 or not finite).
-        pivot: f64,
-        /// Which factor failed: "interior band" or "Schur complement".
-        block: &'static str,
-    },
-    /// The interior block of a bordered band LU ([`super::bordered`]) is not banded: its
-    /// bandwidths are as large as the block itself, so the border misses a coupling (e.g. the
-    /// ring's wrap-around node).
-    #[error(
-        "interior block of {n_interior} unknowns is not banded (lower bandwidth {lower}, \
-         upper {upper}): the border misses a coupling"
-    )]
-    NotBanded {
-        /// Number of interior unknowns.
-        n_interior: usize,
-        /// Lower bandwidth of the interior block.
-        lower: usize,
-        /// Upper bandwidth of the interior block.
-        upper: usize,
-    },
-}
 
 /// Sparse assembler with a fixed pattern and a reused symbolic LU (see the module docs).
 pub struct SparseAssembler {
@@ -203,22 +14,10 @@ pub struct SparseAssembler {
     /// For kernel `k`, element `e`, local entry `(a, b)`: slot in `values`.
     slots: Vec<Vec<usize>>,
     /// How the tangent is factorised, with the factors of the last factorisation.
-    factoriser: Factoriser,
+    solver: LinearSolver,
     /// Scratch of the parallel path: for kernel `k`, element `e`, its force (`n`) followed by
     /// its row-major tangent (`n²`).
     element_buffers: Vec<Vec<f64>>,
-}
-
-/// The assembler's linear solver.
-enum Factoriser {
-    /// faer's sparse LU: the symbolic analysis of the first factorisation, reused, and the
-    /// numeric factors of the last.
-    Sparse {
-        symbolic: Option<SymbolicLu<usize>>,
-        lu: Option<Lu<usize, f64>>,
-    },
-    /// The bordered band LU ([`super::bordered`]), which holds its own factors.
-    BorderedBand(BorderedBandLu),
 }
 
 /// Smallest number of elements one rayon task evaluates (a wall element costs about half a
@@ -317,10 +116,7 @@ impl SparseAssembler {
             n_dofs,
             matrix: SparseColMat::new(symbolic, vec![0.0; nnz]),
             slots,
-            factoriser: Factoriser::Sparse {
-                symbolic: None,
-                lu: None,
-            },
+            solver: LinearSolver::default(),
             element_buffers: Vec::new(),
         }
     }
@@ -461,12 +257,12 @@ impl SparseAssembler {
     }
 
     /// From now on factorise with a [`BorderedBandLu`] on `border` (global indices, strictly
-    /// increasing; for a ring [`super::bordered::ring_border`]) instead of the sparse LU.
+    /// increasing; for a ring [`crate::linalg::ring_border`]) instead of the sparse LU.
     /// Discards any earlier factors. Fails when the unknowns outside the border are not banded
     /// ([`LinearSolveError::NotBanded`]).
     pub fn use_bordered_band(&mut self, border: &[usize]) -> Result<(), LinearSolveError> {
         let bordered = BorderedBandLu::try_new(self.matrix.symbolic(), border)?;
-        self.factoriser = Factoriser::BorderedBand(bordered);
+        self.solver = LinearSolver::BorderedBand(bordered);
         Ok(())
     }
 
@@ -475,39 +271,12 @@ impl SparseAssembler {
     /// call, reused afterwards), or the bordered band LU after [`Self::use_bordered_band`]. A
     /// failed bordered factorisation leaves no factors to solve with.
     pub fn factorise(&mut self) -> Result<(), LinearSolveError> {
-        let (symbolic, lu) = match &mut self.factoriser {
-            Factoriser::BorderedBand(bordered) => return bordered.factorise(self.matrix.as_ref()),
-            Factoriser::Sparse { symbolic, lu } => (symbolic, lu),
-        };
-        fn failed(e: impl std::fmt::Debug) -> LinearSolveError {
-            LinearSolveError::Factorisation {
-                message: format!("{e:?}"),
-            }
-        }
-        if symbolic.is_none() {
-            *symbolic = Some(SymbolicLu::try_new(self.matrix.symbolic()).map_err(failed)?);
-        }
-        let analysis = symbolic.clone().expect("set above");
-        *lu = Some(Lu::try_new_with_symbolic(analysis, self.matrix.as_ref()).map_err(failed)?);
-        Ok(())
+        self.solver.factorise(self.matrix.as_ref())
     }
 
     /// Solves with the factors of the last [`Self::factorise`] (which may be older than the
     /// last assembly: simplified Newton), `rhs` overwritten by `x`.
     pub fn solve_factored_in_place(&self, rhs: &mut [f64]) -> Result<(), LinearSolveError> {
-        let lu = match &self.factoriser {
-            Factoriser::BorderedBand(bordered) => return bordered.solve_in_place(rhs),
-            Factoriser::Sparse { lu, .. } => lu.as_ref(),
-        };
-        let lu = lu.ok_or(LinearSolveError::Factorisation {
-            message: "solve before any factorisation".to_string(),
-        })?;
-        let mut x = faer::MatMut::from_column_major_slice_mut(rhs, self.n_dofs, 1);
-        lu.solve_in_place(x.as_mut());
-        if rhs.iter().all(|v| v.is_finite()) {
-            Ok(())
-        } else {
-            Err(LinearSolveError::Singular)
-        }
+        self.solver.solve_in_place(rhs)
     }
 }

@@ -1,12 +1,8 @@
 //! The bordered band LU against dense LU (nalgebra) and the sparse LU (faer).
 
 use super::*;
-use crate::cables::{Cable, CableKernel, CableMode};
-use crate::structure::assembly::{ElementKernel, KernelError, SparseAssembler};
-use crate::structure::beam::ViscousVelocity;
-use crate::structure::dynamics::InertiaKernel;
-use crate::structure::tests::{robot_ring, Lcg};
-use crate::structure::{RingModel, SurfaceAreaKernel, WallKernel, WallMaterial};
+use crate::common::Lcg;
+use crate::linalg::LinearSolveError;
 use faer::sparse::{SparseColMat, Triplet};
 use nalgebra::{DMatrix, DVector};
 use std::collections::BTreeMap;
@@ -105,7 +101,7 @@ fn ring_like(n_nodes: usize, n_extra: usize, split: usize, seed: u64) -> TestMat
     TestMatrix { n, entries, border }
 }
 
-fn norm(v: &[f64]) -> f64 {
+pub(crate) fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
@@ -303,193 +299,4 @@ fn bordered_uncut_ring_is_not_banded() {
         ),
         "{result:?}"
     );
-}
-
-/// The chamber volume constraint on a ring element `[q_e (6), V, p]`: wall rows
-/// `−p w ∂A_e/∂q_e`, V row `−w A_e` (as the coupled model's chamber coupling).
-struct ChamberCoupling<'a> {
-    ring: &'a RingModel,
-    volume: usize,
-    pressure: usize,
-}
-
-impl ElementKernel for ChamberCoupling<'_> {
-    fn n_elements(&self) -> usize {
-        self.ring.n_elements()
-    }
-    fn n_local_dofs(&self) -> usize {
-        8
-    }
-    fn local_dofs_into(&self, element: usize, dofs: &mut [usize]) {
-        SurfaceAreaKernel::inner_area(self.ring).local_dofs_into(element, &mut dofs[..6]);
-        dofs[6] = self.volume;
-        dofs[7] = self.pressure;
-    }
-    fn energy(&self, _element: usize, _local: &[f64]) -> Result<f64, KernelError> {
-        Ok(0.0)
-    }
-    fn internal_force_into(
-        &self,
-        element: usize,
-        local: &[f64],
-        force: &mut [f64],
-    ) -> Result<(), KernelError> {
-        let area = SurfaceAreaKernel::inner_area(self.ring);
-        let w = self.ring.section.width;
-        area.internal_force_into(element, &local[..6], &mut force[..6])?;
-        force[..6].iter_mut().for_each(|f| *f *= -local[7] * w);
-        force[6] = -w * area.energy(element, &local[..6])?;
-        force[7] = 0.0;
-        Ok(())
-    }
-    fn stiffness_into(
-        &self,
-        element: usize,
-        local: &[f64],
-        stiffness: &mut [f64],
-    ) -> Result<(), KernelError> {
-        let area = SurfaceAreaKernel::inner_area(self.ring);
-        let w = self.ring.section.width;
-        let mut gradient = [0.0; 6];
-        let mut hessian = [0.0; 36];
-        area.internal_force_into(element, &local[..6], &mut gradient)?;
-        area.stiffness_into(element, &local[..6], &mut hessian)?;
-        stiffness.iter_mut().for_each(|k| *k = 0.0);
-        for a in 0..6 {
-            for b in 0..6 {
-                stiffness[a * 8 + b] = -local[7] * w * hessian[a * 6 + b];
-            }
-            stiffness[a * 8 + 7] = -w * gradient[a];
-            stiffness[6 * 8 + a] = -w * gradient[a];
-        }
-        Ok(())
-    }
-}
-
-/// The rest of the chamber rows on `[V, p]`: `+V` in the volume row, `rate (V − V₀)` as the
-/// mass balance (the pressure row has no diagonal, as a multiplier's).
-struct ChamberRows {
-    volume: usize,
-    pressure: usize,
-    reference_volume: f64,
-    rate: f64,
-}
-
-impl ElementKernel for ChamberRows {
-    fn n_elements(&self) -> usize {
-        1
-    }
-    fn n_local_dofs(&self) -> usize {
-        2
-    }
-    fn local_dofs_into(&self, _element: usize, dofs: &mut [usize]) {
-        dofs.copy_from_slice(&[self.volume, self.pressure]);
-    }
-    fn energy(&self, _element: usize, _local: &[f64]) -> Result<f64, KernelError> {
-        Ok(0.0)
-    }
-    fn internal_force_into(
-        &self,
-        _element: usize,
-        local: &[f64],
-        force: &mut [f64],
-    ) -> Result<(), KernelError> {
-        force[0] = local[0];
-        force[1] = self.rate * (local[0] - self.reference_volume);
-        Ok(())
-    }
-    fn stiffness_into(
-        &self,
-        _element: usize,
-        _local: &[f64],
-        stiffness: &mut [f64],
-    ) -> Result<(), KernelError> {
-        stiffness.copy_from_slice(&[1.0, 0.0, self.rate, 0.0]);
-        Ok(())
-    }
-}
-
-#[test]
-fn bordered_assembler_matches_sparse_lu_on_a_ring_with_cables_and_chamber() {
-    let n_elements = 24;
-    let ring = robot_ring(n_elements, WallMaterial::ecoflex_00_30());
-    let n_ring = ring.n_dofs();
-    let cables: Vec<Cable> = ring
-        .mesh
-        .attachment_nodes
-        .iter()
-        .map(|&node| Cable::taut_at_reference(node, ring.mesh.nodes[node], [0.0, 0.0]))
-        .collect();
-    let (volume, pressure) = (n_ring + cables.len(), n_ring + cables.len() + 1);
-    let n_dofs = pressure + 1;
-    let masses: Vec<f64> = ring
-        .lumped_masses()
-        .iter()
-        .flat_map(|m| [m[0], m[0], m[1]])
-        .collect();
-    let h = 1e-3;
-    let mut rng = Lcg::new(17);
-    let predictor = ring.reference_state();
-    let wall = WallKernel {
-        ring: &ring,
-        viscous: Some(ViscousVelocity {
-            velocity_offset: (0..n_ring).map(|_| 0.01 * rng.next()).collect(),
-            state_offset: predictor.clone(),
-            rate: 1.5 / h,
-        }),
-    };
-    let inertia = InertiaKernel {
-        masses: &masses,
-        predictor: &predictor,
-        factor: 2.25 / (h * h),
-    };
-    let cable_kernel = CableKernel {
-        cables: &cables,
-        contraction: 0.002,
-        modes: vec![CableMode::Taut; cables.len()],
-        tension_offset: n_ring,
-    };
-    let coupling = ChamberCoupling {
-        ring: &ring,
-        volume,
-        pressure,
-    };
-    let reference_volume = ring.section.width * crate::structure::inner_area(&ring, &predictor);
-    let rows = ChamberRows {
-        volume,
-        pressure,
-        reference_volume,
-        rate: 1.5 / h,
-    };
-    let kernels: [&dyn ElementKernel; 5] = [&wall, &inertia, &cable_kernel, &coupling, &rows];
-    let mut faer_lu = SparseAssembler::new(n_dofs, &kernels);
-    let mut bordered = SparseAssembler::new(n_dofs, &kernels);
-    bordered
-        .use_bordered_band(&ring_border(ring.n_nodes(), n_dofs))
-        .unwrap();
-
-    let noise = 0.01 * ring.elements[0].length;
-    for state_seed in [18, 19] {
-        let mut rng = Lcg::new(state_seed);
-        let mut state = predictor.clone();
-        state.iter_mut().enumerate().for_each(|(k, q)| {
-            *q += if k % 3 == 2 { 0.01 } else { noise } * rng.next();
-        });
-        state.extend((0..cables.len()).map(|i| 0.05 + 0.01 * i as f64));
-        state.extend([reference_volume, 200.0]);
-        let mut residual = vec![0.0; n_dofs];
-        faer_lu.assemble(&kernels, &state, &mut residual).unwrap();
-        bordered.assemble(&kernels, &state, &mut residual).unwrap();
-        let mut expected = residual.clone();
-        faer_lu.solve_in_place(&mut expected).unwrap();
-        let mut x = residual.clone();
-        bordered.factorise().unwrap();
-        bordered.solve_factored_in_place(&mut x).unwrap();
-        let difference: Vec<f64> = x.iter().zip(&expected).map(|(a, b)| a - b).collect();
-        let error = norm(&difference) / norm(&expected);
-        println!("state {state_seed}: relative difference to the sparse LU {error:.1e}");
-        assert!(error < 1e-10, "relative difference {error:e}");
-        // Every unknown is solved for, the border ones included.
-        assert!(x[pressure] != 0.0 && x[n_ring] != 0.0);
-    }
 }

@@ -5,7 +5,7 @@
 //! plain last half. The mean speed over that window is the exact cycle average
 //! (x(t_b) − x(t_a))/(t_b − t_a), with positions interpolated linearly between steps.
 
-use crate::simulation::StepRecord;
+use crate::time::StepRecord;
 
 /// Swim metrics of one run.
 #[derive(Debug, Clone, PartialEq)]

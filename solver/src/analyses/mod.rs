@@ -2,20 +2,42 @@
 //! progress, interruption, samples, wall snapshots, the per-step record for the metrics), the
 //! result file and the summary.
 //!
-//! Time-stepped models (the lumped swim) run through [`crate::simulation::Simulation`] and
+//! Time-stepped models (the lumped swim) run through [`crate::time::Simulation`] and
 //! stream into the result file as they go. The ring's static and wall-only dynamic analyses and
 //! the prescribed-volume analysis run their own solvers to the end and are written afterwards
 //! ([`ring`], [`prescribed`]).
 
-pub mod prescribed;
-mod ring;
+pub mod dynamic_wall;
+pub mod modal;
+pub mod prescribed_volume;
+pub mod statics;
+
+#[cfg(test)]
+mod bordered_ring_tests;
+pub mod prescribed_runs;
+mod ring_runs;
+#[cfg(test)]
+mod wall_tests;
+
+pub use dynamic_wall::{
+    run_dynamic_wall, DynamicError, DynamicInfo, DynamicLoads, DynamicParams, DynamicResult,
+    DynamicSample, DynamicWallSolver, Snapshot, WallState,
+};
+pub use modal::{
+    buckling_pressure, natural_modes, squared_natural_frequencies, BucklingError, BucklingInfo,
+    BucklingParams,
+};
+pub use statics::{
+    contraction_sweep, solve_static, StaticError, StaticInfo, StaticLoads, StaticParams,
+    StaticSolution, StaticSolver,
+};
 
 use crate::case::{AnalysisKind, LoadedCase, ModelKind};
 use crate::coupled::CoupledModel;
 use crate::lumped::{self, LumpedModel, LumpedParams};
-use crate::metrics::swim_metrics;
+use crate::output::metrics::swim_metrics;
 use crate::output::{OutputError, ResultWriter, RunMeta, Status, Summary, SwimSummary};
-use crate::simulation::{nan_check, Flow, Model, Outcome, Schedule, Simulation, StepRecord};
+use crate::time::{nan_check, Flow, Model, Outcome, Schedule, Simulation, StepRecord};
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -64,13 +86,13 @@ pub enum RunError {
 pub fn run_case(loaded: &LoadedCase, options: RunOptions<'_>) -> Result<RunReport, RunError> {
     let case = &loaded.case;
     match (case.case.model, case.case.analysis) {
-        (ModelKind::Ring, AnalysisKind::Static) => return ring::run_static(loaded, options),
+        (ModelKind::Ring, AnalysisKind::Static) => return ring_runs::run_static(loaded, options),
         (ModelKind::Ring, AnalysisKind::DynamicWall) => {
-            return ring::run_dynamic_wall(loaded, options)
+            return ring_runs::run_dynamic_wall(loaded, options)
         }
-        (_, AnalysisKind::PrescribedVolume) => return prescribed::run(loaded, options),
+        (_, AnalysisKind::PrescribedVolume) => return prescribed_runs::run(loaded, options),
         (ModelKind::Ring, AnalysisKind::FreeInflation) => {
-            return ring::run_free_inflation(loaded, options)
+            return ring_runs::run_free_inflation(loaded, options)
         }
         _ => {}
     }
@@ -158,7 +180,7 @@ fn run_model<M: Model>(
             writer_ref
                 .borrow_mut()
                 .append(m.time(), &sample)
-                .map_err(|e| crate::simulation::SimulationError::Callback(e.to_string()))?;
+                .map_err(|e| crate::time::SimulationError::Callback(e.to_string()))?;
             Ok(Flow::Continue)
         },
     );
@@ -173,7 +195,7 @@ fn run_model<M: Model>(
                 writer_ref
                     .borrow_mut()
                     .append_snapshot(m.time(), &nodes)
-                    .map_err(|e| crate::simulation::SimulationError::Callback(e.to_string()))?;
+                    .map_err(|e| crate::time::SimulationError::Callback(e.to_string()))?;
                 Ok(Flow::Continue)
             },
         );
@@ -318,9 +340,9 @@ pub fn default_output_dir(base: &Path, case_name: &str) -> PathBuf {
 /// for studies and tests that sweep parameters.
 pub fn lumped_swim_metrics(
     case: &crate::case::Case,
-) -> Result<crate::metrics::SwimMetrics, crate::simulation::SimulationError> {
+) -> Result<crate::output::metrics::SwimMetrics, crate::time::SimulationError> {
     let model = LumpedModel::new(LumpedParams::from_case(case)).map_err(|source| {
-        crate::simulation::SimulationError::Step {
+        crate::time::SimulationError::Step {
             time: 0.0,
             steps: 0,
             source,

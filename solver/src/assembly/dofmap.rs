@@ -1,0 +1,69 @@
+//! Where each subsystem's unknowns sit in the global vector (STYLE §5).
+
+use std::ops::Range;
+
+/// Contiguous index ranges of the subsystems in the global unknown vector: the wall (structure
+/// kernels expect it to start at 0), the cable tensions, the fluid and body unknowns, and the
+/// rod (empty unless the rod is an unknown). Coupling terms are kernels on the combined space;
+/// the map only says where each block lives.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DofMap {
+    /// Wall unknowns (x, y, θ per node for the ring), starting at 0.
+    pub wall: Range<usize>,
+    /// Cable tensions, one per cable.
+    pub cables: Range<usize>,
+    /// Fluid and body unknowns (their order is the fluid equation set's, `crate::fluid`).
+    pub fluid: Range<usize>,
+    /// Rod angle and speed with the gearmotor model; empty when the rod is prescribed.
+    pub rod: Range<usize>,
+}
+
+impl DofMap {
+    /// Blocks of the given sizes, laid out in the order wall, cables, fluid, rod.
+    pub fn from_sizes(wall: usize, cables: usize, fluid: usize, rod: usize) -> Self {
+        let wall = 0..wall;
+        let cables = wall.end..wall.end + cables;
+        let fluid = cables.end..cables.end + fluid;
+        let rod = fluid.end..fluid.end + rod;
+        Self {
+            wall,
+            cables,
+            fluid,
+            rod,
+        }
+    }
+
+    /// Total number of unknowns.
+    pub fn n_dofs(&self) -> usize {
+        self.rod.end
+    }
+
+    /// Global index of fluid unknown `local`.
+    pub fn fluid_dof(&self, local: usize) -> usize {
+        assert!(local < self.fluid.len(), "fluid index {local} out of range");
+        self.fluid.start + local
+    }
+
+    /// Global index of rod unknown `local`.
+    pub fn rod_dof(&self, local: usize) -> usize {
+        assert!(local < self.rod.len(), "rod index {local} out of range");
+        self.rod.start + local
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn blocks_are_contiguous_and_in_order() {
+        let map = DofMap::from_sizes(9, 4, 11, 2);
+        assert_eq!(map.wall, 0..9);
+        assert_eq!(map.cables, 9..13);
+        assert_eq!(map.fluid, 13..24);
+        assert_eq!(map.rod, 24..26);
+        assert_eq!(map.n_dofs(), 26);
+        assert_eq!(map.fluid_dof(2), 15);
+        assert_eq!(map.rod_dof(1), 25);
+    }
+}

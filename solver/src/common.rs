@@ -1,0 +1,168 @@
+//! Leaf helpers that every physics component shares: the water, parameter problems and their
+//! error, and the smooth switching functions of the fluid laws. Imports nothing of the crate.
+
+use thiserror::Error;
+
+/// One problem found by a `validate()`: (field name, message).
+pub type ParamProblem = (&'static str, String);
+
+/// Properties of the (incompressible) water.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WaterParams {
+    /// Density ρ (kg/m³). Default 1000 (fresh water near 20 °C). Valid: > 0.
+    pub density: f64,
+    /// Dynamic viscosity μ (Pa s). Default 1.0e-3 (water at 20 °C). Valid: > 0.
+    pub viscosity: f64,
+}
+
+impl Default for WaterParams {
+    fn default() -> Self {
+        Self {
+            density: 1000.0,
+            viscosity: 1.0e-3,
+        }
+    }
+}
+
+impl WaterParams {
+    /// Problems with the parameters, empty when valid.
+    pub fn validate(&self) -> Vec<ParamProblem> {
+        let mut problems = Vec::new();
+        positive(&mut problems, "density", self.density);
+        positive(&mut problems, "viscosity", self.viscosity);
+        problems
+    }
+}
+
+/// Errors of the physics components' constructors.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ParamError {
+    /// A Params struct failed `validate()`.
+    #[error("invalid {component} parameters: {}", describe_problems(.problems))]
+    InvalidParams {
+        component: &'static str,
+        problems: Vec<ParamProblem>,
+    },
+}
+
+/// Turns a non-empty problem list into an error.
+pub(crate) fn check(
+    component: &'static str,
+    problems: Vec<ParamProblem>,
+) -> Result<(), ParamError> {
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(ParamError::InvalidParams {
+            component,
+            problems,
+        })
+    }
+}
+
+fn describe_problems(problems: &[ParamProblem]) -> String {
+    problems
+        .iter()
+        .map(|(field, message)| format!("{field}: {message}"))
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+pub(crate) fn positive(problems: &mut Vec<ParamProblem>, field: &'static str, value: f64) {
+    if !(value.is_finite() && value > 0.0) {
+        problems.push((field, format!("must be finite and > 0, got {value}")));
+    }
+}
+
+pub(crate) fn non_negative(problems: &mut Vec<ParamProblem>, field: &'static str, value: f64) {
+    if !(value.is_finite() && value >= 0.0) {
+        problems.push((field, format!("must be finite and >= 0, got {value}")));
+    }
+}
+
+/// Smooth positive part ½(x + sqrt(x² + ε²)) and its derivative; exact `max(x, 0)` when ε = 0.
+pub fn smooth_positive_part(x: f64, epsilon: f64) -> (f64, f64) {
+    if epsilon == 0.0 {
+        if x > 0.0 {
+            (x, 1.0)
+        } else {
+            (0.0, 0.0)
+        }
+    } else {
+        let r = (x * x + epsilon * epsilon).sqrt();
+        (0.5 * (x + r), 0.5 * (1.0 + x / r))
+    }
+}
+
+/// Smooth step ½(1 + tanh(x/w)) and its derivative; the sharp step when w = 0.
+pub fn smooth_step(x: f64, width: f64) -> (f64, f64) {
+    if width == 0.0 {
+        (if x > 0.0 { 1.0 } else { 0.0 }, 0.0)
+    } else {
+        let th = (x / width).tanh();
+        (0.5 * (1.0 + th), 0.5 * (1.0 - th * th) / width)
+    }
+}
+
+/// Central finite difference of a scalar function, for the tangent tests.
+#[cfg(test)]
+pub(crate) fn central_difference(f: impl Fn(f64) -> f64, x: f64, h: f64) -> f64 {
+    (f(x + h) - f(x - h)) / (2.0 * h)
+}
+
+/// Deterministic pseudo-random numbers in [−1, 1) (64-bit LCG, fixed seed).
+#[cfg(test)]
+pub(crate) struct Lcg(u64);
+
+#[cfg(test)]
+impl Lcg {
+    pub(crate) fn new(seed: u64) -> Self {
+        Self(seed)
+    }
+    pub(crate) fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn smooth_helpers_match_their_derivatives() {
+        for &x in &[-2.0, -1e-3, 0.0, 1e-3, 3.0] {
+            for &eps in &[1e-3, 0.5] {
+                let (_, d) = smooth_positive_part(x, eps);
+                let fd = central_difference(|x| smooth_positive_part(x, eps).0, x, 1e-7);
+                assert!(
+                    (d - fd).abs() < 1e-6,
+                    "positive part x={x} eps={eps}: {d} vs {fd}"
+                );
+                let (_, d) = smooth_step(x, eps);
+                let fd = central_difference(|x| smooth_step(x, eps).0, x, 1e-8);
+                assert!(
+                    (d - fd).abs() < 1e-5 * (1.0 + d.abs()),
+                    "step x={x}: {d} vs {fd}"
+                );
+            }
+        }
+        assert_eq!(smooth_positive_part(-1.0, 0.0), (0.0, 0.0));
+        assert_eq!(smooth_positive_part(2.0, 0.0), (2.0, 1.0));
+    }
+
+    #[test]
+    fn invalid_water_is_reported_with_field_names() {
+        let water = WaterParams {
+            density: -1.0,
+            viscosity: f64::NAN,
+        };
+        let problems = water.validate();
+        assert_eq!(problems.len(), 2);
+        assert_eq!(problems[0].0, "density");
+        assert_eq!(problems[1].0, "viscosity");
+    }
+}
