@@ -26,14 +26,16 @@
 //! the elastic term (`½ (f_n + f_{n+1})·Δq` vs `ΔU`, O(Δt³) per step) and by Newton tolerance: `kinetic + elastic + dissipated − cable − pressure =
 //! initial kinetic + elastic`.
 
+use crate::analyses::statics::LevelProblem;
 use crate::assembly::{
     assemble_residual_into, total_energy, ElementKernel, KernelError, SparseAssembler,
 };
-use crate::cables::{Cable, CableKernel, CableMode};
+use crate::cables::{ActiveSetRule, Cable, CableKernel, CableMode};
 use crate::structure::area::SurfaceAreaKernel;
 use crate::structure::beam::{ViscousVelocity, WallKernel};
 use crate::structure::inertia::InertiaKernel;
 use crate::structure::ring::{first_self_intersection, polygon_area, RingModel};
+use crate::time::newton::{self, Jacobian, NewtonError, NewtonParams};
 
 /// Prognostic state of the wall (plain data).
 #[derive(Debug, Clone, PartialEq)]
@@ -151,7 +153,7 @@ pub enum DynamicError {
         time: f64,
         time_step: f64,
         halvings: usize,
-        reason: String,
+        reason: NewtonError,
     },
     #[error("cable active set did not settle at t = {time} s after {changes} changes")]
     ActiveSetCycling { time: f64, changes: usize },
@@ -174,8 +176,14 @@ struct EnergyLedger {
 }
 
 enum StepFailure {
-    Newton(String),
+    Newton(NewtonError),
     Cycling(usize),
+}
+
+impl From<NewtonError> for StepFailure {
+    fn from(e: NewtonError) -> Self {
+        Self::Newton(e)
+    }
 }
 
 /// The dynamic-wall integrator: problem, scratch, and the fixed sparse pattern.
@@ -634,48 +642,34 @@ impl<'a> DynamicWallSolver<'a> {
                 tension_offset: n,
             };
             let kernels: [&dyn ElementKernel; 4] = [&wall, &pressure_kernel, &cables, &inertia];
-            let mut residual = vec![0.0; x.len()];
-            let mut converged = false;
-            for _ in 0..self.params.max_newton_iterations {
-                total_iterations += 1;
-                self.assembler
-                    .assemble(&kernels, &x, &mut residual)
-                    .map_err(|e| StepFailure::Newton(e.to_string()))?;
-                let mut delta: Vec<f64> = residual.iter().map(|r| -r).collect();
-                self.assembler
-                    .solve_in_place(&mut delta)
-                    .map_err(|e| StepFailure::Newton(e.to_string()))?;
-                let correction = (0..self.ring.n_nodes())
-                    .map(|i| {
-                        (delta[3 * i].abs().max(delta[3 * i + 1].abs()) / r_m)
-                            .max(delta[3 * i + 2].abs())
-                    })
-                    .fold(0.0, f64::max);
-                for (xi, di) in x.iter_mut().zip(&delta) {
-                    *xi += di;
-                }
-                if correction <= self.params.correction_tolerance {
-                    converged = true;
-                    break;
-                }
-            }
-            if !converged {
-                return Err(StepFailure::Newton(format!(
-                    "Newton did not converge in {} iterations",
-                    self.params.max_newton_iterations
-                )));
-            }
-            let mut changed = false;
-            for (i, cable) in self.loads.cables.iter().enumerate() {
-                let gap = cables.gap(i, self.ring.node_position(&x, cable.attachment_node));
-                if taut[i] && x[n + i] < 0.0 {
-                    taut[i] = false;
-                    x[n + i] = 0.0;
-                    changed = true;
-                } else if !taut[i] && gap < -1e-12 * r_m {
-                    taut[i] = true;
-                    changed = true;
-                }
+            let mut problem = LevelProblem {
+                assembler: &mut self.assembler,
+                kernels: &kernels,
+                n_nodes: self.ring.n_nodes(),
+                mid_radius: r_m,
+                scratch: Vec::new(),
+            };
+            let params = NewtonParams {
+                tolerance: self.params.correction_tolerance,
+                max_iterations: self.params.max_newton_iterations,
+                jacobian: Jacobian::Full,
+                min_step_fraction: 1.0,
+            };
+            total_iterations += newton::solve(&mut problem, &mut x, &params, time)?.iterations;
+            let rule = ActiveSetRule {
+                tension_tolerance: 0.0,
+                gap_tolerance: 1e-12 * r_m,
+            };
+            let tensions: Vec<f64> = x[n..].to_vec();
+            let ring = self.ring;
+            let gap = |i: usize| {
+                let node = self.loads.cables[i].attachment_node;
+                cables.gap(i, ring.node_position(&x, node))
+            };
+            let mut released = Vec::new();
+            let changed = rule.update(taut, |i| tensions[i], gap, |i| released.push(i));
+            for i in released {
+                x[n + i] = 0.0;
             }
             if !changed {
                 break;

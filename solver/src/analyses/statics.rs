@@ -15,13 +15,14 @@
 //! Gauge: without constraint cables all three rigid motions are fixed; with cables only the
 //! rotation about the (first) fairlead, since taut cables fix the translations.
 
-use crate::assembly::{ElementKernel, KernelError, SparseAssembler};
-use crate::cables::{Cable, CableKernel, CableMode, CableState};
+use crate::assembly::{assemble_residual_into, ElementKernel, KernelError, SparseAssembler};
+use crate::cables::{ActiveSetRule, Cable, CableKernel, CableMode, CableState};
 use crate::linalg::LinearSolveError;
 use crate::structure::area::SurfaceAreaKernel;
 use crate::structure::beam::WallKernel;
 use crate::structure::constraints::{GaugeKernel, NodalForce, NodalForceKernel};
 use crate::structure::ring::{first_self_intersection, polygon_area, RingModel};
+use crate::time::newton::{self, Jacobian, NewtonError, NewtonParams, NewtonSystem};
 
 /// Loads of a static analysis (all at load factor 1).
 #[derive(Debug, Clone, Default)]
@@ -120,7 +121,7 @@ pub enum StaticError {
         converged_load_factor: f64,
         step: f64,
         min_step: f64,
-        reason: String,
+        reason: NewtonError,
     },
     #[error(
         "{surface} wall surface touches itself at load factor {load_factor} (contraction \
@@ -140,25 +141,58 @@ pub enum StaticError {
     Invalid(String),
 }
 
-/// One Newton failure (turned into a step cut).
-#[derive(Debug)]
-enum NewtonFailure {
-    Kernel(KernelError),
-    Linear(LinearSolveError),
-    NoConvergence { iterations: usize, correction: f64 },
+/// The Newton system at one load level: the kernels on the solver's assembler, the correction
+/// measured as the largest nodal displacement over the mid radius or rotation (rad), and every
+/// trial state a kernel refuses (fibre through zero) inadmissible, so that Newton backtracks.
+pub(crate) struct LevelProblem<'s, 'k> {
+    pub assembler: &'s mut SparseAssembler,
+    pub kernels: &'s [&'k dyn ElementKernel],
+    pub n_nodes: usize,
+    pub mid_radius: f64,
+    /// Residual scratch of the admissibility test (empty when backtracking is off).
+    pub scratch: Vec<f64>,
 }
 
-impl std::fmt::Display for NewtonFailure {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::Kernel(e) => write!(f, "{e}"),
-            Self::Linear(e) => write!(f, "{e}"),
-            Self::NoConvergence { iterations, correction } => write!(
-                f,
-                "Newton did not converge in {iterations} iterations (last relative correction {correction:e})"
-            ),
-        }
+impl NewtonSystem for LevelProblem<'_, '_> {
+    fn dimension(&self) -> usize {
+        self.assembler.n_dofs()
     }
+    fn evaluate(
+        &mut self,
+        x: &[f64],
+        residual: &mut [f64],
+        _jacobian: bool,
+    ) -> Result<(), KernelError> {
+        self.assembler.assemble(self.kernels, x, residual)
+    }
+    fn factorise(&mut self) -> Result<(), LinearSolveError> {
+        self.assembler.factorise()
+    }
+    fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolveError> {
+        self.assembler.solve_factored_in_place(rhs)
+    }
+    fn update_norm(&self, delta: &[f64], _x: &[f64]) -> (f64, usize) {
+        nodal_correction(delta, self.n_nodes, self.mid_radius)
+    }
+    fn admissible(&mut self, x: &[f64]) -> bool {
+        assemble_residual_into(self.kernels, x, &mut self.scratch).is_ok()
+    }
+}
+
+/// max over nodes of max(|δx|, |δy|)/R_m and |δθ|, with the node's first unknown: the
+/// correction measure of the ring's static and Newmark solves.
+pub(crate) fn nodal_correction(delta: &[f64], n_nodes: usize, mid_radius: f64) -> (f64, usize) {
+    let mut norm = 0.0;
+    let mut worst = 0;
+    for i in 0..n_nodes {
+        let c = (delta[3 * i].abs().max(delta[3 * i + 1].abs()) / mid_radius)
+            .max(delta[3 * i + 2].abs());
+        if c > norm {
+            worst = 3 * i;
+        }
+        norm = f64::max(norm, c);
+    }
+    (norm, worst)
 }
 
 /// Static solver holding the problem, the scratch and the sparse pattern.
@@ -267,59 +301,30 @@ impl<'a> StaticSolver<'a> {
         }
     }
 
-    /// Newton at fixed load factor and cable modes; returns iterations.
+    /// Newton at fixed load factor and cable modes (`time::newton`, backtracking on refused
+    /// states down to α = 1e-3); returns iterations.
     fn newton(
         &mut self,
         x: &mut [f64],
         load_factor: f64,
         modes: &[CableMode],
-    ) -> Result<usize, NewtonFailure> {
+    ) -> Result<usize, NewtonError> {
         let kernels = self.kernels(load_factor, modes);
         let refs: Vec<&dyn ElementKernel> = kernels.iter().map(|k| k.as_ref()).collect();
-        let r_m = self.ring.mesh.mid_radius;
-        let mut residual = vec![0.0; self.n_total];
-        let mut correction = f64::INFINITY;
-        for iteration in 1..=self.params.max_newton_iterations {
-            self.assembler
-                .assemble(&refs, x, &mut residual)
-                .map_err(NewtonFailure::Kernel)?;
-            let mut delta: Vec<f64> = residual.iter().map(|r| -r).collect();
-            self.assembler
-                .solve_in_place(&mut delta)
-                .map_err(NewtonFailure::Linear)?;
-            correction = (0..self.ring.n_nodes())
-                .map(|i| {
-                    let pos = delta[3 * i].abs().max(delta[3 * i + 1].abs()) / r_m;
-                    pos.max(delta[3 * i + 2].abs())
-                })
-                .fold(0.0, f64::max);
-            // Backtrack when a kernel refuses the trial state (fibre through zero).
-            let mut alpha = 1.0;
-            let mut trial = x.to_vec();
-            loop {
-                for (t, (xi, di)) in trial.iter_mut().zip(x.iter().zip(&delta)) {
-                    *t = xi + alpha * di;
-                }
-                if crate::assembly::assemble_residual_into(&refs, &trial, &mut residual).is_ok() {
-                    break;
-                }
-                alpha *= 0.5;
-                if alpha < 1e-3 {
-                    return Err(NewtonFailure::NoConvergence {
-                        iterations: iteration,
-                        correction,
-                    });
-                }
-            }
-            x.copy_from_slice(&trial);
-            if correction <= self.params.correction_tolerance && alpha == 1.0 {
-                return Ok(iteration);
-            }
-        }
-        Err(NewtonFailure::NoConvergence {
-            iterations: self.params.max_newton_iterations,
-            correction,
-        })
+        let mut problem = LevelProblem {
+            assembler: &mut self.assembler,
+            kernels: &refs,
+            n_nodes: self.ring.n_nodes(),
+            mid_radius: self.ring.mesh.mid_radius,
+            scratch: vec![0.0; self.n_total],
+        };
+        let params = NewtonParams {
+            tolerance: self.params.correction_tolerance,
+            max_iterations: self.params.max_newton_iterations,
+            jacobian: Jacobian::Full,
+            min_step_fraction: 1e-3,
+        };
+        Ok(newton::solve(&mut problem, x, &params, 0.0)?.iterations)
     }
 
     /// Solves from the reference state.
@@ -372,7 +377,7 @@ impl<'a> StaticSolver<'a> {
                             converged_load_factor: converged,
                             step,
                             min_step: self.params.min_step,
-                            reason: reason.to_string(),
+                            reason,
                         });
                     }
                 }
@@ -404,19 +409,17 @@ impl<'a> StaticSolver<'a> {
                 modes: modes.clone(),
                 tension_offset: self.n_ring,
             };
-            let r_m = self.ring.mesh.mid_radius;
-            let mut changed = false;
-            for (i, cable) in self.loads.cables.iter().enumerate() {
-                let tension = x[self.n_ring + i];
-                let gap = kernel.gap(i, self.ring.node_position(x, cable.attachment_node));
-                if taut[i] && tension < -self.params.tension_tolerance {
-                    taut[i] = false;
-                    x[self.n_ring + i] = 0.0;
-                    changed = true;
-                } else if !taut[i] && gap < -self.params.gap_tolerance * r_m {
-                    taut[i] = true;
-                    changed = true;
-                }
+            let rule = ActiveSetRule {
+                tension_tolerance: self.params.tension_tolerance,
+                gap_tolerance: self.params.gap_tolerance * self.ring.mesh.mid_radius,
+            };
+            let (n_ring, cables, ring) = (self.n_ring, &self.loads.cables, self.ring);
+            let tensions: Vec<f64> = x[n_ring..n_ring + cables.len()].to_vec();
+            let gap = |i: usize| kernel.gap(i, ring.node_position(x, cables[i].attachment_node));
+            let mut released = Vec::new();
+            let changed = rule.update(taut, |i| tensions[i], gap, |i| released.push(i));
+            for i in released {
+                x[n_ring + i] = 0.0;
             }
             if !changed {
                 break;
@@ -514,7 +517,7 @@ impl<'a> StaticSolver<'a> {
 }
 
 enum LevelFailure {
-    Newton(NewtonFailure),
+    Newton(NewtonError),
     Cycling(usize),
 }
 

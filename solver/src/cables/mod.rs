@@ -18,7 +18,10 @@
 //! A cable may instead carry a prescribed tension `T_p` (a follower load towards the fairlead,
 //! potential `T_p d_i`); its tension unknown then obeys `T_i − T_p = 0`.
 
+pub mod active_set;
 pub mod rod;
+
+pub use active_set::ActiveSetRule;
 
 use crate::assembly::{ElementKernel, KernelError};
 

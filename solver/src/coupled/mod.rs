@@ -67,7 +67,7 @@ mod tests;
 pub use model::{
     free_inflation, CoupledError, CoupledInfo, CoupledModel, CoupledParams, CoupledState,
     EnergyLedger, EventKind, FreeInflationInfo, IntegratorParams, MotorParams, RingParams,
-    RodParams, StepDiagnostics,
+    RodParams, StepDiagnostics, StepFailure,
 };
 
 pub use crate::assembly::DofMap;

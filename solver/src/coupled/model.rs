@@ -14,16 +14,18 @@ use crate::assembly::{
 };
 use crate::body::{Body, BodyForces, BodyParams};
 use crate::cables::rod;
-use crate::cables::{Cable, CableKernel, CableMode};
+use crate::cables::{ActiveSetRule, Cable, CableKernel, CableMode};
 use crate::common::{ParamError, WaterParams};
 use crate::fluid::nozzle::{Nozzle, NozzleParams};
 use crate::fluid::valve::{Valve, ValveParams};
 use crate::fluid::vortex::{PulseState, Vortex, VortexParams};
-use crate::linalg::ring_border;
+use crate::linalg::{ring_border, LinearSolveError};
 use crate::structure::beam::ViscousVelocity;
 use crate::structure::inertia::InertiaKernel;
 use crate::structure::ring::first_self_intersection;
 use crate::structure::{inner_area, RingModel, WallKernel, WallMaterial, WallSection};
+use crate::time::bdf::{self, quadratic_extrapolation, ErrorEstimate};
+use crate::time::newton::{self, Jacobian, NewtonError, NewtonParams, NewtonSystem};
 use crate::time::{landing_step, Channel, Model, StepError, StepRecord};
 use softjet_mesh::{ring_mesh, RingMeshParams};
 
@@ -210,13 +212,79 @@ pub enum CoupledError {
         time: f64,
         time_step: f64,
         cuts: usize,
-        reason: String,
+        reason: StepFailure,
     },
     /// Bad parameters.
     #[error("invalid coupled model: {0}")]
     Invalid(String),
     #[error(transparent)]
     Fluid(#[from] ParamError),
+}
+
+/// Why one step attempt failed (the step is then cut).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StepFailure {
+    #[error(transparent)]
+    Newton(#[from] NewtonError),
+    #[error("cable active set did not settle after {changes} changes")]
+    ActiveSetCycling { changes: usize },
+}
+
+/// The Newton system of one step: the model's residual and Jacobian in the step context
+/// `ctx`, its assembler's factors, and its stage timers and counters.
+struct StepProblem<'a> {
+    model: &'a mut CoupledModel,
+    ctx: &'a StepContext,
+}
+
+impl NewtonSystem for StepProblem<'_> {
+    fn dimension(&self) -> usize {
+        self.model.dofs.n_dofs()
+    }
+
+    fn evaluate(
+        &mut self,
+        x: &[f64],
+        residual: &mut [f64],
+        jacobian: bool,
+    ) -> Result<(), KernelError> {
+        self.model.evaluate(self.ctx, x, residual, jacobian)
+    }
+
+    fn factorise(&mut self) -> Result<(), LinearSolveError> {
+        let m = &mut *self.model;
+        let start = Instant::now();
+        let factorised = m.assembler.factorise();
+        m.info.factorisation_s += start.elapsed().as_secs_f64();
+        m.info.factorisations += 1;
+        m.factors_for = None;
+        factorised?;
+        m.factors_for = Some((self.ctx.rate_factor, self.ctx.modes.clone()));
+        Ok(())
+    }
+
+    fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolveError> {
+        let m = &mut *self.model;
+        let start = Instant::now();
+        let solved = m.assembler.solve_factored_in_place(rhs);
+        m.info.solve_s += start.elapsed().as_secs_f64();
+        solved
+    }
+
+    /// max_i |δ_i| / (s_i + |x_i|), s_i the unknown's typical magnitude.
+    fn update_norm(&self, delta: &[f64], x: &[f64]) -> (f64, usize) {
+        let scales = &self.model.scales;
+        let mut norm = 0.0;
+        let mut worst = 0;
+        for i in 0..x.len() {
+            let scaled = delta[i].abs() / (scales[i] + x[i].abs());
+            if scaled > norm {
+                worst = i;
+            }
+            norm = f64::max(norm, scaled);
+        }
+        (norm, worst)
+    }
 }
 
 /// The state at the previous time level (for the two-step formula).
@@ -314,17 +382,6 @@ pub struct CoupledInfo {
     pub assembly_s: f64,
     pub factorisation_s: f64,
     pub solve_s: f64,
-}
-
-/// Weights of the quadratic through the levels t_n, t_n − h1, t_n − h1 − h2 at t_n + h
-/// (Lagrange): the Newton predictor and the error estimate's reference.
-fn quadratic_extrapolation(h: f64, h1: f64, h2: f64) -> [f64; 3] {
-    let (t1, t2) = (-h1, -h1 - h2);
-    [
-        (h - t1) * (h - t2) / (t1 * t2),
-        h * (h - t2) / (t1 * (t1 - t2)),
-        h * (h - t1) / (t2 * (t2 - t1)),
-    ]
 }
 
 /// Largest ratio of successive steps h_{n+1}/h_n.
@@ -695,16 +752,7 @@ impl CoupledModel {
     /// Builds the step context for a step of length `h` from the current state.
     pub(super) fn context(&self, h: f64) -> StepContext {
         let s = &self.state;
-        let (a0, a2) = match &s.previous {
-            Some(prev) => {
-                let omega = h / prev.step;
-                (
-                    (1.0 + 2.0 * omega) / (1.0 + omega),
-                    omega * omega / (1.0 + omega),
-                )
-            }
-            None => (1.0, 0.0),
-        };
+        let (a0, a2) = bdf::coefficients(h, s.previous.as_ref().map(|p| p.step));
         let c = a0 / h;
         let history = |now: &[f64], before: Option<&[f64]>, i: usize| match before {
             Some(b) => -a2 / h * (now[i] - b[i]),
@@ -884,14 +932,11 @@ impl CoupledModel {
         result
     }
 
-    /// Newton on the step problem from `x`; returns the iterations. With
-    /// `IntegratorParams::simplified_newton` the LU factors are reused while each update is
-    /// at most `refactor_ratio` times the previous one, else refreshed.
-    fn newton(&mut self, ctx: &StepContext, x: &mut [f64]) -> Result<usize, String> {
-        let n = x.len();
-        let mut residual = vec![0.0; n];
+    /// Newton on the step problem from `x` (the shared `time::newton`); returns the
+    /// iterations. With `IntegratorParams::simplified_newton` the LU factors are reused while
+    /// each update is at most `refactor_ratio` times the previous one, else refreshed.
+    fn newton(&mut self, ctx: &StepContext, x: &mut [f64]) -> Result<usize, StepFailure> {
         let ip = self.params.integrator;
-        let mut norm = f64::INFINITY;
         // Factors from an earlier step are reusable only for the same BDF rate factor a0/h
         // (step size and formula) and cable set.
         let reusable = match &self.factors_for {
@@ -900,45 +945,22 @@ impl CoupledModel {
             }
             None => false,
         };
-        let mut refactor = !(ip.simplified_newton && reusable);
-        for iteration in 1..=ip.max_newton_iterations {
-            refactor = refactor || !ip.simplified_newton;
-            self.evaluate(ctx, x, &mut residual, refactor)
-                .map_err(|e| format!("iteration {iteration}: {e}"))?;
-            if let Some(i) = residual.iter().position(|r| !r.is_finite()) {
-                return Err(format!(
-                    "iteration {iteration}: non-finite residual in row {i}"
-                ));
-            }
-            residual.iter_mut().for_each(|r| *r = -*r);
-            if refactor {
-                let start = Instant::now();
-                let factorised = self.assembler.factorise();
-                self.info.factorisation_s += start.elapsed().as_secs_f64();
-                self.info.factorisations += 1;
-                self.factors_for = None;
-                factorised.map_err(|e| format!("iteration {iteration}: {e}"))?;
-                self.factors_for = Some((ctx.rate_factor, ctx.modes.clone()));
-            }
-            let start = Instant::now();
-            let solved = self.assembler.solve_factored_in_place(&mut residual);
-            self.info.solve_s += start.elapsed().as_secs_f64();
-            solved.map_err(|e| format!("iteration {iteration}: {e}"))?;
-            let previous_norm = norm;
-            norm = 0.0;
-            for i in 0..n {
-                x[i] += residual[i];
-                norm = f64::max(norm, residual[i].abs() / (self.scales[i] + x[i].abs()));
-            }
-            if norm <= ip.tolerance {
-                return Ok(iteration);
-            }
-            refactor = norm.is_nan() || norm >= ip.refactor_ratio * previous_norm;
-        }
-        Err(format!(
-            "Newton: scaled update {norm:.3e} after {} iterations",
-            ip.max_newton_iterations
-        ))
+        let params = NewtonParams {
+            tolerance: ip.tolerance,
+            max_iterations: ip.max_newton_iterations,
+            jacobian: if ip.simplified_newton {
+                Jacobian::Simplified {
+                    refactor_ratio: ip.refactor_ratio,
+                    factors_current: reusable,
+                }
+            } else {
+                Jacobian::Full
+            },
+            min_step_fraction: 1.0,
+        };
+        let time = ctx.time;
+        let info = newton::solve(&mut StepProblem { model: self, ctx }, x, &params, time)?;
+        Ok(info.iterations)
     }
 
     /// Cable set after a solve: release taut cables in compression, engage slack ones that
@@ -951,27 +973,24 @@ impl CoupledModel {
             modes: Vec::new(),
             tension_offset: self.dofs.cables.start,
         };
-        let mut changed = false;
-        for (i, mode) in ctx.modes.iter_mut().enumerate() {
+        let mut taut: Vec<bool> = ctx.modes.iter().map(|m| *m == CableMode::Taut).collect();
+        let gap = |i: usize| {
             let node = self.cables[i].attachment_node;
-            match mode {
-                CableMode::Taut if x[self.dofs.cables.start + i] < 0.0 => {
-                    *mode = CableMode::Slack;
-                    changed = true;
-                }
-                CableMode::Slack if kernel.gap(i, self.ring.node_position(x, node)) < 0.0 => {
-                    *mode = CableMode::Taut;
-                    changed = true;
-                }
-                _ => {}
-            }
+            kernel.gap(i, self.ring.node_position(x, node))
+        };
+        let tension = |i: usize| x[self.dofs.cables.start + i];
+        // The tension of a released cable stays in the iterate: its row −T = 0 is linear, so
+        // the next Newton iteration zeroes it.
+        let changed = ActiveSetRule::EXACT.update(&mut taut, tension, gap, |_| {});
+        for (mode, t) in ctx.modes.iter_mut().zip(taut) {
+            *mode = if t { CableMode::Taut } else { CableMode::Slack };
         }
         changed
     }
 
     /// The step of length `h` solved with the cable set it starts with: unknowns, context and
     /// Newton iterations.
-    fn solve_fixed_set(&mut self, h: f64) -> Result<(Vec<f64>, StepContext, usize), String> {
+    fn solve_fixed_set(&mut self, h: f64) -> Result<(Vec<f64>, StepContext, usize), StepFailure> {
         let ctx = self.context(h);
         // Initial guess: quadratic extrapolation through the last three levels (error O(h³)),
         // linear through two after a (re)start.
@@ -999,7 +1018,7 @@ impl CoupledModel {
     /// One step attempt of at most `h`: shortened to the earliest event inside it when event
     /// location is on, then the cable active set settled. On success the new unknowns,
     /// context, Newton iterations, active-set changes and the located event.
-    fn attempt(&mut self, h: f64) -> Result<Attempt, String> {
+    fn attempt(&mut self, h: f64) -> Result<Attempt, StepFailure> {
         let (x, ctx, iterations) = self.solve_fixed_set(h)?;
         let (mut x, mut ctx, spent, event) = if self.params.integrator.event_location {
             self.locate_event(h, x, ctx)
@@ -1021,10 +1040,9 @@ impl CoupledModel {
                 });
             }
         }
-        Err(format!(
-            "cable active set did not settle after {} changes",
-            self.params.integrator.max_active_set_changes
-        ))
+        Err(StepFailure::ActiveSetCycling {
+            changes: self.params.integrator.max_active_set_changes,
+        })
     }
 
     /// Advances by exactly `dt` (the caller chooses dt ≤ the integrator's step), in one step
@@ -1143,18 +1161,14 @@ impl CoupledModel {
     /// rtol (s_i + |x_i|) and maximised over the differential unknowns (wall, Q_n, y_v, S,
     /// x_b, U, W_n, W_v, V_c and the rod; not the multipliers p_c, p_o, Q_v, T). y''' comes from
     /// the quadratic through the last three levels: x − x_pred = (y'''/6) Π_k (t − t_k); the
-    /// variable-step BDF2 error is (1+ω)²/(6ω(1+2ω)) h³ y''' (physics-fluid.md §8). 0 until
+    /// variable-step BDF2 error is (1+ω)²/(6ω(1+2ω)) h³ y''' (`time::bdf::ErrorEstimate`). 0 until
     /// three levels exist.
     fn local_error(&self, x: &[f64], h: f64, rtol: f64) -> f64 {
         let s = &self.state;
         let (Some(p1), Some(p2)) = (&s.previous, &s.older) else {
             return 0.0;
         };
-        let (h1, h2) = (p1.step, p2.step);
-        let [l0, l1, l2] = quadratic_extrapolation(h, h1, h2);
-        let product = h * (h + h1) * (h + h1 + h2);
-        let omega = h / h1;
-        let bdf = (1.0 + omega).powi(2) / (6.0 * omega * (1.0 + 2.0 * omega)) * h.powi(3);
+        let estimate = ErrorEstimate::new(h, p1.step, p2.step);
         let algebraic =
             [fi::PRESSURE, fi::OVERPRESSURE, fi::VALVE_FLOW].map(|k| self.dofs.fluid_dof(k));
         let mut worst: f64 = 0.0;
@@ -1162,9 +1176,7 @@ impl CoupledModel {
             if self.dofs.cables.contains(&i) || algebraic.contains(&i) {
                 continue;
             }
-            let predicted = l0 * s.unknowns[i] + l1 * p1.unknowns[i] + l2 * p2.unknowns[i];
-            let third = 6.0 * (xi - predicted) / product;
-            let lte = bdf * third.abs();
+            let lte = estimate.error(xi, [s.unknowns[i], p1.unknowns[i], p2.unknowns[i]]);
             worst = worst.max(lte / (rtol * (self.scales[i] + xi.abs())));
         }
         worst

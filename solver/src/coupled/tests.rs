@@ -4,6 +4,7 @@
 use super::fluid_index as fi;
 use super::*;
 use crate::cables::CableMode;
+use crate::time::newton::NewtonError;
 
 fn coarse_params(n_elements: usize) -> CoupledParams {
     let mut p = CoupledParams::robot_test1();
@@ -397,7 +398,14 @@ fn failure_after_step_cuts_is_a_typed_error() {
             assert_eq!(time, 0.0);
             assert_eq!(cuts, 2);
             assert!((time_step - 0.5e-3).abs() < 1e-15);
-            assert!(reason.contains("Newton"), "{reason}");
+            // One iteration allowed: Newton stops unconverged, with its numbers.
+            assert!(
+                matches!(
+                    reason,
+                    StepFailure::Newton(NewtonError::NoConvergence { iterations: 1, .. })
+                ),
+                "{reason}"
+            );
         }
         other => panic!("unexpected error {other:?}"),
     }

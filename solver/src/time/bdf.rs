@@ -1,4 +1,5 @@
-//! BDF2 with Newton for small dense implicit systems F(t, y, ẏ) = 0 (DAEs of index ≤ 2).
+//! BDF2: the coefficients and the local-error estimate that every BDF2 user shares, and a
+//! stepper for small dense implicit systems F(t, y, ẏ) = 0 (DAEs of index ≤ 2).
 //!
 //! Variable-step BDF2 (ω = h_n/h_{n−1}):
 //!
@@ -7,16 +8,84 @@
 //!         = [ a0 (y_{n+1} − y_n) − a2 (y_n − y_{n−1}) ] / h_n      (evaluated in this form)
 //! ```
 //!
-//! started by one implicit-Euler (BDF1) step, whose O(h²) local error keeps the global order 2.
-//! BDF2 is A-stable and stiffly decaying, so algebraic unknowns (chamber pressure, valve flow,
-//! over-pressure) and the stiff valve lag need no special treatment, and every *linear* residual
-//! (mass balance, accumulated volumes) is satisfied to round-off after each Newton iteration,
-//! which is what makes the discrete mass balance exact. Newton on the combined Jacobian
-//! J = ∂F/∂y + (a0/h) ∂F/∂ẏ, dense LU (nalgebra); convergence when every update satisfies
+//! ([`coefficients`]) started by one implicit-Euler (BDF1) step, whose O(h²) local error keeps
+//! the global order 2. BDF2 is A-stable and stiffly decaying, so algebraic unknowns (chamber
+//! pressure, valve flow, over-pressure) and the stiff valve lag need no special treatment, and
+//! every *linear* residual (mass balance, accumulated volumes) is satisfied to round-off after
+//! each Newton iteration, which is what makes the discrete mass balance exact.
+//!
+//! Local error ([`ErrorEstimate`]): the variable-step BDF2 error is C h³ y''' with
+//! C = (1+ω)²/(6ω(1+2ω)); y''' comes from the quadratic through the last three levels t_n,
+//! t_{n−1}, t_{n−2} extrapolated to t_{n+1}: y_{n+1} − y_pred = (y'''/6) Π_k (t_{n+1} − t_k).
+//! The same quadratic is the coupled model's Newton predictor ([`quadratic_extrapolation`]).
+//!
+//! [`Bdf2`] solves one step with the shared Newton (`super::newton`) on the combined Jacobian
+//! J = ∂F/∂y + (a0/h) ∂F/∂ẏ, dense LU (nalgebra), equilibrated (columns by the unknowns'
+//! scales, rows by their largest entry); convergence when every update satisfies
 //! |Δy_i| ≤ tol (s_i + |y_i|), s_i the system's typical magnitude of unknown i.
 
+use super::newton::{self, NewtonInfo, NewtonSystem};
+use crate::assembly::KernelError;
+use crate::linalg::LinearSolveError;
 use nalgebra::{DMatrix, DVector};
-use thiserror::Error;
+
+pub use super::newton::{NewtonError, NewtonParams};
+
+/// BDF coefficients (a0, a2) of a step `h` after a step `previous_step` (BDF2), or of the
+/// first step (BDF1: (1, 0)).
+pub fn coefficients(h: f64, previous_step: Option<f64>) -> (f64, f64) {
+    match previous_step {
+        Some(hp) => {
+            let omega = h / hp;
+            (
+                (1.0 + 2.0 * omega) / (1.0 + omega),
+                omega * omega / (1.0 + omega),
+            )
+        }
+        None => (1.0, 0.0),
+    }
+}
+
+/// Weights of the quadratic through the levels t_n, t_n − h1, t_n − h1 − h2 at t_n + h
+/// (Lagrange): the Newton predictor and the error estimate's reference.
+pub fn quadratic_extrapolation(h: f64, h1: f64, h2: f64) -> [f64; 3] {
+    let (t1, t2) = (-h1, -h1 - h2);
+    [
+        (h - t1) * (h - t2) / (t1 * t2),
+        h * (h - t2) / (t1 * (t1 - t2)),
+        h * (h - t1) / (t2 * (t2 - t1)),
+    ]
+}
+
+/// The BDF2 local error of a step h after steps h1 and h2 (module docs), per unknown.
+#[derive(Clone, Copy, Debug)]
+pub struct ErrorEstimate {
+    weights: [f64; 3],
+    /// Π_k (t_{n+1} − t_k).
+    product: f64,
+    /// C h³.
+    constant: f64,
+}
+
+impl ErrorEstimate {
+    /// For a step `h` that follows steps `h1` (the last) and `h2` (the one before).
+    pub fn new(h: f64, h1: f64, h2: f64) -> Self {
+        let omega = h / h1;
+        Self {
+            weights: quadratic_extrapolation(h, h1, h2),
+            product: h * (h + h1) * (h + h1 + h2),
+            constant: (1.0 + omega).powi(2) / (6.0 * omega * (1.0 + 2.0 * omega)) * h.powi(3),
+        }
+    }
+
+    /// |C h³ y'''| of one unknown from its new value and the last three levels (newest first).
+    pub fn error(&self, new: f64, levels: [f64; 3]) -> f64 {
+        let [l0, l1, l2] = self.weights;
+        let predicted = l0 * levels[0] + l1 * levels[1] + l2 * levels[2];
+        let third = 6.0 * (new - predicted) / self.product;
+        self.constant * third.abs()
+    }
+}
 
 /// A system of residuals F(t, y, ẏ) = 0 with dense Jacobians.
 pub trait DaeSystem {
@@ -37,51 +106,12 @@ pub trait DaeSystem {
     fn scale(&self, i: usize) -> f64;
 }
 
-/// Newton parameters.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct NewtonParams {
-    /// Relative update tolerance (−). Default 1e-11.
-    pub tolerance: f64,
-    /// Maximum iterations per step. Default 30.
-    pub max_iterations: usize,
-}
-
-impl Default for NewtonParams {
-    fn default() -> Self {
-        Self {
-            tolerance: 1e-11,
-            max_iterations: 30,
-        }
-    }
-}
-
 /// What one step took.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepInfo {
     pub iterations: usize,
     /// Final scaled update max_i |Δy_i|/(s_i + |y_i|).
     pub update_norm: f64,
-}
-
-/// Failures of a step.
-#[derive(Clone, Debug, Error, PartialEq)]
-pub enum NewtonError {
-    #[error("Newton did not converge at t = {time} s after {iterations} iterations (scaled update {update_norm:.3e}, residual max {residual_norm:.3e}, worst unknown {worst_unknown})")]
-    NoConvergence {
-        time: f64,
-        iterations: usize,
-        update_norm: f64,
-        residual_norm: f64,
-        worst_unknown: usize,
-    },
-    #[error("singular Newton Jacobian at t = {time} s, iteration {iteration}")]
-    SingularJacobian { time: f64, iteration: usize },
-    #[error("non-finite residual at t = {time} s, iteration {iteration}, equation {equation}")]
-    NonFinite {
-        time: f64,
-        iteration: usize,
-        equation: usize,
-    },
 }
 
 /// The previous step, for the two-step formula.
@@ -96,19 +126,109 @@ pub struct History<'a> {
 /// BDF2 stepper; owns only scratch.
 #[derive(Clone, Debug)]
 pub struct Bdf2 {
-    residual: Vec<f64>,
     d_y: DMatrix<f64>,
     d_ydot: DMatrix<f64>,
     ydot: Vec<f64>,
+    /// The equilibrated Jacobian's LU and its row scales.
+    lu: Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>>,
+    row_scales: Vec<f64>,
+}
+
+/// One step's Newton system: the DAE with ẏ = c (y − y_n) + β.
+struct StepSystem<'a, S: DaeSystem> {
+    dae: &'a S,
+    bdf: &'a mut Bdf2,
+    time: f64,
+    c: f64,
+    old: &'a [f64],
+    hist: &'a [f64],
+}
+
+impl<S: DaeSystem> NewtonSystem for StepSystem<'_, S> {
+    fn dimension(&self) -> usize {
+        self.old.len()
+    }
+
+    fn evaluate(
+        &mut self,
+        y: &[f64],
+        residual: &mut [f64],
+        _jacobian: bool,
+    ) -> Result<(), KernelError> {
+        let b = &mut *self.bdf;
+        for i in 0..y.len() {
+            b.ydot[i] = self.c * (y[i] - self.old[i]) + self.hist[i];
+        }
+        self.dae
+            .residual_jacobian_into(self.time, y, &b.ydot, residual, &mut b.d_y, &mut b.d_ydot);
+        Ok(())
+    }
+
+    fn factorise(&mut self) -> Result<(), LinearSolveError> {
+        // Equilibrate: columns by the unknowns' scales, rows by their largest entry. The
+        // entries span ~15 decades (valve conductance vs. body mass), and without this the
+        // LU's backward error shows up in the exactly-linear mass balance.
+        let b = &mut *self.bdf;
+        let n = self.old.len();
+        let mut jacobian = &b.d_y + &b.d_ydot * self.c;
+        for j in 0..n {
+            let s = self.dae.scale(j);
+            jacobian.column_mut(j).scale_mut(s);
+        }
+        for i in 0..n {
+            let row_max = jacobian.row(i).amax();
+            b.row_scales[i] = row_max;
+            if row_max > 0.0 {
+                jacobian.row_mut(i).scale_mut(1.0 / row_max);
+            }
+        }
+        b.lu = Some(jacobian.lu());
+        Ok(())
+    }
+
+    fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolveError> {
+        let b = &*self.bdf;
+        let n = rhs.len();
+        let mut v = DVector::from_column_slice(rhs);
+        for i in 0..n {
+            if b.row_scales[i] > 0.0 {
+                v[i] /= b.row_scales[i];
+            }
+        }
+        let delta =
+            b.lu.as_ref()
+                .expect("factorised before solving")
+                .solve(&v)
+                .ok_or(LinearSolveError::Singular)?;
+        for j in 0..n {
+            rhs[j] = delta[j] * self.dae.scale(j);
+        }
+        Ok(())
+    }
+
+    fn update_norm(&self, delta: &[f64], y: &[f64]) -> (f64, usize) {
+        let mut norm = 0.0;
+        let mut worst = 0;
+        for i in 0..y.len() {
+            let scaled = delta[i].abs() / (self.dae.scale(i) + y[i].abs());
+            // NaN updates count as worst, so they cannot pass the test.
+            if scaled > norm || scaled.is_nan() {
+                norm = scaled;
+                worst = i;
+            }
+        }
+        (norm, worst)
+    }
 }
 
 impl Bdf2 {
     pub fn new(dimension: usize) -> Self {
         Self {
-            residual: vec![0.0; dimension],
             d_y: DMatrix::zeros(dimension, dimension),
             d_ydot: DMatrix::zeros(dimension, dimension),
             ydot: vec![0.0; dimension],
+            lu: None,
+            row_scales: vec![0.0; dimension],
         }
     }
 
@@ -133,19 +253,14 @@ impl Bdf2 {
         // ẏ = [a0 (y − y_n) − a2 (y_n − y_{n−1})]/h (a0 + a1 + a2 = 0): written with
         // differences of states, so ẏ carries round-off relative to the increments, not to the
         // states (V_c ≈ 4e-4 m³ moves 1e-7 m³ per step; the other form loses 3 digits there).
-        let (a0, hist): (f64, Vec<f64>) = match previous {
-            None => (1.0, vec![0.0; n]),
-            Some(prev) => {
-                let w = step / prev.step;
-                let a0 = (1.0 + 2.0 * w) / (1.0 + w);
-                let a2 = w * w / (1.0 + w);
-                let hist = state
-                    .iter()
-                    .zip(prev.state)
-                    .map(|(yn, ynm1)| -a2 * (yn - ynm1) / step)
-                    .collect();
-                (a0, hist)
-            }
+        let (a0, a2) = coefficients(step, previous.map(|p| p.step));
+        let hist: Vec<f64> = match previous {
+            None => vec![0.0; n],
+            Some(prev) => state
+                .iter()
+                .zip(prev.state)
+                .map(|(yn, ynm1)| -a2 * (yn - ynm1) / step)
+                .collect(),
         };
         let old: Vec<f64> = state.to_vec();
         // Predictor: linear extrapolation when the previous state is known.
@@ -161,82 +276,34 @@ impl Bdf2 {
             }
         };
         let c = a0 / step;
-        let mut update_norm = f64::INFINITY;
-        let mut worst_unknown = 0;
-        for iteration in 1..=params.max_iterations {
-            for i in 0..n {
-                self.ydot[i] = c * (y[i] - old[i]) + hist[i];
-            }
-            system.residual_jacobian_into(
-                time,
-                &y,
-                &self.ydot,
-                &mut self.residual,
-                &mut self.d_y,
-                &mut self.d_ydot,
-            );
-            if let Some(equation) = self.residual.iter().position(|r| !r.is_finite()) {
-                return Err(NewtonError::NonFinite {
-                    time,
-                    iteration,
-                    equation,
-                });
-            }
-            // Equilibrate: columns by the unknowns' scales, rows by their largest entry. The
-            // entries span ~15 decades (valve conductance vs. body mass), and without this the
-            // LU's backward error shows up in the exactly-linear mass balance.
-            let mut jacobian = &self.d_y + &self.d_ydot * c;
-            for j in 0..n {
-                let s = system.scale(j);
-                jacobian.column_mut(j).scale_mut(s);
-            }
-            let mut rhs = DVector::from_iterator(n, self.residual.iter().map(|r| -r));
-            for i in 0..n {
-                let row_max = jacobian.row(i).amax();
-                if row_max > 0.0 {
-                    jacobian.row_mut(i).scale_mut(1.0 / row_max);
-                    rhs[i] /= row_max;
-                }
-            }
-            let mut delta = jacobian
-                .lu()
-                .solve(&rhs)
-                .ok_or(NewtonError::SingularJacobian { time, iteration })?;
-            for j in 0..n {
-                delta[j] *= system.scale(j);
-            }
-            update_norm = 0.0;
-            for i in 0..n {
-                y[i] += delta[i];
-                let scaled = delta[i].abs() / (system.scale(i) + y[i].abs());
-                // NaN updates count as worst, so they cannot pass the test.
-                if scaled > update_norm || scaled.is_nan() {
-                    update_norm = scaled;
-                    worst_unknown = i;
-                }
-            }
-            if update_norm <= params.tolerance {
-                for i in 0..n {
-                    self.ydot[i] = c * (y[i] - old[i]) + hist[i];
-                }
-                state.copy_from_slice(&y);
-                return Ok((
-                    &self.ydot,
-                    StepInfo {
-                        iterations: iteration,
-                        update_norm,
-                    },
-                ));
-            }
-        }
-        let residual_norm = self.residual.iter().fold(0.0_f64, |m, r| m.max(r.abs()));
-        Err(NewtonError::NoConvergence {
-            time,
-            iterations: params.max_iterations,
+        let NewtonInfo {
+            iterations,
             update_norm,
-            residual_norm,
-            worst_unknown,
-        })
+            ..
+        } = newton::solve(
+            &mut StepSystem {
+                dae: system,
+                bdf: self,
+                time,
+                c,
+                old: &old,
+                hist: &hist,
+            },
+            &mut y,
+            params,
+            time,
+        )?;
+        for i in 0..n {
+            self.ydot[i] = c * (y[i] - old[i]) + hist[i];
+        }
+        state.copy_from_slice(&y);
+        Ok((
+            &self.ydot,
+            StepInfo {
+                iterations,
+                update_norm,
+            },
+        ))
     }
 }
 

@@ -2,11 +2,15 @@
 //!
 //! - [`simulation`]: the [`Model`] trait every time-stepped analysis implements and the
 //!   [`Simulation`] driver (stop time, schedules, callbacks; steps land on scheduled times).
-//! - [`bdf`]: BDF2 for small dense DAEs (the prescribed-volume fluid), on the shared Newton.
+//! - [`newton`]: the one Newton iteration every implicit solve runs through.
+//! - [`bdf`]: the BDF2 coefficients and local-error estimate shared by every BDF2 user, and
+//!   BDF2 for small dense DAEs (the prescribed-volume fluid) on the shared Newton.
 //!
-//! Layer: imports `crate::linalg` and `crate::output::channels` only (docs/architecture.md).
+//! Layer: imports `crate::linalg` and `crate::assembly` (for the kernel error) only
+//! (docs/architecture.md).
 
 pub mod bdf;
+pub mod newton;
 pub mod simulation;
 
 pub use simulation::{
