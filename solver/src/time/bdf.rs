@@ -156,8 +156,8 @@ impl<S: DaeSystem> NewtonSystem for StepSystem<'_, S> {
         _jacobian: bool,
     ) -> Result<(), KernelError> {
         let b = &mut *self.bdf;
-        for i in 0..y.len() {
-            b.ydot[i] = self.c * (y[i] - self.old[i]) + self.hist[i];
+        for (((d, yi), oi), hi) in b.ydot.iter_mut().zip(y).zip(self.old).zip(self.hist) {
+            *d = self.c * (yi - oi) + hi;
         }
         self.dae
             .residual_jacobian_into(self.time, y, &b.ydot, residual, &mut b.d_y, &mut b.d_ydot);
