@@ -1,4 +1,4 @@
-//! The figures of one run, built from the documented dataset names (DESIGN.md §2). A figure
+//! The figures of one run, built from the documented dataset names (docs/case-format.md, "Result file"). A figure
 //! whose data the file lacks is skipped with a note saying which dataset is missing.
 //!
 //! The motion figure spans the whole run; the cycle-resolved figures (thrust, chamber, valve,

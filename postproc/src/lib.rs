@@ -1,7 +1,7 @@
 //! softjet-postproc: reads softjet result files and turns them into metrics, figures, reports,
 //! CSV and an XDMF sidecar for ParaView.
 //!
-//! Module map: [`result`] (reading the HDF5 layout of DESIGN.md §2), [`metrics`] (cycles,
+//! Module map: [`result`] (reading the HDF5 layout of docs/case-format.md), [`metrics`] (cycles,
 //! averages, impulses, refill split, slack fraction, efficiency, cost of transport;
 //! definitions in docs/physics.md §3), [`plot`] (figure model and rendering with the bundled
 //! font), [`figures`] (the figures of one run), [`compare`] (several runs overlaid, the

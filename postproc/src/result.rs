@@ -1,4 +1,4 @@
-//! Reading a result file (layout: DESIGN.md §2, docs/case-format.md "Result file").
+//! Reading a result file (layout: docs/case-format.md, "Result file").
 //!
 //! Everything is read into memory: a 40 s run stored every 10 ms is a few thousand samples per
 //! dataset. Datasets are found by walking the groups rather than by a fixed list, so data that a

@@ -61,7 +61,7 @@ fn dataset(file: &hdf5::File, path: &str, shape: &[usize], data: &[f64], units: 
     str_attr(&ds, "description", "synthetic");
 }
 
-/// Writes a result with the full layout of DESIGN.md §2; cycles of 1 s (w = 2π rad/s).
+/// Writes a result with the full layout of docs/case-format.md; cycles of 1 s (w = 2π rad/s).
 fn write_synthetic(dir: &Path) -> PathBuf {
     let path = dir.join("result.h5");
     let file = hdf5::File::create(&path).unwrap();

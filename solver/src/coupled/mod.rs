@@ -1,4 +1,4 @@
-//! The coupled model (DESIGN §4.7): finite-element ring with tension-only cables, chamber,
+//! The coupled model (docs/physics.md §6): finite-element ring with tension-only cables, chamber,
 //! nozzle, valve, vortex over-pressure and swimming body, advanced together in ONE implicit
 //! Newton per step.
 //!

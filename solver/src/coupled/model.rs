@@ -99,7 +99,7 @@ impl Default for RodParams {
     }
 }
 
-/// Optional DC gearmotor driving the rod (DESIGN §4.3): linear torque-speed line
+/// Optional DC gearmotor driving the rod (docs/physics.md §6): linear torque-speed line
 /// τ_m = τ_s (1 − ω/ω₀), loaded by the cables through dc/dα; rod inertia J (reflected rotor and
 /// gear). Replaces the prescribed rod angle (and its spin-up) when set.
 #[derive(Debug, Clone, Copy, PartialEq)]

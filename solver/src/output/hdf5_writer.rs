@@ -1,4 +1,4 @@
-//! The HDF5 result file (layout in DESIGN.md §2 and docs/case-format.md).
+//! The HDF5 result file (layout in docs/case-format.md, "Result file").
 //!
 //! Time series go into chunked, extensible datasets that grow as samples arrive; samples are
 //! buffered and written, and the file flushed, every few seconds of wall time, so a run that is

@@ -1,4 +1,4 @@
-//! Swim metrics over the per-step history of a run (the summary keys of DESIGN.md §2).
+//! Swim metrics over the per-step history of a run (the summary keys of docs/case-format.md).
 //!
 //! Cycles are rod revolutions, of period P = 2π/w, starting at t = 0. "The last half of the run"
 //! is the whole cycles that start at or after half the simulated time; when there is none, the

@@ -1,4 +1,4 @@
-//! The run summary: the stable JSON keys of DESIGN.md §2 (SI units, unit-suffixed names).
+//! The run summary: the stable JSON keys of docs/case-format.md (SI units, unit-suffixed names).
 
 use serde::Serialize;
 

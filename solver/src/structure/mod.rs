@@ -1,4 +1,4 @@
-//! The wall as a finite-element ring (DESIGN §4.2).
+//! The wall as a finite-element ring (docs/physics.md §4).
 //!
 //! The cross-section of the wall at the cable plane is a closed planar ring on the mid-surface
 //! radius `R_m = R_o − h/2`, discretised by geometrically exact 2-node Reissner beam elements
