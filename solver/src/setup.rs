@@ -11,8 +11,8 @@ use crate::coupled::{CoupledParams, IntegratorParams, MotorParams, RingParams, R
 use crate::fluid::nozzle::{EndCorrection, FrictionModel, NozzleParams};
 use crate::fluid::valve::ValveParams;
 use crate::fluid::vortex::VortexParams;
-use crate::structure::{MaterialModel, RingModel, WallMaterial, WallSection};
-use softjet_mesh::{ring_mesh, RingMeshParams};
+use crate::structure::{MaterialModel, RingModel, WallMaterial};
+use softjet_mesh::RingMeshError;
 use std::f64::consts::PI;
 
 impl Case {
@@ -210,46 +210,33 @@ impl Case {
         }
     }
 
-    /// Mid-surface radius R_m = R_o − h/2 of the ring model, m.
-    pub fn ring_mid_radius(&self) -> f64 {
-        self.body.outer_radius - 0.5 * self.wall.thickness
+    /// The wall ring and its cables: what every ring analysis builds its wall from.
+    pub fn ring_params(&self) -> RingParams {
+        let w = &self.wall;
+        RingParams {
+            outer_radius: self.body.outer_radius,
+            thickness: w.thickness,
+            width: w.effective_width,
+            n_elements: w.elements,
+            material: self.wall_material(),
+            attachment_angles: w.attachment_angles_rad(),
+            fairlead: w.fairlead,
+            shear_correction: w.shear_correction,
+        }
     }
 
-    /// The ring model and its cables (just taut at rest, from the fairlead). Fails only on a
-    /// mesh the validation should have refused.
-    pub fn ring_model(&self) -> Result<(RingModel, Vec<Cable>), String> {
-        let w = &self.wall;
-        let mesh = ring_mesh(&RingMeshParams {
-            mid_radius: self.ring_mid_radius(),
-            attachment_angles_rad: w.attachment_angles_rad(),
-            n_elements: w.elements,
-        })
-        .map_err(|e| e.to_string())?;
-        let attachments = mesh.attachment_nodes.clone();
-        let mut section = WallSection::new(w.thickness, w.effective_width);
-        section.shear_correction = w.shear_correction;
-        let ring = RingModel::new(mesh, self.wall_material(), section);
-        let q0 = ring.reference_state();
-        let cables = attachments
-            .iter()
-            .map(|&node| Cable::taut_at_reference(node, ring.node_position(&q0, node), w.fairlead))
-            .collect();
-        Ok((ring, cables))
+    /// The ring model and its cables (just taut at rest, from the fairlead), built by
+    /// [`RingParams::ring_and_cables`] as in the coupled model. Fails only on a mesh the
+    /// validation should have refused.
+    pub fn ring_model(&self) -> Result<(RingModel, Vec<Cable>), RingMeshError> {
+        self.ring_params().ring_and_cables()
     }
 
     /// Parameters of the monolithic coupled model (a resolved case).
     pub fn coupled_params(&self) -> CoupledParams {
-        let (w, a, sv) = (&self.wall, &self.actuation, &self.solver);
+        let (a, sv) = (&self.actuation, &self.solver);
         CoupledParams {
-            ring: RingParams {
-                outer_radius: self.body.outer_radius,
-                thickness: w.thickness,
-                width: w.effective_width,
-                n_elements: w.elements,
-                material: self.wall_material(),
-                attachment_angles: w.attachment_angles_rad(),
-                fairlead: w.fairlead,
-            },
+            ring: self.ring_params(),
             rod: RodParams {
                 length: a.rod_length,
                 angular_velocity: a.angular_velocity,
@@ -278,5 +265,75 @@ impl Case {
                 }),
             },
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::assembly::total_energy;
+    use crate::coupled::CoupledModel;
+    use crate::structure::WallKernel;
+
+    /// A small ring swim case, with `wall.shear_correction` if given.
+    fn ring_case(shear_correction: Option<f64>) -> Case {
+        let mut text = String::from(
+            "[case]\nname = \"shear\"\nmodel = \"ring\"\n\
+             [nozzle]\nlength = 0.020\ndiameter = 0.010\n\
+             [wall]\nelements = 16\n",
+        );
+        if let Some(k) = shear_correction {
+            text.push_str(&format!("shear_correction = {k}\n"));
+        }
+        parse_str(&text).expect("a valid case")
+    }
+
+    /// Elastic energy of the wall with every cross-section turned by 0.05 rad and the nodes
+    /// left where they are: transverse shear γ ≈ 0.05 with an axial strain of only O(γ²), so
+    /// the energy is ½ k_s G A γ² per length to within 0.3 %.
+    fn sheared_energy(ring: &RingModel) -> f64 {
+        let mut q = ring.reference_state();
+        for i in 0..ring.n_nodes() {
+            q[3 * i + 2] = 0.05;
+        }
+        total_energy(&[&WallKernel::elastic(ring)], &q).expect("a finite wall energy")
+    }
+
+    #[test]
+    fn shear_correction_of_the_case_reaches_the_coupled_ring() {
+        let soft = ring_case(Some(0.5));
+        let (static_ring, _) = soft.ring_model().expect("a valid mesh");
+        let coupled = CoupledModel::try_new(soft.coupled_params()).expect("a valid model");
+        assert_eq!(coupled.ring().section.shear_correction, 0.5);
+        assert_eq!(
+            coupled.ring().section,
+            static_ring.section,
+            "the swim and the static analysis see the same section"
+        );
+        let sheared = sheared_energy(coupled.ring());
+        assert_eq!(
+            sheared,
+            sheared_energy(&static_ring),
+            "the swim and the static analysis see the same wall stiffness"
+        );
+
+        let default = CoupledModel::try_new(ring_case(None).coupled_params()).expect("valid");
+        assert_eq!(default.ring().section.shear_correction, 5.0 / 6.0);
+        // Shear energy ∝ k_s: 0.5 / (5/6) = 0.6.
+        let ratio = sheared / sheared_energy(default.ring());
+        assert!((ratio - 0.6).abs() < 0.003, "energy ratio {ratio}");
+    }
+
+    #[test]
+    fn the_coupled_ring_is_the_static_ring() {
+        let case = ring_case(None);
+        let (static_ring, static_cables) = case.ring_model().expect("a valid mesh");
+        let coupled = CoupledModel::try_new(case.coupled_params()).expect("a valid model");
+        let ring = coupled.ring();
+        assert_eq!(ring.mesh.nodes, static_ring.mesh.nodes);
+        assert_eq!(ring.section, static_ring.section);
+        assert_eq!(ring.material, static_ring.material);
+        let (_, cables) = case.ring_params().ring_and_cables().expect("a valid mesh");
+        assert_eq!(cables, static_cables);
     }
 }

@@ -33,7 +33,9 @@ pub(super) fn run_static(
     let case = &loaded.case;
     let s = &case.static_analysis;
     create_output_dir(&options.output_dir)?;
-    let (ring, cables) = case.ring_model().map_err(RunError::Setup)?;
+    let (ring, cables) = case
+        .ring_model()
+        .map_err(|e| RunError::Setup(e.to_string()))?;
     let reference = mid_surface(&ring, &ring.reference_state());
     let mut writer = ResultWriter::create(
         &options.output_dir,
@@ -168,7 +170,9 @@ pub(super) fn run_dynamic_wall(
     let case = &loaded.case;
     let d = &case.dynamic_wall;
     create_output_dir(&options.output_dir)?;
-    let (ring, cables) = case.ring_model().map_err(RunError::Setup)?;
+    let (ring, cables) = case
+        .ring_model()
+        .map_err(|e| RunError::Setup(e.to_string()))?;
     let n = cables.len();
     let width = case.wall.effective_width;
     let rod_length = case.actuation.rod_length;

@@ -25,7 +25,7 @@ use crate::structure::inertia::InertiaKernel;
 use crate::structure::ring::first_self_intersection;
 use crate::structure::{inner_area, RingModel, WallKernel, WallMaterial, WallSection};
 use crate::time::{landing_step, Channel, Model, StepError, StepRecord};
-use softjet_mesh::{ring_mesh, RingMeshParams};
+use softjet_mesh::{ring_mesh, RingMeshError, RingMeshParams};
 
 mod events;
 pub use events::EventKind;
@@ -49,6 +49,8 @@ pub struct RingParams {
     pub attachment_angles: Vec<f64>,
     /// Fairlead point O (m). Default the centre.
     pub fairlead: [f64; 2],
+    /// Shear correction factor k_s of the section (−). Default 5/6 (rectangle). Valid: (0, 1].
+    pub shear_correction: f64,
 }
 
 impl Default for RingParams {
@@ -61,7 +63,42 @@ impl Default for RingParams {
             material: WallMaterial::ecoflex_00_30(),
             attachment_angles: (0..4).map(|k| 0.25 * PI * (1 + 2 * k) as f64).collect(),
             fairlead: [0.0, 0.0],
+            shear_correction: 5.0 / 6.0,
         }
+    }
+}
+
+impl RingParams {
+    /// Mid-surface radius R_m = R_o − h/2 (m).
+    pub fn mid_radius(&self) -> f64 {
+        self.outer_radius - 0.5 * self.thickness
+    }
+
+    /// The wall section: thickness, width and shear correction.
+    pub fn section(&self) -> WallSection {
+        WallSection {
+            shear_correction: self.shear_correction,
+            ..WallSection::new(self.thickness, self.width)
+        }
+    }
+
+    /// The ring (mesh at R_m, material, [`Self::section`]) and its cables, just taut at rest
+    /// from the fairlead. The one builder of every ring analysis (static, dynamic wall, swim,
+    /// free inflation), so that all of them see the same wall.
+    pub fn ring_and_cables(&self) -> Result<(RingModel, Vec<Cable>), RingMeshError> {
+        let mesh = ring_mesh(&RingMeshParams {
+            mid_radius: self.mid_radius(),
+            attachment_angles_rad: self.attachment_angles.clone(),
+            n_elements: self.n_elements,
+        })?;
+        let ring = RingModel::new(mesh, self.material, self.section());
+        let cables = ring
+            .mesh
+            .attachment_nodes
+            .iter()
+            .map(|&node| Cable::taut_at_reference(node, ring.mesh.nodes[node], self.fairlead))
+            .collect();
+        Ok((ring, cables))
     }
 }
 
@@ -385,10 +422,16 @@ pub struct CoupledModel {
 impl CoupledModel {
     pub fn try_new(params: CoupledParams) -> Result<Self, CoupledError> {
         let rp = &params.ring;
-        if !(rp.thickness > 0.0 && rp.outer_radius > rp.thickness && rp.width > 0.0) {
+        if !(rp.thickness > 0.0
+            && rp.outer_radius > rp.thickness
+            && rp.width > 0.0
+            && rp.shear_correction > 0.0
+            && rp.shear_correction <= 1.0)
+        {
             return Err(CoupledError::Invalid(format!(
-                "ring: need 0 < thickness ({}) < outer_radius ({}) and width ({}) > 0",
-                rp.thickness, rp.outer_radius, rp.width
+                "ring: need 0 < thickness ({}) < outer_radius ({}), width ({}) > 0 and \
+                 shear_correction ({}) in (0, 1]",
+                rp.thickness, rp.outer_radius, rp.width, rp.shear_correction
             )));
         }
         let ip = &params.integrator;
@@ -424,19 +467,9 @@ impl CoupledModel {
                 ));
             }
         }
-        let mesh = ring_mesh(&RingMeshParams {
-            mid_radius: rp.outer_radius - 0.5 * rp.thickness,
-            attachment_angles_rad: rp.attachment_angles.clone(),
-            n_elements: rp.n_elements,
-        })
-        .map_err(|e| CoupledError::Invalid(format!("ring mesh: {e}")))?;
-        let ring = RingModel::new(mesh, rp.material, WallSection::new(rp.thickness, rp.width));
-        let cables: Vec<Cable> = ring
-            .mesh
-            .attachment_nodes
-            .iter()
-            .map(|&node| Cable::taut_at_reference(node, ring.mesh.nodes[node], rp.fairlead))
-            .collect();
+        let (ring, cables) = rp
+            .ring_and_cables()
+            .map_err(|e| CoupledError::Invalid(format!("ring mesh: {e}")))?;
         let nozzle = Nozzle::try_new(params.nozzle, params.water)?;
         let valve = Valve::try_new(params.valve, params.water)?;
         let vortex = Vortex::try_new(params.vortex, params.water, nozzle.diameter())?;
