@@ -10,7 +10,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use softjet_postproc as postproc;
 use softjet_solver::analyses::{self, RunOptions};
 use softjet_solver::case::{self, CaseError, LoadedCase, ModelKind};
-use softjet_solver::lumped::{self, LumpedModel, LumpedParams};
+use softjet_solver::lumped::LumpedModel;
 use softjet_solver::output::{Status, Summary};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -191,9 +191,9 @@ fn derived_quantities(loaded: &LoadedCase) -> Result<serde_json::Value, Failure>
     put("rod_revolution_period_s", TAU / w);
     put("release_half_turn_s", PI / w);
     put("max_cable_contraction_m", 2.0 * c.actuation.rod_length);
-    put("added_mass_kg", lumped::added_mass(c));
+    put("added_mass_kg", c.lumped_added_mass());
     if c.case.model == ModelKind::Lumped {
-        let model = LumpedModel::new(LumpedParams::from_case(c))
+        let model = LumpedModel::new(c.lumped_params())
             .map_err(|e| bad_input(anyhow::anyhow!("lumped geometry: {}", e.message)))?;
         let (v, _) = model
             .expelled_volume(2.0 * c.actuation.rod_length)

@@ -11,6 +11,7 @@ use crate::coupled::{CoupledParams, IntegratorParams, MotorParams, RingParams, R
 use crate::fluid::nozzle::{EndCorrection, FrictionModel, NozzleParams};
 use crate::fluid::valve::ValveParams;
 use crate::fluid::vortex::VortexParams;
+use crate::lumped::{recovery, LumpedParams};
 use crate::structure::{MaterialModel, RingModel, WallMaterial};
 use softjet_mesh::RingMeshError;
 use std::f64::consts::PI;
@@ -264,6 +265,63 @@ impl Case {
                     inertia: a.motor_inertia.expect("a resolved case"),
                 }),
             },
+        }
+    }
+
+    /// Added mass χ of the lumped model, kg. The displaced volume is the torpedo's: a cylinder
+    /// of length L − 2R with hemispherical ends; Lamb's spheroid has the body's length and
+    /// diameter.
+    pub fn lumped_added_mass(&self) -> f64 {
+        let b = &self.body;
+        let rho = self.fluid.density;
+        let (len, r) = (b.length, b.outer_radius);
+        let displaced = b.torpedo_volume();
+        match b.added_mass {
+            AddedMassModel::Daniel => body::daniel_coefficient(len, 2.0 * r) * rho * displaced,
+            AddedMassModel::Lamb => {
+                body::lamb_k1(len / (2.0 * r)) * rho * 4.0 / 3.0 * PI * (0.5 * len) * r * r
+            }
+            AddedMassModel::Coefficient => b.added_mass_coefficient * rho * displaced,
+            AddedMassModel::None => 0.0,
+        }
+    }
+
+    /// Parameters of the paper's lumped model (a validated case).
+    pub fn lumped_params(&self) -> LumpedParams {
+        let b = &self.body;
+        let n = &self.nozzle;
+        let l = &self.lumped;
+        let r = b.outer_radius;
+        LumpedParams {
+            body_mass: b.mass,
+            chamber_volume: b.chamber_volume,
+            added_mass: self.lumped_added_mass(),
+            drag_coefficient: b.drag_coefficient,
+            reference_area: b.reference_area.unwrap_or(PI * r * r),
+            density: self.fluid.density,
+            nozzle_area: n.area(),
+            flow_coefficient: n.flow_coefficient,
+            volume_coefficient: l.volume_coefficient,
+            travel: l.attachment_travel.factor(),
+            rod_length: self.actuation.rod_length,
+            angular_velocity: self.actuation.angular_velocity,
+            time_step: self.time.step,
+            recovery: recovery::RecoveryLaw {
+                shape: match l.recovery_shape {
+                    RecoveryShape::Decelerating => recovery::RecoveryShape::Decelerating,
+                    RecoveryShape::Accelerating => recovery::RecoveryShape::Accelerating,
+                },
+                clock: match l.recovery_clock {
+                    RecoveryClock::State => recovery::RecoveryClock::State,
+                    RecoveryClock::Release => recovery::RecoveryClock::Release,
+                },
+                full_stroke: 2.0 * self.actuation.rod_length,
+                inflation_time: l.inflation_time,
+            },
+            radius: r,
+            attachment_angles: self.wall.attachment_angles_rad(),
+            fairlead: self.wall.fairlead,
+            outline_points_per_lobe: l.outline_points_per_lobe,
         }
     }
 }

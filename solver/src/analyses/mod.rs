@@ -34,7 +34,7 @@ pub use statics::{
 
 use crate::case::{AnalysisKind, LoadedCase, ModelKind};
 use crate::coupled::CoupledModel;
-use crate::lumped::{self, LumpedModel, LumpedParams};
+use crate::lumped::{self, LumpedModel};
 use crate::output::metrics::swim_metrics;
 use crate::output::{OutputError, ResultWriter, RunMeta, Status, Summary, SwimSummary};
 use crate::time::{nan_check, Flow, Model, Outcome, Schedule, Simulation, StepRecord};
@@ -98,7 +98,7 @@ pub fn run_case(loaded: &LoadedCase, options: RunOptions<'_>) -> Result<RunRepor
     }
     match case.case.model {
         ModelKind::Lumped => {
-            let params = LumpedParams::from_case(case);
+            let params = case.lumped_params();
             let model = LumpedModel::new(params).map_err(|e| RunError::Setup(e.message))?;
             let reference = lumped::reference_outline(&model);
             let (period, ad) = (
@@ -341,7 +341,7 @@ pub fn default_output_dir(base: &Path, case_name: &str) -> PathBuf {
 pub fn lumped_swim_metrics(
     case: &crate::case::Case,
 ) -> Result<crate::output::metrics::SwimMetrics, crate::time::SimulationError> {
-    let model = LumpedModel::new(LumpedParams::from_case(case)).map_err(|source| {
+    let model = LumpedModel::new(case.lumped_params()).map_err(|source| {
         crate::time::SimulationError::Step {
             time: 0.0,
             steps: 0,

@@ -10,7 +10,7 @@ use super::{
     base_summary, create_output_dir, run_meta, OutputThinning, RunError, RunOptions, RunReport,
 };
 use crate::case::{LoadedCase, VolumeProgrammeKind};
-use crate::lumped::{LumpedModel, LumpedParams};
+use crate::lumped::LumpedModel;
 use crate::output::metrics::swim_metrics;
 use crate::output::{ResultWriter, Status, SwimSummary};
 use crate::time::{Channel, Model, StepRecord};
@@ -93,7 +93,7 @@ impl VolumeProgramme for HermiteVolume {
 fn lumped_programme(loaded: &LoadedCase) -> Result<HermiteVolume, RunError> {
     let case = &loaded.case;
     let mut model =
-        LumpedModel::new(LumpedParams::from_case(case)).map_err(|e| RunError::Setup(e.message))?;
+        LumpedModel::new(case.lumped_params()).map_err(|e| RunError::Setup(e.message))?;
     let v0 = case.body.chamber_volume;
     let mut volumes = vec![v0];
     let dt = case.time.step;

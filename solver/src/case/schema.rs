@@ -2,8 +2,8 @@
 //!
 //! Every field's doc comment gives its unit, default and valid range; `docs/case-format.md` is the
 //! user-facing copy of the same text and must be kept in step with it. All quantities are SI.
-//! Physics constructors never see these structs' TOML: `crate::lumped::LumpedParams::from_case`
-//! and friends translate a validated [`Case`] into plain parameter structs.
+//! Physics constructors never see these structs' TOML: `crate::setup` translates a validated
+//! [`Case`] into plain parameter structs.
 
 use serde::{Deserialize, Serialize};
 

@@ -3,8 +3,8 @@
 //!
 //! Kinematics, per step: rod angle α = w t (eq. 8), rod contraction c_rod = 2 l sin(α/2)
 //! (eq. 7); shell contraction c = max(c_rod, c_shell) with the recovery law of [`recovery`]
-//! (Fig. 6b); the attachments move d = travel x c towards the fairlead (travel ½ or 1, see
-//! `case::AttachmentTravel`); arc-of-circle lobes give the cross-section A_s(d) ([`lobes`],
+//! (Fig. 6b); the attachments move d = travel x c towards the fairlead (travel ½ or 1, the
+//! case key `lumped.attachment_travel`); arc-of-circle lobes give the cross-section A_s(d) ([`lobes`],
 //! eqs. 9-12); the expelled volume is V_e = ΔS (A_0 − A_s) with ΔS = Cs c (eqs. 2-3 read as a
 //! volume balance). Dynamics (eq. 1), explicit Euler as in the paper:
 //!
@@ -21,13 +21,11 @@
 pub mod lobes;
 pub mod recovery;
 
-use crate::body;
 use crate::cables::rod;
-use crate::case::{AddedMassModel, Case, RecoveryClock};
 use crate::time::{Channel, Model, StepError, StepRecord};
 use lobes::{LobeGeometry, LobeShape};
-use recovery::RecoveryLaw;
-use std::f64::consts::{PI, TAU};
+use recovery::{RecoveryClock, RecoveryLaw};
+use std::f64::consts::TAU;
 
 /// Plain parameters of the lumped model, SI.
 #[derive(Debug, Clone, PartialEq)]
@@ -68,58 +66,6 @@ pub struct LumpedParams {
     pub fairlead: [f64; 2],
     /// Outline points per lobe for the stored wall snapshots.
     pub outline_points_per_lobe: usize,
-}
-
-/// Added mass χ of the body per `model`, kg. The displaced volume is the torpedo's: a cylinder
-/// of length L − 2R with hemispherical ends; Lamb's spheroid has the body's length and diameter.
-pub fn added_mass(case: &Case) -> f64 {
-    let b = &case.body;
-    let rho = case.fluid.density;
-    let (len, r) = (b.length, b.outer_radius);
-    let displaced = b.torpedo_volume();
-    match b.added_mass {
-        AddedMassModel::Daniel => body::daniel_coefficient(len, 2.0 * r) * rho * displaced,
-        AddedMassModel::Lamb => {
-            body::lamb_k1(len / (2.0 * r)) * rho * 4.0 / 3.0 * PI * (0.5 * len) * r * r
-        }
-        AddedMassModel::Coefficient => b.added_mass_coefficient * rho * displaced,
-        AddedMassModel::None => 0.0,
-    }
-}
-
-impl LumpedParams {
-    /// Translates a validated case.
-    pub fn from_case(case: &Case) -> Self {
-        let b = &case.body;
-        let n = &case.nozzle;
-        let l = &case.lumped;
-        let r = b.outer_radius;
-        LumpedParams {
-            body_mass: b.mass,
-            chamber_volume: b.chamber_volume,
-            added_mass: added_mass(case),
-            drag_coefficient: b.drag_coefficient,
-            reference_area: b.reference_area.unwrap_or(PI * r * r),
-            density: case.fluid.density,
-            nozzle_area: n.area(),
-            flow_coefficient: n.flow_coefficient,
-            volume_coefficient: l.volume_coefficient,
-            travel: l.attachment_travel.factor(),
-            rod_length: case.actuation.rod_length,
-            angular_velocity: case.actuation.angular_velocity,
-            time_step: case.time.step,
-            recovery: RecoveryLaw {
-                shape: l.recovery_shape,
-                clock: l.recovery_clock,
-                full_stroke: 2.0 * case.actuation.rod_length,
-                inflation_time: l.inflation_time,
-            },
-            radius: r,
-            attachment_angles: case.wall.attachment_angles_rad(),
-            fairlead: case.wall.fairlead,
-            outline_points_per_lobe: l.outline_points_per_lobe,
-        }
-    }
 }
 
 /// The prognostic state: plain data.

@@ -17,7 +17,25 @@
 //! advances the shell from wherever it is, or τ measured from the rod's release at α = π.
 //! docs/physics.md discusses the choice; docs/validation.md reports what each does.
 
-use crate::case::{RecoveryClock, RecoveryShape};
+/// Which quadratic the recovery follows, in u = τ/T.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RecoveryShape {
+    /// c = c_max (1 − u)²: fast at first, arriving at rest (an overdamped spring-back).
+    Decelerating,
+    /// c = c_max (1 − u²): starts from rest, arrives at full speed (constant acceleration).
+    Accelerating,
+}
+
+/// What the clock τ of the recovery law measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RecoveryClock {
+    /// The law is autonomous: each step advances the shell from where it is, so a shell held
+    /// back by a slowly releasing rod resumes its recovery from the held contraction.
+    State,
+    /// τ is the time since the rod began to release (α = π); the shell contraction is
+    /// max(c_rod, c_shell(τ)).
+    Release,
+}
 
 /// The recovery law: c_shell(u) = c_max s(u), u = τ/T in [0, 1].
 #[derive(Debug, Clone, Copy, PartialEq)]
