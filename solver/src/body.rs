@@ -38,7 +38,8 @@
 //! Units: SI. Paper: Serchi et al. ICRA 2013, eq. 1 and Table I.
 
 use crate::common::{
-    check, non_negative, positive, smooth_positive_part, ParamError, ParamProblem, WaterParams,
+    check, non_negative, positive, robot, smooth_positive_part, ParamError, ParamProblem,
+    WaterParams,
 };
 
 /// Axial added-mass model.
@@ -89,14 +90,14 @@ pub struct BodyParams {
 impl Default for BodyParams {
     fn default() -> Self {
         Self {
-            mass: 0.550,
-            length: 0.210,
-            diameter: 0.080,
-            drag_coefficient: 0.8,
+            mass: robot::BODY_MASS,
+            length: robot::BODY_LENGTH,
+            diameter: 2.0 * robot::BODY_OUTER_RADIUS,
+            drag_coefficient: robot::DRAG_COEFFICIENT,
             reference_area: None,
             added_mass: AddedMassModel::LambSpheroid,
             displaced_volume: None,
-            reference_chamber_volume: 4.2e-4,
+            reference_chamber_volume: robot::CHAMBER_VOLUME,
             added_mass_variation: true,
             column_reaction: true,
             backflow_momentum_recovery: 0.0,

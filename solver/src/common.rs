@@ -1,7 +1,62 @@
-//! Leaf helpers that every physics component shares: the water, parameter problems and their
-//! error, and the smooth switching functions of the fluid laws. Imports nothing of the crate.
+//! Leaf helpers that every physics component shares: the water, the reference robot's numbers
+//! ([`robot`]), parameter problems and their error, and the smooth switching functions of the
+//! fluid laws. Imports nothing of the crate; `case/` may import it (both are leaves).
 
 use thiserror::Error;
+
+/// Water density at 20 °C, kg/m³: the default of `fluid.density` and of [`WaterParams`].
+pub const WATER_DENSITY: f64 = 1000.0;
+/// Dynamic viscosity of water at 20 °C, Pa s: the default of `fluid.viscosity` and of
+/// [`WaterParams`].
+pub const WATER_VISCOSITY: f64 = 1.0e-3;
+
+/// The reference robot (Serchi et al. 2013, Table I), its wall material and the slice the ring
+/// model stands for. Each number is both the default of a case key (`case/schema.rs`) and the
+/// `Default` of a physics Params field; it is written once here because `case/` must not
+/// import physics and physics must not import `case/` (the rule is in `setup.rs`'s module doc).
+pub mod robot {
+    /// Dry mass M of silicone and mechanical parts, kg (Table I).
+    pub const BODY_MASS: f64 = 0.550;
+    /// Overall body length, m (Table I).
+    pub const BODY_LENGTH: f64 = 0.210;
+    /// Outer radius of the cylindrical body, m (Table I: 80 mm diameter).
+    pub const BODY_OUTER_RADIUS: f64 = 0.040;
+    /// Drag coefficient C_d on the frontal area (paper, Sec. VI).
+    pub const DRAG_COEFFICIENT: f64 = 0.8;
+    /// Water in the chamber at rest V_c0, m³: the outer volume of the 210 x 80 mm torpedo
+    /// (0.92 l) less the solid volume 550 g / 1.1 g/cm³ (assumed, not in the paper).
+    pub const CHAMBER_VOLUME: f64 = 4.2e-4;
+    /// Wall thickness h, m (paper, Sec. III).
+    pub const WALL_THICKNESS: f64 = 0.005;
+    /// Axial width w_eff of the wall slice the ring stands for, m: the full 28 mm stroke of the
+    /// ring (A/A₀ = 0.1925 at 64 elements) then expels the measured 100 ml,
+    /// 1e-4 / (0.8075 π 0.035²) = 0.0322, rounded.
+    pub const WALL_EFFECTIVE_WIDTH: f64 = 0.032;
+    /// Shear correction factor k_s of the wall's rectangular section.
+    pub const SHEAR_CORRECTION: f64 = 5.0 / 6.0;
+    /// Ring elements of the finite-element wall.
+    pub const RING_ELEMENTS: usize = 64;
+    /// Cables, equispaced from 0 (paper).
+    pub const CABLES: usize = 4;
+    /// EcoFlex 00-30 neo-Hookean shear modulus μ, Pa (fit, physics-data.md).
+    pub const ECOFLEX_SHEAR_MODULUS: f64 = 16.0e3;
+    /// EcoFlex 00-30 density ρ_s, kg/m³ (datasheet).
+    pub const ECOFLEX_DENSITY: f64 = 1070.0;
+    /// Kelvin-Voigt viscosity η of the wall, Pa s (Renda et al. 2018).
+    pub const ECOFLEX_VISCOSITY: f64 = 500.0;
+    /// Rod length l on the gearmotor shaft, m (Table I).
+    pub const ROD_LENGTH: f64 = 0.014;
+    /// Rod angular velocity w, rad/s (Table II test 1, the paper's model value for the test
+    /// labelled 1.88 Hz).
+    pub const ROD_ANGULAR_VELOCITY: f64 = 3.76;
+
+    /// The `n` equispaced cable attachment angles from 0, rad.
+    pub fn equispaced_angles(n: usize) -> Vec<f64> {
+        (0..n)
+            .map(|i| std::f64::consts::TAU * i as f64 / n as f64)
+            .collect()
+    }
+}
 
 /// One problem found by a `validate()`: (field name, message).
 pub type ParamProblem = (&'static str, String);
@@ -18,8 +73,8 @@ pub struct WaterParams {
 impl Default for WaterParams {
     fn default() -> Self {
         Self {
-            density: 1000.0,
-            viscosity: 1.0e-3,
+            density: WATER_DENSITY,
+            viscosity: WATER_VISCOSITY,
         }
     }
 }

@@ -1,7 +1,32 @@
-//! From a case to the plain parameter structs of the physics modules, and the defaults of the
-//! optional keys. The physics modules own their defaults (`Default` of their Params); a case key
-//! left out takes that value, and [`Case::resolve`] writes it back so that the resolved case
-//! shows every parameter that was used.
+//! From a case to the plain parameter structs of the physics modules: the one setup path.
+//!
+//! Every analysis gets its parameters here and nowhere else: [`Case::coupled_params`] (swim and
+//! free inflation of the ring), [`Case::ring_model`] (static and dynamic wall; the same
+//! [`RingParams::ring_and_cables`] builds the coupled model's ring, so mesh, material, section
+//! with its shear correction and cables are the same wall in every ring analysis),
+//! [`Case::lumped_params`] (the paper's model) and the fluid, body and water parts. No physics
+//! module imports `crate::case`; only this file, `analyses/` and `case/` itself do. Where the
+//! case and a physics module name the same thing with an enum (end corrections, friction,
+//! added mass, recovery law), the case keeps its serde enum and this file maps it.
+//!
+//! One source per default. The rule:
+//! - a default that is a physics fact (the robot of Table I, the wall material, the water, the
+//!   section's shear correction) is a named constant in [`crate::common`] (a leaf, below both
+//!   `case/` and the physics): the case schema's `d_*` serde default and the physics Params'
+//!   `Default` both read it, so neither writes the number;
+//! - a physics default that the schema leaves optional (`Option` keys: nozzle losses, valve,
+//!   vortex, body switches, solver, motor) is owned by the physics Params' `Default`;
+//!   [`Case::resolve`] writes that value back so that the resolved case shows every parameter
+//!   that was used;
+//! - a default that only the case knows (time span, output intervals, the lumped model's
+//!   coefficients, the analysis programmes) is written once, in `case/schema.rs` or, when it
+//!   depends on other keys (the full stroke 2 l), in [`Case::resolve`];
+//! - docs/case-format.md and the doc comments repeat the numbers for the reader; the code
+//!   never reads them from there.
+//!
+//! Known exception: `BodyParams::default()` uses Lamb's spheroid for the added mass, while a
+//! case defaults to Daniel's coefficient on the torpedo volume ([`Case::body_params`] always
+//! sets both); the two are different models, not one number written twice.
 
 use crate::body::{self, BodyParams};
 use crate::cables::Cable;
@@ -16,21 +41,44 @@ use crate::structure::{MaterialModel, RingModel, WallMaterial};
 use softjet_mesh::RingMeshError;
 use std::f64::consts::PI;
 
+/// The case's name of `NozzleParams::default()`'s end correction.
+fn default_end_correction_kind(end: EndCorrection) -> EndCorrectionKind {
+    match end {
+        EndCorrection::None => EndCorrectionKind::None,
+        EndCorrection::Unflanged => EndCorrectionKind::Unflanged,
+        EndCorrection::Flanged => EndCorrectionKind::Flanged,
+        EndCorrection::Length(_) => {
+            unreachable!("the nozzle's default end corrections are ones a case can name")
+        }
+    }
+}
+
+/// The case's name of `NozzleParams::default()`'s friction law.
+fn default_friction_kind(friction: FrictionModel) -> FrictionKind {
+    match friction {
+        FrictionModel::None => FrictionKind::None,
+        FrictionModel::LaminarTurbulent { .. } => FrictionKind::LaminarTurbulent,
+        FrictionModel::ConstantDarcy(_) => {
+            unreachable!("the nozzle's default friction law is one a case can name")
+        }
+    }
+}
+
 impl Case {
     /// Fills every optional key with the value the physics will use.
     pub fn resolve(&mut self) {
         let nd = NozzleParams::default();
         let n = &mut self.nozzle;
         n.inlet_end_correction
-            .get_or_insert(EndCorrectionKind::Flanged);
+            .get_or_insert(default_end_correction_kind(nd.inlet_end_correction));
         n.outlet_end_correction
-            .get_or_insert(EndCorrectionKind::Unflanged);
+            .get_or_insert(default_end_correction_kind(nd.outlet_end_correction));
         n.outflow_entrance_loss
             .get_or_insert(nd.outflow_entrance_loss);
         n.inflow_entrance_loss
             .get_or_insert(nd.inflow_entrance_loss);
         n.exit_loss.get_or_insert(nd.exit_loss);
-        n.friction.get_or_insert(FrictionKind::LaminarTurbulent);
+        n.friction.get_or_insert(default_friction_kind(nd.friction));
 
         let vd = ValveParams::default();
         let v = &mut self.valve;
@@ -393,5 +441,44 @@ mod tests {
         assert_eq!(ring.material, static_ring.material);
         let (_, cables) = case.ring_params().ring_and_cables().expect("a valid mesh");
         assert_eq!(cables, static_cables);
+    }
+
+    #[test]
+    fn resolved_nozzle_kinds_are_the_physics_defaults() {
+        let case = ring_case(None);
+        let (n, d) = (case.nozzle_params(), NozzleParams::default());
+        assert_eq!(n.inlet_end_correction, d.inlet_end_correction);
+        assert_eq!(n.outlet_end_correction, d.outlet_end_correction);
+        assert_eq!(n.friction, d.friction);
+    }
+
+    #[test]
+    fn an_empty_case_and_the_physics_defaults_are_the_same_robot() {
+        let case = ring_case(None);
+        let (ring, d) = (case.ring_params(), RingParams::default());
+        assert_eq!(ring.outer_radius, d.outer_radius);
+        assert_eq!(ring.thickness, d.thickness);
+        assert_eq!(ring.width, d.width);
+        assert_eq!(ring.material, d.material);
+        assert_eq!(ring.attachment_angles, d.attachment_angles);
+        assert_eq!(ring.fairlead, d.fairlead);
+        assert_eq!(ring.shear_correction, d.shear_correction);
+        assert_eq!(d.n_elements, Wall::default().elements);
+        let rod = case.coupled_params().rod;
+        assert_eq!(
+            (rod.length, rod.angular_velocity, rod.spin_up_time),
+            (
+                RodParams::default().length,
+                RodParams::default().angular_velocity,
+                RodParams::default().spin_up_time
+            )
+        );
+        let (b, bd) = (case.body_params(), BodyParams::default());
+        assert_eq!(
+            (b.mass, b.length, b.diameter, b.drag_coefficient),
+            (bd.mass, bd.length, bd.diameter, bd.drag_coefficient)
+        );
+        assert_eq!(b.reference_chamber_volume, bd.reference_chamber_volume);
+        assert_eq!(case.water_params(), WaterParams::default());
     }
 }

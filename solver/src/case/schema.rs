@@ -3,8 +3,12 @@
 //! Every field's doc comment gives its unit, default and valid range; `docs/case-format.md` is the
 //! user-facing copy of the same text and must be kept in step with it. All quantities are SI.
 //! Physics constructors never see these structs' TOML: `crate::setup` translates a validated
-//! [`Case`] into plain parameter structs.
+//! [`Case`] into plain parameter structs. A default that is also a physics Params' `Default`
+//! (the robot of Table I, the wall material, the water) is read from [`crate::common`], never
+//! written here as a number; `Option` keys take the physics Params' `Default` in
+//! [`Case::resolve`] (see `setup.rs`).
 
+use crate::common::{robot, WATER_DENSITY, WATER_VISCOSITY};
 use serde::{Deserialize, Serialize};
 
 /// A whole case file.
@@ -220,19 +224,19 @@ impl Body {
 }
 
 fn d_mass() -> f64 {
-    0.550
+    robot::BODY_MASS
 }
 fn d_length() -> f64 {
-    0.210
+    robot::BODY_LENGTH
 }
 fn d_outer_radius() -> f64 {
-    0.040
+    robot::BODY_OUTER_RADIUS
 }
 fn d_drag_coefficient() -> f64 {
-    0.8
+    robot::DRAG_COEFFICIENT
 }
 fn d_chamber_volume() -> f64 {
-    4.2e-4
+    robot::CHAMBER_VOLUME
 }
 fn d_added_mass() -> AddedMassModel {
     AddedMassModel::Daniel
@@ -335,10 +339,11 @@ fn d_material() -> WallMaterialKind {
     WallMaterialKind::NeoHookean
 }
 fn d_shear_modulus() -> f64 {
-    16.0e3
+    robot::ECOFLEX_SHEAR_MODULUS
 }
 fn d_youngs_modulus() -> f64 {
-    48.0e3
+    // 3μ: the small-strain modulus of the incompressible neo-Hookean default.
+    3.0 * robot::ECOFLEX_SHEAR_MODULUS
 }
 fn d_poisson_ratio() -> f64 {
     0.49
@@ -350,26 +355,26 @@ fn d_yeoh_c20() -> f64 {
     350.0
 }
 fn d_wall_density() -> f64 {
-    1070.0
+    robot::ECOFLEX_DENSITY
 }
 fn d_wall_viscosity() -> f64 {
-    500.0
+    robot::ECOFLEX_VISCOSITY
 }
 fn d_effective_width() -> f64 {
-    0.032
+    robot::WALL_EFFECTIVE_WIDTH
 }
 fn d_elements() -> usize {
-    64
+    robot::RING_ELEMENTS
 }
 fn d_shear_correction() -> f64 {
-    5.0 / 6.0
+    robot::SHEAR_CORRECTION
 }
 
 fn d_thickness() -> f64 {
-    0.005
+    robot::WALL_THICKNESS
 }
 fn d_cables() -> usize {
-    4
+    robot::CABLES
 }
 fn d_fairlead() -> [f64; 2] {
     [0.0, 0.0]
@@ -402,9 +407,7 @@ impl Wall {
     pub fn attachment_angles_rad(&self) -> Vec<f64> {
         match &self.attachment_angles_deg {
             Some(angles) => angles.iter().map(|a| a.to_radians()).collect(),
-            None => (0..self.cables)
-                .map(|i| 2.0 * std::f64::consts::PI * i as f64 / self.cables as f64)
-                .collect(),
+            None => robot::equispaced_angles(self.cables),
         }
     }
 }
@@ -459,10 +462,10 @@ impl Actuation {
 }
 
 fn d_rod_length() -> f64 {
-    0.014
+    robot::ROD_LENGTH
 }
 fn d_angular_velocity() -> f64 {
-    3.76
+    robot::ROD_ANGULAR_VELOCITY
 }
 
 impl Default for Actuation {
@@ -666,10 +669,10 @@ pub struct Fluid {
 }
 
 fn d_density() -> f64 {
-    1000.0
+    WATER_DENSITY
 }
 fn d_viscosity() -> f64 {
-    1.0e-3
+    WATER_VISCOSITY
 }
 
 impl Default for Fluid {

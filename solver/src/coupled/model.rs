@@ -1,7 +1,6 @@
 //! The coupled model: parameters, plain-data state, the per-step Newton with the cable active
 //! set and step cutting, energy and mass diagnostics, and the [`Model`] implementation.
 
-use std::f64::consts::PI;
 use std::time::Instant;
 
 use super::fluid_index as fi;
@@ -15,7 +14,7 @@ use crate::assembly::{
 use crate::body::{Body, BodyForces, BodyParams};
 use crate::cables::rod;
 use crate::cables::{Cable, CableKernel, CableMode};
-use crate::common::{ParamError, WaterParams};
+use crate::common::{robot, ParamError, WaterParams};
 use crate::fluid::nozzle::{Nozzle, NozzleParams};
 use crate::fluid::valve::{Valve, ValveParams};
 use crate::fluid::vortex::{PulseState, Vortex, VortexParams};
@@ -37,7 +36,7 @@ pub struct RingParams {
     pub outer_radius: f64,
     /// Wall thickness h (m). Default 0.005 (Table I). Valid: > 0.
     pub thickness: f64,
-    /// Effective slice width w_eff (m). Default 1e-4 / (0.8075 π 0.035²) = 0.0322: the ring's
+    /// Effective slice width w_eff (m). Default 0.032 ≈ 1e-4 / (0.8075 π 0.035²): the ring's
     /// A/A₀ at 28 mm contraction is 0.1925 (docs/validation.md §2), so the full stroke
     /// expels 100 ml (Table I). Valid: > 0.
     pub width: f64,
@@ -45,7 +44,8 @@ pub struct RingParams {
     pub n_elements: usize,
     /// Wall material. Default EcoFlex 00-30 (neo-Hookean μ = 16 kPa, 1070 kg/m³, η = 500 Pa s).
     pub material: WallMaterial,
-    /// Cable attachment angles (rad). Default 45°, 135°, 225°, 315° (4 equispaced cables).
+    /// Cable attachment angles (rad). Default 0°, 90°, 180°, 270° (4 equispaced cables, as a
+    /// case without `wall.attachment_angles_deg`).
     pub attachment_angles: Vec<f64>,
     /// Fairlead point O (m). Default the centre.
     pub fairlead: [f64; 2],
@@ -56,14 +56,14 @@ pub struct RingParams {
 impl Default for RingParams {
     fn default() -> Self {
         Self {
-            outer_radius: 0.040,
-            thickness: 0.005,
-            width: 1e-4 / (0.8075 * PI * 0.035 * 0.035),
-            n_elements: 64,
+            outer_radius: robot::BODY_OUTER_RADIUS,
+            thickness: robot::WALL_THICKNESS,
+            width: robot::WALL_EFFECTIVE_WIDTH,
+            n_elements: robot::RING_ELEMENTS,
             material: WallMaterial::ecoflex_00_30(),
-            attachment_angles: (0..4).map(|k| 0.25 * PI * (1 + 2 * k) as f64).collect(),
+            attachment_angles: robot::equispaced_angles(robot::CABLES),
             fairlead: [0.0, 0.0],
-            shear_correction: 5.0 / 6.0,
+            shear_correction: robot::SHEAR_CORRECTION,
         }
     }
 }
@@ -125,8 +125,8 @@ pub struct RodParams {
 impl Default for RodParams {
     fn default() -> Self {
         Self {
-            length: 0.014,
-            angular_velocity: 3.76,
+            length: robot::ROD_LENGTH,
+            angular_velocity: robot::ROD_ANGULAR_VELOCITY,
             initial_angle: 0.0,
             spin_up_time: 0.02,
             release_time: None,

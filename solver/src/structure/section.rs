@@ -30,6 +30,8 @@
 //! stiffness and `τ = η / E` (η the Kelvin-Voigt viscosity of the material, Pa s; E its
 //! small-strain Young's modulus, `3μ` for neo-Hookean). In 1D this is `σ = E ε + η ε̇`.
 
+use crate::common::robot;
+
 /// Constitutive model of the wall material.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum MaterialModel {
@@ -70,10 +72,10 @@ impl WallMaterial {
     pub fn ecoflex_00_30() -> Self {
         Self {
             model: MaterialModel::NeoHookean {
-                shear_modulus: 16.0e3,
+                shear_modulus: robot::ECOFLEX_SHEAR_MODULUS,
             },
-            density: 1070.0,
-            viscosity: 500.0,
+            density: robot::ECOFLEX_DENSITY,
+            viscosity: robot::ECOFLEX_VISCOSITY,
         }
     }
 
@@ -118,7 +120,7 @@ impl WallSection {
         Self {
             thickness,
             width,
-            shear_correction: 5.0 / 6.0,
+            shear_correction: robot::SHEAR_CORRECTION,
             thickness_points: 8,
         }
     }
