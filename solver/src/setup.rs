@@ -1,7 +1,32 @@
-//! From a case to the plain parameter structs of the physics modules, and the defaults of the
-//! optional keys. The physics modules own their defaults (`Default` of their Params); a case key
-//! left out takes that value, and [`Case::resolve`] writes it back so that the resolved case
-//! shows every parameter that was used.
+//! From a case to the plain parameter structs of the physics modules: the one setup path.
+//!
+//! Every analysis gets its parameters here and nowhere else: [`Case::coupled_params`] (swim and
+//! free inflation of the ring), [`Case::ring_model`] (static and dynamic wall; the same
+//! [`RingParams::ring_and_cables`] builds the coupled model's ring, so mesh, material, section
+//! with its shear correction and cables are the same wall in every ring analysis),
+//! [`Case::lumped_params`] (the paper's model) and the fluid, body and water parts. No physics
+//! module imports `crate::case`; only this file, `analyses/` and `case/` itself do. Where the
+//! case and a physics module name the same thing with an enum (end corrections, friction,
+//! added mass, recovery law), the case keeps its serde enum and this file maps it.
+//!
+//! One source per default. The rule:
+//! - a default that is a physics fact (the robot of Table I, the wall material, the water, the
+//!   section's shear correction) is a named constant in [`crate::common`] (a leaf, below both
+//!   `case/` and the physics): the case schema's `d_*` serde default and the physics Params'
+//!   `Default` both read it, so neither writes the number;
+//! - a physics default that the schema leaves optional (`Option` keys: nozzle losses, valve,
+//!   vortex, body switches, solver, motor) is owned by the physics Params' `Default`;
+//!   [`Case::resolve`] writes that value back so that the resolved case shows every parameter
+//!   that was used;
+//! - a default that only the case knows (time span, output intervals, the lumped model's
+//!   coefficients, the analysis programmes) is written once, in `case/schema.rs` or, when it
+//!   depends on other keys (the full stroke 2 l), in [`Case::resolve`];
+//! - docs/case-format.md and the doc comments repeat the numbers for the reader; the code
+//!   never reads them from there.
+//!
+//! Known exception: `BodyParams::default()` uses Lamb's spheroid for the added mass, while a
+//! case defaults to Daniel's coefficient on the torpedo volume ([`Case::body_params`] always
+//! sets both); the two are different models, not one number written twice.
 
 use crate::body::{self, BodyParams};
 use crate::cables::Cable;
@@ -11,9 +36,33 @@ use crate::coupled::{CoupledParams, IntegratorParams, MotorParams, RingParams, R
 use crate::fluid::nozzle::{EndCorrection, FrictionModel, NozzleParams};
 use crate::fluid::valve::ValveParams;
 use crate::fluid::vortex::VortexParams;
-use crate::structure::{MaterialModel, RingModel, WallMaterial, WallSection};
-use softjet_mesh::{ring_mesh, RingMeshParams};
+use crate::lumped::{recovery, LumpedParams};
+use crate::structure::{MaterialModel, RingModel, WallMaterial};
+use softjet_mesh::RingMeshError;
 use std::f64::consts::PI;
+
+/// The case's name of `NozzleParams::default()`'s end correction.
+fn default_end_correction_kind(end: EndCorrection) -> EndCorrectionKind {
+    match end {
+        EndCorrection::None => EndCorrectionKind::None,
+        EndCorrection::Unflanged => EndCorrectionKind::Unflanged,
+        EndCorrection::Flanged => EndCorrectionKind::Flanged,
+        EndCorrection::Length(_) => {
+            unreachable!("the nozzle's default end corrections are ones a case can name")
+        }
+    }
+}
+
+/// The case's name of `NozzleParams::default()`'s friction law.
+fn default_friction_kind(friction: FrictionModel) -> FrictionKind {
+    match friction {
+        FrictionModel::None => FrictionKind::None,
+        FrictionModel::LaminarTurbulent { .. } => FrictionKind::LaminarTurbulent,
+        FrictionModel::ConstantDarcy(_) => {
+            unreachable!("the nozzle's default friction law is one a case can name")
+        }
+    }
+}
 
 impl Case {
     /// Fills every optional key with the value the physics will use.
@@ -21,15 +70,15 @@ impl Case {
         let nd = NozzleParams::default();
         let n = &mut self.nozzle;
         n.inlet_end_correction
-            .get_or_insert(EndCorrectionKind::Flanged);
+            .get_or_insert(default_end_correction_kind(nd.inlet_end_correction));
         n.outlet_end_correction
-            .get_or_insert(EndCorrectionKind::Unflanged);
+            .get_or_insert(default_end_correction_kind(nd.outlet_end_correction));
         n.outflow_entrance_loss
             .get_or_insert(nd.outflow_entrance_loss);
         n.inflow_entrance_loss
             .get_or_insert(nd.inflow_entrance_loss);
         n.exit_loss.get_or_insert(nd.exit_loss);
-        n.friction.get_or_insert(FrictionKind::LaminarTurbulent);
+        n.friction.get_or_insert(default_friction_kind(nd.friction));
 
         let vd = ValveParams::default();
         let v = &mut self.valve;
@@ -210,46 +259,33 @@ impl Case {
         }
     }
 
-    /// Mid-surface radius R_m = R_o − h/2 of the ring model, m.
-    pub fn ring_mid_radius(&self) -> f64 {
-        self.body.outer_radius - 0.5 * self.wall.thickness
+    /// The wall ring and its cables: what every ring analysis builds its wall from.
+    pub fn ring_params(&self) -> RingParams {
+        let w = &self.wall;
+        RingParams {
+            outer_radius: self.body.outer_radius,
+            thickness: w.thickness,
+            width: w.effective_width,
+            n_elements: w.elements,
+            material: self.wall_material(),
+            attachment_angles: w.attachment_angles_rad(),
+            fairlead: w.fairlead,
+            shear_correction: w.shear_correction,
+        }
     }
 
-    /// The ring model and its cables (just taut at rest, from the fairlead). Fails only on a
-    /// mesh the validation should have refused.
-    pub fn ring_model(&self) -> Result<(RingModel, Vec<Cable>), String> {
-        let w = &self.wall;
-        let mesh = ring_mesh(&RingMeshParams {
-            mid_radius: self.ring_mid_radius(),
-            attachment_angles_rad: w.attachment_angles_rad(),
-            n_elements: w.elements,
-        })
-        .map_err(|e| e.to_string())?;
-        let attachments = mesh.attachment_nodes.clone();
-        let mut section = WallSection::new(w.thickness, w.effective_width);
-        section.shear_correction = w.shear_correction;
-        let ring = RingModel::new(mesh, self.wall_material(), section);
-        let q0 = ring.reference_state();
-        let cables = attachments
-            .iter()
-            .map(|&node| Cable::taut_at_reference(node, ring.node_position(&q0, node), w.fairlead))
-            .collect();
-        Ok((ring, cables))
+    /// The ring model and its cables (just taut at rest, from the fairlead), built by
+    /// [`RingParams::ring_and_cables`] as in the coupled model. Fails only on a mesh the
+    /// validation should have refused.
+    pub fn ring_model(&self) -> Result<(RingModel, Vec<Cable>), RingMeshError> {
+        self.ring_params().ring_and_cables()
     }
 
     /// Parameters of the monolithic coupled model (a resolved case).
     pub fn coupled_params(&self) -> CoupledParams {
-        let (w, a, sv) = (&self.wall, &self.actuation, &self.solver);
+        let (a, sv) = (&self.actuation, &self.solver);
         CoupledParams {
-            ring: RingParams {
-                outer_radius: self.body.outer_radius,
-                thickness: w.thickness,
-                width: w.effective_width,
-                n_elements: w.elements,
-                material: self.wall_material(),
-                attachment_angles: w.attachment_angles_rad(),
-                fairlead: w.fairlead,
-            },
+            ring: self.ring_params(),
             rod: RodParams {
                 length: a.rod_length,
                 angular_velocity: a.angular_velocity,
@@ -278,5 +314,171 @@ impl Case {
                 }),
             },
         }
+    }
+
+    /// Added mass χ of the lumped model, kg. The displaced volume is the torpedo's: a cylinder
+    /// of length L − 2R with hemispherical ends; Lamb's spheroid has the body's length and
+    /// diameter.
+    pub fn lumped_added_mass(&self) -> f64 {
+        let b = &self.body;
+        let rho = self.fluid.density;
+        let (len, r) = (b.length, b.outer_radius);
+        let displaced = b.torpedo_volume();
+        match b.added_mass {
+            AddedMassModel::Daniel => body::daniel_coefficient(len, 2.0 * r) * rho * displaced,
+            AddedMassModel::Lamb => {
+                body::lamb_k1(len / (2.0 * r)) * rho * 4.0 / 3.0 * PI * (0.5 * len) * r * r
+            }
+            AddedMassModel::Coefficient => b.added_mass_coefficient * rho * displaced,
+            AddedMassModel::None => 0.0,
+        }
+    }
+
+    /// Parameters of the paper's lumped model (a validated case).
+    pub fn lumped_params(&self) -> LumpedParams {
+        let b = &self.body;
+        let n = &self.nozzle;
+        let l = &self.lumped;
+        let r = b.outer_radius;
+        LumpedParams {
+            body_mass: b.mass,
+            chamber_volume: b.chamber_volume,
+            added_mass: self.lumped_added_mass(),
+            drag_coefficient: b.drag_coefficient,
+            reference_area: b.reference_area.unwrap_or(PI * r * r),
+            density: self.fluid.density,
+            nozzle_area: n.area(),
+            flow_coefficient: n.flow_coefficient,
+            volume_coefficient: l.volume_coefficient,
+            travel: l.attachment_travel.factor(),
+            rod_length: self.actuation.rod_length,
+            angular_velocity: self.actuation.angular_velocity,
+            time_step: self.time.step,
+            recovery: recovery::RecoveryLaw {
+                shape: match l.recovery_shape {
+                    RecoveryShape::Decelerating => recovery::RecoveryShape::Decelerating,
+                    RecoveryShape::Accelerating => recovery::RecoveryShape::Accelerating,
+                },
+                clock: match l.recovery_clock {
+                    RecoveryClock::State => recovery::RecoveryClock::State,
+                    RecoveryClock::Release => recovery::RecoveryClock::Release,
+                },
+                full_stroke: 2.0 * self.actuation.rod_length,
+                inflation_time: l.inflation_time,
+            },
+            radius: r,
+            attachment_angles: self.wall.attachment_angles_rad(),
+            fairlead: self.wall.fairlead,
+            outline_points_per_lobe: l.outline_points_per_lobe,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::assembly::total_energy;
+    use crate::coupled::CoupledModel;
+    use crate::structure::WallKernel;
+
+    /// A small ring swim case, with `wall.shear_correction` if given.
+    fn ring_case(shear_correction: Option<f64>) -> Case {
+        let mut text = String::from(
+            "[case]\nname = \"shear\"\nmodel = \"ring\"\n\
+             [nozzle]\nlength = 0.020\ndiameter = 0.010\n\
+             [wall]\nelements = 16\n",
+        );
+        if let Some(k) = shear_correction {
+            text.push_str(&format!("shear_correction = {k}\n"));
+        }
+        parse_str(&text).expect("a valid case")
+    }
+
+    /// Elastic energy of the wall with every cross-section turned by 0.05 rad and the nodes
+    /// left where they are: transverse shear γ ≈ 0.05 with an axial strain of only O(γ²), so
+    /// the energy is ½ k_s G A γ² per length to within 0.3 %.
+    fn sheared_energy(ring: &RingModel) -> f64 {
+        let mut q = ring.reference_state();
+        for i in 0..ring.n_nodes() {
+            q[3 * i + 2] = 0.05;
+        }
+        total_energy(&[&WallKernel::elastic(ring)], &q).expect("a finite wall energy")
+    }
+
+    #[test]
+    fn shear_correction_of_the_case_reaches_the_coupled_ring() {
+        let soft = ring_case(Some(0.5));
+        let (static_ring, _) = soft.ring_model().expect("a valid mesh");
+        let coupled = CoupledModel::try_new(soft.coupled_params()).expect("a valid model");
+        assert_eq!(coupled.ring().section.shear_correction, 0.5);
+        assert_eq!(
+            coupled.ring().section,
+            static_ring.section,
+            "the swim and the static analysis see the same section"
+        );
+        let sheared = sheared_energy(coupled.ring());
+        assert_eq!(
+            sheared,
+            sheared_energy(&static_ring),
+            "the swim and the static analysis see the same wall stiffness"
+        );
+
+        let default = CoupledModel::try_new(ring_case(None).coupled_params()).expect("valid");
+        assert_eq!(default.ring().section.shear_correction, 5.0 / 6.0);
+        // Shear energy ∝ k_s: 0.5 / (5/6) = 0.6.
+        let ratio = sheared / sheared_energy(default.ring());
+        assert!((ratio - 0.6).abs() < 0.003, "energy ratio {ratio}");
+    }
+
+    #[test]
+    fn the_coupled_ring_is_the_static_ring() {
+        let case = ring_case(None);
+        let (static_ring, static_cables) = case.ring_model().expect("a valid mesh");
+        let coupled = CoupledModel::try_new(case.coupled_params()).expect("a valid model");
+        let ring = coupled.ring();
+        assert_eq!(ring.mesh.nodes, static_ring.mesh.nodes);
+        assert_eq!(ring.section, static_ring.section);
+        assert_eq!(ring.material, static_ring.material);
+        let (_, cables) = case.ring_params().ring_and_cables().expect("a valid mesh");
+        assert_eq!(cables, static_cables);
+    }
+
+    #[test]
+    fn resolved_nozzle_kinds_are_the_physics_defaults() {
+        let case = ring_case(None);
+        let (n, d) = (case.nozzle_params(), NozzleParams::default());
+        assert_eq!(n.inlet_end_correction, d.inlet_end_correction);
+        assert_eq!(n.outlet_end_correction, d.outlet_end_correction);
+        assert_eq!(n.friction, d.friction);
+    }
+
+    #[test]
+    fn an_empty_case_and_the_physics_defaults_are_the_same_robot() {
+        let case = ring_case(None);
+        let (ring, d) = (case.ring_params(), RingParams::default());
+        assert_eq!(ring.outer_radius, d.outer_radius);
+        assert_eq!(ring.thickness, d.thickness);
+        assert_eq!(ring.width, d.width);
+        assert_eq!(ring.material, d.material);
+        assert_eq!(ring.attachment_angles, d.attachment_angles);
+        assert_eq!(ring.fairlead, d.fairlead);
+        assert_eq!(ring.shear_correction, d.shear_correction);
+        assert_eq!(d.n_elements, Wall::default().elements);
+        let rod = case.coupled_params().rod;
+        assert_eq!(
+            (rod.length, rod.angular_velocity, rod.spin_up_time),
+            (
+                RodParams::default().length,
+                RodParams::default().angular_velocity,
+                RodParams::default().spin_up_time
+            )
+        );
+        let (b, bd) = (case.body_params(), BodyParams::default());
+        assert_eq!(
+            (b.mass, b.length, b.diameter, b.drag_coefficient),
+            (bd.mass, bd.length, bd.diameter, bd.drag_coefficient)
+        );
+        assert_eq!(b.reference_chamber_volume, bd.reference_chamber_volume);
+        assert_eq!(case.water_params(), WaterParams::default());
     }
 }

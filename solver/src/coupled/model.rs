@@ -1,7 +1,6 @@
 //! The coupled model: parameters, plain-data state, the per-step Newton with the cable active
 //! set and step cutting, energy and mass diagnostics, and the [`Model`] implementation.
 
-use std::f64::consts::PI;
 use std::time::Instant;
 
 use super::fluid_index as fi;
@@ -15,7 +14,7 @@ use crate::assembly::{
 use crate::body::{Body, BodyForces, BodyParams};
 use crate::cables::rod;
 use crate::cables::{ActiveSetRule, Cable, CableKernel, CableMode};
-use crate::common::{ParamError, WaterParams};
+use crate::common::{robot, ParamError, WaterParams};
 use crate::fluid::nozzle::{Nozzle, NozzleParams};
 use crate::fluid::valve::{Valve, ValveParams};
 use crate::fluid::vortex::{PulseState, Vortex, VortexParams};
@@ -27,7 +26,7 @@ use crate::structure::{inner_area, RingModel, WallKernel, WallMaterial, WallSect
 use crate::time::bdf::{self, quadratic_extrapolation, ErrorEstimate};
 use crate::time::newton::{self, Jacobian, NewtonError, NewtonParams, NewtonSystem};
 use crate::time::{landing_step, Channel, Model, StepError, StepRecord};
-use softjet_mesh::{ring_mesh, RingMeshParams};
+use softjet_mesh::{ring_mesh, RingMeshError, RingMeshParams};
 
 mod events;
 pub use events::EventKind;
@@ -39,7 +38,7 @@ pub struct RingParams {
     pub outer_radius: f64,
     /// Wall thickness h (m). Default 0.005 (Table I). Valid: > 0.
     pub thickness: f64,
-    /// Effective slice width w_eff (m). Default 1e-4 / (0.8075 π 0.035²) = 0.0322: the ring's
+    /// Effective slice width w_eff (m). Default 0.032 ≈ 1e-4 / (0.8075 π 0.035²): the ring's
     /// A/A₀ at 28 mm contraction is 0.1925 (docs/validation.md §2), so the full stroke
     /// expels 100 ml (Table I). Valid: > 0.
     pub width: f64,
@@ -47,23 +46,61 @@ pub struct RingParams {
     pub n_elements: usize,
     /// Wall material. Default EcoFlex 00-30 (neo-Hookean μ = 16 kPa, 1070 kg/m³, η = 500 Pa s).
     pub material: WallMaterial,
-    /// Cable attachment angles (rad). Default 45°, 135°, 225°, 315° (4 equispaced cables).
+    /// Cable attachment angles (rad). Default 0°, 90°, 180°, 270° (4 equispaced cables, as a
+    /// case without `wall.attachment_angles_deg`).
     pub attachment_angles: Vec<f64>,
     /// Fairlead point O (m). Default the centre.
     pub fairlead: [f64; 2],
+    /// Shear correction factor k_s of the section (−). Default 5/6 (rectangle). Valid: (0, 1].
+    pub shear_correction: f64,
 }
 
 impl Default for RingParams {
     fn default() -> Self {
         Self {
-            outer_radius: 0.040,
-            thickness: 0.005,
-            width: 1e-4 / (0.8075 * PI * 0.035 * 0.035),
-            n_elements: 64,
+            outer_radius: robot::BODY_OUTER_RADIUS,
+            thickness: robot::WALL_THICKNESS,
+            width: robot::WALL_EFFECTIVE_WIDTH,
+            n_elements: robot::RING_ELEMENTS,
             material: WallMaterial::ecoflex_00_30(),
-            attachment_angles: (0..4).map(|k| 0.25 * PI * (1 + 2 * k) as f64).collect(),
+            attachment_angles: robot::equispaced_angles(robot::CABLES),
             fairlead: [0.0, 0.0],
+            shear_correction: robot::SHEAR_CORRECTION,
         }
+    }
+}
+
+impl RingParams {
+    /// Mid-surface radius R_m = R_o − h/2 (m).
+    pub fn mid_radius(&self) -> f64 {
+        self.outer_radius - 0.5 * self.thickness
+    }
+
+    /// The wall section: thickness, width and shear correction.
+    pub fn section(&self) -> WallSection {
+        WallSection {
+            shear_correction: self.shear_correction,
+            ..WallSection::new(self.thickness, self.width)
+        }
+    }
+
+    /// The ring (mesh at R_m, material, [`Self::section`]) and its cables, just taut at rest
+    /// from the fairlead. The one builder of every ring analysis (static, dynamic wall, swim,
+    /// free inflation), so that all of them see the same wall.
+    pub fn ring_and_cables(&self) -> Result<(RingModel, Vec<Cable>), RingMeshError> {
+        let mesh = ring_mesh(&RingMeshParams {
+            mid_radius: self.mid_radius(),
+            attachment_angles_rad: self.attachment_angles.clone(),
+            n_elements: self.n_elements,
+        })?;
+        let ring = RingModel::new(mesh, self.material, self.section());
+        let cables = ring
+            .mesh
+            .attachment_nodes
+            .iter()
+            .map(|&node| Cable::taut_at_reference(node, ring.mesh.nodes[node], self.fairlead))
+            .collect();
+        Ok((ring, cables))
     }
 }
 
@@ -90,8 +127,8 @@ pub struct RodParams {
 impl Default for RodParams {
     fn default() -> Self {
         Self {
-            length: 0.014,
-            angular_velocity: 3.76,
+            length: robot::ROD_LENGTH,
+            angular_velocity: robot::ROD_ANGULAR_VELOCITY,
             initial_angle: 0.0,
             spin_up_time: 0.02,
             release_time: None,
@@ -442,10 +479,16 @@ pub struct CoupledModel {
 impl CoupledModel {
     pub fn try_new(params: CoupledParams) -> Result<Self, CoupledError> {
         let rp = &params.ring;
-        if !(rp.thickness > 0.0 && rp.outer_radius > rp.thickness && rp.width > 0.0) {
+        if !(rp.thickness > 0.0
+            && rp.outer_radius > rp.thickness
+            && rp.width > 0.0
+            && rp.shear_correction > 0.0
+            && rp.shear_correction <= 1.0)
+        {
             return Err(CoupledError::Invalid(format!(
-                "ring: need 0 < thickness ({}) < outer_radius ({}) and width ({}) > 0",
-                rp.thickness, rp.outer_radius, rp.width
+                "ring: need 0 < thickness ({}) < outer_radius ({}), width ({}) > 0 and \
+                 shear_correction ({}) in (0, 1]",
+                rp.thickness, rp.outer_radius, rp.width, rp.shear_correction
             )));
         }
         let ip = &params.integrator;
@@ -481,19 +524,9 @@ impl CoupledModel {
                 ));
             }
         }
-        let mesh = ring_mesh(&RingMeshParams {
-            mid_radius: rp.outer_radius - 0.5 * rp.thickness,
-            attachment_angles_rad: rp.attachment_angles.clone(),
-            n_elements: rp.n_elements,
-        })
-        .map_err(|e| CoupledError::Invalid(format!("ring mesh: {e}")))?;
-        let ring = RingModel::new(mesh, rp.material, WallSection::new(rp.thickness, rp.width));
-        let cables: Vec<Cable> = ring
-            .mesh
-            .attachment_nodes
-            .iter()
-            .map(|&node| Cable::taut_at_reference(node, ring.mesh.nodes[node], rp.fairlead))
-            .collect();
+        let (ring, cables) = rp
+            .ring_and_cables()
+            .map_err(|e| CoupledError::Invalid(format!("ring mesh: {e}")))?;
         let nozzle = Nozzle::try_new(params.nozzle, params.water)?;
         let valve = Valve::try_new(params.valve, params.water)?;
         let vortex = Vortex::try_new(params.vortex, params.water, nozzle.diameter())?;
