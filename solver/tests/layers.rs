@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 /// Top-level modules and their layer: a module may import only modules of a lower layer.
 const LAYERS: &[(&str, u32)] = &[
     ("common", 0),
-    ("case", 0),
+    ("case", 1),
     ("linalg", 1),
     ("assembly", 2),
     ("time", 3),
