@@ -12,7 +12,7 @@ pub struct DofMap {
     pub wall: Range<usize>,
     /// Cable tensions, one per cable.
     pub cables: Range<usize>,
-    /// Fluid and body unknowns (their order is the fluid equation set's, `crate::fluid`).
+    /// Fluid and body unknowns, in the order of `crate::fluid::equations::index`.
     pub fluid: Range<usize>,
     /// Rod angle and speed with the gearmotor model; empty when the rod is prescribed.
     pub rod: Range<usize>,

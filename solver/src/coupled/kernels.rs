@@ -7,21 +7,21 @@
 //! residual magnitude in units of the wall's newtons) so that partial pivoting compares
 //! equations of like size; the weights change neither the solution nor the Newton iterates.
 
-// The kernels index local unknowns by the formula names of `fluid_index`.
+// The kernels index local unknowns by the formula names of `fluid_index` (`fluid::equations`).
 #![allow(clippy::needless_range_loop)]
 
 use super::fluid_index as fi;
 use super::DofMap;
 use crate::assembly::{ElementKernel, KernelError};
 use crate::body::{Body, BodyInputs};
-use crate::fluid::chamber::mass_balance_residual;
+use crate::fluid::equations::{FluidBodyEquations, Linearisation, VolumeRow};
 use crate::fluid::nozzle::Nozzle;
 use crate::fluid::valve::Valve;
 use crate::fluid::vortex::{PulseState, Vortex};
 use crate::structure::{RingModel, SurfaceAreaKernel};
 
 /// Row weight of each fluid equation (1 / typical residual, with 1 N as the wall's scale).
-pub(super) const ROW_WEIGHTS: [f64; fi::COUNT] = [
+pub(crate) const ROW_WEIGHTS: [f64; fi::COUNT] = [
     1e4,  // V_c − wA (m³): 1e-4 m³
     1e4,  // mass balance (m³/s): 1e-4 m³/s
     1e-2, // nozzle (Pa): 100 Pa
@@ -127,16 +127,16 @@ impl ElementKernel for ChamberCouplingKernel<'_> {
 
 /// BDF rate of a differential unknown: ż = c (z − z_n) + β.
 #[derive(Debug, Clone, Copy, Default)]
-pub(super) struct Rate {
+pub(crate) struct Rate {
     /// z_n, the value at the start of the step.
     pub start: f64,
     /// β = −(a2/h)(z_n − z_{n−1}).
     pub history: f64,
 }
 
-/// The fluid and body equations as one element on the fluid range (see the module docs of
-/// `coupled` for the rows).
-pub(super) struct FluidBodyKernel<'a> {
+/// The fluid and body equations ([`crate::fluid::equations`]) as one element on the fluid range,
+/// with the BDF rates ẏ = c (y − y_n) + β folded into the Jacobian.
+pub(crate) struct FluidBodyKernel<'a> {
     pub dofs: &'a DofMap,
     pub nozzle: &'a Nozzle,
     pub valve: &'a Valve,
@@ -155,18 +155,27 @@ impl FluidBodyKernel<'_> {
         self.rate_factor * (local[k] - self.rates[k].start) + self.rates[k].history
     }
 
+    /// ẏ of every fluid unknown at local state `local`.
+    fn rates_at(&self, local: &[f64]) -> [f64; fi::COUNT] {
+        std::array::from_fn(|k| self.rate(local, k))
+    }
+
+    /// The shared equation set with the coupled model's options: ambient nozzle exit pressure,
+    /// the body's volume offset.
+    fn equations(&self) -> FluidBodyEquations<'_> {
+        FluidBodyEquations {
+            nozzle: self.nozzle,
+            valve: self.valve,
+            vortex: self.vortex,
+            body: self.body,
+            overpressure_loads_nozzle: false,
+            body_volume_offset: self.body_volume_offset,
+        }
+    }
+
     /// The body's inputs at local state `local`.
     pub fn body_inputs(&self, local: &[f64]) -> BodyInputs {
-        BodyInputs {
-            velocity: local[fi::VELOCITY],
-            acceleration: self.rate(local, fi::VELOCITY),
-            nozzle_flow: local[fi::NOZZLE_FLOW],
-            nozzle_flow_rate: self.rate(local, fi::NOZZLE_FLOW),
-            valve_flow: local[fi::VALVE_FLOW],
-            chamber_volume: local[fi::VOLUME] + self.body_volume_offset,
-            chamber_volume_rate: self.rate(local, fi::VOLUME),
-            overpressure: local[fi::OVERPRESSURE],
-        }
+        self.equations().body_inputs(local, &self.rates_at(local))
     }
 }
 
@@ -203,6 +212,8 @@ impl ElementKernel for FluidBodyKernel<'_> {
         let mut force = [0.0; fi::COUNT];
         self.force_and_stiffness_into(element, local, &mut force, stiffness)
     }
+    /// Weighted rows of the fluid-body set with J = ∂F/∂y + c ∂F/∂ẏ; the V_c row carries V_c
+    /// (the coupling kernel adds −w A(q)).
     fn force_and_stiffness_into(
         &self,
         _element: usize,
@@ -211,107 +222,16 @@ impl ElementKernel for FluidBodyKernel<'_> {
         jac: &mut [f64],
     ) -> Result<(), KernelError> {
         const N: usize = fi::COUNT;
-        let c = self.rate_factor;
-        jac.iter_mut().for_each(|k| *k = 0.0);
-        let mut set = |row: usize, col: usize, value: f64| jac[row * N + col] += value;
-        let rate = |k: usize| self.rate(y, k);
-        let (v, p, qn, qv) = (
-            y[fi::VOLUME],
-            y[fi::PRESSURE],
-            y[fi::NOZZLE_FLOW],
-            y[fi::VALVE_FLOW],
-        );
-
-        // V_c − w A(q): the area part comes from the coupling kernel.
-        r[fi::VOLUME] = v;
-        set(fi::VOLUME, fi::VOLUME, 1.0);
-
-        let mb = mass_balance_residual(rate(fi::VOLUME), qv, qn);
-        r[fi::PRESSURE] = mb.value;
-        set(fi::PRESSURE, fi::VOLUME, c * mb.d_volume_rate);
-        set(fi::PRESSURE, fi::VALVE_FLOW, mb.d_valve_flow);
-        set(fi::PRESSURE, fi::NOZZLE_FLOW, mb.d_nozzle_flow);
-
-        let nz = self
-            .nozzle
-            .momentum_residual(qn, rate(fi::NOZZLE_FLOW), p, 0.0);
-        r[fi::NOZZLE_FLOW] = nz.value;
-        set(
-            fi::NOZZLE_FLOW,
-            fi::NOZZLE_FLOW,
-            nz.d_flow + c * nz.d_flow_rate,
-        );
-        set(fi::NOZZLE_FLOW, fi::PRESSURE, nz.d_chamber_pressure);
-
-        let vf = self.valve.flow_residual(qv, y[fi::OPENING], p);
-        r[fi::VALVE_FLOW] = vf.value;
-        set(fi::VALVE_FLOW, fi::VALVE_FLOW, vf.d_valve_flow);
-        set(fi::VALVE_FLOW, fi::OPENING, vf.d_opening);
-        set(fi::VALVE_FLOW, fi::PRESSURE, vf.d_chamber_pressure);
-
-        let vo = self
-            .valve
-            .opening_residual(y[fi::OPENING], rate(fi::OPENING), p);
-        r[fi::OPENING] = vo.value;
-        set(
-            fi::OPENING,
-            fi::OPENING,
-            vo.d_opening + c * vo.d_opening_rate,
-        );
-        set(fi::OPENING, fi::PRESSURE, vo.d_chamber_pressure);
-
-        let op = self.vortex.overpressure_residual(
-            y[fi::OVERPRESSURE],
-            qn,
-            rate(fi::NOZZLE_FLOW),
-            y[fi::STROKE],
+        let mut lin = Linearisation::default();
+        self.equations().linearise_into(
+            y,
+            &self.rates_at(y),
             &self.pulse,
+            VolumeRow::Wall,
+            &mut lin,
         );
-        r[fi::OVERPRESSURE] = op.value;
-        set(fi::OVERPRESSURE, fi::OVERPRESSURE, op.d_overpressure);
-        set(
-            fi::OVERPRESSURE,
-            fi::NOZZLE_FLOW,
-            op.d_flow + c * op.d_flow_rate,
-        );
-        set(fi::OVERPRESSURE, fi::STROKE, op.d_stroke);
-
-        let st = self.vortex.stroke_residual(rate(fi::STROKE), qn);
-        r[fi::STROKE] = st.value;
-        set(fi::STROKE, fi::STROKE, c * st.d_stroke_rate);
-        set(fi::STROKE, fi::NOZZLE_FLOW, st.d_flow);
-
-        r[fi::POSITION] = rate(fi::POSITION) - y[fi::VELOCITY];
-        set(fi::POSITION, fi::POSITION, c);
-        set(fi::POSITION, fi::VELOCITY, -1.0);
-
-        let b = self.body.momentum_residual(&self.body_inputs(y));
-        r[fi::VELOCITY] = b.value;
-        set(
-            fi::VELOCITY,
-            fi::VELOCITY,
-            b.d_velocity + c * b.d_acceleration,
-        );
-        set(
-            fi::VELOCITY,
-            fi::NOZZLE_FLOW,
-            b.d_nozzle_flow + c * b.d_nozzle_flow_rate,
-        );
-        set(fi::VELOCITY, fi::VALVE_FLOW, b.d_valve_flow);
-        set(
-            fi::VELOCITY,
-            fi::VOLUME,
-            b.d_chamber_volume + c * b.d_chamber_volume_rate,
-        );
-        set(fi::VELOCITY, fi::OVERPRESSURE, b.d_overpressure);
-
-        r[fi::NOZZLE_VOLUME] = rate(fi::NOZZLE_VOLUME) - qn;
-        set(fi::NOZZLE_VOLUME, fi::NOZZLE_VOLUME, c);
-        set(fi::NOZZLE_VOLUME, fi::NOZZLE_FLOW, -1.0);
-        r[fi::VALVE_VOLUME] = rate(fi::VALVE_VOLUME) - qv;
-        set(fi::VALVE_VOLUME, fi::VALVE_VOLUME, c);
-        set(fi::VALVE_VOLUME, fi::VALVE_FLOW, -1.0);
-
+        r.copy_from_slice(&lin.residual);
+        lin.combined_into(self.rate_factor, jac);
         for row in 0..N {
             r[row] *= ROW_WEIGHTS[row];
             for col in 0..N {

@@ -30,6 +30,10 @@
 //! x_b:    dx_b/dt − U = 0,   U: body momentum (`crate::body`),   W: dW/dt − Q = 0
 //! ```
 //!
+//! The fluid and body rows are the shared set `crate::fluid::equations` with the V_c row
+//! `VolumeRow::Wall` (its −w A(q) part is the chamber coupling kernel's) and ambient nozzle
+//! exit pressure; `kernels::FluidBodyKernel` only folds in the BDF rates and the row weights.
+//!
 //! A is the area enclosed by the inner surface of the ring (`structure::area`, exact gradient
 //! and Hessian), w = w_eff the slice width. The pressure's generalised force on the wall,
 //! p_c w ∂A/∂q, is the transpose of the volume constraint's gradient, so the coupling is
@@ -72,33 +76,9 @@ pub use model::{
 
 pub use crate::assembly::DofMap;
 
-/// Local positions of the fluid and body unknowns inside [`DofMap::fluid`].
-pub mod fluid_index {
-    /// Chamber volume of the slice V_c (m³).
-    pub const VOLUME: usize = 0;
-    /// Chamber pressure p_c (Pa).
-    pub const PRESSURE: usize = 1;
-    /// Nozzle flow Q_n (m³/s, + out).
-    pub const NOZZLE_FLOW: usize = 2;
-    /// Valve flow Q_v (m³/s, + in).
-    pub const VALVE_FLOW: usize = 3;
-    /// Valve opening y (−).
-    pub const OPENING: usize = 4;
-    /// Exit over-pressure p_o (Pa).
-    pub const OVERPRESSURE: usize = 5;
-    /// Stroke S = ∫u dt (m).
-    pub const STROKE: usize = 6;
-    /// Body position (m).
-    pub const POSITION: usize = 7;
-    /// Body velocity U (m/s).
-    pub const VELOCITY: usize = 8;
-    /// W_n = ∫Q_n dt (m³).
-    pub const NOZZLE_VOLUME: usize = 9;
-    /// W_v = ∫Q_v dt (m³).
-    pub const VALVE_VOLUME: usize = 10;
-    /// Number of fluid and body unknowns.
-    pub const COUNT: usize = 11;
-}
+/// Local positions of the fluid and body unknowns inside [`DofMap::fluid`]: the order of the
+/// shared fluid-body equation set.
+pub use crate::fluid::equations::index as fluid_index;
 
 /// Local positions of the rod unknowns inside [`DofMap::rod`] (motor model only).
 pub mod rod_index {

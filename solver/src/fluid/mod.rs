@@ -1,5 +1,5 @@
-//! Fluid side of the thruster: chamber, nozzle, valve and vortex-ring over-pressure, plus a
-//! prescribed-volume driver that runs them together with the body.
+//! Fluid side of the thruster: chamber, nozzle, valve and vortex-ring over-pressure, and the
+//! equation set that binds them to the body.
 //!
 //! Frames and signs (shared by every file in this folder and by `crate::body`):
 //! - the body moves along +x, the nozzle points to −x;
@@ -14,13 +14,15 @@
 //! assemble them: with a BDF formula ẏ = (a0 y + history)/h, the Jacobian block is
 //! ∂F/∂y + (a0/h) ∂F/∂ẏ. The derivations are in `docs/physics.md §5`.
 //!
-//! Modules: [`chamber`] (mass balance), [`nozzle`] (unsteady quasi-1D Bernoulli, both
+//! Modules: [`equations`] (the whole fluid + body set, shared by the coupled and the
+//! prescribed-volume models), [`chamber`] (mass balance), [`nozzle`] (unsteady quasi-1D Bernoulli, both
 //! directions), [`valve`] (check valve with cracking pressure, lag and leakage), [`vortex`]
 //! (slug model, formation time, exit over-pressure). The water, the parameter checks and the
 //! smooth switching functions they share are in `crate::common`; the dense BDF2 in `crate::time`;
 //! the prescribed-volume analysis in `crate::analyses`.
 
 pub mod chamber;
+pub mod equations;
 pub mod nozzle;
 pub mod valve;
 pub mod vortex;
