@@ -1,21 +1,24 @@
 //! Prescribed-volume analysis: the chamber volume follows a programme V_c(t); nozzle, valve,
 //! vortex over-pressure and body respond.
 //!
-//! Unknowns (all at the new time level, one Newton per step):
+//! The equations are the shared fluid-body set [`crate::fluid::equations`] (the coupled model
+//! uses the same set), in its unknown order, all at the new time level, one Newton per step:
 //!
 //! ```text
-//! y = [Q_n, Q_v, y_valve, p_c, p_o, S, x, U, W_n, W_v, V_c]
+//! y = [V_c, p_c, Q_n, Q_v, y_v, p_o, S, x, U, W_n, W_v]
 //! ```
 //!
 //! with S = ∫Q_n/A_n dt (stroke, for the formation time), W_n = ∫Q_n dt and W_v = ∫Q_v dt
-//! (volumes through nozzle and valve). Residuals: nozzle momentum (`nozzle`), valve flow and
-//! opening (`valve`), chamber mass balance dV_c/dt − Q_v + Q_n (`chamber`), over-pressure and
+//! (volumes through nozzle and valve). Residuals: chamber mass balance dV_c/dt − Q_v + Q_n
+//! (`chamber`), nozzle momentum (`nozzle`), valve flow and opening (`valve`), over-pressure and
 //! stroke (`vortex`), dx/dt − U, body momentum (`crate::body`), dW_n/dt − Q_n, dW_v/dt − Q_v,
-//! and V_c − V_prog(t) = 0. V_c is an unknown (pinned to the programme) so that its rate is the
-//! integrator's own difference of the programme, exactly as a structural V_c(q) would be in the
-//! coupled model; the programme's analytic rate is only reported.
+//! and the V_c row V_c − V_prog(t) = 0 (`VolumeRow::Prescribed`; the only row in which this
+//! model differs from the coupled one). V_c is an unknown (pinned to the programme) so that its
+//! rate is the integrator's own difference of the programme, exactly as a structural V_c(q)
+//! would be in the coupled model; the programme's analytic rate is only reported. V_c is the
+//! whole chamber, so the body sees V_b = V_c.
 //!
-//! Time integration: BDF2 ([`super::bdf`]) with a fixed step (first step BDF1) or optional
+//! Time integration: BDF2 ([`crate::time::bdf`]) with a fixed step (first step BDF1) or optional
 //! local-error control ([`StepControl`]). Since the mass
 //! balance, the volume counters and the programme residual are linear, the discrete balance
 //! (V_c − V_c(0)) − (W_v − W_n) = 0 holds to round-off at every step; it is reported relative to
@@ -28,9 +31,9 @@
 //! Pulses: a pulse starts when outflow begins after a period without outflow ([`PulseState`]);
 //! per-pulse integrals run from one pulse start to the next (or to the end of the run).
 
-use crate::body::{Body, BodyInputs, BodyParams};
+use crate::body::{Body, BodyParams};
 use crate::common::{ParamError, ParamProblem, WaterParams};
-use crate::fluid::chamber::mass_balance_residual;
+use crate::fluid::equations::{index as fi, FluidBodyEquations, Linearisation, VolumeRow, SCALES};
 use crate::fluid::nozzle::{Nozzle, NozzleParams};
 use crate::fluid::valve::{Valve, ValveParams};
 use crate::fluid::vortex::{PulseEvent, PulseState, Vortex, VortexParams};
@@ -363,27 +366,21 @@ pub struct PrescribedVolumeResult {
     pub info: PrescribedVolumeInfo,
 }
 
-const QN: usize = 0;
-const QV: usize = 1;
-const Y: usize = 2;
-const PC: usize = 3;
-const PO: usize = 4;
-const S: usize = 5;
-const X: usize = 6;
-const U: usize = 7;
-const WN: usize = 8;
-const WV: usize = 9;
-const V: usize = 10;
-const N: usize = 11;
+const N: usize = fi::COUNT;
 /// Unknowns that carry their own dynamics; the algebraic ones (Q_v, p_c, p_o, V_c) are left out
 /// of the error test, as usual for DAEs: p_c and p_o are of index 2 and follow second
 /// differences of the programme, and V_c is pinned exactly.
-const DIFFERENTIAL: [usize; 7] = [QN, Y, S, X, U, WN, WV];
-const SCALES: [f64; N] = [
-    1e-4, 1e-4, 1.0, 100.0, 10.0, 0.1, 0.1, 0.1, 1e-4, 1e-4, 1e-4,
+const DIFFERENTIAL: [usize; 7] = [
+    fi::NOZZLE_FLOW,
+    fi::OPENING,
+    fi::STROKE,
+    fi::POSITION,
+    fi::VELOCITY,
+    fi::NOZZLE_VOLUME,
+    fi::VALVE_VOLUME,
 ];
 
-/// The components bound together; the pulse state is the only thing that changes between steps.
+/// The components of a run; the equation set borrows them.
 struct Components {
     nozzle: Nozzle,
     valve: Valve,
@@ -391,26 +388,12 @@ struct Components {
     body: Body,
 }
 
+/// The fluid-body set as a dense DAE, with the V_c row pinned to the programme; the pulse state
+/// is the only thing that changes between steps.
 struct System<'a, P: VolumeProgramme> {
-    c: &'a Components,
+    equations: FluidBodyEquations<'a>,
     programme: &'a P,
     pulse: PulseState,
-    overpressure_loads_nozzle: bool,
-}
-
-impl<P: VolumeProgramme> System<'_, P> {
-    fn body_inputs(y: &[f64], yd: &[f64]) -> BodyInputs {
-        BodyInputs {
-            velocity: y[U],
-            acceleration: yd[U],
-            nozzle_flow: y[QN],
-            nozzle_flow_rate: yd[QN],
-            valve_flow: y[QV],
-            chamber_volume: y[V],
-            chamber_volume_rate: yd[V],
-            overpressure: y[PO],
-        }
-    }
 }
 
 impl<P: VolumeProgramme> DaeSystem for System<'_, P> {
@@ -427,82 +410,19 @@ impl<P: VolumeProgramme> DaeSystem for System<'_, P> {
         jy: &mut DMatrix<f64>,
         jyd: &mut DMatrix<f64>,
     ) {
-        jy.fill(0.0);
-        jyd.fill(0.0);
-        let c = self.c;
-        let exit_pressure = if self.overpressure_loads_nozzle {
-            y[PO]
-        } else {
-            0.0
+        let mut lin = Linearisation::default();
+        let row = VolumeRow::Prescribed {
+            volume: self.programme.volume(t),
         };
-
-        let n = c
-            .nozzle
-            .momentum_residual(y[QN], yd[QN], y[PC], exit_pressure);
-        r[0] = n.value;
-        jy[(0, QN)] = n.d_flow;
-        jyd[(0, QN)] = n.d_flow_rate;
-        jy[(0, PC)] = n.d_chamber_pressure;
-        if self.overpressure_loads_nozzle {
-            jy[(0, PO)] = n.d_exit_pressure;
+        self.equations
+            .linearise_into(y, yd, &self.pulse, row, &mut lin);
+        r.copy_from_slice(&lin.residual);
+        for i in 0..N {
+            for j in 0..N {
+                jy[(i, j)] = lin.d_y(i, j);
+                jyd[(i, j)] = lin.d_ydot(i, j);
+            }
         }
-
-        let vf = c.valve.flow_residual(y[QV], y[Y], y[PC]);
-        r[1] = vf.value;
-        jy[(1, QV)] = vf.d_valve_flow;
-        jy[(1, Y)] = vf.d_opening;
-        jy[(1, PC)] = vf.d_chamber_pressure;
-
-        let vo = c.valve.opening_residual(y[Y], yd[Y], y[PC]);
-        r[2] = vo.value;
-        jy[(2, Y)] = vo.d_opening;
-        jyd[(2, Y)] = vo.d_opening_rate;
-        jy[(2, PC)] = vo.d_chamber_pressure;
-
-        let ch = mass_balance_residual(yd[V], y[QV], y[QN]);
-        r[3] = ch.value;
-        jyd[(3, V)] = ch.d_volume_rate;
-        jy[(3, QV)] = ch.d_valve_flow;
-        jy[(3, QN)] = ch.d_nozzle_flow;
-
-        let o = c
-            .vortex
-            .overpressure_residual(y[PO], y[QN], yd[QN], y[S], &self.pulse);
-        r[4] = o.value;
-        jy[(4, PO)] = o.d_overpressure;
-        jy[(4, QN)] = o.d_flow;
-        jyd[(4, QN)] = o.d_flow_rate;
-        jy[(4, S)] = o.d_stroke;
-
-        let s = c.vortex.stroke_residual(yd[S], y[QN]);
-        r[5] = s.value;
-        jyd[(5, S)] = s.d_stroke_rate;
-        jy[(5, QN)] = s.d_flow;
-
-        r[6] = yd[X] - y[U];
-        jyd[(6, X)] = 1.0;
-        jy[(6, U)] = -1.0;
-
-        let b = c.body.momentum_residual(&Self::body_inputs(y, yd));
-        r[7] = b.value;
-        jy[(7, U)] = b.d_velocity;
-        jyd[(7, U)] = b.d_acceleration;
-        jy[(7, QN)] = b.d_nozzle_flow;
-        jyd[(7, QN)] = b.d_nozzle_flow_rate;
-        jy[(7, QV)] = b.d_valve_flow;
-        jy[(7, V)] = b.d_chamber_volume;
-        jyd[(7, V)] = b.d_chamber_volume_rate;
-        jy[(7, PO)] = b.d_overpressure;
-
-        r[8] = yd[WN] - y[QN];
-        jyd[(8, WN)] = 1.0;
-        jy[(8, QN)] = -1.0;
-        r[9] = yd[WV] - y[QV];
-        jyd[(9, WV)] = 1.0;
-        jy[(9, QV)] = -1.0;
-
-        r[10] = y[V] - self.programme.volume(t);
-        jy[(10, V)] = 1.0;
     }
 
     fn scale(&self, i: usize) -> f64 {
@@ -533,15 +453,22 @@ pub fn run_prescribed_volume(
         body,
     };
     let mut system = System {
-        c: &components,
+        equations: FluidBodyEquations {
+            nozzle: &components.nozzle,
+            valve: &components.valve,
+            vortex: &components.vortex,
+            body: &components.body,
+            overpressure_loads_nozzle: params.overpressure_loads_nozzle,
+            // V_c is the whole chamber.
+            body_volume_offset: 0.0,
+        },
         programme,
         pulse: PulseState::default(),
-        overpressure_loads_nozzle: params.overpressure_loads_nozzle,
     };
 
     let mut y = [0.0; N];
-    y[V] = programme.volume(0.0);
-    let v0 = y[V];
+    y[fi::VOLUME] = programme.volume(0.0);
+    let v0 = y[fi::VOLUME];
     let mut series = TimeSeries::default();
     let mut pulse_starts: Vec<usize> = Vec::new();
     let mut info = PrescribedVolumeInfo::default();
@@ -569,8 +496,8 @@ pub fn run_prescribed_volume(
         let old_pulse = system.pulse;
         components.vortex.begin_step(
             &mut system.pulse,
-            y[S],
-            components.nozzle.velocity(y[QN]),
+            y[fi::STROKE],
+            components.nozzle.velocity(y[fi::NOZZLE_FLOW]),
             t,
         );
         let history = previous.as_ref().map(|(s, tp)| History {
@@ -623,10 +550,10 @@ pub fn run_prescribed_volume(
         }
         step += 1;
         record(&mut series, &system, t_new, &y, &ydot, v0);
-        if components
-            .vortex
-            .end_step(&mut system.pulse, components.nozzle.velocity(y[QN]))
-            == PulseEvent::Started
+        if components.vortex.end_step(
+            &mut system.pulse,
+            components.nozzle.velocity(y[fi::NOZZLE_FLOW]),
+        ) == PulseEvent::Started
         {
             pulse_starts.push(step - 1);
         }
@@ -661,12 +588,12 @@ fn record<P: VolumeProgramme>(
     yd: &[f64; N],
     v0: f64,
 ) {
-    let c = system.c;
-    let f = c.body.forces(&System::<P>::body_inputs(y, yd));
+    let c = &system.equations;
+    let f = c.body.forces(&c.body_inputs(y, yd));
     s.time.push(t);
-    s.position.push(y[X]);
-    s.velocity.push(y[U]);
-    s.acceleration.push(yd[U]);
+    s.position.push(y[fi::POSITION]);
+    s.velocity.push(y[fi::VELOCITY]);
+    s.acceleration.push(yd[fi::VELOCITY]);
     s.jet_thrust.push(f.jet_thrust);
     s.overpressure_thrust.push(f.overpressure_thrust);
     s.column_reaction.push(f.column_reaction);
@@ -675,33 +602,31 @@ fn record<P: VolumeProgramme>(
     s.drag.push(f.drag);
     s.added_mass_variation.push(f.added_mass_variation);
     s.net_force.push(f.net);
-    s.chamber_pressure.push(y[PC]);
-    s.chamber_volume.push(y[V]);
+    s.chamber_pressure.push(y[fi::PRESSURE]);
+    s.chamber_volume.push(y[fi::VOLUME]);
     s.chamber_volume_rate.push(system.programme.volume_rate(t));
-    s.nozzle_velocity.push(c.nozzle.velocity(y[QN]));
-    s.nozzle_flow.push(y[QN]);
-    s.valve_opening.push(y[Y]);
-    s.valve_flow.push(y[QV]);
-    s.overpressure.push(y[PO]);
+    s.nozzle_velocity
+        .push(c.nozzle.velocity(y[fi::NOZZLE_FLOW]));
+    s.nozzle_flow.push(y[fi::NOZZLE_FLOW]);
+    s.valve_opening.push(y[fi::OPENING]);
+    s.valve_flow.push(y[fi::VALVE_FLOW]);
+    s.overpressure.push(y[fi::OVERPRESSURE]);
     s.formation_time
-        .push(c.vortex.formation_time(y[S], &system.pulse));
-    s.mass_balance_defect.push((y[V] - v0) - (y[WV] - y[WN]));
+        .push(c.vortex.formation_time(y[fi::STROKE], &system.pulse));
+    s.mass_balance_defect
+        .push((y[fi::VOLUME] - v0) - (y[fi::VALVE_VOLUME] - y[fi::NOZZLE_VOLUME]));
     s.thrust
         .push(f.jet_thrust + f.overpressure_thrust + f.column_reaction + f.backflow_thrust);
-    s.expelled_volume.push(v0 - y[V]);
-    s.chamber_power.push(-y[PC] * yd[V]);
+    s.expelled_volume.push(v0 - y[fi::VOLUME]);
+    s.chamber_power.push(-y[fi::PRESSURE] * yd[fi::VOLUME]);
     s.column_energy
-        .push(0.5 * c.nozzle.inertance() * y[QN] * y[QN]);
-    let (jet, nozzle_dissipation) = c.nozzle.loss_power(y[QN]);
+        .push(0.5 * c.nozzle.inertance() * y[fi::NOZZLE_FLOW] * y[fi::NOZZLE_FLOW]);
+    let (jet, nozzle_dissipation) = c.nozzle.loss_power(y[fi::NOZZLE_FLOW]);
     s.jet_energy_flux.push(jet);
     s.dissipation_rate
-        .push(nozzle_dissipation + c.valve.dissipation(y[Y], y[PC]));
-    let exit_pressure = if system.overpressure_loads_nozzle {
-        y[PO]
-    } else {
-        0.0
-    };
-    s.exit_work_rate.push(exit_pressure * y[QN]);
+        .push(nozzle_dissipation + c.valve.dissipation(y[fi::OPENING], y[fi::PRESSURE]));
+    s.exit_work_rate
+        .push(c.exit_pressure(y) * y[fi::NOZZLE_FLOW]);
 }
 
 /// max_i |C h³ y'''_i| / (tol (s_i + |y_i|)) with y''' = 6 × the third divided difference of
@@ -836,10 +761,9 @@ mod tests {
         run_prescribed_volume(&model, &sinusoid(period), &params).unwrap()
     }
 
-    /// The assembled Jacobians of the driver's system against central differences, with the
-    /// over-pressure fed into the nozzle so that every coupling block is non-zero.
-    #[test]
-    fn assembled_jacobians_match_finite_differences() {
+    /// The components of the Jacobian tests, with the impulse-ratio term and backflow recovery
+    /// on so that every coupling block is non-zero.
+    fn jacobian_test_components() -> Components {
         let model = PrescribedVolumeModel {
             vortex: VortexParams {
                 formation_impulse_ratio: 1.2,
@@ -853,7 +777,7 @@ mod tests {
             ..PrescribedVolumeModel::default()
         };
         let nozzle = Nozzle::try_new(model.nozzle, model.water).unwrap();
-        let components = Components {
+        Components {
             valve: Valve::try_new(model.valve, model.water).unwrap(),
             vortex: Vortex::try_new(model.vortex, model.water, nozzle.diameter()).unwrap(),
             body: Body::try_new(
@@ -864,36 +788,64 @@ mod tests {
             )
             .unwrap(),
             nozzle,
-        };
+        }
+    }
+
+    fn equations_of(
+        components: &Components,
+        overpressure_loads_nozzle: bool,
+        body_volume_offset: f64,
+    ) -> FluidBodyEquations<'_> {
+        FluidBodyEquations {
+            nozzle: &components.nozzle,
+            valve: &components.valve,
+            vortex: &components.vortex,
+            body: &components.body,
+            overpressure_loads_nozzle,
+            body_volume_offset,
+        }
+    }
+
+    fn ring_forming_pulse() -> PulseState {
+        PulseState {
+            in_pulse: true,
+            stroke_at_start: 0.01,
+            ..PulseState::default()
+        }
+    }
+
+    /// Two states [V_c, p_c, Q_n, Q_v, y_v, p_o, S, x, U, W_n, W_v] and their rates: outflow
+    /// during ring formation, and backflow with the valve open.
+    const STATES: [[f64; N]; 2] = [
+        [
+            3.6e-4, 150.0, 2e-4, 1e-6, 0.1, 12.0, 0.12, 0.3, 0.05, 1e-4, 1e-6,
+        ],
+        [
+            3.8e-4, -60.0, -6e-5, 1.2e-4, 0.6, -1.0, 0.14, 0.5, 0.08, 1.0e-4, 3e-5,
+        ],
+    ];
+    const RATES: [[f64; N]; 2] = [
+        [-2e-4, 0.0, 1e-3, 0.0, -2.0, 0.0, 0.3, 0.05, 0.2, 2e-4, 1e-6],
+        [
+            1.5e-4, 0.0, -5e-4, 2e-4, 3.0, 0.0, -0.1, 0.08, -0.1, -6e-5, 1.2e-4,
+        ],
+    ];
+
+    /// The assembled Jacobians of the driver's system against central differences, with the
+    /// over-pressure fed into the nozzle so that every coupling block is non-zero.
+    #[test]
+    fn assembled_jacobians_match_finite_differences() {
+        let components = jacobian_test_components();
         let programme = sinusoid(1.18);
         let system = System {
-            c: &components,
+            equations: equations_of(&components, true, 0.0),
             programme: &programme,
-            pulse: PulseState {
-                in_pulse: true,
-                stroke_at_start: 0.01,
-                ..PulseState::default()
-            },
-            overpressure_loads_nozzle: true,
+            pulse: ring_forming_pulse(),
         };
-        let states: [[f64; N]; 2] = [
-            [
-                2e-4, 1e-6, 0.1, 150.0, 12.0, 0.12, 0.3, 0.05, 1e-4, 1e-6, 3.6e-4,
-            ],
-            [
-                -6e-5, 1.2e-4, 0.6, -60.0, -1.0, 0.14, 0.5, 0.08, 1.0e-4, 3e-5, 3.8e-4,
-            ],
-        ];
-        let rates: [[f64; N]; 2] = [
-            [1e-3, 0.0, -2.0, 0.0, 0.0, 0.3, 0.05, 0.2, 2e-4, 1e-6, -2e-4],
-            [
-                -5e-4, 2e-4, 3.0, 0.0, 0.0, -0.1, 0.08, -0.1, -6e-5, 1.2e-4, 1.5e-4,
-            ],
-        ];
         let mut r = [0.0; N];
         let (mut jy, mut jyd) = (DMatrix::zeros(N, N), DMatrix::zeros(N, N));
         let (mut dummy_y, mut dummy_yd) = (DMatrix::zeros(N, N), DMatrix::zeros(N, N));
-        for (y, yd) in states.iter().zip(&rates) {
+        for (y, yd) in STATES.iter().zip(&RATES) {
             system.residual_jacobian_into(0.3, y, yd, &mut r, &mut jy, &mut jyd);
             for j in 0..N {
                 for (which, analytic) in [(0, &jy), (1, &jyd)] {
@@ -936,6 +888,85 @@ mod tests {
                         );
                     }
                 }
+            }
+        }
+    }
+
+    /// The two adapters of `fluid::equations`, this DAE and the coupled model's element kernel,
+    /// give the same residual and the same combined Jacobian ∂F/∂y + c ∂F/∂ẏ at the same state
+    /// and rate, bit for bit up to the kernel's row weights, except the V_c row's residual
+    /// (V_c − V_prog(t) here, V_c there, the wall adding −w A(q)). The coupled model has no
+    /// `overpressure_loads_nozzle`, so the DAE runs with it off.
+    #[test]
+    fn dae_and_coupled_kernel_see_the_same_equations() {
+        use crate::assembly::{DofMap, ElementKernel};
+        use crate::coupled::{FluidBodyKernel, Rate, ROW_WEIGHTS};
+        let components = jacobian_test_components();
+        let programme = sinusoid(1.18);
+        let dofs = DofMap::from_sizes(6, 2, N, 0);
+        // A BDF2 step of 1.5 ms after one of 1 ms: c = a0/h with a0 = (1+2ω)/(1+ω).
+        let (h, omega) = (1.5e-3, 1.5);
+        let c = (1.0 + 2.0 * omega) / (1.0 + omega) / h;
+        let t = 0.3;
+        for body_volume_offset in [0.0, 1.5e-4] {
+            let system = System {
+                equations: equations_of(&components, false, body_volume_offset),
+                programme: &programme,
+                pulse: ring_forming_pulse(),
+            };
+            for (y, yd_target) in STATES.iter().zip(&RATES) {
+                // Start values and histories that give the kernel the rate `yd_target`
+                // (to round-off; both adapters then see the same ẏ below).
+                let start: [f64; N] = std::array::from_fn(|k| y[k] - 0.5 * h * yd_target[k]);
+                let rates: [Rate; N] = std::array::from_fn(|k| Rate {
+                    start: start[k],
+                    history: yd_target[k] - c * (y[k] - start[k]),
+                });
+                let kernel = FluidBodyKernel {
+                    dofs: &dofs,
+                    nozzle: &components.nozzle,
+                    valve: &components.valve,
+                    vortex: &components.vortex,
+                    body: &components.body,
+                    pulse: ring_forming_pulse(),
+                    rate_factor: c,
+                    rates,
+                    body_volume_offset,
+                };
+                let (mut r_kernel, mut j_kernel) = ([0.0; N], [0.0; N * N]);
+                kernel
+                    .force_and_stiffness_into(0, y, &mut r_kernel, &mut j_kernel)
+                    .unwrap();
+
+                let yd: [f64; N] =
+                    std::array::from_fn(|k| c * (y[k] - rates[k].start) + rates[k].history);
+                let mut r = [0.0; N];
+                let (mut jy, mut jyd) = (DMatrix::zeros(N, N), DMatrix::zeros(N, N));
+                system.residual_jacobian_into(t, y, &yd, &mut r, &mut jy, &mut jyd);
+
+                assert_eq!(r[fi::VOLUME], y[fi::VOLUME] - programme.volume(t));
+                assert_eq!(
+                    r_kernel[fi::VOLUME],
+                    ROW_WEIGHTS[fi::VOLUME] * y[fi::VOLUME]
+                );
+                for i in 0..N {
+                    if i != fi::VOLUME {
+                        assert_eq!(r_kernel[i], ROW_WEIGHTS[i] * r[i], "residual row {i}");
+                    }
+                    for j in 0..N {
+                        assert_eq!(
+                            j_kernel[i * N + j],
+                            ROW_WEIGHTS[i] * (jy[(i, j)] + c * jyd[(i, j)]),
+                            "Jacobian ({i}, {j})"
+                        );
+                    }
+                }
+                // And the body sees the same inputs (the coupled diagnostics use them).
+                let via_kernel = components.body.forces(&kernel.body_inputs(y));
+                let via_dae = components
+                    .body
+                    .forces(&system.equations.body_inputs(y, &yd));
+                assert_eq!(via_kernel, via_dae);
             }
         }
     }

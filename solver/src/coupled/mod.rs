@@ -80,6 +80,11 @@ pub use crate::assembly::DofMap;
 /// shared fluid-body equation set.
 pub use crate::fluid::equations::index as fluid_index;
 
+// The fluid adapter, for the test that both models' adapters see the same equations
+// (`analyses::prescribed_volume`).
+#[cfg(test)]
+pub(crate) use kernels::{FluidBodyKernel, Rate, ROW_WEIGHTS};
+
 /// Local positions of the rod unknowns inside [`DofMap::rod`] (motor model only).
 pub mod rod_index {
     /// Rod angle α (rad).
