@@ -555,10 +555,7 @@ impl CoupledModel {
         scales[dofs.cables.clone()]
             .iter_mut()
             .for_each(|s| *s = 1.0);
-        let fluid_scales = [
-            1e-4, 1e2, 1e-4, 1e-4, 1.0, 1e1, 1e-2, 1e-2, 1e-2, 1e-4, 1e-4,
-        ];
-        scales[dofs.fluid.clone()].copy_from_slice(&fluid_scales);
+        scales[dofs.fluid.clone()].copy_from_slice(&crate::fluid::equations::SCALES);
         scales[dofs.rod.clone()].iter_mut().for_each(|s| *s = 1.0);
 
         let q0 = ring.reference_state();

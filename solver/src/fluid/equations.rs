@@ -104,11 +104,12 @@ const N: usize = fi::COUNT;
 
 /// Typical magnitude of each unknown ([`index`] order, SI units) for the robot: 100 ml of
 /// volume and flow per second, 100 Pa in the chamber, 10 Pa of over-pressure, a full opening,
-/// 0.1 m of stroke and travel, 0.1 m/s of body speed. The absolute part of the prescribed-volume
-/// model's Newton and local-error tests, and the finite-difference steps of the tests. (The
-/// coupled model still sets its own, with 0.01 for S, x_b and U; with these its step control and
-/// event tolerances change, and so do two of the robot swims' step counts.)
-pub const SCALES: [f64; N] = [1e-4, 1e2, 1e-4, 1e-4, 1.0, 1e1, 0.1, 0.1, 0.1, 1e-4, 1e-4];
+/// 1 cm of stroke and travel, 1 cm/s of body speed. The absolute part of both models' Newton
+/// and local-error tests (|δ_i| ≤ tol (s_i + |y_i|)), and the finite-difference steps of the
+/// tests.
+pub const SCALES: [f64; N] = [
+    1e-4, 1e2, 1e-4, 1e-4, 1.0, 1e1, 1e-2, 1e-2, 1e-2, 1e-4, 1e-4,
+];
 
 /// The equation of the chamber-volume row ([`index::VOLUME`]), V_c − V_ref = 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
