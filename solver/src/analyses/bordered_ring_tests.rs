@@ -1,76 +1,17 @@
-//! The bordered band LU on the Newton matrix of a real ring with cables and chamber, against
+//! The bordered band LU on the Newton matrix of a real ring with cables and the coupled
+//! model's chamber coupling kernel, against
 //! faer's sparse LU (the matrix-only tests are in `crate::linalg::bordered`).
 
 use super::wall_tests::robot_ring;
 use crate::assembly::{ElementKernel, KernelError, SparseAssembler};
 use crate::cables::{Cable, CableKernel, CableMode};
 use crate::common::Lcg;
+use crate::coupled::ChamberCouplingKernel;
 use crate::linalg::bordered::tests::norm;
 use crate::linalg::ring_border;
 use crate::structure::beam::ViscousVelocity;
 use crate::structure::inertia::InertiaKernel;
-use crate::structure::{RingModel, SurfaceAreaKernel, WallKernel, WallMaterial};
-
-/// The chamber volume constraint on a ring element `[q_e (6), V, p]`: wall rows
-/// `−p w ∂A_e/∂q_e`, V row `−w A_e` (as the coupled model's chamber coupling).
-struct ChamberCoupling<'a> {
-    ring: &'a RingModel,
-    volume: usize,
-    pressure: usize,
-}
-
-impl ElementKernel for ChamberCoupling<'_> {
-    fn n_elements(&self) -> usize {
-        self.ring.n_elements()
-    }
-    fn n_local_dofs(&self) -> usize {
-        8
-    }
-    fn local_dofs_into(&self, element: usize, dofs: &mut [usize]) {
-        SurfaceAreaKernel::inner_area(self.ring).local_dofs_into(element, &mut dofs[..6]);
-        dofs[6] = self.volume;
-        dofs[7] = self.pressure;
-    }
-    fn energy(&self, _element: usize, _local: &[f64]) -> Result<f64, KernelError> {
-        Ok(0.0)
-    }
-    fn internal_force_into(
-        &self,
-        element: usize,
-        local: &[f64],
-        force: &mut [f64],
-    ) -> Result<(), KernelError> {
-        let area = SurfaceAreaKernel::inner_area(self.ring);
-        let w = self.ring.section.width;
-        area.internal_force_into(element, &local[..6], &mut force[..6])?;
-        force[..6].iter_mut().for_each(|f| *f *= -local[7] * w);
-        force[6] = -w * area.energy(element, &local[..6])?;
-        force[7] = 0.0;
-        Ok(())
-    }
-    fn stiffness_into(
-        &self,
-        element: usize,
-        local: &[f64],
-        stiffness: &mut [f64],
-    ) -> Result<(), KernelError> {
-        let area = SurfaceAreaKernel::inner_area(self.ring);
-        let w = self.ring.section.width;
-        let mut gradient = [0.0; 6];
-        let mut hessian = [0.0; 36];
-        area.internal_force_into(element, &local[..6], &mut gradient)?;
-        area.stiffness_into(element, &local[..6], &mut hessian)?;
-        stiffness.iter_mut().for_each(|k| *k = 0.0);
-        for a in 0..6 {
-            for b in 0..6 {
-                stiffness[a * 8 + b] = -local[7] * w * hessian[a * 6 + b];
-            }
-            stiffness[a * 8 + 7] = -w * gradient[a];
-            stiffness[6 * 8 + a] = -w * gradient[a];
-        }
-        Ok(())
-    }
-}
+use crate::structure::{WallKernel, WallMaterial};
 
 /// The rest of the chamber rows on `[V, p]`: `+V` in the volume row, `rate (V − V₀)` as the
 /// mass balance (the pressure row has no diagonal, as a multiplier's).
@@ -155,10 +96,10 @@ fn bordered_assembler_matches_sparse_lu_on_a_ring_with_cables_and_chamber() {
         modes: vec![CableMode::Taut; cables.len()],
         tension_offset: n_ring,
     };
-    let coupling = ChamberCoupling {
+    let coupling = ChamberCouplingKernel {
         ring: &ring,
-        volume,
-        pressure,
+        volume_dof: volume,
+        pressure_dof: pressure,
     };
     let reference_volume = ring.section.width * crate::structure::inner_area(&ring, &predictor);
     let rows = ChamberRows {

@@ -37,7 +37,7 @@ pub(crate) const ROW_WEIGHTS: [f64; fi::COUNT] = [
 
 /// Volume constraint and chamber pressure per ring element e, on `[q_e (6), V_c, p_c]`:
 /// wall rows `−p_c w ∂A_e/∂q_e`, V_c row `−w A_e` (the fluid kernel adds `+V_c`).
-pub(super) struct ChamberCouplingKernel<'a> {
+pub(crate) struct ChamberCouplingKernel<'a> {
     pub ring: &'a RingModel,
     pub volume_dof: usize,
     pub pressure_dof: usize,

@@ -81,9 +81,10 @@ pub use crate::assembly::DofMap;
 pub use crate::fluid::equations::index as fluid_index;
 
 // The fluid adapter, for the test that both models' adapters see the same equations
-// (`analyses::prescribed_volume`).
+// (`analyses::prescribed_volume`), and the chamber coupling, for the bordered LU's test on a
+// real coupled matrix (`analyses::bordered_ring_tests`).
 #[cfg(test)]
-pub(crate) use kernels::{FluidBodyKernel, Rate, ROW_WEIGHTS};
+pub(crate) use kernels::{ChamberCouplingKernel, FluidBodyKernel, Rate, ROW_WEIGHTS};
 
 /// Local positions of the rod unknowns inside [`DofMap::rod`] (motor model only).
 pub mod rod_index {
