@@ -37,7 +37,7 @@ use crate::fluid::equations::{index as fi, FluidBodyEquations, Linearisation, Vo
 use crate::fluid::nozzle::{Nozzle, NozzleParams};
 use crate::fluid::valve::{Valve, ValveParams};
 use crate::fluid::vortex::{PulseEvent, PulseState, Vortex, VortexParams};
-use crate::time::bdf::{Bdf2, DaeSystem, History, NewtonError, NewtonParams};
+use crate::time::bdf::{Bdf2, DaeSystem, ErrorEstimate, History, NewtonError, NewtonParams};
 use nalgebra::DMatrix;
 use thiserror::Error;
 
@@ -629,24 +629,16 @@ fn record<P: VolumeProgramme>(
         .push(c.exit_pressure(y) * y[fi::NOZZLE_FLOW]);
 }
 
-/// max_i |C h³ y'''_i| / (tol (s_i + |y_i|)) with y''' = 6 × the third divided difference of
-/// the four levels, C the variable-step BDF2 error constant (see [`StepControl`]).
+/// max_i |C h³ y'''_i| / (tol (s_i + |y_i|)) over the differential unknowns, from the four
+/// levels (oldest first) by the shared BDF2 estimate (`time::bdf::ErrorEstimate`).
 fn local_error_norm(levels: [&[f64; N]; 4], times: [f64; 4], tolerance: f64) -> f64 {
     let [t0, t1, t2, t3] = times;
-    let h = t3 - t2;
-    let w = h / (t2 - t1);
-    let constant = (1.0 + w) * (1.0 + w) / (6.0 * w * (1.0 + 2.0 * w));
+    let estimate = ErrorEstimate::new(t3 - t2, t2 - t1, t1 - t0);
     let mut norm = 0.0_f64;
     for i in DIFFERENTIAL {
         let [a, b, c, d] = levels.map(|l| l[i]);
-        let ab = (b - a) / (t1 - t0);
-        let bc = (c - b) / (t2 - t1);
-        let cd = (d - c) / (t3 - t2);
-        let abc = (bc - ab) / (t2 - t0);
-        let bcd = (cd - bc) / (t3 - t1);
-        let third = 6.0 * (bcd - abc) / (t3 - t0);
-        let err = constant * h * h * h * third;
-        norm = norm.max(err.abs() / (tolerance * (SCALES[i] + d.abs())));
+        let err = estimate.error(d, [c, b, a]);
+        norm = norm.max(err / (tolerance * (SCALES[i] + d.abs())));
     }
     norm
 }
