@@ -6,7 +6,8 @@
 //! ```
 //! Defaults: 2 ms, 64 elements.
 
-use softjet_solver::coupled::{free_inflation, CoupledParams};
+use softjet_solver::analyses::free_inflation::free_inflation;
+use softjet_solver::coupled::CoupledParams;
 use std::time::Instant;
 
 fn main() {

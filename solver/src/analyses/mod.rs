@@ -8,6 +8,7 @@
 //! ([`ring`], [`prescribed`]).
 
 pub mod dynamic_wall;
+pub mod free_inflation;
 pub mod modal;
 pub mod prescribed_volume;
 pub mod statics;

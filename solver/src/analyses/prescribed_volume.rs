@@ -632,13 +632,12 @@ fn record<P: VolumeProgramme>(
 /// max_i |C h³ y'''_i| / (tol (s_i + |y_i|)) over the differential unknowns, from the four
 /// levels (oldest first) by the shared BDF2 estimate (`time::bdf::ErrorEstimate`).
 fn local_error_norm(levels: [&[f64; N]; 4], times: [f64; 4], tolerance: f64) -> f64 {
-    let [t0, t1, t2, t3] = times;
-    let estimate = ErrorEstimate::new(t3 - t2, t2 - t1, t1 - t0);
+    let estimate = ErrorEstimate::new(times);
     let mut norm = 0.0_f64;
     for i in DIFFERENTIAL {
-        let [a, b, c, d] = levels.map(|l| l[i]);
-        let err = estimate.error(d, [c, b, a]);
-        norm = norm.max(err / (tolerance * (SCALES[i] + d.abs())));
+        let values = levels.map(|l| l[i]);
+        let err = estimate.error(values);
+        norm = norm.max(err / (tolerance * (SCALES[i] + values[3].abs())));
     }
     norm
 }

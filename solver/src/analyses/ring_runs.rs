@@ -373,7 +373,7 @@ pub(super) fn run_dynamic_wall(
 }
 
 /// `ring.free-inflation`: contract to the full stroke, let the cables go, time the recovery
-/// (`coupled::free_inflation`). The result file holds the summary.
+/// (`analyses::free_inflation`). The result file holds the summary.
 pub(super) fn run_free_inflation(
     loaded: &LoadedCase,
     options: RunOptions<'_>,
@@ -382,7 +382,7 @@ pub(super) fn run_free_inflation(
     create_output_dir(&options.output_dir)?;
     let writer = ResultWriter::create(&options.output_dir, &run_meta(loaded, &options), &[], None)?;
     let start = Instant::now();
-    let result = crate::coupled::free_inflation(case.coupled_params(), case.time.end);
+    let result = super::free_inflation::free_inflation(case.coupled_params(), case.time.end);
     let wall_time = start.elapsed().as_secs_f64();
     let (status, message) = match &result {
         Ok(_) => (Status::Completed, String::new()),

@@ -11,9 +11,12 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::fluid_index as fi;
+use super::params::CoupledParams;
+use super::rod_index as ri;
 use super::DofMap;
 use crate::assembly::{ElementKernel, KernelError};
 use crate::body::{Body, BodyInputs};
+use crate::cables::CableMode;
 use crate::fluid::equations::{FluidBodyEquations, Linearisation, VolumeRow};
 use crate::fluid::nozzle::Nozzle;
 use crate::fluid::valve::Valve;
@@ -386,4 +389,37 @@ impl ElementKernel for RodMotorKernel {
         }
         Ok(())
     }
+}
+
+/// The motor model's kernels (cable contraction through α, rod torque balance), if enabled.
+pub(super) fn motor_kernels<'a>(
+    params: &CoupledParams,
+    dofs: &DofMap,
+    modes: &'a [CableMode],
+    rate_factor: f64,
+    rates: [Rate; ri::COUNT],
+) -> (Option<CableRodKernel<'a>>, Option<RodMotorKernel>) {
+    let Some(m) = &params.motor else {
+        return (None, None);
+    };
+    let angle_dof = dofs.rod.start + ri::ANGLE;
+    (
+        Some(CableRodKernel {
+            modes,
+            tension_offset: dofs.cables.start,
+            angle_dof,
+            rod_length: params.rod.length,
+        }),
+        Some(RodMotorKernel {
+            angle_dof,
+            tension_offset: dofs.cables.start,
+            n_cables: dofs.cables.len(),
+            rod_length: params.rod.length,
+            inertia: m.inertia,
+            stall_torque: m.stall_torque,
+            no_load_speed: m.no_load_speed,
+            rate_factor,
+            rates,
+        }),
+    )
 }

@@ -60,19 +60,24 @@
 //! Step control: fixed step with step cutting (halving) on Newton failure or active-set
 //! cycling, growing back by doubling after successes; optionally local error control
 //! (`IntegratorParams::error_tolerance`: the BDF2 error from the quadratic through the last
-//! three levels). Event location (`model::events`): steps end on cable slack/taut, the
+//! three levels). Event location (`events.rs`): steps end on cable slack/taut, the
 //! valve's cracking and full-open pressures, nozzle flow reversal and rod turns.
 
+mod channels;
+mod energy;
+mod events;
 mod kernels;
 mod model;
+mod params;
+mod state;
+mod step;
 #[cfg(test)]
 mod tests;
 
-pub use model::{
-    free_inflation, CoupledError, CoupledInfo, CoupledModel, CoupledParams, CoupledState,
-    EnergyLedger, EventKind, FreeInflationInfo, IntegratorParams, MotorParams, RingParams,
-    RodParams, StepDiagnostics, StepFailure,
-};
+pub use model::{CoupledError, CoupledModel, StepFailure};
+pub use params::{CoupledParams, IntegratorParams, MotorParams, RingParams, RodParams};
+pub use state::{CoupledInfo, CoupledState, EnergyLedger, EventKind, StepDiagnostics};
+pub use step::MAX_STEP_RATIO;
 
 pub use crate::assembly::DofMap;
 

@@ -292,24 +292,6 @@ fn robot_cables_slacken_and_retighten_valve_opens_body_swims() {
     assert!(x > 0.01, "body moved forward: {x} m");
 }
 
-/// Free inflation of the robot: contract to the full stroke, let go, time the recovery. The
-/// wall springs back in 0.2 s (95 %), far faster than the paper's empirical 0.67 s (the figure
-/// to compare with in docs/validation.md); 99 % takes longer than 95 %.
-#[test]
-fn free_inflation_recovers_the_expelled_volume() {
-    let mut p = coarse_params(32);
-    p.integrator.time_step = 2e-3;
-    let info = free_inflation(p, 3.0).unwrap();
-    println!("{info:?}");
-    assert!((90e-6..110e-6).contains(&info.max_expelled_volume_m3));
-    assert!(
-        (0.15..0.3).contains(&info.inflation_time_s),
-        "95 % recovery {} s (measured 0.199 s at 32 elements, 2 ms)",
-        info.inflation_time_s
-    );
-    assert!(info.inflation_time_99_s > info.inflation_time_s);
-}
-
 /// The model runs under the time-loop driver, lands on output times, and every sample has
 /// exactly as many values as its channels declare (what the HDF5 writer relies on).
 #[test]

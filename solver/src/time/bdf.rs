@@ -15,9 +15,9 @@
 //! each Newton iteration, which is what makes the discrete mass balance exact.
 //!
 //! Local error ([`ErrorEstimate`]): the variable-step BDF2 error is C h³ y''' with
-//! C = (1+ω)²/(6ω(1+2ω)); y''' comes from the quadratic through the last three levels t_n,
-//! t_{n−1}, t_{n−2} extrapolated to t_{n+1}: y_{n+1} − y_pred = (y'''/6) Π_k (t_{n+1} − t_k).
-//! The same quadratic is the coupled model's Newton predictor ([`quadratic_extrapolation`]).
+//! C = (1+ω)²/(6ω(1+2ω)); y''' is 6 × the third divided difference of the last four levels.
+//! The quadratic through the last three levels is the coupled model's Newton predictor
+//! ([`quadratic_extrapolation`]).
 //!
 //! [`Bdf2`] solves one step with the shared Newton (`super::newton`) on the combined Jacobian
 //! J = ∂F/∂y + (a0/h) ∂F/∂ẏ, dense LU (nalgebra), equilibrated (columns by the unknowns'
@@ -57,33 +57,41 @@ pub fn quadratic_extrapolation(h: f64, h1: f64, h2: f64) -> [f64; 3] {
     ]
 }
 
-/// The BDF2 local error of a step h after steps h1 and h2 (module docs), per unknown.
+/// The BDF2 local error of the step from t_2 to t_3 after the steps t_0 → t_1 → t_2 (module
+/// docs), per unknown: |C h³ y'''| with y''' = 6 × the third divided difference of the four
+/// levels (the same as 6 (y_3 − y_pred)/Π_k (t_3 − t_k) of the quadratic through the first three).
 #[derive(Clone, Copy, Debug)]
 pub struct ErrorEstimate {
-    weights: [f64; 3],
-    /// Π_k (t_{n+1} − t_k).
-    product: f64,
-    /// C h³.
+    /// The level times t_0 < t_1 < t_2 < t_3 (s).
+    times: [f64; 4],
+    /// C h³, h = t_3 − t_2, C = (1+ω)²/(6ω(1+2ω)), ω = h/(t_2 − t_1).
     constant: f64,
 }
 
 impl ErrorEstimate {
-    /// For a step `h` that follows steps `h1` (the last) and `h2` (the one before).
-    pub fn new(h: f64, h1: f64, h2: f64) -> Self {
-        let omega = h / h1;
+    /// For the levels at `times`, oldest first (the last is the new level).
+    pub fn new(times: [f64; 4]) -> Self {
+        let [_, t1, t2, t3] = times;
+        let h = t3 - t2;
+        let w = h / (t2 - t1);
+        let c = (1.0 + w) * (1.0 + w) / (6.0 * w * (1.0 + 2.0 * w));
         Self {
-            weights: quadratic_extrapolation(h, h1, h2),
-            product: h * (h + h1) * (h + h1 + h2),
-            constant: (1.0 + omega).powi(2) / (6.0 * omega * (1.0 + 2.0 * omega)) * h.powi(3),
+            times,
+            constant: c * h * h * h,
         }
     }
 
-    /// |C h³ y'''| of one unknown from its new value and the last three levels (newest first).
-    pub fn error(&self, new: f64, levels: [f64; 3]) -> f64 {
-        let [l0, l1, l2] = self.weights;
-        let predicted = l0 * levels[0] + l1 * levels[1] + l2 * levels[2];
-        let third = 6.0 * (new - predicted) / self.product;
-        self.constant * third.abs()
+    /// |C h³ y'''| of one unknown from its values at the four levels, oldest first.
+    pub fn error(&self, values: [f64; 4]) -> f64 {
+        let [t0, t1, t2, t3] = self.times;
+        let [a, b, c, d] = values;
+        let ab = (b - a) / (t1 - t0);
+        let bc = (c - b) / (t2 - t1);
+        let cd = (d - c) / (t3 - t2);
+        let abc = (bc - ab) / (t2 - t0);
+        let bcd = (cd - bc) / (t3 - t1);
+        let third = 6.0 * (bcd - abc) / (t3 - t0);
+        (self.constant * third).abs()
     }
 }
 

@@ -19,26 +19,11 @@
 //! loss the ledger books (`CoupledModel::impact_loss`); the node's velocity jumps, so the
 //! multistep history is not smooth across it, and BDF2 restarts there with a BDF1 step.
 
-use super::{CoupledModel, StepContext};
+use super::model::CoupledModel;
+use super::state::EventKind;
+use super::step::StepContext;
 use crate::cables::{CableKernel, CableMode};
 use crate::coupled::fluid_index as fi;
-
-/// Which switch an event is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum EventKind {
-    /// Cable `i`, taut, reaches zero tension.
-    CableSlack(usize),
-    /// Cable `i`, slack, reaches its length.
-    CableTaut(usize),
-    /// The valve's pressure difference crosses the cracking pressure.
-    ValveCracking,
-    /// The valve's pressure difference crosses the full-open pressure.
-    ValveFullOpen,
-    /// The nozzle flow changes direction.
-    FlowReversal,
-    /// The rod passes α = 2πk (contraction zero, dc/dt changes sign).
-    RodTurn,
-}
 
 /// Regula-falsi trials per located event.
 const MAX_TRIALS: usize = 6;

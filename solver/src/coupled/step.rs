@@ -1,0 +1,594 @@
+//! One step of the coupled model: the step context (BDF2 coefficients, history, predictor), the
+//! residual and Jacobian of all kernels, the shared Newton on them (`time::newton`), the cable
+//! active set, step cutting and growth, error control, and acceptance (docs/architecture.md,
+//! "The life of one time step").
+
+use std::time::Instant;
+
+use super::fluid_index as fi;
+use super::kernels::motor_kernels;
+use super::kernels::{ChamberCouplingKernel, FluidBodyKernel, Rate};
+use super::model::{CoupledError, CoupledModel, StepFailure};
+use super::rod_index as ri;
+use super::state::*;
+use crate::assembly::{assemble_residual_into, ElementKernel, KernelError};
+use crate::cables::rod;
+use crate::cables::{ActiveSetRule, CableKernel, CableMode};
+use crate::fluid::vortex::PulseState;
+use crate::linalg::LinearSolveError;
+use crate::structure::beam::ViscousVelocity;
+use crate::structure::inertia::InertiaKernel;
+use crate::structure::ring::first_self_intersection;
+use crate::structure::WallKernel;
+use crate::time::bdf::{self, quadratic_extrapolation, ErrorEstimate};
+use crate::time::landing_step;
+use crate::time::newton::{self, Jacobian, NewtonParams, NewtonSystem};
+
+/// The Newton system of one step: the model's residual and Jacobian in the step context
+/// `ctx`, its assembler's factors, and its stage timers and counters.
+struct StepProblem<'a> {
+    model: &'a mut CoupledModel,
+    ctx: &'a StepContext,
+}
+
+impl NewtonSystem for StepProblem<'_> {
+    fn dimension(&self) -> usize {
+        self.model.dofs.n_dofs()
+    }
+
+    fn evaluate(
+        &mut self,
+        x: &[f64],
+        residual: &mut [f64],
+        jacobian: bool,
+    ) -> Result<(), KernelError> {
+        self.model.evaluate(self.ctx, x, residual, jacobian)
+    }
+
+    fn factorise(&mut self) -> Result<(), LinearSolveError> {
+        let m = &mut *self.model;
+        let start = Instant::now();
+        let factorised = m.assembler.factorise();
+        m.info.factorisation_s += start.elapsed().as_secs_f64();
+        m.info.factorisations += 1;
+        m.factors_for = None;
+        factorised?;
+        m.factors_for = Some((self.ctx.rate_factor, self.ctx.modes.clone()));
+        Ok(())
+    }
+
+    fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolveError> {
+        let m = &mut *self.model;
+        let start = Instant::now();
+        let solved = m.assembler.solve_factored_in_place(rhs);
+        m.info.solve_s += start.elapsed().as_secs_f64();
+        solved
+    }
+
+    /// max_i |δ_i| / (s_i + |x_i|), s_i the unknown's typical magnitude.
+    fn update_norm(&self, delta: &[f64], x: &[f64]) -> (f64, usize) {
+        let scales = &self.model.scales;
+        let mut norm = 0.0;
+        let mut worst = 0;
+        for i in 0..x.len() {
+            let scaled = delta[i].abs() / (scales[i] + x[i].abs());
+            if scaled > norm {
+                worst = i;
+            }
+            norm = f64::max(norm, scaled);
+        }
+        (norm, worst)
+    }
+}
+
+/// Largest ratio of successive steps h_{n+1}/h_n.
+pub const MAX_STEP_RATIO: f64 = 2.0;
+
+/// A solved step, not yet accepted.
+struct Attempt {
+    pub(super) unknowns: Vec<f64>,
+    pub(super) context: StepContext,
+    pub(super) iterations: usize,
+    pub(super) active_set_changes: usize,
+    pub(super) event: Option<EventKind>,
+}
+
+/// Everything fixed during one step attempt.
+pub(super) struct StepContext {
+    pub(super) time: f64,
+    pub(super) step: f64,
+    pub(super) rate_factor: f64,
+    pub(super) contraction: f64,
+    pub(super) modes: Vec<CableMode>,
+    pub(super) viscous: ViscousVelocity,
+    pub(super) inertia_factor: f64,
+    pub(super) inertia_predictor: Vec<f64>,
+    pub(super) rates: [Rate; fi::COUNT],
+    pub(super) rod_rates: [Rate; ri::COUNT],
+    pub(super) pulse: PulseState,
+}
+
+impl CoupledModel {
+    /// Builds the step context for a step of length `h` from the current state.
+    pub(super) fn context(&self, h: f64) -> StepContext {
+        let s = &self.state;
+        let (a0, a2) = bdf::coefficients(h, s.previous.as_ref().map(|p| p.step));
+        let c = a0 / h;
+        let history = |now: &[f64], before: Option<&[f64]>, i: usize| match before {
+            Some(b) => -a2 / h * (now[i] - b[i]),
+            None => 0.0,
+        };
+        let prev_x = s.previous.as_ref().map(|p| p.unknowns.as_slice());
+        let prev_v = s.previous.as_ref().map(|p| p.wall_velocity.as_slice());
+        let n_ring = self.dofs.wall.len();
+        let beta_q: Vec<f64> = (0..n_ring)
+            .map(|i| history(&s.unknowns, prev_x, i))
+            .collect();
+        let beta_v: Vec<f64> = (0..n_ring)
+            .map(|i| history(&s.wall_velocity, prev_v, i))
+            .collect();
+        // v = c (q − q_n) + β_q;  q̈ = c (v − v_n) + β_v = c² (q − q*) with
+        // q* = q_n − (c β_q − c v_n + β_v)/c².
+        let predictor: Vec<f64> = (0..n_ring)
+            .map(|i| s.unknowns[i] - (c * beta_q[i] - c * s.wall_velocity[i] + beta_v[i]) / (c * c))
+            .collect();
+        let viscous = ViscousVelocity {
+            velocity_offset: beta_q,
+            state_offset: s.unknowns[..n_ring].to_vec(),
+            rate: c,
+        };
+        let mut rates = [Rate::default(); fi::COUNT];
+        for (k, rate) in rates.iter_mut().enumerate() {
+            let i = self.dofs.fluid_dof(k);
+            *rate = Rate {
+                start: s.unknowns[i],
+                history: history(&s.unknowns, prev_x, i),
+            };
+        }
+        let mut rod_rates = [Rate::default(); ri::COUNT];
+        for (k, rate) in rod_rates.iter_mut().enumerate().take(self.dofs.rod.len()) {
+            let i = self.dofs.rod.start + k;
+            *rate = Rate {
+                start: s.unknowns[i],
+                history: history(&s.unknowns, prev_x, i),
+            };
+        }
+        let mut pulse = s.pulse;
+        let u = self.nozzle.velocity(self.fluid(fi::NOZZLE_FLOW));
+        self.vortex
+            .begin_step(&mut pulse, self.fluid(fi::STROKE), u, s.time);
+        let time = s.time + h;
+        let contraction = if self.params.motor.is_some() {
+            // Predicted from the current rod state (the rod is an unknown).
+            let (angle, speed) = self.rod_now();
+            rod::contraction(self.params.rod.length, angle + h * speed)
+        } else {
+            self.contraction(time)
+        };
+        // A taut cable whose gap at the start of the step exceeds twice what the rod can pay
+        // out in the step (|dc/dt| ≤ l w) was let go (release): start it slack rather than
+        // let Newton pull the wall out to the cable's length in one step.
+        let top_speed = match &self.params.motor {
+            Some(m) => m.no_load_speed,
+            None => self.params.rod.angular_velocity.abs(),
+        };
+        let step_change = self.params.rod.length * top_speed * h;
+        let gaps = CableKernel {
+            cables: &self.cables,
+            contraction,
+            modes: Vec::new(),
+            tension_offset: self.dofs.cables.start,
+        };
+        let modes = (0..self.cables.len())
+            .map(|i| {
+                let x = self
+                    .ring
+                    .node_position(&s.unknowns, self.cables[i].attachment_node);
+                if s.taut[i] && gaps.gap(i, x) <= 2.0 * step_change + 1e-12 {
+                    CableMode::Taut
+                } else {
+                    CableMode::Slack
+                }
+            })
+            .collect();
+        StepContext {
+            time,
+            step: h,
+            rate_factor: c,
+            contraction,
+            modes,
+            viscous,
+            inertia_factor: c * c,
+            inertia_predictor: predictor,
+            rates,
+            rod_rates,
+            pulse,
+        }
+    }
+
+    /// Assembles residual and Jacobian of the step problem at `x`.
+    #[cfg(test)]
+    pub(super) fn assemble(
+        &mut self,
+        ctx: &StepContext,
+        x: &[f64],
+        residual: &mut [f64],
+    ) -> Result<(), KernelError> {
+        self.evaluate(ctx, x, residual, true)
+    }
+
+    /// The residual of the step problem at `x` alone (Newton's residual-only path).
+    #[cfg(test)]
+    pub(super) fn residual(
+        &mut self,
+        ctx: &StepContext,
+        x: &[f64],
+        residual: &mut [f64],
+    ) -> Result<(), KernelError> {
+        self.evaluate(ctx, x, residual, false)
+    }
+
+    /// Residual at `x`, and the Jacobian values into the assembler when `jacobian`.
+    pub(super) fn evaluate(
+        &mut self,
+        ctx: &StepContext,
+        x: &[f64],
+        residual: &mut [f64],
+        jacobian: bool,
+    ) -> Result<(), KernelError> {
+        let start = Instant::now();
+        let wall = WallKernel {
+            ring: &self.ring,
+            viscous: Some(ctx.viscous.clone()),
+        };
+        let inertia = InertiaKernel {
+            masses: &self.masses,
+            predictor: &ctx.inertia_predictor,
+            factor: ctx.inertia_factor,
+        };
+        let motor_on = self.params.motor.is_some();
+        let cable_kernel = CableKernel {
+            cables: &self.cables,
+            // With the motor the contraction c(α) enters through `CableRodKernel`.
+            contraction: if motor_on { 0.0 } else { ctx.contraction },
+            modes: ctx.modes.clone(),
+            tension_offset: self.dofs.cables.start,
+        };
+        let coupling = ChamberCouplingKernel {
+            ring: &self.ring,
+            volume_dof: self.dofs.fluid_dof(fi::VOLUME),
+            pressure_dof: self.dofs.fluid_dof(fi::PRESSURE),
+        };
+        let fluid = FluidBodyKernel {
+            dofs: &self.dofs,
+            nozzle: &self.nozzle,
+            valve: &self.valve,
+            vortex: &self.vortex,
+            body: &self.body,
+            pulse: ctx.pulse,
+            rate_factor: ctx.rate_factor,
+            rates: ctx.rates,
+            body_volume_offset: self.body_volume_offset,
+        };
+        let (cable_rod, motor) = motor_kernels(
+            &self.params,
+            &self.dofs,
+            &ctx.modes,
+            ctx.rate_factor,
+            ctx.rod_rates,
+        );
+        let mut kernels: Vec<&dyn ElementKernel> =
+            vec![&wall, &inertia, &cable_kernel, &coupling, &fluid];
+        if let (Some(a), Some(b)) = (&cable_rod, &motor) {
+            kernels.push(a);
+            kernels.push(b);
+        }
+        let result = if jacobian {
+            self.assembler.assemble(&kernels, x, residual)
+        } else {
+            assemble_residual_into(&kernels, x, residual)
+        };
+        self.info.assembly_s += start.elapsed().as_secs_f64();
+        result
+    }
+
+    /// Newton on the step problem from `x` (the shared `time::newton`); returns the
+    /// iterations. With `IntegratorParams::simplified_newton` the LU factors are reused while
+    /// each update is at most `refactor_ratio` times the previous one, else refreshed.
+    pub(super) fn newton(
+        &mut self,
+        ctx: &StepContext,
+        x: &mut [f64],
+    ) -> Result<usize, StepFailure> {
+        let ip = self.params.integrator;
+        // Factors from an earlier step are reusable only for the same BDF rate factor a0/h
+        // (step size and formula) and cable set.
+        let reusable = match &self.factors_for {
+            Some((rate, modes)) => {
+                (rate - ctx.rate_factor).abs() <= 1e-6 * ctx.rate_factor && *modes == ctx.modes
+            }
+            None => false,
+        };
+        let params = NewtonParams {
+            tolerance: ip.tolerance,
+            max_iterations: ip.max_newton_iterations,
+            jacobian: if ip.simplified_newton {
+                Jacobian::Simplified {
+                    refactor_ratio: ip.refactor_ratio,
+                    factors_current: reusable,
+                }
+            } else {
+                Jacobian::Full
+            },
+            min_step_fraction: 1.0,
+        };
+        let time = ctx.time;
+        let info = newton::solve(&mut StepProblem { model: self, ctx }, x, &params, time)?;
+        Ok(info.iterations)
+    }
+
+    /// Cable set after a solve: release taut cables in compression, engage slack ones that
+    /// would be stretched. Returns whether anything changed.
+    pub(super) fn update_active_set(&self, ctx: &mut StepContext, x: &[f64]) -> bool {
+        let contraction = self.contraction_at(x, ctx.time).0;
+        let kernel = CableKernel {
+            cables: &self.cables,
+            contraction,
+            modes: Vec::new(),
+            tension_offset: self.dofs.cables.start,
+        };
+        let mut taut: Vec<bool> = ctx.modes.iter().map(|m| *m == CableMode::Taut).collect();
+        let gap = |i: usize| {
+            let node = self.cables[i].attachment_node;
+            kernel.gap(i, self.ring.node_position(x, node))
+        };
+        let tension = |i: usize| x[self.dofs.cables.start + i];
+        // The tension of a released cable stays in the iterate: its row −T = 0 is linear, so
+        // the next Newton iteration zeroes it.
+        let changed = ActiveSetRule::EXACT.update(&mut taut, tension, gap, |_| {});
+        for (mode, t) in ctx.modes.iter_mut().zip(taut) {
+            *mode = if t { CableMode::Taut } else { CableMode::Slack };
+        }
+        changed
+    }
+
+    /// The step of length `h` solved with the cable set it starts with: unknowns, context and
+    /// Newton iterations.
+    pub(super) fn solve_fixed_set(
+        &mut self,
+        h: f64,
+    ) -> Result<(Vec<f64>, StepContext, usize), StepFailure> {
+        let ctx = self.context(h);
+        // Initial guess: quadratic extrapolation through the last three levels (error O(h³)),
+        // linear through two after a (re)start.
+        let s = &self.state;
+        let mut x = s.unknowns.clone();
+        match (&s.previous, &s.older) {
+            (Some(p1), Some(p2)) => {
+                let [l0, l1, l2] = quadratic_extrapolation(h, p1.step, p2.step);
+                for ((xi, a), b) in x.iter_mut().zip(&p1.unknowns).zip(&p2.unknowns) {
+                    *xi = l0 * *xi + l1 * a + l2 * b;
+                }
+            }
+            (Some(p1), None) => {
+                let omega = h / p1.step;
+                for (xi, p) in x.iter_mut().zip(&p1.unknowns) {
+                    *xi += omega * (*xi - p);
+                }
+            }
+            _ => {}
+        }
+        let iterations = self.newton(&ctx, &mut x)?;
+        Ok((x, ctx, iterations))
+    }
+
+    /// One step attempt of at most `h`: shortened to the earliest event inside it when event
+    /// location is on, then the cable active set settled. On success the new unknowns,
+    /// context, Newton iterations, active-set changes and the located event.
+    fn attempt(&mut self, h: f64) -> Result<Attempt, StepFailure> {
+        let (x, ctx, iterations) = self.solve_fixed_set(h)?;
+        let (mut x, mut ctx, spent, event) = if self.params.integrator.event_location {
+            self.locate_event(h, x, ctx)
+        } else {
+            (x, ctx, 0, None)
+        };
+        let mut iterations = iterations + spent;
+        for changes in 0..=self.params.integrator.max_active_set_changes {
+            if changes > 0 {
+                iterations += self.newton(&ctx, &mut x)?;
+            }
+            if !self.update_active_set(&mut ctx, &x) {
+                return Ok(Attempt {
+                    unknowns: x,
+                    context: ctx,
+                    iterations,
+                    active_set_changes: changes,
+                    event,
+                });
+            }
+        }
+        Err(StepFailure::ActiveSetCycling {
+            changes: self.params.integrator.max_active_set_changes,
+        })
+    }
+
+    /// Advances by exactly `dt` (the caller chooses dt ≤ the integrator's step), in one step
+    /// unless an event, a failed Newton (the step is halved, then grows back by doubling) or
+    /// the error control ask for shorter ones. Successive steps never grow by more than
+    /// [`MAX_STEP_RATIO`] (variable-step BDF2 is zero-stable for ratios below 1 + √2).
+    pub fn advance(&mut self, dt: f64) -> Result<(), CoupledError> {
+        let t_end = self.state.time + dt;
+        // The step the failures (halving) and the error control allow.
+        let mut h = dt;
+        let mut cuts = 0;
+        while self.state.time < t_end - 1e-12 * dt.max(1e-300) {
+            let remaining = t_end - self.state.time;
+            let mut cap = h;
+            if let Some(prev) = &self.state.previous {
+                cap = cap.min(MAX_STEP_RATIO * prev.step);
+            }
+            // Land on t_end without a sliver step: the last two steps share what is left.
+            let step = landing_step(remaining, cap);
+            let attempt = match self.attempt(step) {
+                Ok(attempt) => attempt,
+                Err(reason) => {
+                    cuts += 1;
+                    if cuts > self.params.integrator.max_step_cuts {
+                        return Err(CoupledError::NoConvergence {
+                            time: self.state.time,
+                            time_step: step,
+                            cuts: cuts - 1,
+                            reason,
+                        });
+                    }
+                    h = 0.5 * step;
+                    continue;
+                }
+            };
+            let taken = attempt.context.step;
+            let ip = self.params.integrator;
+            if let Some(rtol) = ip.error_tolerance {
+                let err = self.local_error(&attempt.unknowns, taken, rtol);
+                let factor = (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 2.0);
+                if err > 1.0 && taken > ip.min_time_step {
+                    self.info.rejected_steps += 1;
+                    h = (taken * factor).max(ip.min_time_step);
+                    continue;
+                }
+                self.accept_attempt(attempt)?;
+                self.next_step = (taken * factor).clamp(ip.min_time_step, ip.time_step);
+                h = self.next_step;
+                cuts = 0;
+                continue;
+            }
+            self.accept_attempt(attempt)?;
+            if cuts > 0 {
+                self.info.cut_steps += 1;
+                h *= 2.0;
+                cuts -= 1;
+            }
+        }
+        Ok(())
+    }
+
+    fn accept_attempt(&mut self, attempt: Attempt) -> Result<(), CoupledError> {
+        self.info.active_set_changes += attempt.active_set_changes;
+        let event = attempt.event;
+        if let Some(kind) = event {
+            self.events.push((attempt.context.time, kind));
+        }
+        let impact = self.impact_loss(&attempt.unknowns, &attempt.context);
+        self.accept(attempt.unknowns, attempt.context, attempt.iterations)?;
+        if impact > 0.0 {
+            self.state.energy.impact_dissipated += impact;
+            self.last = self.diagnostics(self.last.newton_iterations)?;
+        }
+        // A cable that goes taut stops its node (a velocity jump): BDF2 restarts after it.
+        if matches!(event, Some(EventKind::CableTaut(_))) {
+            self.state.previous = None;
+        }
+        if event.is_some() {
+            // The solution's higher derivatives jump at an event: the error estimate must
+            // not reach across it (its quadratic through three levels would see the jump).
+            self.state.older = None;
+        }
+        Ok(())
+    }
+
+    /// Estimated BDF2 local error of a candidate `x` for a step `h`, scaled by
+    /// rtol (s_i + |x_i|) and maximised over the differential unknowns (wall, Q_n, y_v, S,
+    /// x_b, U, W_n, W_v, V_c and the rod; not the multipliers p_c, p_o, Q_v, T). y''' comes from
+    /// the quadratic through the last three levels: x − x_pred = (y'''/6) Π_k (t − t_k); the
+    /// variable-step BDF2 error is (1+ω)²/(6ω(1+2ω)) h³ y''' (`time::bdf::ErrorEstimate`). 0 until
+    /// three levels exist.
+    pub(super) fn local_error(&self, x: &[f64], h: f64, rtol: f64) -> f64 {
+        let s = &self.state;
+        let (Some(p1), Some(p2)) = (&s.previous, &s.older) else {
+            return 0.0;
+        };
+        let t = s.time;
+        let estimate = ErrorEstimate::new([t - p1.step - p2.step, t - p1.step, t, t + h]);
+        let algebraic =
+            [fi::PRESSURE, fi::OVERPRESSURE, fi::VALVE_FLOW].map(|k| self.dofs.fluid_dof(k));
+        let mut worst: f64 = 0.0;
+        for (i, &xi) in x.iter().enumerate() {
+            if self.dofs.cables.contains(&i) || algebraic.contains(&i) {
+                continue;
+            }
+            let lte = estimate.error([p2.unknowns[i], p1.unknowns[i], s.unknowns[i], xi]);
+            worst = worst.max(lte / (rtol * (self.scales[i] + xi.abs())));
+        }
+        worst
+    }
+
+    pub(super) fn accept(
+        &mut self,
+        x: Vec<f64>,
+        ctx: StepContext,
+        iterations: usize,
+    ) -> Result<(), CoupledError> {
+        let n_ring = self.dofs.wall.len();
+        let v: Vec<f64> = (0..n_ring)
+            .map(|i| {
+                ctx.viscous.velocity_offset[i]
+                    + ctx.rate_factor * (x[i] - ctx.viscous.state_offset[i])
+            })
+            .collect();
+        let i0 = self.dofs.fluid.start;
+        self.rates = std::array::from_fn(|k| {
+            ctx.rate_factor * (x[i0 + k] - ctx.rates[k].start) + ctx.rates[k].history
+        });
+        let old_x = std::mem::replace(&mut self.state.unknowns, x);
+        let old_v = std::mem::replace(&mut self.state.wall_velocity, v);
+        self.state.older = self.state.previous.take();
+        self.state.previous = Some(PreviousLevel {
+            step: ctx.step,
+            unknowns: old_x,
+            wall_velocity: old_v,
+        });
+        self.state.time = ctx.time;
+        self.state.taut = ctx.modes.iter().map(|m| *m == CableMode::Taut).collect();
+        let mut pulse = ctx.pulse;
+        let u = self.nozzle.velocity(self.fluid(fi::NOZZLE_FLOW));
+        self.vortex.end_step(&mut pulse, u);
+        self.state.pulse = pulse;
+        let old_powers = self.state.energy.powers;
+        let powers = self.powers(&ctx)?;
+        let e = &mut self.state.energy;
+        let half = 0.5 * ctx.step;
+        e.motor_work += half * (old_powers[0] + powers[0]);
+        e.wall_dissipated += half * (old_powers[1] + powers[1]);
+        e.fluid_dissipated += half * (old_powers[2] + powers[2]);
+        e.jet_energy += half * (old_powers[3] + powers[3]);
+        e.powers = powers;
+        self.info.steps += 1;
+        self.info.newton_iterations += iterations;
+        self.last = self.diagnostics(iterations)?;
+        if self.state.time > 0.1 {
+            self.info.max_relative_energy_balance_error = self
+                .info
+                .max_relative_energy_balance_error
+                .max(self.last.relative_energy_balance_error);
+        }
+        let q = &self.state.unknowns[self.dofs.wall.clone()];
+        let h_wall = self.params.ring.thickness;
+        let touches = [0.5 * h_wall, -0.5 * h_wall]
+            .iter()
+            .any(|&z| first_self_intersection(&self.ring.surface_points(q, z)).is_some());
+        if touches {
+            self.info.self_contact_steps += 1;
+            self.info
+                .first_self_contact_time
+                .get_or_insert(self.state.time);
+        }
+        let expelled = self.reference_volume - self.fluid(fi::VOLUME);
+        self.info.max_expelled_volume = self.info.max_expelled_volume.max(expelled);
+        if self.info.max_expelled_volume > 0.0 {
+            self.info.max_relative_mass_balance_error = self
+                .info
+                .max_relative_mass_balance_error
+                .max(self.last.mass_balance_residual / self.info.max_expelled_volume);
+        }
+        Ok(())
+    }
+}
