@@ -1,11 +1,15 @@
 //! Running a case end to end: model from the case, the time loop with its callbacks (NaN check,
 //! progress, interruption, samples, wall snapshots, the per-step record for the metrics), the
-//! result file and the summary.
+//! recorder and the summary.
 //!
-//! Time-stepped models (the lumped swim) run through [`crate::time::Simulation`] and
-//! stream into the result file as they go. The ring's static and wall-only dynamic analyses and
-//! the prescribed-volume analysis run their own solvers to the end and are written afterwards
-//! ([`ring`], [`prescribed`]).
+//! Time-stepped models (the lumped and the coupled swim) run through
+//! [`crate::time::Simulation`] and stream into the [`Recorder`] as they go. The ring's static and
+//! wall-only dynamic analyses and the prescribed-volume analysis run their own solvers to the end
+//! and are recorded afterwards (`ring_runs`, [`prescribed_runs`]).
+//!
+//! Where the results go is the caller's choice: [`run_case`] writes the HDF5 result file (feature
+//! `hdf5`), [`run_case_in_memory`] returns a [`MemoryRecorder`], and [`run_case_with`] takes
+//! any [`Recorder`].
 
 pub mod dynamic_wall;
 pub mod modal;
@@ -32,17 +36,17 @@ pub use statics::{
     StaticSolution, StaticSolver,
 };
 
-use crate::case::{AnalysisKind, LoadedCase, ModelKind};
+use crate::case::{AnalysisKind, Case, LoadedCase, ModelKind, VolumeProgrammeKind};
 use crate::coupled::CoupledModel;
 use crate::lumped::{self, LumpedModel, LumpedParams};
 use crate::output::metrics::swim_metrics;
-use crate::output::{OutputError, ResultWriter, RunMeta, Status, Summary, SwimSummary};
+use crate::output::{MemoryRecorder, OutputError, Recorder, Status, Summary, SwimSummary};
 use crate::time::{nan_check, Flow, Model, Outcome, Schedule, Simulation, StepRecord};
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// How to run.
+/// How to run a case into its result folder ([`run_case`]).
 pub struct RunOptions<'a> {
     /// Folder of the result file (created if missing).
     pub output_dir: PathBuf,
@@ -50,6 +54,15 @@ pub struct RunOptions<'a> {
     pub git_commit: String,
     /// Set from outside (Ctrl-C) to stop the run cleanly.
     pub interrupt: &'a AtomicBool,
+    /// Called every step with (simulated time, end time).
+    pub progress: Option<Box<dyn FnMut(f64, f64) + 'a>>,
+}
+
+/// How a run is steered, wherever its results go.
+#[derive(Default)]
+pub struct RunControl<'a> {
+    /// Set from outside (Ctrl-C) to stop the run cleanly; `None`: never.
+    pub interrupt: Option<&'a AtomicBool>,
     /// Called every step with (simulated time, end time).
     pub progress: Option<Box<dyn FnMut(f64, f64) + 'a>>,
 }
@@ -83,78 +96,129 @@ pub enum RunError {
 }
 
 /// Runs a validated case and writes `output_dir/result.h5` (or `result.failed.h5`).
+#[cfg(feature = "hdf5")]
 pub fn run_case(loaded: &LoadedCase, options: RunOptions<'_>) -> Result<RunReport, RunError> {
+    let dir = &options.output_dir;
+    create_output_dir(dir)?;
+    let mut recorder = crate::output::Hdf5Recorder::new(dir, run_meta(loaded, &options.git_commit));
+    let control = RunControl {
+        interrupt: Some(options.interrupt),
+        progress: options.progress,
+    };
+    let summary = run_case_with(loaded, &mut recorder, control)?;
+    let result_path = recorder
+        .result_path()
+        .expect("every analysis finishes its recorder")
+        .to_path_buf();
+    Ok(RunReport {
+        summary,
+        result_path,
+    })
+}
+
+/// Runs a validated case without a file: the summary and every recorded series in memory.
+pub fn run_case_in_memory(loaded: &LoadedCase) -> Result<(Summary, MemoryRecorder), RunError> {
+    let mut recorder = MemoryRecorder::new();
+    let summary = run_case_with(loaded, &mut recorder, RunControl::default())?;
+    Ok((summary, recorder))
+}
+
+/// Runs a validated case into `recorder` and returns the summary (also handed to
+/// [`Recorder::finish`]).
+pub fn run_case_with(
+    loaded: &LoadedCase,
+    recorder: &mut dyn Recorder,
+    control: RunControl<'_>,
+) -> Result<Summary, RunError> {
     let case = &loaded.case;
     match (case.case.model, case.case.analysis) {
-        (ModelKind::Ring, AnalysisKind::Static) => return ring_runs::run_static(loaded, options),
+        (ModelKind::Ring, AnalysisKind::Static) => return ring_runs::run_static(loaded, recorder),
         (ModelKind::Ring, AnalysisKind::DynamicWall) => {
-            return ring_runs::run_dynamic_wall(loaded, options)
+            return ring_runs::run_dynamic_wall(loaded, recorder)
         }
-        (_, AnalysisKind::PrescribedVolume) => return prescribed_runs::run(loaded, options),
+        (_, AnalysisKind::PrescribedVolume) => return prescribed_runs::run(loaded, recorder),
         (ModelKind::Ring, AnalysisKind::FreeInflation) => {
-            return ring_runs::run_free_inflation(loaded, options)
+            return ring_runs::run_free_inflation(loaded, recorder)
         }
         _ => {}
     }
+    let (period, ad) = (swim_cycle_period(case), case.nozzle.area_times_diameter());
     match case.case.model {
         ModelKind::Lumped => {
             let params = LumpedParams::from_case(case);
             let model = LumpedModel::new(params).map_err(|e| RunError::Setup(e.message))?;
             let reference = lumped::reference_outline(&model);
-            let (period, ad) = (
-                case.actuation.revolution_period(),
-                case.nozzle.area_times_diameter(),
-            );
-            run_model(loaded, options, model, Some(&reference), |_, h| {
-                SwimSummary::from_metrics(&swim_metrics(h, period, ad))
-            })
+            run_model(
+                loaded,
+                model,
+                Some(&reference),
+                recorder,
+                control,
+                |_, h| SwimSummary::from_metrics(&swim_metrics(h, period, ad)),
+            )
         }
         ModelKind::Ring => {
             let model = CoupledModel::try_new(case.coupled_params())
                 .map_err(|e| RunError::Setup(e.to_string()))?;
             let mut reference = Vec::new();
             model.outline_into(&mut reference);
-            let (period, ad) = (
-                case.actuation.revolution_period(),
-                case.nozzle.area_times_diameter(),
-            );
-            run_model(loaded, options, model, Some(&reference), |m, h| {
-                let metrics = swim_metrics(h, period, ad);
-                let mut swim = SwimSummary::from_metrics(&metrics).with_refill_split(&metrics);
-                // The coupled model's own balances: the volume constraint and flow counters
-                // (mass) and the energy ledger (docs/physics.md §6).
-                swim.mass_balance_error = m.info().max_relative_mass_balance_error;
-                swim.energy_balance_error = Some(m.diagnostics_now().relative_energy_balance_error);
-                swim
-            })
+            run_model(
+                loaded,
+                model,
+                Some(&reference),
+                recorder,
+                control,
+                |m, h| {
+                    let metrics = swim_metrics(h, period, ad);
+                    let mut swim = SwimSummary::from_metrics(&metrics).with_refill_split(&metrics);
+                    // The coupled model's own balances: the volume constraint and flow counters
+                    // (mass) and the energy ledger (docs/physics.md §6).
+                    swim.mass_balance_error = m.info().max_relative_mass_balance_error;
+                    swim.energy_balance_error =
+                        Some(m.diagnostics_now().relative_energy_balance_error);
+                    swim
+                },
+            )
         }
     }
 }
 
-fn run_model<M: Model>(
+/// The period of the swim cycles of `case` (s): the rod revolution 2π/w, or the prescribed
+/// sinusoid's own period. The cycles of the swim metrics are k times this from t = 0, in the
+/// summary and in `softjet post` alike.
+pub fn swim_cycle_period(case: &Case) -> f64 {
+    let p = &case.prescribed_volume;
+    match (case.case.analysis, p.programme) {
+        (AnalysisKind::PrescribedVolume, Some(VolumeProgrammeKind::Sinusoid)) => p
+            .period
+            .unwrap_or_else(|| case.actuation.revolution_period()),
+        _ => case.actuation.revolution_period(),
+    }
+}
+
+/// Runs a time-stepped `model` of `loaded` (its `[time]` and `[output]` settings) into
+/// `recorder`: samples every `output.interval`, wall snapshots every `output.snapshot_interval`
+/// when `reference_outline` is given, and `swim` turns the model and its per-step records into
+/// the swim keys of the summary.
+pub fn run_model<M: Model>(
     loaded: &LoadedCase,
-    options: RunOptions<'_>,
     model: M,
     reference_outline: Option<&[[f64; 2]]>,
+    recorder: &mut dyn Recorder,
+    control: RunControl<'_>,
     swim: impl Fn(&M, &[StepRecord]) -> SwimSummary,
-) -> Result<RunReport, RunError> {
+) -> Result<Summary, RunError> {
     let case = &loaded.case;
-    let dir = &options.output_dir;
-    create_output_dir(dir)?;
-    let meta = run_meta(loaded, &options);
     let channels = model.channels();
-    let writer = RefCell::new(ResultWriter::create(
-        dir,
-        &meta,
-        &channels,
-        reference_outline,
-    )?);
+    recorder.begin(&channels, reference_outline)?;
+    let writer = RefCell::new(recorder);
     let history = RefCell::new(Vec::<StepRecord>::with_capacity(
         (case.time.end / case.time.step) as usize + 2,
     ));
     let end = case.time.end;
-    let interrupt = options.interrupt;
-    let mut progress = options.progress;
+    let never = AtomicBool::new(false);
+    let interrupt = control.interrupt.unwrap_or(&never);
+    let mut progress = control.progress;
 
     let mut sim = Simulation::new(model, end);
     sim.add_callback("nan_check", Schedule::EveryStep, nan_check());
@@ -250,13 +314,8 @@ fn run_model<M: Model>(
         extra,
         timings_s: timings.into_iter().collect(),
     };
-    let result_path = writer
-        .into_inner()
-        .finish(status, &message, &summary.to_json())?;
-    Ok(RunReport {
-        summary,
-        result_path,
-    })
+    writer.into_inner().finish(status, &message, &summary)?;
+    Ok(summary)
 }
 
 /// Which samples of a finished batch run to store: the first at or after each multiple of the
@@ -285,19 +344,21 @@ impl OutputThinning {
 }
 
 /// The result file's identification of a run.
-fn run_meta(loaded: &LoadedCase, options: &RunOptions<'_>) -> RunMeta {
+#[cfg(feature = "hdf5")]
+fn run_meta(loaded: &LoadedCase, git_commit: &str) -> crate::output::RunMeta {
     let case = &loaded.case;
-    RunMeta {
+    crate::output::RunMeta {
         case_name: case.case.name.clone(),
         model: case.case.model.as_str().into(),
         analysis: case.case.analysis.as_str().into(),
         softjet_version: env!("CARGO_PKG_VERSION").into(),
-        git_commit: options.git_commit.clone(),
+        git_commit: git_commit.to_string(),
         case_toml: loaded.text.clone(),
         resolved_toml: loaded.resolved_toml(),
     }
 }
 
+#[cfg(feature = "hdf5")]
 fn create_output_dir(dir: &Path) -> Result<(), RunError> {
     std::fs::create_dir_all(dir).map_err(|source| RunError::OutputDir {
         path: dir.to_path_buf(),

@@ -6,13 +6,11 @@ use super::prescribed_volume::{
     run_prescribed_volume, PrescribedVolumeError, PrescribedVolumeModel, PrescribedVolumeParams,
     PrescribedVolumeResult, SinusoidalVolume, StepControl, VolumeProgramme,
 };
-use super::{
-    base_summary, create_output_dir, run_meta, OutputThinning, RunError, RunOptions, RunReport,
-};
+use super::{base_summary, OutputThinning, RunError};
 use crate::case::{LoadedCase, VolumeProgrammeKind};
 use crate::lumped::{LumpedModel, LumpedParams};
 use crate::output::metrics::swim_metrics;
-use crate::output::{ResultWriter, Status, SwimSummary};
+use crate::output::{Recorder, Status, Summary, SwimSummary};
 use crate::time::{Channel, Model, StepRecord};
 use serde_json::json;
 use std::time::Instant;
@@ -162,10 +160,8 @@ pub fn solve(
     })
 }
 
-pub(super) fn run(loaded: &LoadedCase, options: RunOptions<'_>) -> Result<RunReport, RunError> {
+pub(super) fn run(loaded: &LoadedCase, recorder: &mut dyn Recorder) -> Result<Summary, RunError> {
     let case = &loaded.case;
-    let p = &case.prescribed_volume;
-    create_output_dir(&options.output_dir)?;
     let start = Instant::now();
     let result = solve(loaded)?;
     let wall_time = start.elapsed().as_secs_f64();
@@ -238,12 +234,7 @@ pub(super) fn run(loaded: &LoadedCase, options: RunOptions<'_>) -> Result<RunRep
             "rate of dissipation in nozzle and valve",
         ),
     ];
-    let mut writer = ResultWriter::create(
-        &options.output_dir,
-        &run_meta(loaded, &options),
-        &channels,
-        None,
-    )?;
+    recorder.begin(&channels, None)?;
     let (status, message) = match &result {
         Ok(_) => (Status::Completed, String::new()),
         Err(e) => (Status::Failed, format!("prescribed-volume solver: {e}")),
@@ -291,21 +282,14 @@ pub(super) fn run(loaded: &LoadedCase, options: RunOptions<'_>) -> Result<RunRep
                 s.jet_energy_flux[i],
                 s.dissipation_rate[i],
             ]);
-            writer.append(s.time[i], &row)?;
+            recorder.append(s.time[i], &row)?;
         }
         summary.simulated_time_s = s.time.last().copied().unwrap_or(0.0);
         summary.steps = res.info.steps;
         if history.len() >= 2 {
-            // Resolved: the sinusoid's period, which defaults to the rod revolution.
-            let period = match p.programme.unwrap_or(VolumeProgrammeKind::Lumped) {
-                VolumeProgrammeKind::Lumped => case.actuation.revolution_period(),
-                VolumeProgrammeKind::Sinusoid => p
-                    .period
-                    .unwrap_or_else(|| case.actuation.revolution_period()),
-            };
             let mut swim = SwimSummary::from_metrics(&swim_metrics(
                 &history,
-                period,
+                super::swim_cycle_period(case),
                 case.nozzle.area_times_diameter(),
             ));
             // The fluid solver's own discrete balances are the ones to report.
@@ -343,9 +327,6 @@ pub(super) fn run(loaded: &LoadedCase, options: RunOptions<'_>) -> Result<RunRep
             json!(res.info.newton_iterations),
         );
     }
-    let result_path = writer.finish(status, &message, &summary.to_json())?;
-    Ok(RunReport {
-        summary,
-        result_path,
-    })
+    recorder.finish(status, &message, &summary)?;
+    Ok(summary)
 }

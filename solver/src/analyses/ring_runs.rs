@@ -8,12 +8,10 @@
 
 use super::dynamic_wall::{run_dynamic_wall as solve_dynamic, DynamicLoads, DynamicParams};
 use super::statics::{contraction_sweep, solve_static, StaticLoads, StaticParams};
-use super::{
-    base_summary, create_output_dir, run_meta, OutputThinning, RunError, RunOptions, RunReport,
-};
+use super::{base_summary, OutputThinning, RunError};
 use crate::cables::rod;
 use crate::case::{LoadedCase, WallProgramme};
-use crate::output::{ResultWriter, StaticSummary, Status};
+use crate::output::{Recorder, StaticSummary, Status, Summary};
 use crate::time::Channel;
 use serde_json::json;
 use std::time::Instant;
@@ -28,19 +26,13 @@ fn mid_surface(ring: &crate::structure::RingModel, q: &[f64]) -> Vec<[f64; 2]> {
 /// `ring.static`: one solve (and an optional sweep).
 pub(super) fn run_static(
     loaded: &LoadedCase,
-    options: RunOptions<'_>,
-) -> Result<RunReport, RunError> {
+    recorder: &mut dyn Recorder,
+) -> Result<Summary, RunError> {
     let case = &loaded.case;
     let s = &case.static_analysis;
-    create_output_dir(&options.output_dir)?;
     let (ring, cables) = case.ring_model().map_err(RunError::Setup)?;
     let reference = mid_surface(&ring, &ring.reference_state());
-    let mut writer = ResultWriter::create(
-        &options.output_dir,
-        &run_meta(loaded, &options),
-        &[],
-        Some(&reference),
-    )?;
+    recorder.begin(&[], Some(&reference))?;
     let loads = StaticLoads {
         cables: cables.clone(),
         contraction: s.contraction.unwrap_or(0.0),
@@ -56,7 +48,7 @@ pub(super) fn run_static(
 
     let (status, message, statics, iterations) = match &result {
         Ok(sol) => {
-            writer.append_snapshot(0.0, &mid_surface(&ring, &sol.state))?;
+            recorder.append_snapshot(0.0, &mid_surface(&ring, &sol.state))?;
             let summary = StaticSummary {
                 enclosed_area_m2: sol.enclosed_area,
                 reference_area_m2: sol.reference_area,
@@ -102,35 +94,35 @@ pub(super) fn run_static(
                     .flat_map(|s| s.attachment_inward_displacement.clone())
                     .collect();
                 let k = sols.len();
-                writer.write_dataset(
+                recorder.write_dataset(
                     "static/contraction",
                     "m",
                     "cable contraction of each sweep point",
                     &contractions,
                     &[k],
                 )?;
-                writer.write_dataset(
+                recorder.write_dataset(
                     "static/enclosed_area",
                     "m^2",
                     "inner-surface area of the cross-section",
                     &area,
                     &[k],
                 )?;
-                writer.write_dataset(
+                recorder.write_dataset(
                     "static/expelled_volume",
                     "m^3",
                     "w_eff (A_0 - A)",
                     &volume,
                     &[k],
                 )?;
-                writer.write_dataset(
+                recorder.write_dataset(
                     "static/cable_tension",
                     "N",
                     "tension of each cable",
                     &tension,
                     &[k, n],
                 )?;
-                writer.write_dataset(
+                recorder.write_dataset(
                     "static/attachment_inward_displacement",
                     "m",
                     "inward radial displacement of each attachment",
@@ -153,21 +145,17 @@ pub(super) fn run_static(
     } else {
         sweep_message
     };
-    let result_path = writer.finish(status, &final_message, &summary.to_json())?;
-    Ok(RunReport {
-        summary,
-        result_path,
-    })
+    recorder.finish(status, &final_message, &summary)?;
+    Ok(summary)
 }
 
 /// `ring.dynamic-wall`: the wall alone under the cable programme.
 pub(super) fn run_dynamic_wall(
     loaded: &LoadedCase,
-    options: RunOptions<'_>,
-) -> Result<RunReport, RunError> {
+    recorder: &mut dyn Recorder,
+) -> Result<Summary, RunError> {
     let case = &loaded.case;
     let d = &case.dynamic_wall;
-    create_output_dir(&options.output_dir)?;
     let (ring, cables) = case.ring_model().map_err(RunError::Setup)?;
     let n = cables.len();
     let width = case.wall.effective_width;
@@ -288,12 +276,7 @@ pub(super) fn run_dynamic_wall(
             "work done by the chamber pressure so far",
         ),
     ];
-    let mut writer = ResultWriter::create(
-        &options.output_dir,
-        &run_meta(loaded, &options),
-        &channels,
-        Some(&reference),
-    )?;
+    recorder.begin(&channels, Some(&reference))?;
     let start = Instant::now();
     let result = solve_dynamic(&ring, &loads, params);
     let wall_time = start.elapsed().as_secs_f64();
@@ -334,10 +317,10 @@ pub(super) fn run_dynamic_wall(
                 s.cable_work,
                 s.pressure_work,
             ]);
-            writer.append(s.time, &row)?;
+            recorder.append(s.time, &row)?;
         }
         for snap in &res.snapshots {
-            writer.append_snapshot(snap.time, &snap.nodes)?;
+            recorder.append_snapshot(snap.time, &snap.nodes)?;
         }
         let last = res.samples.last();
         summary.simulated_time_s = last.map_or(0.0, |s| s.time);
@@ -361,22 +344,18 @@ pub(super) fn run_dynamic_wall(
             .extra
             .insert("halved_steps".into(), json!(res.info.halved_steps));
     }
-    let result_path = writer.finish(status, &message, &summary.to_json())?;
-    Ok(RunReport {
-        summary,
-        result_path,
-    })
+    recorder.finish(status, &message, &summary)?;
+    Ok(summary)
 }
 
 /// `ring.free-inflation`: contract to the full stroke, let the cables go, time the recovery
 /// (`coupled::free_inflation`). The result file holds the summary.
 pub(super) fn run_free_inflation(
     loaded: &LoadedCase,
-    options: RunOptions<'_>,
-) -> Result<RunReport, RunError> {
+    recorder: &mut dyn Recorder,
+) -> Result<Summary, RunError> {
     let case = &loaded.case;
-    create_output_dir(&options.output_dir)?;
-    let writer = ResultWriter::create(&options.output_dir, &run_meta(loaded, &options), &[], None)?;
+    recorder.begin(&[], None)?;
     let start = Instant::now();
     let result = crate::coupled::free_inflation(case.coupled_params(), case.time.end);
     let wall_time = start.elapsed().as_secs_f64();
@@ -403,9 +382,6 @@ pub(super) fn run_free_inflation(
             .extra
             .insert("release_time_s".into(), json!(info.release_time_s));
     }
-    let result_path = writer.finish(status, &message, &summary.to_json())?;
-    Ok(RunReport {
-        summary,
-        result_path,
-    })
+    recorder.finish(status, &message, &summary)?;
+    Ok(summary)
 }

@@ -9,48 +9,15 @@
 //! completed (replacing an earlier result), to `result.failed.h5` when it failed or was
 //! interrupted, so that a failing run never replaces a good result.
 
-use super::summary::Status;
+use super::recorder::{OutputError, Recorder};
+use super::summary::{Status, Summary};
+use super::{RunMeta, FAILED_RESULT_FILE, RESULT_FILE};
 use crate::time::Channel;
 use hdf5::types::VarLenUnicode;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-/// A result file could not be written.
-#[derive(Debug, thiserror::Error)]
-#[error("result file {}: {what}: {source}", path.display())]
-pub struct OutputError {
-    /// The file.
-    pub path: PathBuf,
-    /// What was being done.
-    pub what: String,
-    /// The HDF5 library's error.
-    pub source: hdf5::Error,
-}
-
-/// The file name of a completed run's result.
-pub const RESULT_FILE: &str = "result.h5";
-/// The file name of a failed or interrupted run's result.
-pub const FAILED_RESULT_FILE: &str = "result.failed.h5";
 const PARTIAL_RESULT_FILE: &str = "result.h5.partial";
-
-/// What identifies a run in its result file.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RunMeta {
-    /// `[case] name`.
-    pub case_name: String,
-    /// "lumped" | "ring".
-    pub model: String,
-    /// The analysis.
-    pub analysis: String,
-    /// softjet's version.
-    pub softjet_version: String,
-    /// `git describe` of the build, or "unknown".
-    pub git_commit: String,
-    /// The case file's text, verbatim.
-    pub case_toml: String,
-    /// The case with every default filled in.
-    pub resolved_toml: String,
-}
 
 struct Series {
     dataset: hdf5::Dataset,
@@ -97,10 +64,10 @@ impl ResultWriter {
         let err = |what: &str| {
             let partial = partial.clone();
             let what = what.to_string();
-            move |source| OutputError {
+            move |source: hdf5::Error| OutputError {
                 path: partial,
                 what,
-                source,
+                source: source.into(),
             }
         };
         let file = hdf5::File::create(&partial).map_err(err("create"))?;
@@ -166,7 +133,11 @@ impl ResultWriter {
     fn err(&self, what: &str) -> impl FnOnce(hdf5::Error) -> OutputError {
         let path = self.partial.clone();
         let what = what.to_string();
-        move |source| OutputError { path, what, source }
+        move |source: hdf5::Error| OutputError {
+            path,
+            what,
+            source: source.into(),
+        }
     }
 
     /// Appends a sample: `values` holds the channels' values in order.
@@ -244,10 +215,10 @@ impl ResultWriter {
                 let wrap = |what: &str| {
                     let p = self.partial.clone();
                     let what = format!("{what} {path}");
-                    move |source| OutputError {
+                    move |source: hdf5::Error| OutputError {
                         path: p,
                         what,
-                        source,
+                        source: source.into(),
                     }
                 };
                 if s.width == 1 {
@@ -267,17 +238,17 @@ impl ResultWriter {
             if m > 0 {
                 let (r0, r1) = (s.rows, s.rows + m);
                 let partial = self.partial.clone();
-                let wrap = move |source| OutputError {
+                let wrap = move |source: hdf5::Error| OutputError {
                     path: partial,
                     what: "write /wall snapshots".into(),
-                    source,
+                    source: source.into(),
                 };
                 s.times.resize(r1).map_err(wrap)?;
                 let partial = self.partial.clone();
-                let wrap = move |source| OutputError {
+                let wrap = move |source: hdf5::Error| OutputError {
                     path: partial,
                     what: "write /wall snapshots".into(),
-                    source,
+                    source: source.into(),
                 };
                 (|| -> hdf5::Result<()> {
                     s.times.write_slice(&s.pending_times[..], r0..r1)?;
@@ -335,7 +306,7 @@ impl ResultWriter {
         file.close().map_err(|source| OutputError {
             path: partial.clone(),
             what: "close".into(),
-            source,
+            source: source.into(),
         })?;
         let target = match status {
             Status::Completed => dir.join(RESULT_FILE),
@@ -346,7 +317,7 @@ impl ResultWriter {
             return Err(OutputError {
                 path: partial,
                 what: format!("rename to {}", target.display()),
-                source: hdf5::Error::from(e.to_string().as_str()),
+                source: e.into(),
             });
         }
         if status == Status::Completed {
@@ -537,4 +508,87 @@ fn utc_now() -> String {
         rem % 3600 / 60,
         rem % 60
     )
+}
+
+/// The result file as a [`Recorder`]: `begin` creates `dir/result.h5.partial`, `finish` gives
+/// it its final name (see [`ResultWriter`]).
+pub struct Hdf5Recorder {
+    dir: PathBuf,
+    meta: RunMeta,
+    writer: Option<ResultWriter>,
+    result_path: Option<PathBuf>,
+}
+
+impl Hdf5Recorder {
+    /// A recorder that will write into `dir` (which must exist) with `meta`.
+    pub fn new(dir: &Path, meta: RunMeta) -> Self {
+        Hdf5Recorder {
+            dir: dir.to_path_buf(),
+            meta,
+            writer: None,
+            result_path: None,
+        }
+    }
+
+    /// Where the finished result file is (`None` before `finish`).
+    pub fn result_path(&self) -> Option<&Path> {
+        self.result_path.as_deref()
+    }
+
+    fn writer(&mut self) -> &mut ResultWriter {
+        self.writer
+            .as_mut()
+            .expect("a recorder is begun before it records and not used after it finished")
+    }
+}
+
+impl Recorder for Hdf5Recorder {
+    fn begin(
+        &mut self,
+        channels: &[Channel],
+        reference_outline: Option<&[[f64; 2]]>,
+    ) -> Result<(), OutputError> {
+        assert!(self.writer.is_none(), "a recorder is begun once");
+        self.writer = Some(ResultWriter::create(
+            &self.dir,
+            &self.meta,
+            channels,
+            reference_outline,
+        )?);
+        Ok(())
+    }
+
+    fn append(&mut self, time: f64, values: &[f64]) -> Result<(), OutputError> {
+        self.writer().append(time, values)
+    }
+
+    fn append_snapshot(&mut self, time: f64, nodes: &[[f64; 2]]) -> Result<(), OutputError> {
+        self.writer().append_snapshot(time, nodes)
+    }
+
+    fn write_dataset(
+        &mut self,
+        path: &str,
+        units: &str,
+        description: &str,
+        values: &[f64],
+        shape: &[usize],
+    ) -> Result<(), OutputError> {
+        self.writer()
+            .write_dataset(path, units, description, values, shape)
+    }
+
+    fn finish(
+        &mut self,
+        status: Status,
+        message: &str,
+        summary: &Summary,
+    ) -> Result<(), OutputError> {
+        let writer = self
+            .writer
+            .take()
+            .expect("a recorder is begun before it finishes, and finishes once");
+        self.result_path = Some(writer.finish(status, message, &summary.to_json())?);
+        Ok(())
+    }
 }

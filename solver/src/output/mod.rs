@@ -1,8 +1,37 @@
-//! Results: the HDF5 result file and the run summary.
+//! Results: where a run's series go ([`Recorder`]: the HDF5 result file with the `hdf5`
+//! feature, or memory), the run summary and the swim metrics.
 
+#[cfg(feature = "hdf5")]
 mod hdf5_writer;
 pub mod metrics;
+mod recorder;
 mod summary;
 
-pub use hdf5_writer::{OutputError, ResultWriter, RunMeta, FAILED_RESULT_FILE, RESULT_FILE};
+#[cfg(feature = "hdf5")]
+pub use hdf5_writer::{Hdf5Recorder, ResultWriter};
+pub use recorder::{MemoryDataset, MemoryRecorder, MemorySeries, OutputError, Recorder};
 pub use summary::{StaticSummary, Status, Summary, SwimSummary};
+
+/// The file name of a completed run's result.
+pub const RESULT_FILE: &str = "result.h5";
+/// The file name of a failed or interrupted run's result.
+pub const FAILED_RESULT_FILE: &str = "result.failed.h5";
+
+/// What identifies a run in its result file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunMeta {
+    /// `[case] name`.
+    pub case_name: String,
+    /// "lumped" | "ring".
+    pub model: String,
+    /// The analysis.
+    pub analysis: String,
+    /// softjet's version.
+    pub softjet_version: String,
+    /// `git describe` of the build, or "unknown".
+    pub git_commit: String,
+    /// The case file's text, verbatim.
+    pub case_toml: String,
+    /// The case with every default filled in.
+    pub resolved_toml: String,
+}
