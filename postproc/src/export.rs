@@ -75,7 +75,7 @@ pub fn summary_row(r: &RunResult, m: Option<&RunMetrics>) -> SummaryRow {
             ("mean speed (mm/s)", 1e3 * m.swim.mean_speed),
             ("V_e per cycle (ml)", 1e6 * m.swim.expelled_volume_per_cycle),
             ("stroke ratio L/D", m.swim.stroke_ratio),
-            ("mean thrust (mN)", 1e3 * m.mean_thrust_n),
+            ("mean thrust (mN)", 1e3 * m.swim.mean_thrust),
             ("thrust impulse per cycle (mN s)", 1e3 * impulse("thrust")),
             ("drag impulse per cycle (mN s)", 1e3 * impulse("drag")),
             (
@@ -111,7 +111,9 @@ pub fn summary_row(r: &RunResult, m: Option<&RunMetrics>) -> SummaryRow {
     }
 }
 
-fn fmt(v: f64) -> String {
+/// A value as the tables print it: 4 decimals (trailing zeros trimmed) between 0.01 and 1e5,
+/// else 4 significant digits in scientific notation; "n/a" when not finite.
+pub fn format_value(v: f64) -> String {
     if !v.is_finite() {
         return "n/a".into();
     }
@@ -158,7 +160,7 @@ pub fn markdown_table(rows: &[SummaryRow]) -> String {
     for r in rows {
         let _ = write!(out, "| {} |", r.label);
         for c in &cols {
-            let _ = write!(out, " {} |", fmt(value(r, c)));
+            let _ = write!(out, " {} |", format_value(value(r, c)));
         }
         out.push('\n');
     }
@@ -169,7 +171,7 @@ pub fn markdown_table(rows: &[SummaryRow]) -> String {
 pub fn markdown_transposed(row: &SummaryRow) -> String {
     let mut out = String::from("| quantity | value |\n|---|---|\n");
     for (c, v) in &row.values {
-        let _ = writeln!(out, "| {c} | {} |", fmt(*v));
+        let _ = writeln!(out, "| {c} | {} |", format_value(*v));
     }
     out
 }

@@ -1,18 +1,25 @@
-//! Metrics of a run read from its result file (definitions: docs/physics.md §3).
+//! Metrics of a run read from its result file (definitions: docs/physics.md §2-3).
 //!
-//! Cycles are rod revolutions: cycle k runs from the time the rod angle reaches 2πk to the time
-//! it reaches 2π(k+1), located by linear interpolation between samples (so a motor whose speed
-//! varies is followed); without `/rod/angle`, from the period 2π/w of the case's
-//! `actuation.angular_velocity`, from t = 0. The averaging window is, as in the summary, the whole
-//! cycles that start at or after half the stored time (else the plain last half).
+//! The swim metrics have one implementation, the solver's
+//! [`softjet_solver::output::metrics`]: its cycles (k·P from t = 0, P from
+//! [`softjet_solver::analyses::swim_cycle_period`] of the stored case), its averaging window and
+//! its [`swim_metrics`]. Every swim number the run's summary holds (`/summary`, computed by the
+//! solver on every time step) is taken from it, so that `report.md` and `summary.json` agree to
+//! the last digit; the rest (and everything, for a result without a summary) is [`swim_metrics`]
+//! on the stored samples. Recomputing on the samples would not agree: they are every
+//! `output.interval` (10 ms) where the steps are 2 ms, and sampling misses the short thrust pulses
+//! (test1-ring: mean thrust 13.97 mN on the samples, 14.09 mN on every step).
 //!
-//! Signals are samples at the output times; integrals use the trapezoid rule on them, exact for
-//! piecewise-linear signals, with partial intervals at window ends. The headline swim numbers
-//! (mean speed, stroke ratio, ...) come from the solver's own [`swim_metrics`], fed with the
-//! stored samples, so that `post` and `run` agree by construction.
+//! What the summary does not hold is computed here from the samples, over the same cycles and
+//! window: per-cycle values, the impulse of every force under `/body`, slack fraction, jet
+//! power, efficiency, cost of transport. Integrals use the trapezoid rule on the samples, exact
+//! for piecewise-linear signals, with partial intervals at window ends.
 
 use crate::result::RunResult;
-use softjet_solver::output::metrics::{swim_metrics, SwimMetrics};
+use softjet_solver::output::metrics::{
+    averaging_window, completed_cycles, expelled_volume_range, position_at, swim_metrics,
+    SwimMetrics,
+};
 use softjet_solver::time::StepRecord;
 use std::collections::BTreeMap;
 use std::f64::consts::{PI, TAU};
@@ -67,50 +74,11 @@ pub fn cycle_average(time: &[f64], values: &[f64], a: f64, b: f64) -> f64 {
     integrate(time, values, a, b) / (b - a)
 }
 
-/// Cycle boundaries from the rod angle: the times at which it reaches whole multiples of 2π
-/// (the first boundary is the first sample when the angle starts at a multiple).
-pub fn cycle_boundaries_from_angle(time: &[f64], angle: &[f64]) -> Vec<f64> {
-    assert_eq!(time.len(), angle.len(), "one angle per sample");
-    let mut out = Vec::new();
-    if time.is_empty() {
-        return out;
-    }
-    let mut k = (angle[0] / TAU - 1e-9).ceil();
-    if (angle[0] - k * TAU).abs() < 1e-9 {
-        out.push(time[0]);
-        k += 1.0;
-    }
-    for i in 1..time.len() {
-        while angle[i] >= k * TAU - 1e-12 && angle[i - 1] < k * TAU {
-            let s = (k * TAU - angle[i - 1]) / (angle[i] - angle[i - 1]);
-            out.push(time[i - 1] + s * (time[i] - time[i - 1]));
-            k += 1.0;
-        }
-    }
-    out
-}
-
-/// Cycle boundaries k·period from t = 0 up to `end`.
+/// Cycle boundaries k·period from t = 0 up to `end` (the solver's cycles).
 pub fn cycle_boundaries_from_period(period: f64, end: f64) -> Vec<f64> {
     assert!(period > 0.0, "a cycle period must be positive");
-    let n = (end / period + 1e-9).floor() as usize;
+    let n = completed_cycles(end, period);
     (0..=n).map(|k| k as f64 * period).collect()
-}
-
-/// The averaging window: whole cycles starting at or after half the end time, else the last
-/// half. Returns the window and the indices of the cycles in it.
-pub fn averaging_window(
-    boundaries: &[f64],
-    start: f64,
-    end: f64,
-) -> ((f64, f64), std::ops::Range<usize>) {
-    let half = start + 0.5 * (end - start);
-    let n_cycles = boundaries.len().saturating_sub(1);
-    let first = (0..n_cycles).find(|&k| boundaries[k] >= half - 1e-9);
-    match first {
-        Some(k) => ((boundaries[k], boundaries[n_cycles]), k..n_cycles),
-        None => ((half, end), 0..0),
-    }
 }
 
 /// Metrics of one cycle.
@@ -138,28 +106,50 @@ pub struct CycleMetrics {
     pub slack_fraction: Option<f64>,
 }
 
+/// Where the headline swim numbers of a [`RunMetrics`] came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SwimSource {
+    /// The run's summary (the solver's metrics on every step).
+    Summary,
+    /// The solver's metrics on the stored samples (the result has no swim summary).
+    Samples,
+}
+
+impl SwimSource {
+    /// As the report says it.
+    pub fn describe(self) -> &'static str {
+        match self {
+            SwimSource::Summary => "the run's summary (every time step)",
+            SwimSource::Samples => "the stored samples (the result has no swim summary)",
+        }
+    }
+}
+
 /// Metrics of a run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunMetrics {
-    /// The solver's swim metrics on the stored samples.
+    /// The swim metrics: the summary's where it has them, else the solver's [`swim_metrics`]
+    /// on the stored samples.
     pub swim: SwimMetrics,
+    /// Where `swim`'s headline numbers came from.
+    pub swim_source: SwimSource,
+    /// The cycle period P, s.
+    pub period: f64,
     /// Every whole cycle of the run.
     pub cycles: Vec<CycleMetrics>,
-    /// The averaging window, s.
+    /// The averaging window, s (= `swim.window`).
     pub window: (f64, f64),
     /// Cycles in the window.
     pub window_cycles: std::ops::Range<usize>,
-    /// Where the cycle boundaries came from ("rod angle" or "case period").
-    pub cycle_source: &'static str,
     /// Mean over the window's cycles of each force's impulse per cycle, N s.
     pub impulse_per_cycle_n_s: BTreeMap<String, f64>,
-    /// Mean thrust over the window, N.
-    pub mean_thrust_n: f64,
     /// Time fraction with at least one slack cable over the window.
     pub slack_fraction: Option<f64>,
-    /// Refill through the valve per cycle (window mean), m³.
+    /// Refill through the valve per cycle over the window, m³ (`swim`'s, where the result has
+    /// a valve).
     pub refill_valve_per_cycle_m3: Option<f64>,
-    /// Refill backwards through the nozzle per cycle (window mean), m³.
+    /// Refill backwards through the nozzle per cycle over the window, m³ (`swim`'s, where the
+    /// result has a nozzle flow).
     pub refill_nozzle_per_cycle_m3: Option<f64>,
     /// Mean kinetic-energy flux of the jet (body frame) over the window, W.
     pub jet_power_w: Option<f64>,
@@ -186,6 +176,73 @@ pub enum MetricsError {
     TooShort(usize),
 }
 
+/// The cycle period of a stored run: the solver's rule on the stored (resolved) case, else
+/// 2π/w from `actuation.angular_velocity`.
+pub fn cycle_period(r: &RunResult) -> Option<f64> {
+    let case = toml::to_string(&r.case)
+        .ok()
+        .and_then(|text| softjet_solver::case::parse_str(&text).ok());
+    match case {
+        Some(c) => Some(softjet_solver::analyses::swim_cycle_period(&c)),
+        None => r
+            .case_f64("actuation.angular_velocity")
+            .filter(|&w| w > 0.0)
+            .map(|w| TAU / w),
+    }
+}
+
+/// A number of the summary: `Some(NaN)` where it was stored as NaN (JSON null), `None` where
+/// the summary lacks the key.
+fn summary_number(r: &RunResult, key: &str) -> Option<f64> {
+    r.summary.get(key).map(|v| v.as_f64().unwrap_or(f64::NAN))
+}
+
+/// `swim` with every value the summary holds replaced by the summary's.
+fn with_summary(mut swim: SwimMetrics, r: &RunResult) -> (SwimMetrics, SwimSource) {
+    let Some(mean_speed) = summary_number(r, "mean_speed_m_per_s") else {
+        return (swim, SwimSource::Samples);
+    };
+    swim.mean_speed = mean_speed;
+    let set = |x: &mut f64, key: &str| {
+        if let Some(v) = summary_number(r, key) {
+            *x = v;
+        }
+    };
+    set(&mut swim.final_position, "final_position_m");
+    set(
+        &mut swim.expelled_volume_per_cycle,
+        "expelled_volume_per_cycle_m3",
+    );
+    set(&mut swim.max_expelled_volume, "max_expelled_volume_m3");
+    set(&mut swim.stroke_ratio, "stroke_ratio");
+    set(&mut swim.peak_thrust, "peak_thrust_n");
+    set(&mut swim.mean_thrust, "mean_thrust_n");
+    set(&mut swim.mass_balance_error, "mass_balance_error");
+    set(
+        &mut swim.refill_valve_per_cycle,
+        "refill_valve_per_cycle_m3",
+    );
+    set(
+        &mut swim.refill_nozzle_per_cycle,
+        "refill_nozzle_per_cycle_m3",
+    );
+    if let Some(c) = r.summary.get("cycles").and_then(|v| v.as_u64()) {
+        swim.cycles = c as usize;
+    }
+    if let Some([a, b]) = r
+        .summary
+        .get("averaging_window_s")
+        .and_then(|v| v.as_array())
+        .and_then(|w| <&[_; 2]>::try_from(w.as_slice()).ok())
+    {
+        swim.window = (
+            a.as_f64().unwrap_or(f64::NAN),
+            b.as_f64().unwrap_or(f64::NAN),
+        );
+    }
+    (swim, SwimSource::Summary)
+}
+
 /// Computes the metrics of a swim run.
 pub fn run_metrics(r: &RunResult) -> Result<RunMetrics, MetricsError> {
     let t = &r.time;
@@ -209,19 +266,9 @@ pub fn run_metrics(r: &RunResult) -> Result<RunMetrics, MetricsError> {
     let valve_flow = r.scalar("valve/flow_rate");
     let diameter = r.case_f64("nozzle.diameter").unwrap_or(f64::NAN);
     let a_d = 0.25 * PI * diameter * diameter * diameter;
-    let (t0, t_end) = (t[0], t[t.len() - 1]);
+    let t_end = t[t.len() - 1];
 
-    let (boundaries, cycle_source) = match (
-        r.scalar("rod/angle"),
-        r.case_f64("actuation.angular_velocity"),
-    ) {
-        (Some(angle), _) => (cycle_boundaries_from_angle(t, angle), "rod angle"),
-        (None, Some(w)) if w > 0.0 => (cycle_boundaries_from_period(TAU / w, t_end), "case period"),
-        _ => (vec![t0, t_end], "whole run"),
-    };
-    let (window, window_cycles) = averaging_window(&boundaries, t0, t_end);
-
-    // The solver's metrics on the samples (its cycles start at 0 with the case's period).
+    // The samples as the solver's per-step records, for its metrics.
     let history: Vec<StepRecord> = (0..t.len())
         .map(|i| StepRecord {
             time: t[i],
@@ -233,11 +280,12 @@ pub fn run_metrics(r: &RunResult) -> Result<RunMetrics, MetricsError> {
             inflow_rate: valve_flow.map_or(0.0, |q| q[i]),
         })
         .collect();
-    let period = match boundaries.len() {
-        0 | 1 => t_end - t0,
-        n => (boundaries[n - 1] - boundaries[0]) / (n - 1) as f64,
-    };
-    let swim = swim_metrics(&history, period.max(f64::MIN_POSITIVE), a_d);
+    // Without a period (no case), the whole stored run is one cycle.
+    let period = cycle_period(r).unwrap_or(t_end).max(f64::MIN_POSITIVE);
+    let boundaries = cycle_boundaries_from_period(period, t_end);
+    let (_, window_cycles) = averaging_window(t_end, period);
+    let (swim, swim_source) = with_summary(swim_metrics(&history, period, a_d), r);
+    let window = swim.window;
 
     let forces: Vec<&crate::result::Series> = r
         .series
@@ -259,13 +307,12 @@ pub fn run_metrics(r: &RunResult) -> Result<RunMetrics, MetricsError> {
             .iter()
             .map(|s| (short_name(&s.path), integrate(t, &s.values, a, b)))
             .collect();
-        let v = range_within(t, &expelled, a, b);
+        let v = expelled_volume_range(&history, a, b).unwrap_or(f64::NAN);
         cycles.push(CycleMetrics {
             index: k,
             start_s: a,
             end_s: b,
-            mean_speed_m_per_s: (interpolate(t, position, b) - interpolate(t, position, a))
-                / (b - a),
+            mean_speed_m_per_s: (position_at(&history, b) - position_at(&history, a)) / (b - a),
             impulse_n_s,
             expelled_volume_m3: v,
             stroke_ratio: v / a_d,
@@ -289,9 +336,7 @@ pub fn run_metrics(r: &RunResult) -> Result<RunMetrics, MetricsError> {
         .collect();
     let (ta, tb) = window;
     let duration = tb - ta;
-    let distance = interpolate(t, position, tb) - interpolate(t, position, ta);
-    let mean_speed = distance / duration;
-    let mean_thrust = cycle_average(t, thrust, ta, tb);
+    let distance = swim.mean_speed * duration;
     let rho = r.case_f64("fluid.density").unwrap_or(1000.0);
     let mass = r.case_f64("body.mass");
     let jet_energy = match (
@@ -319,17 +364,20 @@ pub fn run_metrics(r: &RunResult) -> Result<RunMetrics, MetricsError> {
         (Some(e), Some(wd)) if wd > 0.0 => Some(e / wd),
         _ => None,
     };
-    let thrust_power = mean_thrust * mean_speed;
+    let thrust_power = swim.mean_thrust * swim.mean_speed;
+    let has_summary = |key: &str| r.summary.contains_key(key);
     Ok(RunMetrics {
-        swim,
         window,
         window_cycles: window_cycles.clone(),
-        cycle_source,
+        period,
         impulse_per_cycle_n_s,
-        mean_thrust_n: mean_thrust,
         slack_fraction: any_slack.as_ref().map(|s| held_fraction(t, s, ta, tb)),
-        refill_valve_per_cycle_m3: mean_of(&|c| c.refill_valve_m3),
-        refill_nozzle_per_cycle_m3: mean_of(&|c| c.refill_nozzle_m3),
+        refill_valve_per_cycle_m3: (valve_flow.is_some()
+            || has_summary("refill_valve_per_cycle_m3"))
+        .then_some(swim.refill_valve_per_cycle),
+        refill_nozzle_per_cycle_m3: (nozzle_flow.is_some()
+            || has_summary("refill_nozzle_per_cycle_m3"))
+        .then_some(swim.refill_nozzle_per_cycle),
         jet_power_w: jet_energy.map(|e| e / duration),
         thrust_power_w: thrust_power,
         propulsive_efficiency: jet_energy
@@ -339,24 +387,13 @@ pub fn run_metrics(r: &RunResult) -> Result<RunMetrics, MetricsError> {
         cost_of_transport: cot(input_energy),
         jet_cost_of_transport: cot(jet_energy),
         cycles,
+        swim,
+        swim_source,
     })
 }
 
 fn short_name(path: &str) -> String {
     path.rsplit('/').next().unwrap_or(path).to_string()
-}
-
-/// max − min of the signal over [a, b] (samples inside plus the interpolated ends).
-fn range_within(time: &[f64], values: &[f64], a: f64, b: f64) -> f64 {
-    let mut lo = interpolate(time, values, a).min(interpolate(time, values, b));
-    let mut hi = interpolate(time, values, a).max(interpolate(time, values, b));
-    for (&t, &v) in time.iter().zip(values) {
-        if t > a && t < b {
-            lo = lo.min(v);
-            hi = hi.max(v);
-        }
-    }
-    hi - lo
 }
 
 /// Fraction of [a, b] during which a 0/1 flag is 1, each sample holding over the interval that
@@ -438,47 +475,6 @@ mod tests {
         // g is applied to the samples: max(f, 0) of (−1, 1, −1) is the hat (0, 1, 0), area 1.
         let clamped = integrate_with(&t, &[-1.0, 1.0, -1.0], 0.0, 2.0, |x| x.max(0.0));
         assert!((clamped - 1.0).abs() < 1e-15, "{clamped}");
-    }
-
-    #[test]
-    fn cycles_follow_the_rod_angle_even_when_the_rod_speed_varies() {
-        // α = w t for 10 s, then twice as fast: boundaries at 2π k / w, then closer.
-        let w = 3.76;
-        let t = samples(14.0, 1e-3);
-        let angle: Vec<f64> = t
-            .iter()
-            .map(|&t| {
-                if t < 10.0 {
-                    w * t
-                } else {
-                    10.0 * w + 2.0 * w * (t - 10.0)
-                }
-            })
-            .collect();
-        let b = cycle_boundaries_from_angle(&t, &angle);
-        let period = TAU / w;
-        assert_eq!(b[0], 0.0);
-        for (k, &tb) in b.iter().enumerate().take(5) {
-            assert!((tb - k as f64 * period).abs() < 1e-9, "{k}: {tb}");
-        }
-        let last = b.len() - 1;
-        assert!((b[last] - b[last - 1] - 0.5 * period).abs() < 1e-9);
-        // Same as the period rule where the speed is constant.
-        let p = cycle_boundaries_from_period(period, 9.0);
-        for (x, y) in p.iter().zip(&b) {
-            assert!((x - y).abs() < 1e-9);
-        }
-    }
-
-    #[test]
-    fn window_is_the_whole_cycles_of_the_second_half() {
-        let b = cycle_boundaries_from_period(1.67, 40.0);
-        let (w, cycles) = averaging_window(&b, 0.0, 40.0);
-        // 40 s at 1.67 s: 23 cycles; the first starting at or after 20 s is cycle 12.
-        assert_eq!(cycles, 12..23);
-        assert!((w.0 - 12.0 * 1.67).abs() < 1e-12 && (w.1 - 23.0 * 1.67).abs() < 1e-12);
-        let (w, cycles) = averaging_window(&[0.0, 30.0], 0.0, 10.0);
-        assert_eq!((w, cycles), ((5.0, 10.0), 0..0));
     }
 
     #[test]

@@ -49,9 +49,16 @@ pub fn run_report(
     if let Some(m) = m {
         let _ = writeln!(
             s,
-            "Averaged over the whole cycles {}..{} ({:.2} to {:.2} s; cycles from the {}); \
-             definitions in docs/physics.md §3.\n",
-            m.window_cycles.start, m.window_cycles.end, m.window.0, m.window.1, m.cycle_source
+            "Averaged over the whole cycles {}..{} ({:.2} to {:.2} s; cycles of {:.4} s from \
+             t = 0); mean speed, V_e per cycle, stroke ratio, mean thrust and refill from {}, the \
+             impulses, slack, powers and costs of transport from the stored samples; \
+             definitions in docs/physics.md §2-3.\n",
+            m.window_cycles.start,
+            m.window_cycles.end,
+            m.window.0,
+            m.window.1,
+            m.period,
+            m.swim_source.describe()
         );
     }
     s.push_str(&markdown_transposed(&summary_row(r, m)));

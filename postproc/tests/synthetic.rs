@@ -2,7 +2,7 @@
 //! model will write): known signals give known metrics, and every figure is drawn.
 
 use hdf5::types::VarLenUnicode;
-use softjet_postproc::metrics::{run_metrics, STANDARD_GRAVITY};
+use softjet_postproc::metrics::{run_metrics, SwimSource, STANDARD_GRAVITY};
 use softjet_postproc::{post, PostOptions, RunResult};
 use std::f64::consts::{PI, TAU};
 use std::path::{Path, PathBuf};
@@ -249,7 +249,9 @@ fn known_signals_give_known_metrics() {
     let r = RunResult::open(&dir).unwrap();
     assert_eq!(r.path, path);
     let m = run_metrics(&r).unwrap();
-    assert_eq!(m.cycle_source, "rod angle");
+    // The summary holds the mean speed only: that one from it, the rest from the samples.
+    assert_eq!(m.swim_source, SwimSource::Summary);
+    assert!(close(m.period, 1.0, 1e-12), "{}", m.period);
     assert_eq!(m.cycles.len(), 10);
     assert_eq!(m.window_cycles, 5..10);
     assert!(close(m.swim.mean_speed, U, 1e-9), "{}", m.swim.mean_speed);

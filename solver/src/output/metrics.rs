@@ -1,9 +1,14 @@
-//! Swim metrics over the per-step history of a run (the summary keys of DESIGN.md §2).
+//! Swim metrics over the per-step history of a run (the summary keys of DESIGN.md §2): the one
+//! implementation, used for the summary (on every step) and by `softjet post` (on the stored
+//! samples, for results without a summary, and for the per-cycle table).
 //!
-//! Cycles are rod revolutions, of period P = 2π/w, starting at t = 0. "The last half of the run"
-//! is the whole cycles that start at or after half the simulated time; when there is none, the
-//! plain last half. The mean speed over that window is the exact cycle average
-//! (x(t_b) − x(t_a))/(t_b − t_a), with positions interpolated linearly between steps.
+//! Cycles are rod revolutions, of period P = 2π/w (`analyses::swim_cycle_period`), starting at
+//! t = 0. "The last half of the run" is the whole cycles that start at or after half the
+//! simulated time; when there is none, the plain last half ([`averaging_window`]). The mean
+//! speed over that window is the exact cycle average (x(t_b) − x(t_a))/(t_b − t_a), with
+//! positions interpolated linearly between steps ([`position_at`]). Integrals over the window
+//! (thrust, refill) are Σ f(t_i) (t_i − t_{i−1}) over the steps that end inside it: a record
+//! holds the step's value at its end, which for the implicit steppers is the value over the step.
 
 use crate::time::StepRecord;
 
@@ -45,32 +50,16 @@ pub fn swim_metrics(
 ) -> SwimMetrics {
     assert!(history.len() >= 2, "swim metrics need at least one step");
     let end = history.last().map(|r| r.time).unwrap_or(0.0);
-    let cycles = (end / period + 1e-9).floor() as usize;
-    let first = (0.5 * end / period - 1e-9).ceil() as usize;
-    let (window, cycle_range) = if cycles > first {
-        (
-            (first as f64 * period, cycles as f64 * period),
-            first..cycles,
-        )
-    } else {
-        ((0.5 * end, end), 0..0)
-    };
+    let cycles = completed_cycles(end, period);
+    let (window, cycle_range) = averaging_window(end, period);
     let (ta, tb) = window;
     let mean_speed = (position_at(history, tb) - position_at(history, ta)) / (tb - ta);
 
     let mut per_cycle = Vec::new();
     for k in cycle_range {
         let (c0, c1) = (k as f64 * period, (k + 1) as f64 * period);
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for r in history
-            .iter()
-            .filter(|r| r.time >= c0 - 1e-12 && r.time <= c1 + 1e-12)
-        {
-            lo = lo.min(r.expelled_volume);
-            hi = hi.max(r.expelled_volume);
-        }
-        if hi >= lo {
-            per_cycle.push(hi - lo);
+        if let Some(v) = expelled_volume_range(history, c0, c1) {
+            per_cycle.push(v);
         }
     }
     let expelled_volume_per_cycle = if per_cycle.is_empty() {
@@ -118,8 +107,41 @@ pub fn swim_metrics(
     }
 }
 
-/// Position at time `t`, interpolated linearly between steps.
-fn position_at(history: &[StepRecord], t: f64) -> f64 {
+/// Whole cycles of period `period` completed by `end`.
+pub fn completed_cycles(end: f64, period: f64) -> usize {
+    (end / period + 1e-9).floor() as usize
+}
+
+/// The averaging window of a run that ends at `end`: the whole cycles k·P..(k+1)·P that start at
+/// or after `end`/2, else the plain last half; with the indices of the cycles in it.
+pub fn averaging_window(end: f64, period: f64) -> ((f64, f64), std::ops::Range<usize>) {
+    let cycles = completed_cycles(end, period);
+    let first = (0.5 * end / period - 1e-9).ceil() as usize;
+    if cycles > first {
+        (
+            (first as f64 * period, cycles as f64 * period),
+            first..cycles,
+        )
+    } else {
+        ((0.5 * end, end), 0..0)
+    }
+}
+
+/// max − min of the expelled volume over the records in [c0, c1]; `None` without records.
+pub fn expelled_volume_range(history: &[StepRecord], c0: f64, c1: f64) -> Option<f64> {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for r in history
+        .iter()
+        .filter(|r| r.time >= c0 - 1e-12 && r.time <= c1 + 1e-12)
+    {
+        lo = lo.min(r.expelled_volume);
+        hi = hi.max(r.expelled_volume);
+    }
+    (hi >= lo).then_some(hi - lo)
+}
+
+/// Position at time `t`, interpolated linearly between steps (held beyond the ends).
+pub fn position_at(history: &[StepRecord], t: f64) -> f64 {
     let i = history.partition_point(|r| r.time < t);
     if i == 0 {
         return history[0].position;
@@ -159,6 +181,16 @@ mod tests {
                 }
             })
             .collect()
+    }
+
+    #[test]
+    fn window_is_the_whole_cycles_of_the_second_half() {
+        // 40 s at 1.67 s: 23 cycles; the first starting at or after 20 s is cycle 12.
+        let (w, cycles) = averaging_window(40.0, 1.67);
+        assert_eq!(cycles, 12..23);
+        assert!((w.0 - 12.0 * 1.67).abs() < 1e-12 && (w.1 - 23.0 * 1.67).abs() < 1e-12);
+        // Shorter than two cycles: no whole cycle starts in the second half.
+        assert_eq!(averaging_window(3.0, 2.0), ((1.5, 3.0), 0..0));
     }
 
     #[test]
