@@ -424,3 +424,58 @@ pub fn lumped_swim_metrics(
         case.nozzle.area_times_diameter(),
     ))
 }
+
+#[cfg(test)]
+mod run_tests {
+    use super::*;
+
+    fn shortened(rel: &str, end: f64) -> LoadedCase {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(rel);
+        let mut loaded = crate::case::load(&path).expect("bundled cases are valid");
+        loaded.case.time.end = end;
+        loaded
+    }
+
+    #[test]
+    fn a_case_runs_in_memory_with_its_series_and_the_same_metrics_as_the_study_path() {
+        // 6 s: three cycles of 1.67 s, the third one in the last half.
+        let loaded = shortened("cases/serchi2013/test1.toml", 6.0);
+        let (summary, rec) = run_case_in_memory(&loaded).unwrap();
+        assert_eq!(summary.status, Status::Completed);
+        assert_eq!(rec.status, Some(Status::Completed));
+        assert_eq!(
+            rec.summary.as_ref().map(Summary::to_json),
+            Some(summary.to_json())
+        );
+        // Samples every output.interval (10 ms) from t = 0 to the end, every channel filled.
+        assert_eq!(rec.time.len(), 601);
+        for s in &rec.series {
+            assert_eq!(
+                s.values.len(),
+                s.channel.width * rec.time.len(),
+                "{}",
+                s.channel.path
+            );
+        }
+        let x = rec.scalar("body/position").unwrap();
+        let swim = summary.swim.unwrap();
+        assert_eq!(x[x.len() - 1], swim.final_position_m);
+        assert!(!rec.snapshots.is_empty() && rec.reference_outline.is_some());
+        // The study path has no output callback, so its steps do not land on output times: the
+        // last bits differ, nothing more.
+        let study = lumped_swim_metrics(&loaded.case).unwrap().mean_speed;
+        let rel = (study - swim.mean_speed_m_per_s).abs() / study.abs();
+        assert!(rel < 1e-12, "{study} against {}", swim.mean_speed_m_per_s);
+    }
+
+    #[test]
+    fn a_static_sweep_records_its_datasets_in_memory() {
+        let loaded = shortened("cases/verification/ring-static-sweep.toml", 0.0);
+        let (summary, rec) = run_case_in_memory(&loaded).unwrap();
+        assert_eq!(summary.status, Status::Completed, "{}", summary.message);
+        let c = &rec.datasets["static/contraction"];
+        assert_eq!(c.units, "m");
+        assert_eq!(rec.datasets["static/cable_tension"].shape, [c.shape[0], 4]);
+        assert_eq!(rec.snapshots.len(), 1);
+    }
+}
