@@ -2,56 +2,102 @@
 //! simulated time and prints the summary numbers.
 //!
 //! ```text
-//! cargo run --release -p softjet-solver --example coupled_test1 -- [END_TIME_S] [STEP_S] [N_ELEMENTS] [W_RAD_PER_S]
+//! cargo run --release -p softjet-solver --example coupled_test1 -- \
+//!     [END_TIME_S] [STEP_S] [N_ELEMENTS] [W_RAD_PER_S] [OPTIONS]
 //! ```
-//! Defaults: 40 s, 2 ms, 64 elements, 3.76 rad/s (test 1; 5.32 for test 2). Environment:
-//! SOFTJET_MOTOR (DC gearmotor instead of the prescribed rod), SOFTJET_NOZZLE=L,D (m), SOFTJET_RTOL (local error control, STEP_S the largest step), SOFTJET_FULL_NEWTON,
-//! SOFTJET_REFACTOR_RATIO, SOFTJET_NEWTON_TOL, SOFTJET_FAER_SEQ (sequential faer).
+//! Defaults: 40 s, 2 ms, 64 elements, 3.76 rad/s (test 1; 5.32 for test 2). Options:
+//! - `--motor`: the DC gearmotor instead of the prescribed rod;
+//! - `--nozzle L,D`: nozzle length and diameter, m (e.g. `0.060,0.020` for Nozzle-3);
+//! - `--rtol X`: local error control with tolerance X (STEP_S becomes the largest step);
+//! - `--full-newton`: a fresh Jacobian every iteration (default: simplified Newton);
+//! - `--refactor-ratio X`, `--newton-tol X`: the integrator's settings of those names;
+//! - `--faer-seq`: sequential faer (no threads).
 
 use softjet_solver::coupled::{fluid_index as fi, CoupledModel, CoupledParams};
 use softjet_solver::time::Model;
 use std::time::Instant;
 
+/// Positional numbers and `--name [value]` options.
+struct Args {
+    positional: Vec<f64>,
+    options: Vec<(String, Option<String>)>,
+}
+
+impl Args {
+    fn parse() -> Args {
+        const WITH_VALUE: [&str; 4] = ["--nozzle", "--rtol", "--refactor-ratio", "--newton-tol"];
+        const FLAGS: [&str; 3] = ["--motor", "--full-newton", "--faer-seq"];
+        let mut it = std::env::args().skip(1);
+        let (mut positional, mut options) = (Vec::new(), Vec::new());
+        while let Some(a) = it.next() {
+            if WITH_VALUE.contains(&a.as_str()) {
+                let v = it.next().unwrap_or_else(|| panic!("{a} needs a value"));
+                options.push((a, Some(v)));
+            } else if FLAGS.contains(&a.as_str()) {
+                options.push((a, None));
+            } else {
+                positional.push(a.parse().unwrap_or_else(|_| panic!("unknown argument {a}")));
+            }
+        }
+        Args {
+            positional,
+            options,
+        }
+    }
+
+    fn arg(&self, i: usize, default: f64) -> f64 {
+        self.positional.get(i).copied().unwrap_or(default)
+    }
+
+    fn flag(&self, name: &str) -> bool {
+        self.options.iter().any(|(n, _)| n == name)
+    }
+
+    fn value(&self, name: &str) -> Option<&str> {
+        self.options
+            .iter()
+            .find(|(n, _)| n == name)
+            .and_then(|(_, v)| v.as_deref())
+    }
+
+    fn number(&self, name: &str) -> Option<f64> {
+        self.value(name).map(|v| {
+            v.parse()
+                .unwrap_or_else(|_| panic!("{name}: not a number: {v}"))
+        })
+    }
+}
+
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let arg = |i: usize, default: f64| {
-        args.get(i)
-            .map(|s| s.parse::<f64>().expect("numeric argument"))
-            .unwrap_or(default)
-    };
-    let end_time = arg(1, 40.0);
-    if std::env::var_os("SOFTJET_FAER_SEQ").is_some() {
+    let args = Args::parse();
+    let end_time = args.arg(0, 40.0);
+    if args.flag("--faer-seq") {
         faer::set_global_parallelism(faer::Par::Seq);
     }
     let mut params = CoupledParams::robot_test1();
-    params.integrator.time_step = arg(2, 2e-3);
-    params.ring.n_elements = arg(3, 64.0) as usize;
-    params.rod.angular_velocity = arg(4, params.rod.angular_velocity);
-    params.integrator.simplified_newton = std::env::var_os("SOFTJET_FULL_NEWTON").is_none();
-    let env = |name: &str| {
-        std::env::var(name)
-            .ok()
-            .map(|v| v.parse::<f64>().expect(name))
-    };
-    if let Some(r) = env("SOFTJET_REFACTOR_RATIO") {
+    params.integrator.time_step = args.arg(1, 2e-3);
+    params.ring.n_elements = args.arg(2, 64.0) as usize;
+    params.rod.angular_velocity = args.arg(3, params.rod.angular_velocity);
+    params.integrator.simplified_newton = !args.flag("--full-newton");
+    if let Some(r) = args.number("--refactor-ratio") {
         params.integrator.refactor_ratio = r;
     }
-    if let Ok(spec) = std::env::var("SOFTJET_NOZZLE") {
-        // "LENGTH,DIAMETER" in m, e.g. "0.060,0.020" for Nozzle-3.
+    if let Some(spec) = args.value("--nozzle") {
         let v: Vec<f64> = spec
             .split(',')
-            .map(|x| x.parse().expect("SOFTJET_NOZZLE"))
+            .map(|x| x.parse().expect("--nozzle LENGTH,DIAMETER"))
             .collect();
+        assert_eq!(v.len(), 2, "--nozzle LENGTH,DIAMETER");
         params.nozzle.length = v[0];
         params.nozzle.diameter = v[1];
     }
-    if std::env::var_os("SOFTJET_MOTOR").is_some() {
+    if args.flag("--motor") {
         params.motor = Some(softjet_solver::coupled::MotorParams::default());
     }
-    if let Some(r) = env("SOFTJET_RTOL") {
+    if let Some(r) = args.number("--rtol") {
         params.integrator.error_tolerance = Some(r);
     }
-    if let Some(t) = env("SOFTJET_NEWTON_TOL") {
+    if let Some(t) = args.number("--newton-tol") {
         params.integrator.tolerance = t;
     }
     let h = params.integrator.time_step;
