@@ -349,17 +349,11 @@ fn post(
     Ok(ExitCode::SUCCESS)
 }
 
-/// Both models on one case: lumped and ring runs, a side-by-side table, one JSON object, and the
-/// overlay figures of `softjet post --compare` (velocity histories among them).
+/// Both models on one case (`postproc::compare::run_comparison`): prints the side-by-side table
+/// or one JSON object.
 fn compare(path: &Path, output: Option<PathBuf>, json: bool) -> Result<ExitCode, Failure> {
+    use postproc::compare::{self, ComparisonError};
     let loaded = load(path)?;
-    if loaded.case.case.analysis != case::AnalysisKind::Swim {
-        return Err(bad_input(anyhow::anyhow!(
-            "{}: case.analysis: compare runs swim cases (got \"{}\")",
-            path.display(),
-            loaded.case.case.analysis.as_str()
-        )));
-    }
     let dir = output.unwrap_or_else(|| {
         analyses::default_output_dir(
             Path::new("."),
@@ -368,131 +362,37 @@ fn compare(path: &Path, output: Option<PathBuf>, json: bool) -> Result<ExitCode,
     });
     ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::Relaxed))
         .context("cannot install the Ctrl-C handler")?;
-    let mut summaries = Vec::new();
-    for model in [ModelKind::Lumped, ModelKind::Ring] {
-        let mut variant = loaded.clone();
-        variant.case.case.model = model;
-        let problems = case::validate(&variant.case);
-        if !problems.is_empty() {
-            let list: Vec<String> = problems.iter().map(|(k, m)| format!("{k}: {m}")).collect();
-            return Err(bad_input(anyhow::anyhow!(
-                "{}: not valid for the {} model: {}",
-                path.display(),
-                model.as_str(),
-                list.join("; ")
-            )));
-        }
-        eprintln!("running the {} model ...", model.as_str());
-        let options = RunOptions {
-            output_dir: dir.join(model.as_str()),
-            git_commit: env!("SOFTJET_GIT_COMMIT").to_string(),
-            interrupt: &INTERRUPTED,
-            progress: None,
-        };
-        let report = analyses::run_case(&variant, options).map_err(|e| match e {
-            analyses::RunError::Setup(_) => bad_input(e),
-            other => Failure::from(other),
-        })?;
-        if report.summary.status != Status::Completed {
-            return Err(Failure {
-                code: 3,
-                error: anyhow::anyhow!(
-                    "the {} run did not complete: {} (data in {})",
-                    model.as_str(),
-                    report.summary.message,
-                    report.result_path.display()
-                ),
-            });
-        }
-        summaries.push(report.summary);
-    }
-    let (lumped, ring) = (&summaries[0], &summaries[1]);
-    let runs = [dir.join("lumped"), dir.join("ring")];
-    let figures = postproc::compare::compare(&runs, &dir).map_err(post_failure)?;
-    let both = serde_json::json!({ "lumped": lumped.to_json(), "ring": ring.to_json() });
-    std::fs::write(dir.join("compare.json"), format!("{both:#}\n"))
-        .with_context(|| format!("cannot write {}", dir.join("compare.json").display()))?;
-    let table = comparison_table(lumped, ring);
-    std::fs::write(dir.join("compare.md"), &table)
-        .with_context(|| format!("cannot write {}", dir.join("compare.md").display()))?;
+    let options = compare::ComparisonOptions {
+        output_dir: dir.clone(),
+        git_commit: env!("SOFTJET_GIT_COMMIT").to_string(),
+        interrupt: &INTERRUPTED,
+        on_run: Some(Box::new(|model: ModelKind| {
+            eprintln!("running the {} model ...", model.as_str())
+        })),
+    };
+    let c = compare::run_comparison(&loaded, options).map_err(|e| match e {
+        ComparisonError::NotSwim { .. }
+        | ComparisonError::Invalid { .. }
+        | ComparisonError::Run(analyses::RunError::Setup(_)) => bad_input(e),
+        ComparisonError::Incomplete { .. } => Failure {
+            code: 3,
+            error: e.into(),
+        },
+        ComparisonError::Post(p) => post_failure(p),
+        ComparisonError::Run(other) => Failure::from(other),
+    })?;
     if json {
-        println!("{both}");
+        println!("{}", c.json);
     } else {
-        println!("{table}");
+        println!("{}", c.table);
         println!(
             "figures (velocity histories and more) in {}; tables {} and {}",
             dir.join(postproc::FIGURES_DIR).display(),
-            dir.join("compare.md").display(),
-            figures.summary_csv.display()
+            dir.join(compare::COMPARE_MD).display(),
+            c.figures.summary_csv.display()
         );
     }
     Ok(ExitCode::SUCCESS)
-}
-
-/// The side-by-side Markdown table of `softjet compare`.
-fn comparison_table(lumped: &Summary, ring: &Summary) -> String {
-    let row = |name: &str, f: &dyn Fn(&Summary) -> Option<f64>, scale: f64, digits: usize| {
-        let cell = |s: &Summary| match f(s) {
-            Some(v) if v.is_finite() => format!("{:.*}", digits, scale * v),
-            _ => "n/a".to_string(),
-        };
-        format!("| {name} | {} | {} |\n", cell(lumped), cell(ring))
-    };
-    let sw = |s: &Summary| s.swim.clone();
-    let mut out = format!(
-        "| {} | lumped | ring |\n|---|---|---|\n",
-        lumped.case.trim_end_matches("-ring")
-    );
-    out += &row(
-        "mean speed (mm/s)",
-        &|s| sw(s).map(|w| w.mean_speed_m_per_s),
-        1e3,
-        2,
-    );
-    out += &row(
-        "volume per cycle (ml)",
-        &|s| sw(s).map(|w| w.expelled_volume_per_cycle_m3),
-        1e6,
-        2,
-    );
-    out += &row(
-        "max expelled volume (ml)",
-        &|s| sw(s).map(|w| w.max_expelled_volume_m3),
-        1e6,
-        2,
-    );
-    out += &row(
-        "stroke ratio L/D",
-        &|s| sw(s).map(|w| w.stroke_ratio),
-        1.0,
-        2,
-    );
-    out += &row(
-        "peak thrust (mN)",
-        &|s| sw(s).map(|w| w.peak_thrust_n),
-        1e3,
-        1,
-    );
-    out += &row(
-        "mean thrust (mN)",
-        &|s| sw(s).map(|w| w.mean_thrust_n),
-        1e3,
-        2,
-    );
-    out += &row(
-        "refill through valve (ml/cycle)",
-        &|s| sw(s).and_then(|w| w.refill_valve_per_cycle_m3),
-        1e6,
-        2,
-    );
-    out += &row(
-        "refill through nozzle (ml/cycle)",
-        &|s| sw(s).and_then(|w| w.refill_nozzle_per_cycle_m3),
-        1e6,
-        2,
-    );
-    out += &row("wall time (s)", &|s| Some(s.wall_time_s), 1.0, 3);
-    out
 }
 
 fn print_summary(s: &Summary) {

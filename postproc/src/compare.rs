@@ -1,5 +1,6 @@
 //! `softjet post --compare A B ...`: several results overlaid, the speed-versus-rate picture of
-//! the paper's Fig. 3(d), and a summary table (markdown and CSV).
+//! the paper's Fig. 3(d), and a summary table (markdown and CSV); and `softjet compare CASE`
+//! ([`run_comparison`]): one swim case run with the lumped and with the ring model, side by side.
 //!
 //! Rate axis: the paper plots its tests at their Hz labels (1.88 and 2.66 Hz), so when every
 //! result's case has `actuation.pulsation_label_hz` the axis is that label; otherwise the rod's
@@ -12,10 +13,14 @@ use crate::metrics::{run_metrics, RunMetrics};
 use crate::plot::{Line, Panel, StackedFigure};
 use crate::result::RunResult;
 use crate::{draw_planned, figures::Planned, PostError, FIGURES_DIR, REPORT_FILE};
+use softjet_solver::analyses::{self, RunError, RunOptions};
+use softjet_solver::case::{self, AnalysisKind, LoadedCase, ModelKind};
+use softjet_solver::output::{Status, Summary};
 use std::collections::BTreeMap;
 use std::f64::consts::TAU;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
 
 /// File names of the summary tables.
 pub const SUMMARY_MD: &str = "summary.md";
@@ -253,6 +258,211 @@ pub fn compare(paths: &[PathBuf], out: &Path) -> Result<CompareInfo, PostError> 
         summary_csv,
         report,
     })
+}
+
+/// File names of `softjet compare`'s own outputs (beside the `post --compare` files).
+pub const COMPARE_JSON: &str = "compare.json";
+/// The side-by-side table.
+pub const COMPARE_MD: &str = "compare.md";
+
+/// How to run [`run_comparison`].
+pub struct ComparisonOptions<'a> {
+    /// Output folder: the runs go to DIR/lumped and DIR/ring, the comparison to DIR.
+    pub output_dir: PathBuf,
+    /// `git describe` of the build (stored in the result files).
+    pub git_commit: String,
+    /// Set from outside (Ctrl-C) to stop the running model cleanly.
+    pub interrupt: &'a AtomicBool,
+    /// Called before each model's run.
+    pub on_run: Option<Box<dyn FnMut(ModelKind) + 'a>>,
+}
+
+/// What [`run_comparison`] produced.
+#[derive(Debug, Clone)]
+pub struct Comparison {
+    /// The lumped run's summary.
+    pub lumped: Summary,
+    /// The ring run's summary.
+    pub ring: Summary,
+    /// `{"lumped": summary, "ring": summary}` (also in DIR/compare.json).
+    pub json: serde_json::Value,
+    /// The side-by-side Markdown table (also in DIR/compare.md).
+    pub table: String,
+    /// The overlay figures and tables of `post --compare` on the two runs.
+    pub figures: CompareInfo,
+}
+
+/// Why a comparison could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum ComparisonError {
+    /// The case is not a swim case (bad input).
+    #[error("{}: case.analysis: compare runs swim cases (got \"{analysis}\")", path.display())]
+    NotSwim {
+        /// The case file.
+        path: PathBuf,
+        /// Its analysis.
+        analysis: &'static str,
+    },
+    /// The case is not valid for one of the models (bad input).
+    #[error("{}: not valid for the {model} model: {}", path.display(), problems.join("; "))]
+    Invalid {
+        /// The case file.
+        path: PathBuf,
+        /// The model.
+        model: &'static str,
+        /// "key: problem" for each problem.
+        problems: Vec<String>,
+    },
+    /// A run could not be made at all (setup: bad input; output: I/O).
+    #[error(transparent)]
+    Run(#[from] RunError),
+    /// A run failed or was interrupted (its data are kept).
+    #[error("the {model} run did not complete: {message} (data in {})", result_path.display())]
+    Incomplete {
+        /// The model.
+        model: &'static str,
+        /// The run's message.
+        message: String,
+        /// Its result file.
+        result_path: PathBuf,
+    },
+    /// The figures, tables or files could not be written, or a result not read.
+    #[error(transparent)]
+    Post(#[from] PostError),
+}
+
+/// `softjet compare`: runs the swim case `loaded` with the lumped and with the ring model (its
+/// `model` key is overridden), writes DIR/lumped and DIR/ring, the `post --compare` figures and
+/// tables, DIR/compare.json and DIR/compare.md.
+pub fn run_comparison(
+    loaded: &LoadedCase,
+    options: ComparisonOptions<'_>,
+) -> Result<Comparison, ComparisonError> {
+    let path = &loaded.path;
+    if loaded.case.case.analysis != AnalysisKind::Swim {
+        return Err(ComparisonError::NotSwim {
+            path: path.clone(),
+            analysis: loaded.case.case.analysis.as_str(),
+        });
+    }
+    let dir = &options.output_dir;
+    let mut on_run = options.on_run;
+    let mut summaries = Vec::new();
+    for model in [ModelKind::Lumped, ModelKind::Ring] {
+        let mut variant = loaded.clone();
+        variant.case.case.model = model;
+        let problems = case::validate(&variant.case);
+        if !problems.is_empty() {
+            return Err(ComparisonError::Invalid {
+                path: path.clone(),
+                model: model.as_str(),
+                problems: problems.iter().map(|(k, m)| format!("{k}: {m}")).collect(),
+            });
+        }
+        if let Some(f) = on_run.as_mut() {
+            f(model);
+        }
+        let run = RunOptions {
+            output_dir: dir.join(model.as_str()),
+            git_commit: options.git_commit.clone(),
+            interrupt: options.interrupt,
+            progress: None,
+        };
+        let report = analyses::run_case(&variant, run)?;
+        if report.summary.status != Status::Completed {
+            return Err(ComparisonError::Incomplete {
+                model: model.as_str(),
+                message: report.summary.message,
+                result_path: report.result_path,
+            });
+        }
+        summaries.push(report.summary);
+    }
+    let ring = summaries.pop().expect("two runs");
+    let lumped = summaries.pop().expect("two runs");
+    let runs = [dir.join("lumped"), dir.join("ring")];
+    let figures = compare(&runs, dir)?;
+    let json = serde_json::json!({ "lumped": lumped.to_json(), "ring": ring.to_json() });
+    let write = |name: &str, text: &str| {
+        let path = dir.join(name);
+        std::fs::write(&path, text).map_err(|source| PostError::Write { path, source })
+    };
+    write(COMPARE_JSON, &format!("{json:#}\n"))?;
+    let table = comparison_table(&lumped, &ring);
+    write(COMPARE_MD, &table)?;
+    Ok(Comparison {
+        lumped,
+        ring,
+        json,
+        table,
+        figures,
+    })
+}
+
+/// The side-by-side Markdown table of `softjet compare`.
+pub fn comparison_table(lumped: &Summary, ring: &Summary) -> String {
+    let row = |name: &str, f: &dyn Fn(&Summary) -> Option<f64>, scale: f64, digits: usize| {
+        let cell = |s: &Summary| match f(s) {
+            Some(v) if v.is_finite() => format!("{:.*}", digits, scale * v),
+            _ => "n/a".to_string(),
+        };
+        format!("| {name} | {} | {} |\n", cell(lumped), cell(ring))
+    };
+    let sw = |s: &Summary| s.swim.clone();
+    let mut out = format!(
+        "| {} | lumped | ring |\n|---|---|---|\n",
+        lumped.case.trim_end_matches("-ring")
+    );
+    out += &row(
+        "mean speed (mm/s)",
+        &|s| sw(s).map(|w| w.mean_speed_m_per_s),
+        1e3,
+        2,
+    );
+    out += &row(
+        "volume per cycle (ml)",
+        &|s| sw(s).map(|w| w.expelled_volume_per_cycle_m3),
+        1e6,
+        2,
+    );
+    out += &row(
+        "max expelled volume (ml)",
+        &|s| sw(s).map(|w| w.max_expelled_volume_m3),
+        1e6,
+        2,
+    );
+    out += &row(
+        "stroke ratio L/D",
+        &|s| sw(s).map(|w| w.stroke_ratio),
+        1.0,
+        2,
+    );
+    out += &row(
+        "peak thrust (mN)",
+        &|s| sw(s).map(|w| w.peak_thrust_n),
+        1e3,
+        1,
+    );
+    out += &row(
+        "mean thrust (mN)",
+        &|s| sw(s).map(|w| w.mean_thrust_n),
+        1e3,
+        2,
+    );
+    out += &row(
+        "refill through valve (ml/cycle)",
+        &|s| sw(s).and_then(|w| w.refill_valve_per_cycle_m3),
+        1e6,
+        2,
+    );
+    out += &row(
+        "refill through nozzle (ml/cycle)",
+        &|s| sw(s).and_then(|w| w.refill_nozzle_per_cycle_m3),
+        1e6,
+        2,
+    );
+    out += &row("wall time (s)", &|s| Some(s.wall_time_s), 1.0, 3);
+    out
 }
 
 #[cfg(test)]
