@@ -4,7 +4,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::*;
-use crate::assembly::{assemble_dense_tangent, assemble_residual_into, total_energy};
+use crate::assembly::{assemble_residual_into, total_energy};
 use crate::assembly::{ElementKernel, KernelError, SparseAssembler};
 use crate::cables::{Cable, CableKernel, CableMode};
 use crate::common::Lcg;
@@ -60,41 +60,32 @@ fn perturbed(model: &RingModel, amplitude: f64, seed: u64) -> Vec<f64> {
 }
 
 /// Checks force = ∇energy (if `potential`) and tangent = ∂force/∂state by central
-/// differences; returns the largest relative errors (force, tangent).
+/// differences, block by block (`assembly::testing`): ring translations, ring rotations and
+/// each extra unknown are unit classes of their own. Returns (force, tangent) errors.
 fn finite_difference_check(
     kernels: &[&dyn ElementKernel],
     state: &[f64],
-    steps: &[f64],
+    (steps, n_ring): (Vec<f64>, usize),
     potential: bool,
 ) -> (f64, f64) {
-    let n = state.len();
-    let mut force = vec![0.0; n];
-    assemble_residual_into(kernels, state, &mut force).unwrap();
-    let tangent = assemble_dense_tangent(kernels, state).unwrap();
-    let force_scale = force.iter().fold(0.0f64, |m, f| m.max(f.abs()));
-    let tangent_scale = tangent.iter().fold(0.0f64, |m, f| m.max(f.abs()));
-    let (mut force_error, mut tangent_error) = (0.0f64, 0.0f64);
-    let mut fp = vec![0.0; n];
-    let mut fm = vec![0.0; n];
-    for j in 0..n {
-        let mut plus = state.to_vec();
-        let mut minus = state.to_vec();
-        plus[j] += steps[j];
-        minus[j] -= steps[j];
-        if potential {
-            let ep = total_energy(kernels, &plus).unwrap();
-            let em = total_energy(kernels, &minus).unwrap();
-            let fd = (ep - em) / (2.0 * steps[j]);
-            force_error = force_error.max((fd - force[j]).abs() / force_scale);
-        }
-        assemble_residual_into(kernels, &plus, &mut fp).unwrap();
-        assemble_residual_into(kernels, &minus, &mut fm).unwrap();
-        for i in 0..n {
-            let fd = (fp[i] - fm[i]) / (2.0 * steps[j]);
-            tangent_error = tangent_error.max((fd - tangent[(i, j)]).abs() / tangent_scale);
-        }
-    }
-    (force_error, tangent_error)
+    let classes = ring_classes(state.len(), n_ring);
+    let check =
+        crate::assembly::testing::check_kernels(kernels, state, &steps, &classes, potential);
+    (check.force_error, check.tangent_error)
+}
+
+/// Unit classes of a state of `n` unknowns whose first `n_ring` are ring nodes (x, y, θ):
+/// 0 translations, 1 rotations, 2.. one per extra unknown.
+fn ring_classes(n: usize, n_ring: usize) -> Vec<usize> {
+    (0..n)
+        .map(|k| {
+            if k >= n_ring {
+                2 + k - n_ring
+            } else {
+                usize::from(k % 3 == 2)
+            }
+        })
+        .collect()
 }
 
 fn ring_steps(model: &RingModel, extra: usize) -> Vec<f64> {
@@ -112,12 +103,15 @@ fn beam_force_and_tangent_match_finite_differences_for_both_materials() {
         let model = robot_ring(12, material);
         let q = perturbed(&model, 0.05, 7);
         let wall = WallKernel::elastic(&model);
-        let (fe, ke) = finite_difference_check(&[&wall], &q, &ring_steps(&model, 0), true);
+        let (fe, ke) =
+            finite_difference_check(&[&wall], &q, (ring_steps(&model, 0), model.n_dofs()), true);
         println!(
             "{:?}: force error {fe:.2e}, tangent error {ke:.2e}",
             material.model
         );
-        assert!(fe < 1e-7 && ke < 1e-7, "force {fe:e} tangent {ke:e}");
+        // Block-relative (bending block on its own): measured 8e-10 (force) and 1.1e-9 (tangent);
+        // a 0.1 % error in the bending stiffness gives about 5e-4.
+        assert!(fe < 1e-8 && ke < 1e-8, "force {fe:e} tangent {ke:e}");
     }
 }
 
@@ -134,9 +128,11 @@ fn viscous_wall_force_and_tangent_match_finite_differences() {
             rate: 400.0,
         }),
     };
-    let (_, ke) = finite_difference_check(&[&wall], &q, &ring_steps(&model, 0), false);
+    let (_, ke) =
+        finite_difference_check(&[&wall], &q, (ring_steps(&model, 0), model.n_dofs()), false);
     println!("viscous tangent error {ke:.2e}");
-    assert!(ke < 1e-7, "tangent {ke:e}");
+    // Measured 2.5e-10.
+    assert!(ke < 3e-9, "tangent {ke:e}");
 }
 
 #[test]
@@ -152,12 +148,19 @@ fn area_gradient_hessian_and_pressure_tangent_match_finite_differences() {
             scale: 1.0,
         },
     ] {
-        let (fe, ke) = finite_difference_check(&[&kernel], &q, &ring_steps(&model, 0), true);
+        let (fe, ke) = finite_difference_check(
+            &[&kernel],
+            &q,
+            (ring_steps(&model, 0), model.n_dofs()),
+            true,
+        );
         println!(
             "area offset {}: gradient {fe:.2e}, hessian {ke:.2e}",
             kernel.offset
         );
-        assert!(fe < 1e-8 && ke < 1e-8, "gradient {fe:e} hessian {ke:e}");
+        // The gradient from energy differences is at the round-off floor eps·A/h ≈ 1e-8 of
+        // the rotation class; the Hessian from force differences at 1e-9.
+        assert!(fe < 1e-7 && ke < 1e-8, "gradient {fe:e} hessian {ke:e}");
     }
     // The kernel's area equals the shoelace area of the surface polygon.
     let area = total_energy(&[&SurfaceAreaKernel::inner_area(&model)], &q).unwrap();
@@ -188,9 +191,15 @@ fn cable_terms_match_finite_differences() {
         ],
         tension_offset: model.n_dofs(),
     };
-    let (fe, ke) = finite_difference_check(&[&kernel], &state, &ring_steps(&model, 4), true);
+    let (fe, ke) = finite_difference_check(
+        &[&kernel],
+        &state,
+        (ring_steps(&model, 4), model.n_dofs()),
+        true,
+    );
     println!("cables: force {fe:.2e}, tangent {ke:.2e}");
-    assert!(fe < 1e-8 && ke < 1e-8, "force {fe:e} tangent {ke:e}");
+    // Measured 1.1e-9 (force) and 1.1e-10 (tangent).
+    assert!(fe < 1e-8 && ke < 1e-9, "force {fe:e} tangent {ke:e}");
     // Gauge multipliers and dead loads on the same footing.
     let mut state = q.clone();
     state.extend_from_slice(&[0.2, -0.4, 0.9]);
@@ -208,9 +217,15 @@ fn cable_terms_match_finite_differences() {
         forces: &forces,
         factor: 0.7,
     };
-    let (fe, ke) = finite_difference_check(&[&gauge, &dead], &state, &ring_steps(&model, 3), true);
+    let (fe, ke) = finite_difference_check(
+        &[&gauge, &dead],
+        &state,
+        (ring_steps(&model, 3), model.n_dofs()),
+        true,
+    );
     println!("gauge and dead loads: force {fe:.2e}, tangent {ke:.2e}");
-    assert!(fe < 1e-8 && ke < 1e-8, "force {fe:e} tangent {ke:e}");
+    // Measured 1.8e-8 (force: energy differences of a dead load) and 7e-11 (tangent).
+    assert!(fe < 2e-7 && ke < 1e-9, "force {fe:e} tangent {ke:e}");
 }
 
 #[test]

@@ -28,6 +28,8 @@
 
 mod dofmap;
 mod sparse;
+#[cfg(test)]
+pub(crate) mod testing;
 
 pub use dofmap::DofMap;
 pub use sparse::SparseAssembler;
