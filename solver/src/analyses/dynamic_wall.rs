@@ -142,6 +142,33 @@ pub struct DynamicResult {
     pub info: DynamicInfo,
 }
 
+/// A dynamic-wall run in progress (plain data; the solver keeps only scratch and the pattern):
+/// the wall state, the cable multipliers and active set, the work ledger, the counters and the
+/// latest sample.
+#[derive(Debug, Clone)]
+pub struct DynamicRun {
+    /// The wall now.
+    pub state: WallState,
+    tensions: Vec<f64>,
+    taut: Vec<bool>,
+    ledger: EnergyLedger,
+    /// What the integrator did so far (`steps`: the steps of `time_step` taken).
+    pub info: DynamicInfo,
+    initial_energy: f64,
+    energy_scale: f64,
+    t_start: f64,
+    n_steps: usize,
+    /// The sample of the current state.
+    pub sample: DynamicSample,
+}
+
+impl DynamicRun {
+    /// Whether the run has reached the end time.
+    pub fn finished(&self) -> bool {
+        self.info.steps >= self.n_steps
+    }
+}
+
 /// Why a dynamic-wall run failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DynamicError {
@@ -264,110 +291,150 @@ impl<'a> DynamicWallSolver<'a> {
 
     /// Runs from rest in the reference configuration.
     pub fn run(&mut self) -> Result<DynamicResult, DynamicError> {
-        let initial = WallState {
+        self.run_from(self.rest_state())
+    }
+
+    /// Rest in the reference configuration at t = 0.
+    pub fn rest_state(&self) -> WallState {
+        WallState {
             time: 0.0,
             position: self.ring.reference_state(),
             velocity: vec![0.0; self.n_ring],
             acceleration: vec![0.0; self.n_ring],
-        };
-        self.run_from(initial)
+        }
     }
 
     /// Runs from `initial` (its acceleration is recomputed) to `end_time`, in steps of
-    /// `time_step` from the state's own time. The cables restart taut at zero tension: a
-    /// [`WallState`] carries no cable multipliers, so a state saved with taut, loaded cables does
-    /// not continue exactly (a faithful restart needs the tensions and the active set in the
-    /// state).
-    pub fn run_from(&mut self, mut state: WallState) -> Result<DynamicResult, DynamicError> {
-        let ring = self.ring;
+    /// `time_step` from the state's own time ([`DynamicWallSolver::start`], then
+    /// [`DynamicWallSolver::step`] until [`DynamicRun::finished`]). The cables restart taut at
+    /// zero tension: a [`WallState`] carries no cable multipliers, so a state saved with taut,
+    /// loaded cables does not continue exactly (a faithful restart needs the tensions and the
+    /// active set in the state).
+    pub fn run_from(&mut self, state: WallState) -> Result<DynamicResult, DynamicError> {
+        let mut run = self.start(state)?;
+        let mut samples = vec![run.sample.clone()];
+        let mut snapshots = Vec::new();
+        if self.params.snapshot_every > 0 {
+            snapshots.push(self.snapshot(&run.state));
+        }
+        while !run.finished() {
+            self.step(&mut run)?;
+            samples.push(run.sample.clone());
+            if self.params.snapshot_every > 0 && run.info.steps % self.params.snapshot_every == 0 {
+                snapshots.push(self.snapshot(&run.state));
+            }
+        }
+        Ok(DynamicResult {
+            samples,
+            snapshots,
+            final_state: run.state,
+            info: run.info,
+        })
+    }
+
+    /// A run from `state` (its acceleration is recomputed) with no step taken: its sample at
+    /// the start, the cables taut at zero tension (see [`DynamicWallSolver::run_from`]).
+    pub fn start(&self, mut state: WallState) -> Result<DynamicRun, DynamicError> {
         let n_cables = self.loads.cables.len();
         state.acceleration = self.initial_acceleration(&state)?;
-        let mut tensions = vec![0.0; n_cables];
-        let mut taut = vec![true; n_cables];
-        let mut info = DynamicInfo::default();
-        let mut samples = Vec::new();
-        let mut snapshots = Vec::new();
+        let tensions = vec![0.0; n_cables];
+        let taut = vec![true; n_cables];
         let initial_energy = self.kinetic(&state.velocity) + self.elastic(&state.position)?;
-        let mut sample = self.sample(&state, &tensions, &taut, 0.0, 0.0, 0.0, 0, None)?;
-        samples.push(sample.clone());
-        if self.params.snapshot_every > 0 {
-            snapshots.push(self.snapshot(&state));
-        }
-        let mut energy_scale = initial_energy.abs();
-        let mut ledger = EnergyLedger::default();
+        let sample = self.sample(&state, &tensions, &taut, 0.0, 0.0, 0.0, 0, None)?;
         // Steps count from the state's own time, so that a run continued from a saved state
         // lands on the same time levels as the run it continues.
         let t_start = state.time;
         let n_steps = ((self.params.end_time - t_start) / self.params.time_step - 1e-9)
             .ceil()
             .max(0.0) as usize;
-        for step in 1..=n_steps {
-            let t_end = (t_start + step as f64 * self.params.time_step).min(self.params.end_time);
-            let dt = t_end - state.time;
-            let iterations = self.advance(
-                &mut state,
-                &mut tensions,
-                &mut taut,
-                dt,
-                0,
-                &mut ledger,
-                &mut info,
-            )?;
-            info.steps += 1;
-            info.newton_iterations += iterations;
-            let h = ring.section.thickness;
-            let area1 = polygon_area(&ring.surface_points(&state.position, 0.5 * h));
-            let (dissipated, cable_work, pressure_work) =
-                (ledger.dissipated, ledger.cable_work, ledger.pressure_work);
-            sample = self.sample(
-                &state,
-                &tensions,
-                &taut,
-                dissipated,
-                cable_work,
-                pressure_work,
-                iterations,
-                Some(area1),
-            )?;
-            let balance = sample.kinetic_energy + sample.elastic_energy + dissipated
-                - cable_work
-                - pressure_work
-                - initial_energy;
-            energy_scale = energy_scale
-                .max(sample.kinetic_energy + sample.elastic_energy)
-                .max(cable_work.abs());
-            if energy_scale > 0.0 {
-                info.max_relative_energy_balance_error = info
-                    .max_relative_energy_balance_error
-                    .max(balance.abs() / energy_scale);
-            }
-            samples.push(sample.clone());
-            if self.params.snapshot_every > 0 && step % self.params.snapshot_every == 0 {
-                snapshots.push(self.snapshot(&state));
-            }
-            if self.params.check_self_contact {
-                for (surface, z) in [("inner", 0.5 * h), ("outer", -0.5 * h)] {
-                    if let Some(edges) =
-                        first_self_intersection(&ring.surface_points(&state.position, z))
-                    {
-                        return Err(DynamicError::SelfContact {
-                            time: state.time,
-                            surface,
-                            edges,
-                        });
-                    }
-                }
-            }
-        }
-        Ok(DynamicResult {
-            samples,
-            snapshots,
-            final_state: state,
-            info,
+        Ok(DynamicRun {
+            state,
+            tensions,
+            taut,
+            ledger: EnergyLedger::default(),
+            info: DynamicInfo::default(),
+            initial_energy,
+            energy_scale: initial_energy.abs(),
+            t_start,
+            n_steps,
+            sample,
         })
     }
 
-    fn snapshot(&self, state: &WallState) -> Snapshot {
+    /// The time level the next step of `run` ends on (s): `t_start + k Δt`, the last one cut
+    /// to `end_time`.
+    pub fn next_time(&self, run: &DynamicRun) -> f64 {
+        let step = run.info.steps + 1;
+        (run.t_start + step as f64 * self.params.time_step).min(self.params.end_time)
+    }
+
+    /// Takes the next step of `run` (halved on failure), updates its energy ledger, counters
+    /// and sample, and checks the wall surfaces for self-contact.
+    pub fn step(&mut self, run: &mut DynamicRun) -> Result<(), DynamicError> {
+        assert!(!run.finished(), "a dynamic-wall step after the end time");
+        let ring = self.ring;
+        let dt = self.next_time(run) - run.state.time;
+        let iterations = self.advance(
+            &mut run.state,
+            &mut run.tensions,
+            &mut run.taut,
+            dt,
+            0,
+            &mut run.ledger,
+            &mut run.info,
+        )?;
+        run.info.steps += 1;
+        run.info.newton_iterations += iterations;
+        let h = ring.section.thickness;
+        let area1 = polygon_area(&ring.surface_points(&run.state.position, 0.5 * h));
+        let EnergyLedger {
+            dissipated,
+            cable_work,
+            pressure_work,
+        } = run.ledger;
+        run.sample = self.sample(
+            &run.state,
+            &run.tensions,
+            &run.taut,
+            dissipated,
+            cable_work,
+            pressure_work,
+            iterations,
+            Some(area1),
+        )?;
+        let sample = &run.sample;
+        let balance = sample.kinetic_energy + sample.elastic_energy + dissipated
+            - cable_work
+            - pressure_work
+            - run.initial_energy;
+        run.energy_scale = run
+            .energy_scale
+            .max(sample.kinetic_energy + sample.elastic_energy)
+            .max(cable_work.abs());
+        if run.energy_scale > 0.0 {
+            run.info.max_relative_energy_balance_error = run
+                .info
+                .max_relative_energy_balance_error
+                .max(balance.abs() / run.energy_scale);
+        }
+        if self.params.check_self_contact {
+            for (surface, z) in [("inner", 0.5 * h), ("outer", -0.5 * h)] {
+                if let Some(edges) =
+                    first_self_intersection(&ring.surface_points(&run.state.position, z))
+                {
+                    return Err(DynamicError::SelfContact {
+                        time: run.state.time,
+                        surface,
+                        edges,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The node coordinates of `state`.
+    pub fn snapshot(&self, state: &WallState) -> Snapshot {
         Snapshot {
             time: state.time,
             nodes: (0..self.ring.n_nodes())

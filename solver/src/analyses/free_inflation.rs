@@ -4,6 +4,7 @@
 
 use crate::coupled::fluid_index as fi;
 use crate::coupled::{CoupledError, CoupledModel, CoupledParams};
+use crate::time::{Channel, Model, StepError, StepRecord};
 
 /// Result of [`free_inflation`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -16,6 +17,7 @@ pub struct FreeInflationInfo {
     pub inflation_time_s: f64,
     /// Release to 99 % recovery (s).
     pub inflation_time_99_s: f64,
+    /// The coupled model's accepted steps.
     pub steps: usize,
 }
 
@@ -24,56 +26,186 @@ pub struct FreeInflationInfo {
 /// springs back against the water, refilling through valve and nozzle. Reports the time from
 /// release to 95 % and 99 % recovery of the expelled volume (linear interpolation between
 /// steps). Fails with `CoupledError::Invalid` if 99 % is not reached within `max_time` after
-/// release.
+/// release. A thin loop over [`FreeInflation`].
 pub fn free_inflation(
-    mut params: CoupledParams,
+    params: CoupledParams,
     max_time: f64,
 ) -> Result<FreeInflationInfo, CoupledError> {
-    let probe = CoupledModel::try_new(params.clone())?;
-    // α(t) = π: invert the spin-up law by Newton on α(t) − π.
-    let w = params.rod.angular_velocity;
-    let mut t_release = std::f64::consts::PI / w + params.rod.spin_up_time;
-    for _ in 0..50 {
-        let f = probe.rod_angle(t_release) - std::f64::consts::PI;
-        t_release -= f / probe.rod_speed(t_release);
+    let mut run = FreeInflation::try_new(params, max_time)?;
+    while !run.recovered() {
+        run.step()?;
     }
-    params.rod.release_time = Some(t_release);
-    let h = params.integrator.time_step;
-    let mut model = CoupledModel::try_new(params)?;
-    let n_contract = (t_release / h).ceil() as usize;
-    for k in 1..=n_contract {
-        let t = (k as f64 * t_release / n_contract as f64).min(t_release);
-        model.advance(t - model.state().time)?;
+    Ok(run.info().expect("a recovered run has both recovery times"))
+}
+
+/// A free-inflation run in progress, one coupled step per [`FreeInflation::step`]: first
+/// `ceil(t_release / Δt)` equal steps to the release, then steps of Δt until 99 % recovery.
+pub struct FreeInflation {
+    model: CoupledModel,
+    release_time: f64,
+    contraction_steps: usize,
+    contraction_done: usize,
+    time_step: f64,
+    max_time: f64,
+    /// Expelled volume at release (m³); `None` while contracting.
+    max_expelled: Option<f64>,
+    /// Release to 95 % and 99 % recovery (s), once reached.
+    recovery: [Option<f64>; 2],
+    /// (time, expelled volume) after the previous step.
+    previous: (f64, f64),
+}
+
+impl FreeInflation {
+    /// The coupled model of `params` at rest, its rod set to let go at the full stroke;
+    /// `max_time` (s) after release the run fails if 99 % recovery is not reached.
+    pub fn try_new(mut params: CoupledParams, max_time: f64) -> Result<Self, CoupledError> {
+        let probe = CoupledModel::try_new(params.clone())?;
+        // α(t) = π: invert the spin-up law by Newton on α(t) − π.
+        let w = params.rod.angular_velocity;
+        let mut t_release = std::f64::consts::PI / w + params.rod.spin_up_time;
+        for _ in 0..50 {
+            let f = probe.rod_angle(t_release) - std::f64::consts::PI;
+            t_release -= f / probe.rod_speed(t_release);
+        }
+        params.rod.release_time = Some(t_release);
+        let h = params.integrator.time_step;
+        let model = CoupledModel::try_new(params)?;
+        Ok(FreeInflation {
+            model,
+            release_time: t_release,
+            contraction_steps: (t_release / h).ceil() as usize,
+            contraction_done: 0,
+            time_step: h,
+            max_time,
+            max_expelled: None,
+            recovery: [None, None],
+            previous: (0.0, 0.0),
+        })
     }
-    let expelled = |m: &CoupledModel| m.reference_volume() - m.fluid(fi::VOLUME);
-    let v_max = expelled(&model);
-    let (mut t95, mut t99) = (None, None);
-    let mut previous = (model.state().time, v_max);
-    while model.state().time < t_release + max_time && t99.is_none() {
-        model.advance(h)?;
-        let now = (model.state().time, expelled(&model));
-        for (level, slot) in [(0.05, &mut t95), (0.01, &mut t99)] {
+
+    /// The coupled model now.
+    pub fn model(&self) -> &CoupledModel {
+        &self.model
+    }
+
+    /// When the cables are let go (s).
+    pub fn release_time(&self) -> f64 {
+        self.release_time
+    }
+
+    /// Latest time the run may reach before it fails (s).
+    pub fn time_limit(&self) -> f64 {
+        self.release_time + self.max_time
+    }
+
+    /// The time the next step ends on (s).
+    pub fn next_time(&self) -> f64 {
+        if self.contraction_done < self.contraction_steps {
+            let k = self.contraction_done + 1;
+            (k as f64 * self.release_time / self.contraction_steps as f64).min(self.release_time)
+        } else {
+            self.model.state().time + self.time_step
+        }
+    }
+
+    /// Whether 99 % of the expelled volume has come back.
+    pub fn recovered(&self) -> bool {
+        self.recovery[1].is_some()
+    }
+
+    fn expelled(&self) -> f64 {
+        self.model.reference_volume() - self.model.fluid(fi::VOLUME)
+    }
+
+    /// One coupled step: towards the release, or of Δt after it, timing the recoveries.
+    pub fn step(&mut self) -> Result<(), CoupledError> {
+        assert!(
+            !self.recovered(),
+            "a free-inflation step after 99 % recovery"
+        );
+        if self.contraction_done < self.contraction_steps {
+            let t = self.next_time();
+            self.model.advance(t - self.model.state().time)?;
+            self.contraction_done += 1;
+            if self.contraction_done == self.contraction_steps {
+                let v_max = self.expelled();
+                self.max_expelled = Some(v_max);
+                self.previous = (self.model.state().time, v_max);
+            }
+            return Ok(());
+        }
+        let v_max = self.max_expelled.expect("released after the contraction");
+        if self.model.state().time >= self.time_limit() {
+            return Err(CoupledError::Invalid(format!(
+                "free inflation: 99 % recovery not reached within {} s after release \
+                 (expelled {:.3e} of {v_max:.3e} m³ left)",
+                self.max_time,
+                self.expelled()
+            )));
+        }
+        self.model.advance(self.time_step)?;
+        let now = (self.model.state().time, self.expelled());
+        let (previous, t_release) = (self.previous, self.release_time);
+        for (level, slot) in [0.05, 0.01].into_iter().zip(&mut self.recovery) {
             let target = level * v_max;
             if slot.is_none() && now.1 <= target {
                 let f = (previous.1 - target) / (previous.1 - now.1);
                 *slot = Some(previous.0 + f * (now.0 - previous.0) - t_release);
             }
         }
-        previous = now;
+        self.previous = now;
+        Ok(())
     }
-    match (t95, t99) {
-        (Some(a), Some(b)) => Ok(FreeInflationInfo {
-            release_time_s: t_release,
-            max_expelled_volume_m3: v_max,
-            inflation_time_s: a,
-            inflation_time_99_s: b,
-            steps: model.info().steps,
-        }),
-        _ => Err(CoupledError::Invalid(format!(
-            "free inflation: 99 % recovery not reached within {max_time} s after release \
-             (expelled {:.3e} of {v_max:.3e} m³ left)",
-            expelled(&model)
-        ))),
+
+    /// The result, once recovered.
+    pub fn info(&self) -> Option<FreeInflationInfo> {
+        match (self.max_expelled, self.recovery) {
+            (Some(v_max), [Some(a), Some(b)]) => Some(FreeInflationInfo {
+                release_time_s: self.release_time,
+                max_expelled_volume_m3: v_max,
+                inflation_time_s: a,
+                inflation_time_99_s: b,
+                steps: self.model.info().steps,
+            }),
+            _ => None,
+        }
+    }
+}
+
+/// The run as a driver model: the coupled model's time, datasets, record and outline; its own
+/// time levels (`max_step` is the step to [`FreeInflation::next_time`]). The solver counters
+/// stay out of the summary, which keeps the keys it had.
+impl Model for FreeInflation {
+    fn time(&self) -> f64 {
+        self.model.time()
+    }
+    fn max_step(&self) -> f64 {
+        self.next_time() - self.model.time()
+    }
+    fn step(&mut self, dt: f64) -> Result<(), StepError> {
+        let own = self.max_step();
+        assert!(
+            (dt - own).abs() <= 1e-9 * own,
+            "free inflation keeps its own time levels: asked for a step of {dt} s, not {own} s"
+        );
+        FreeInflation::step(self).map_err(|e| StepError {
+            message: format!("coupled solver: {e}"),
+        })
+    }
+    fn channels(&self) -> Vec<Channel> {
+        self.model.channels()
+    }
+    fn record_into(&self, out: &mut Vec<f64>) {
+        self.model.record_into(out)
+    }
+    fn step_record(&self) -> StepRecord {
+        self.model.step_record()
+    }
+    fn outline_into(&self, out: &mut Vec<[f64; 2]>) {
+        self.model.outline_into(out)
+    }
+    fn stage_times(&self) -> Vec<(&'static str, f64)> {
+        self.model.stage_times()
     }
 }
 

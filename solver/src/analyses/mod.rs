@@ -26,15 +26,15 @@ mod wall_tests;
 
 pub use dynamic_wall::{
     run_dynamic_wall, DynamicError, DynamicInfo, DynamicLoads, DynamicParams, DynamicResult,
-    DynamicSample, DynamicWallSolver, Snapshot, WallState,
+    DynamicRun, DynamicSample, DynamicWallSolver, Snapshot, WallState,
 };
 pub use modal::{
     buckling_pressure, natural_modes, squared_natural_frequencies, BucklingError, BucklingInfo,
     BucklingParams,
 };
 pub use statics::{
-    contraction_sweep, solve_static, StaticError, StaticInfo, StaticLoads, StaticParams,
-    StaticSolution, StaticSolver,
+    contraction_sweep, solve_static, ContractionSweep, StaticError, StaticInfo, StaticLoads,
+    StaticParams, StaticSolution, StaticSolver,
 };
 
 use crate::case::{AnalysisKind, Case, LoadedCase, ModelKind, VolumeProgrammeKind};
@@ -42,7 +42,9 @@ use crate::coupled::CoupledModel;
 use crate::lumped::{self, LumpedModel};
 use crate::output::metrics::swim_metrics;
 use crate::output::{MemoryRecorder, OutputError, Recorder, Status, Summary, SwimSummary};
-use crate::time::{nan_check, Flow, Model, Outcome, Schedule, Simulation, StepRecord};
+use crate::time::{
+    nan_check, Flow, Model, Outcome, Schedule, Simulation, SimulationError, StepRecord,
+};
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -133,13 +135,17 @@ pub fn run_case_with(
 ) -> Result<Summary, RunError> {
     let case = &loaded.case;
     match (case.case.model, case.case.analysis) {
-        (ModelKind::Ring, AnalysisKind::Static) => return ring_runs::run_static(loaded, recorder),
-        (ModelKind::Ring, AnalysisKind::DynamicWall) => {
-            return ring_runs::run_dynamic_wall(loaded, recorder)
+        (ModelKind::Ring, AnalysisKind::Static) => {
+            return ring_runs::run_static(loaded, recorder, control)
         }
-        (_, AnalysisKind::PrescribedVolume) => return prescribed_runs::run(loaded, recorder),
+        (ModelKind::Ring, AnalysisKind::DynamicWall) => {
+            return ring_runs::run_dynamic_wall(loaded, recorder, control)
+        }
+        (_, AnalysisKind::PrescribedVolume) => {
+            return prescribed_runs::run(loaded, recorder, control)
+        }
         (ModelKind::Ring, AnalysisKind::FreeInflation) => {
-            return ring_runs::run_free_inflation(loaded, recorder)
+            return ring_runs::run_free_inflation(loaded, recorder, control)
         }
         _ => {}
     }
@@ -209,6 +215,71 @@ pub fn run_model<M: Model>(
     control: RunControl<'_>,
     swim: impl Fn(&M, &[StepRecord]) -> SwimSummary,
 ) -> Result<Summary, RunError> {
+    let sampling = Sampling::Landed {
+        end: loaded.case.time.end,
+        interval: loaded.case.output.interval,
+        snapshot_interval: loaded.case.output.snapshot_interval,
+    };
+    drive(
+        loaded,
+        model,
+        reference_outline,
+        recorder,
+        control,
+        sampling,
+        |_| false,
+        |m, h, summary| summary.swim = (h.len() >= 2).then(|| swim(m, h)),
+    )
+}
+
+/// How the driver times a model's samples and wall snapshots ([`drive`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Sampling {
+    /// Steps land on `end` (the stop time), on every multiple of `interval` (a sample) and of
+    /// `snapshot_interval` (a wall snapshot, when the run has a reference outline): for models
+    /// that take whatever step the driver gives them (the swims).
+    Landed {
+        /// Stop time, s.
+        end: f64,
+        /// Time between samples, s.
+        interval: f64,
+        /// Time between wall snapshots, s.
+        snapshot_interval: f64,
+    },
+    /// The model keeps its own time levels (a fixed grid, an error-controlled step, sweep
+    /// points), and they must not change: the driver has no stop time (landing on it would
+    /// split the last two steps) and takes the model's `max_step` as it is; the run ends when
+    /// the model is finished. Every step is offered to the output, which stores the first
+    /// sample at or after each multiple of `interval` (every sample for `None`) and the run's
+    /// last; a wall snapshot at the start and every `snapshot_every` steps (0: the start only).
+    OwnLevels {
+        /// The nominal end, for the progress report only (the model's time unit).
+        end: f64,
+        /// Time between stored samples (`None`: every step).
+        interval: Option<f64>,
+        /// Steps between wall snapshots (0: only the one at the start).
+        snapshot_every: usize,
+    },
+}
+
+/// Runs `model` through [`Simulation`] into `recorder`, whatever the analysis: NaN check, the
+/// per-step record, progress and interruption on every step, samples and snapshots as
+/// `sampling` says, streamed into the recorder as they are taken. `finished` ends an
+/// [`Sampling::OwnLevels`] run (by [`Flow::Stop`]); `finish` adds the analysis's own keys to the
+/// summary (it sees the model as the run left it, also after a failure, and may rewrite the
+/// base keys), which is then handed to [`Recorder::finish`]. A run that fails keeps what it
+/// recorded so far, with status `failed` and the error as its message.
+#[allow(clippy::too_many_arguments)]
+pub fn drive<M: Model>(
+    loaded: &LoadedCase,
+    model: M,
+    reference_outline: Option<&[[f64; 2]]>,
+    recorder: &mut dyn Recorder,
+    control: RunControl<'_>,
+    sampling: Sampling,
+    finished: impl Fn(&M) -> bool,
+    finish: impl FnOnce(&M, &[StepRecord], &mut Summary),
+) -> Result<Summary, RunError> {
     let case = &loaded.case;
     let channels = model.channels();
     recorder.begin(&channels, reference_outline)?;
@@ -216,12 +287,16 @@ pub fn run_model<M: Model>(
     let history = RefCell::new(Vec::<StepRecord>::with_capacity(
         (case.time.end / case.time.step) as usize + 2,
     ));
-    let end = case.time.end;
+    let (stop_time, end) = match sampling {
+        Sampling::Landed { end, .. } => (end, end),
+        Sampling::OwnLevels { end, .. } => (f64::INFINITY, end),
+    };
     let never = AtomicBool::new(false);
     let interrupt = control.interrupt.unwrap_or(&never);
     let mut progress = control.progress;
+    let write_error = |e: OutputError| SimulationError::Callback(e.to_string());
 
-    let mut sim = Simulation::new(model, end);
+    let mut sim = Simulation::new(model, stop_time);
     sim.add_callback("nan_check", Schedule::EveryStep, nan_check());
     sim.add_callback("record_and_progress", Schedule::EveryStep, |m: &M, _| {
         history.borrow_mut().push(m.step_record());
@@ -235,37 +310,92 @@ pub fn run_model<M: Model>(
         })
     });
     let writer_ref = &writer;
+    // The driver step after which the last sample was stored.
+    let last_row = std::cell::Cell::new(None::<usize>);
+    let last_row_ref = &last_row;
     let mut sample = Vec::new();
-    sim.add_callback(
-        "output",
-        Schedule::TimeInterval(case.output.interval),
-        move |m: &M, _| {
-            sample.clear();
-            m.record_into(&mut sample);
-            writer_ref
-                .borrow_mut()
-                .append(m.time(), &sample)
-                .map_err(|e| crate::time::SimulationError::Callback(e.to_string()))?;
-            Ok(Flow::Continue)
-        },
-    );
-    if reference_outline.is_some() {
-        let mut nodes = Vec::new();
-        sim.add_callback(
-            "output",
-            Schedule::TimeInterval(case.output.snapshot_interval),
-            move |m: &M, _| {
-                nodes.clear();
-                m.outline_into(&mut nodes);
-                writer_ref
-                    .borrow_mut()
-                    .append_snapshot(m.time(), &nodes)
-                    .map_err(|e| crate::time::SimulationError::Callback(e.to_string()))?;
+    let has_channels = !channels.is_empty();
+    let mut append = move |m: &M, steps: usize| {
+        if !has_channels {
+            // Nothing to store (a static analysis without a sweep): no `/time` rows either.
+            return Ok(());
+        }
+        sample.clear();
+        m.record_into(&mut sample);
+        last_row_ref.set(Some(steps));
+        writer_ref
+            .borrow_mut()
+            .append(m.time(), &sample)
+            .map_err(write_error)
+    };
+    let mut nodes = Vec::new();
+    let mut snapshot = move |m: &M| {
+        nodes.clear();
+        m.outline_into(&mut nodes);
+        writer_ref
+            .borrow_mut()
+            .append_snapshot(m.time(), &nodes)
+            .map_err(write_error)
+    };
+    match sampling {
+        Sampling::Landed {
+            interval,
+            snapshot_interval,
+            ..
+        } => {
+            sim.add_callback(
+                "output",
+                Schedule::TimeInterval(interval),
+                move |m: &M, steps| append(m, steps).map(|()| Flow::Continue),
+            );
+            if reference_outline.is_some() {
+                sim.add_callback(
+                    "output",
+                    Schedule::TimeInterval(snapshot_interval),
+                    move |m: &M, _| snapshot(m).map(|()| Flow::Continue),
+                );
+            }
+        }
+        Sampling::OwnLevels {
+            interval,
+            snapshot_every,
+            ..
+        } => {
+            let mut thinning = interval.map(OutputThinning::new);
+            sim.add_callback("output", Schedule::EveryStep, move |m: &M, steps| {
+                if thinning.as_mut().map_or(true, |t| t.keep(m.time())) {
+                    append(m, steps)?;
+                }
+                let due = if snapshot_every == 0 {
+                    steps == 0
+                } else {
+                    steps % snapshot_every == 0
+                };
+                if reference_outline.is_some() && due {
+                    snapshot(m)?;
+                }
                 Ok(Flow::Continue)
-            },
-        );
+            });
+            sim.add_callback("finished", Schedule::EveryStep, move |m: &M, _| {
+                Ok(if finished(m) {
+                    Flow::Stop
+                } else {
+                    Flow::Continue
+                })
+            });
+        }
     }
-    let result = sim.run();
+    let mut result = sim.run();
+    if let (Ok(info), Sampling::OwnLevels { .. }) = (&result, sampling) {
+        // The run's last sample, when the thinning passed it over.
+        if !channels.is_empty() && last_row.get() != Some(info.steps) {
+            let mut sample = Vec::new();
+            sim.model.record_into(&mut sample);
+            if let Err(e) = writer.borrow_mut().append(sim.model.time(), &sample) {
+                result = Err(write_error(e));
+            }
+        }
+    }
     let simulated_time = sim.model.time();
     let timings = match &result {
         Ok(info) => info.timings.clone(),
@@ -291,7 +421,6 @@ pub fn run_model<M: Model>(
             f64::NAN,
         ),
     };
-    let swim = (history.len() >= 2).then(|| swim(&model, &history));
     let mut extra = std::collections::BTreeMap::new();
     let counts = model.solver_counts();
     if !counts.is_empty() {
@@ -301,26 +430,48 @@ pub fn run_model<M: Model>(
             .collect();
         extra.insert("solver".to_string(), serde_json::Value::Object(counts));
     }
-    let summary = Summary {
+    let mut summary = Summary {
         case: case.case.name.clone(),
         model: case.case.model.as_str().into(),
         analysis: case.case.analysis.as_str().into(),
         status,
-        message: message.clone(),
+        message,
         simulated_time_s: simulated_time,
         wall_time_s: wall_time,
         steps,
-        swim,
+        swim: None,
         statics: None,
         extra,
         timings_s: timings.into_iter().collect(),
     };
-    writer.into_inner().finish(status, &message, &summary)?;
+    finish(&model, &history, &mut summary);
+    let message = summary.message.clone();
+    writer
+        .into_inner()
+        .finish(summary.status, &message, &summary)?;
     Ok(summary)
 }
 
-/// Which samples of a finished batch run to store: the first at or after each multiple of the
-/// output interval, and the last (the solvers' steps may be cut, so counting steps would not do).
+/// The run of an analysis whose model could not be built although the case is valid (its
+/// setup solves, as the static analysis's own load case): the result file holds the status
+/// `failed`, `message` and the keys every analysis has.
+fn failed_at_setup(
+    loaded: &LoadedCase,
+    recorder: &mut dyn Recorder,
+    reference_outline: Option<&[[f64; 2]]>,
+    message: String,
+    extra: impl FnOnce(&mut Summary),
+) -> Result<Summary, RunError> {
+    recorder.begin(&[], reference_outline)?;
+    let mut summary = base_summary(loaded, Status::Failed, message.clone(), 0.0, f64::NAN, 0);
+    extra(&mut summary);
+    recorder.finish(Status::Failed, &message, &summary)?;
+    Ok(summary)
+}
+
+/// Which samples of a run whose model keeps its own time levels to store: the first at or
+/// after each multiple of the output interval (the drivers' steps may be cut, so counting steps
+/// would not do); the run's last is added when the run ends.
 struct OutputThinning {
     interval: f64,
     next: f64,
@@ -334,9 +485,9 @@ impl OutputThinning {
         }
     }
 
-    /// Whether to store the sample at `time`; `last` marks the run's final sample.
-    fn keep(&mut self, time: f64, last: bool) -> bool {
-        if time < self.next - 1e-9 * self.interval && !last {
+    /// Whether to store the sample at `time`.
+    fn keep(&mut self, time: f64) -> bool {
+        if time < self.next - 1e-9 * self.interval {
             return false;
         }
         self.next = ((time / self.interval + 1e-9).floor() + 1.0) * self.interval;

@@ -1,19 +1,19 @@
 //! The prescribed-volume analysis: the chamber follows a volume programme (the lumped model's
 //! V_e(t) for this case, or a sinusoid) and the nozzle, valve, vortex and body respond
-//! (`crate::fluid::prescribed_volume`). Written to the result file when the run ends.
+//! (`analyses::prescribed_volume`), a driver model streamed into the result file step by
+//! step.
 
 use super::prescribed_volume::{
     run_prescribed_volume, PrescribedVolumeError, PrescribedVolumeModel, PrescribedVolumeParams,
-    PrescribedVolumeResult, SinusoidalVolume, StepControl, VolumeProgramme,
+    PrescribedVolumeResult, PrescribedVolumeRun, SinusoidalVolume, StepControl, VolumeProgramme,
 };
-use super::{base_summary, OutputThinning, RunError};
+use super::{drive, failed_at_setup, RunControl, RunError, Sampling};
 use crate::case::{LoadedCase, VolumeProgrammeKind};
 use crate::lumped::LumpedModel;
 use crate::output::metrics::swim_metrics;
-use crate::output::{Recorder, Status, Summary, SwimSummary};
-use crate::time::{Channel, Model, StepRecord};
+use crate::output::{Recorder, Summary, SwimSummary};
+use crate::time::{Channel, Model, StepError, StepRecord};
 use serde_json::json;
-use std::time::Instant;
 
 /// Width of the moving average applied to the lumped programme, s.
 ///
@@ -117,10 +117,31 @@ fn lumped_programme(loaded: &LoadedCase) -> Result<HermiteVolume, RunError> {
     Ok(HermiteVolume::new(dt, smoothed))
 }
 
-/// Solves the prescribed-volume analysis of `loaded` (no output): for studies and tests.
-pub fn solve(
+/// The volume programme a case asks for.
+enum CaseProgramme {
+    Lumped(HermiteVolume),
+    Sinusoid(SinusoidalVolume),
+}
+
+impl VolumeProgramme for CaseProgramme {
+    fn volume(&self, time: f64) -> f64 {
+        match self {
+            CaseProgramme::Lumped(p) => p.volume(time),
+            CaseProgramme::Sinusoid(p) => p.volume(time),
+        }
+    }
+    fn volume_rate(&self, time: f64) -> f64 {
+        match self {
+            CaseProgramme::Lumped(p) => p.volume_rate(time),
+            CaseProgramme::Sinusoid(p) => p.volume_rate(time),
+        }
+    }
+}
+
+/// The model, run parameters and programme of the prescribed-volume analysis of `loaded`.
+fn setup(
     loaded: &LoadedCase,
-) -> Result<Result<PrescribedVolumeResult, PrescribedVolumeError>, RunError> {
+) -> Result<(PrescribedVolumeModel, PrescribedVolumeParams, CaseProgramme), RunError> {
     let case = &loaded.case;
     let model = PrescribedVolumeModel {
         water: case.water_params(),
@@ -143,190 +164,224 @@ pub fn solve(
         ..PrescribedVolumeParams::default()
     };
     let p = &case.prescribed_volume;
-    Ok(match p.programme.unwrap_or(VolumeProgrammeKind::Lumped) {
-        VolumeProgrammeKind::Lumped => {
-            run_prescribed_volume(&model, &lumped_programme(loaded)?, &params)
-        }
-        VolumeProgrammeKind::Sinusoid => {
-            let programme = SinusoidalVolume {
-                full_volume: case.body.chamber_volume,
-                max_expelled_volume: p.amplitude.unwrap_or(case.body.max_expelled_volume),
-                period: p
-                    .period
-                    .unwrap_or_else(|| case.actuation.revolution_period()),
-            };
-            run_prescribed_volume(&model, &programme, &params)
-        }
-    })
+    let programme = match p.programme.unwrap_or(VolumeProgrammeKind::Lumped) {
+        VolumeProgrammeKind::Lumped => CaseProgramme::Lumped(lumped_programme(loaded)?),
+        VolumeProgrammeKind::Sinusoid => CaseProgramme::Sinusoid(SinusoidalVolume {
+            full_volume: case.body.chamber_volume,
+            max_expelled_volume: p.amplitude.unwrap_or(case.body.max_expelled_volume),
+            period: p
+                .period
+                .unwrap_or_else(|| case.actuation.revolution_period()),
+        }),
+    };
+    Ok((model, params, programme))
 }
 
-pub(super) fn run(loaded: &LoadedCase, recorder: &mut dyn Recorder) -> Result<Summary, RunError> {
-    let case = &loaded.case;
-    let start = Instant::now();
-    let result = solve(loaded)?;
-    let wall_time = start.elapsed().as_secs_f64();
+/// Solves the prescribed-volume analysis of `loaded` (no output): for studies and tests.
+pub fn solve(
+    loaded: &LoadedCase,
+) -> Result<Result<PrescribedVolumeResult, PrescribedVolumeError>, RunError> {
+    let (model, params, programme) = setup(loaded)?;
+    Ok(run_prescribed_volume(&model, &programme, &params))
+}
 
-    let ch = |path, units, description| Channel::new(path, units, 1, description);
-    let channels = vec![
-        ch("body/position", "m", "body position along +x"),
-        ch("body/velocity", "m/s", "body velocity along +x"),
-        ch("body/acceleration", "m/s^2", "body acceleration"),
-        ch(
-            "body/thrust",
-            "N",
-            "total thrust: jet + over-pressure + column reaction + backflow − ram drag",
-        ),
-        ch(
-            "body/jet_thrust",
-            "N",
-            "jet momentum flux ρ A_n u_j² (outflow)",
-        ),
-        ch(
-            "body/overpressure_thrust",
-            "N",
-            "nozzle-exit over-pressure thrust A_n p_o",
-        ),
-        ch(
-            "body/column_reaction",
-            "N",
-            "reaction of the accelerating nozzle column",
-        ),
-        ch(
-            "body/backflow_thrust",
-            "N",
-            "momentum recovered from backflow",
-        ),
-        ch("body/ram_drag", "N", "ram drag of ingested water ρ Q_in U"),
-        ch("body/drag", "N", "hydrodynamic drag ½ ρ Cd A_ref U|U|"),
-        ch("chamber/volume", "m^3", "chamber volume (prescribed)"),
-        ch("chamber/expelled_volume", "m^3", "V_c0 − V_c"),
-        ch("chamber/pressure", "Pa", "chamber gauge pressure"),
-        ch(
-            "nozzle/velocity",
-            "m/s",
-            "mean nozzle velocity (positive out)",
-        ),
-        ch(
-            "nozzle/flow_rate",
-            "m^3/s",
-            "nozzle volume flow (positive out)",
-        ),
-        ch(
-            "nozzle/overpressure",
-            "Pa",
-            "exit over-pressure of the forming vortex ring",
-        ),
-        ch(
-            "nozzle/formation_time",
-            "1",
-            "formation time t* of the current pulse",
-        ),
-        ch("valve/opening", "1", "valve opening (0 shut, 1 fully open)"),
-        ch(
-            "valve/flow_rate",
-            "m^3/s",
-            "valve volume flow (positive in)",
-        ),
-        ch("energy/jet_flux", "W", "kinetic-energy flux of the jet"),
-        ch(
-            "energy/dissipation_rate",
-            "W",
-            "rate of dissipation in nozzle and valve",
-        ),
-    ];
-    recorder.begin(&channels, None)?;
-    let (status, message) = match &result {
-        Ok(_) => (Status::Completed, String::new()),
-        Err(e) => (Status::Failed, format!("prescribed-volume solver: {e}")),
-    };
-    let mut summary = base_summary(loaded, status, message.clone(), 0.0, wall_time, 0);
-    if let Ok(res) = &result {
-        let s = &res.series;
-        let mut thinning = OutputThinning::new(case.output.interval);
-        let mut history = Vec::with_capacity(s.time.len());
-        let mut row = Vec::new();
-        for i in 0..s.time.len() {
-            history.push(StepRecord {
-                time: s.time[i],
-                position: s.position[i],
-                velocity: s.velocity[i],
-                thrust: s.thrust[i],
-                expelled_volume: s.expelled_volume[i],
-                nozzle_flow_rate: s.nozzle_flow[i],
-                inflow_rate: s.valve_flow[i],
-            });
-            if !thinning.keep(s.time[i], i + 1 == s.time.len()) {
-                continue;
-            }
-            row.clear();
-            row.extend_from_slice(&[
-                s.position[i],
-                s.velocity[i],
-                s.acceleration[i],
-                s.thrust[i],
-                s.jet_thrust[i],
-                s.overpressure_thrust[i],
-                s.column_reaction[i],
-                s.backflow_thrust[i],
-                s.ram_drag[i],
-                s.drag[i],
-                s.chamber_volume[i],
-                s.expelled_volume[i],
-                s.chamber_pressure[i],
-                s.nozzle_velocity[i],
-                s.nozzle_flow[i],
-                s.overpressure[i],
-                s.formation_time[i],
-                s.valve_opening[i],
-                s.valve_flow[i],
-                s.jet_energy_flux[i],
-                s.dissipation_rate[i],
-            ]);
-            recorder.append(s.time[i], &row)?;
-        }
-        summary.simulated_time_s = s.time.last().copied().unwrap_or(0.0);
-        summary.steps = res.info.steps;
-        if history.len() >= 2 {
-            let mut swim = SwimSummary::from_metrics(&swim_metrics(
-                &history,
-                super::swim_cycle_period(case),
-                case.nozzle.area_times_diameter(),
-            ));
-            // The fluid solver's own discrete balances are the ones to report.
-            swim.mass_balance_error = res.info.mass_balance_error;
-            swim.energy_balance_error = Some(res.info.energy_balance_error);
-            summary.swim = Some(swim);
-        }
-        let (valve, nozzle): (f64, f64) = res.pulses.iter().fold((0.0, 0.0), |(v, n), p| {
-            (v + p.refill_valve, n + p.refill_nozzle)
-        });
-        summary
-            .extra
-            .insert("pulses".into(), json!(res.pulses.len()));
-        summary.extra.insert("refill_valve_m3".into(), json!(valve));
-        summary
-            .extra
-            .insert("refill_nozzle_m3".into(), json!(nozzle));
-        summary.extra.insert(
-            "refill_valve_fraction".into(),
-            json!(if valve + nozzle > 0.0 {
-                valve / (valve + nozzle)
-            } else {
-                f64::NAN
-            }),
-        );
-        let (jet, over): (f64, f64) = res.pulses.iter().fold((0.0, 0.0), |(j, o), p| {
-            (j + p.jet_impulse, o + p.overpressure_impulse)
-        });
-        summary.extra.insert("jet_impulse_n_s".into(), json!(jet));
-        summary
-            .extra
-            .insert("overpressure_impulse_n_s".into(), json!(over));
-        summary.extra.insert(
-            "newton_iterations".into(),
-            json!(res.info.newton_iterations),
-        );
+/// The run as a driver model: its own time levels (`max_step` is the step to
+/// [`PrescribedVolumeRun::next_time`], one accepted step per driver step), its latest level as
+/// the sample.
+impl<P: VolumeProgramme> Model for PrescribedVolumeRun<'_, P> {
+    fn time(&self) -> f64 {
+        PrescribedVolumeRun::time(self)
     }
-    recorder.finish(status, &message, &summary)?;
-    Ok(summary)
+    fn max_step(&self) -> f64 {
+        self.next_time() - PrescribedVolumeRun::time(self)
+    }
+    fn step(&mut self, dt: f64) -> Result<(), StepError> {
+        let own = Model::max_step(self);
+        assert!(
+            (dt - own).abs() <= 1e-9 * own,
+            "the prescribed-volume run keeps its own time levels: asked for a step of {dt} s, \
+             not {own} s"
+        );
+        PrescribedVolumeRun::step(self).map_err(|e| StepError {
+            message: format!("prescribed-volume solver: {e}"),
+        })
+    }
+    fn channels(&self) -> Vec<Channel> {
+        let ch = |path, units, description| Channel::new(path, units, 1, description);
+        vec![
+            ch("body/position", "m", "body position along +x"),
+            ch("body/velocity", "m/s", "body velocity along +x"),
+            ch("body/acceleration", "m/s^2", "body acceleration"),
+            ch(
+                "body/thrust",
+                "N",
+                "total thrust: jet + over-pressure + column reaction + backflow − ram drag",
+            ),
+            ch(
+                "body/jet_thrust",
+                "N",
+                "jet momentum flux ρ A_n u_j² (outflow)",
+            ),
+            ch(
+                "body/overpressure_thrust",
+                "N",
+                "nozzle-exit over-pressure thrust A_n p_o",
+            ),
+            ch(
+                "body/column_reaction",
+                "N",
+                "reaction of the accelerating nozzle column",
+            ),
+            ch(
+                "body/backflow_thrust",
+                "N",
+                "momentum recovered from backflow",
+            ),
+            ch("body/ram_drag", "N", "ram drag of ingested water ρ Q_in U"),
+            ch("body/drag", "N", "hydrodynamic drag ½ ρ Cd A_ref U|U|"),
+            ch("chamber/volume", "m^3", "chamber volume (prescribed)"),
+            ch("chamber/expelled_volume", "m^3", "V_c0 − V_c"),
+            ch("chamber/pressure", "Pa", "chamber gauge pressure"),
+            ch(
+                "nozzle/velocity",
+                "m/s",
+                "mean nozzle velocity (positive out)",
+            ),
+            ch(
+                "nozzle/flow_rate",
+                "m^3/s",
+                "nozzle volume flow (positive out)",
+            ),
+            ch(
+                "nozzle/overpressure",
+                "Pa",
+                "exit over-pressure of the forming vortex ring",
+            ),
+            ch(
+                "nozzle/formation_time",
+                "1",
+                "formation time t* of the current pulse",
+            ),
+            ch("valve/opening", "1", "valve opening (0 shut, 1 fully open)"),
+            ch(
+                "valve/flow_rate",
+                "m^3/s",
+                "valve volume flow (positive in)",
+            ),
+            ch("energy/jet_flux", "W", "kinetic-energy flux of the jet"),
+            ch(
+                "energy/dissipation_rate",
+                "W",
+                "rate of dissipation in nozzle and valve",
+            ),
+        ]
+    }
+    fn record_into(&self, out: &mut Vec<f64>) {
+        let s = self.series();
+        let i = s.time.len() - 1;
+        out.extend_from_slice(&[
+            s.position[i],
+            s.velocity[i],
+            s.acceleration[i],
+            s.thrust[i],
+            s.jet_thrust[i],
+            s.overpressure_thrust[i],
+            s.column_reaction[i],
+            s.backflow_thrust[i],
+            s.ram_drag[i],
+            s.drag[i],
+            s.chamber_volume[i],
+            s.expelled_volume[i],
+            s.chamber_pressure[i],
+            s.nozzle_velocity[i],
+            s.nozzle_flow[i],
+            s.overpressure[i],
+            s.formation_time[i],
+            s.valve_opening[i],
+            s.valve_flow[i],
+            s.jet_energy_flux[i],
+            s.dissipation_rate[i],
+        ]);
+    }
+    fn step_record(&self) -> StepRecord {
+        let s = self.series();
+        let i = s.time.len() - 1;
+        StepRecord {
+            time: s.time[i],
+            position: s.position[i],
+            velocity: s.velocity[i],
+            thrust: s.thrust[i],
+            expelled_volume: s.expelled_volume[i],
+            nozzle_flow_rate: s.nozzle_flow[i],
+            inflow_rate: s.valve_flow[i],
+        }
+    }
+}
+
+/// `prescribed-volume`: the run streamed into `recorder` step by step, the pulse integrals and
+/// balances over every level at the end.
+pub(super) fn run(
+    loaded: &LoadedCase,
+    recorder: &mut dyn Recorder,
+    control: RunControl<'_>,
+) -> Result<Summary, RunError> {
+    let case = &loaded.case;
+    let (model, params, programme) = setup(loaded)?;
+    let run = match PrescribedVolumeRun::try_new(&model, &programme, &params) {
+        Ok(run) => run,
+        Err(e) => {
+            let message = format!("prescribed-volume solver: {e}");
+            return failed_at_setup(loaded, recorder, None, message, |_| {});
+        }
+    };
+    let sampling = Sampling::OwnLevels {
+        end: case.time.end,
+        interval: Some(case.output.interval),
+        snapshot_every: 0,
+    };
+    drive(
+        loaded,
+        run,
+        None,
+        recorder,
+        control,
+        sampling,
+        |m: &PrescribedVolumeRun<'_, CaseProgramme>| m.finished(),
+        |m, history, summary| {
+            let (info, pulses) = m.statistics();
+            summary.steps = info.steps;
+            if history.len() >= 2 {
+                let mut swim = SwimSummary::from_metrics(&swim_metrics(
+                    history,
+                    super::swim_cycle_period(case),
+                    case.nozzle.area_times_diameter(),
+                ));
+                // The fluid solver's own discrete balances are the ones to report.
+                swim.mass_balance_error = info.mass_balance_error;
+                swim.energy_balance_error = Some(info.energy_balance_error);
+                summary.swim = Some(swim);
+            }
+            let (valve, nozzle): (f64, f64) = pulses.iter().fold((0.0, 0.0), |(v, n), p| {
+                (v + p.refill_valve, n + p.refill_nozzle)
+            });
+            let extra = &mut summary.extra;
+            extra.insert("pulses".into(), json!(pulses.len()));
+            extra.insert("refill_valve_m3".into(), json!(valve));
+            extra.insert("refill_nozzle_m3".into(), json!(nozzle));
+            extra.insert(
+                "refill_valve_fraction".into(),
+                json!(if valve + nozzle > 0.0 {
+                    valve / (valve + nozzle)
+                } else {
+                    f64::NAN
+                }),
+            );
+            let (jet, over): (f64, f64) = pulses.iter().fold((0.0, 0.0), |(j, o), p| {
+                (j + p.jet_impulse, o + p.overpressure_impulse)
+            });
+            extra.insert("jet_impulse_n_s".into(), json!(jet));
+            extra.insert("overpressure_impulse_n_s".into(), json!(over));
+            extra.insert("newton_iterations".into(), json!(info.newton_iterations));
+        },
+    )
 }

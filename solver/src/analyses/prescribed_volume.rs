@@ -430,154 +430,272 @@ impl<P: VolumeProgramme> DaeSystem for System<'_, P> {
     }
 }
 
-/// Runs the prescribed-volume analysis from rest (Q_n = Q_v = U = x = 0, valve closed) at t = 0.
-pub fn run_prescribed_volume(
+/// Runs the prescribed-volume analysis from rest (Q_n = Q_v = U = x = 0, valve closed) at t = 0:
+/// a thin loop over [`PrescribedVolumeRun`].
+pub fn run_prescribed_volume<P: VolumeProgramme>(
     model: &PrescribedVolumeModel,
-    programme: &impl VolumeProgramme,
+    programme: &P,
     params: &PrescribedVolumeParams,
 ) -> Result<PrescribedVolumeResult, PrescribedVolumeError> {
-    crate::common::check("prescribed-volume run", params.validate())?;
-    let nozzle = Nozzle::try_new(model.nozzle, model.water)?;
-    let valve = Valve::try_new(model.valve, model.water)?;
-    let vortex = Vortex::try_new(model.vortex, model.water, nozzle.diameter())?;
-    let body = Body::try_new(
-        model.body,
-        model.water,
-        nozzle.area(),
-        nozzle.internal_column_length(),
-    )?;
-    let components = Components {
-        nozzle,
-        valve,
-        vortex,
-        body,
-    };
-    let mut system = System {
-        equations: FluidBodyEquations {
-            nozzle: &components.nozzle,
-            valve: &components.valve,
-            vortex: &components.vortex,
-            body: &components.body,
-            overpressure_loads_nozzle: params.overpressure_loads_nozzle,
-            // V_c is the whole chamber.
-            body_volume_offset: 0.0,
-        },
-        programme,
-        pulse: PulseState::default(),
-    };
-
-    let mut y = [0.0; N];
-    y[fi::VOLUME] = programme.volume(0.0);
-    let v0 = y[fi::VOLUME];
-    let mut series = TimeSeries::default();
-    let mut pulse_starts: Vec<usize> = Vec::new();
-    let mut info = PrescribedVolumeInfo::default();
-    record(&mut series, &system, 0.0, &y, &[0.0; N], v0);
-
-    let mut bdf = Bdf2::new(N);
-    // The last two accepted levels before the current one: (state, time).
-    let mut previous: Option<([f64; N], f64)> = None;
-    let mut before_previous: Option<([f64; N], f64)> = None;
-    let mut t = 0.0;
-    let mut step = 0;
-    let mut h = params.time_step;
-    while t < params.end_time * (1.0 - 1e-14) {
-        if let Some(c) = &params.step_control {
-            h = h.clamp(c.min_step, c.max_step);
-        }
-        let remaining = params.end_time - t;
-        let t_new = if h >= remaining * (1.0 - 1e-12) {
-            params.end_time
-        } else {
-            t + h
-        };
-        let h_step = t_new - t;
-        let old = y;
-        let old_pulse = system.pulse;
-        components.vortex.begin_step(
-            &mut system.pulse,
-            y[fi::STROKE],
-            components.nozzle.velocity(y[fi::NOZZLE_FLOW]),
-            t,
-        );
-        let history = previous.as_ref().map(|(s, tp)| History {
-            state: s,
-            step: t - tp,
-        });
-        let result = bdf.step(&system, t_new, h_step, &mut y, history, &params.newton);
-        let (ydot, step_info) = match (result, &params.step_control) {
-            (Ok((ydot, step_info)), _) => {
-                (<[f64; N]>::try_from(ydot).expect("dimension N"), step_info)
-            }
-            (Err(source), None) => return Err(PrescribedVolumeError::Step { step, source }),
-            (Err(source), Some(c)) => {
-                y = old;
-                system.pulse = old_pulse;
-                info.rejected_steps += 1;
-                h = 0.25 * h_step;
-                if h < c.min_step {
-                    return Err(PrescribedVolumeError::StepTooSmall {
-                        time: t,
-                        min_step: c.min_step,
-                        reason: source.to_string(),
-                    });
-                }
-                continue;
-            }
-        };
-        info.newton_iterations += step_info.iterations;
-        info.max_newton_iterations = info.max_newton_iterations.max(step_info.iterations);
-        if let (Some(c), Some((y1, t1)), Some((y0, t0))) =
-            (&params.step_control, &previous, &before_previous)
-        {
-            let e = local_error_norm([y0, y1, &old, &y], [*t0, *t1, t, t_new], c.tolerance);
-            let factor = (0.9 * e.powf(-1.0 / 3.0)).clamp(0.2, 2.0);
-            if e > 1.0 {
-                y = old;
-                system.pulse = old_pulse;
-                info.rejected_steps += 1;
-                h = h_step * factor;
-                if h < c.min_step {
-                    return Err(PrescribedVolumeError::StepTooSmall {
-                        time: t,
-                        min_step: c.min_step,
-                        reason: format!("local error norm {e:.3e}"),
-                    });
-                }
-                continue;
-            }
-            h = h_step * factor;
-        }
-        step += 1;
-        record(&mut series, &system, t_new, &y, &ydot, v0);
-        if components.vortex.end_step(
-            &mut system.pulse,
-            components.nozzle.velocity(y[fi::NOZZLE_FLOW]),
-        ) == PulseEvent::Started
-        {
-            pulse_starts.push(step - 1);
-        }
-        before_previous = previous;
-        previous = Some((old, t));
-        t = t_new;
+    let mut run = PrescribedVolumeRun::try_new(model, programme, params)?;
+    while !run.finished() {
+        run.step()?;
     }
-    info.steps = step;
-    let swing = series
-        .chamber_volume
-        .iter()
-        .fold(0.0_f64, |m, v| m.max((v - v0).abs()));
-    let defect = series
-        .mass_balance_defect
-        .iter()
-        .fold(0.0_f64, |m, d| m.max(d.abs()));
-    info.mass_balance_error = if swing > 0.0 { defect / swing } else { defect };
-    info.energy_balance_error = energy_balance_error(&series);
-    let pulses = pulse_integrals(&series, &pulse_starts);
-    Ok(PrescribedVolumeResult {
-        series,
-        pulses,
-        info,
-    })
+    Ok(run.into_result())
+}
+
+fn equations(c: &Components, overpressure_loads_nozzle: bool) -> FluidBodyEquations<'_> {
+    FluidBodyEquations {
+        nozzle: &c.nozzle,
+        valve: &c.valve,
+        vortex: &c.vortex,
+        body: &c.body,
+        overpressure_loads_nozzle,
+        // V_c is the whole chamber.
+        body_volume_offset: 0.0,
+    }
+}
+
+/// A prescribed-volume run in progress, one accepted BDF2 step per
+/// [`PrescribedVolumeRun::step`] (rejected attempts of the step control are retried inside
+/// it): the state, the series of every time level, the pulse bookkeeping and the counters.
+pub struct PrescribedVolumeRun<'p, P: VolumeProgramme> {
+    components: Components,
+    programme: &'p P,
+    params: PrescribedVolumeParams,
+    pulse: PulseState,
+    y: [f64; N],
+    v0: f64,
+    series: TimeSeries,
+    pulse_starts: Vec<usize>,
+    info: PrescribedVolumeInfo,
+    bdf: Bdf2,
+    /// The last two accepted levels before the current one: (state, time).
+    previous: Option<([f64; N], f64)>,
+    before_previous: Option<([f64; N], f64)>,
+    time: f64,
+    /// The step the next attempt tries (s).
+    next_step: f64,
+}
+
+impl<'p, P: VolumeProgramme> PrescribedVolumeRun<'p, P> {
+    /// The run at rest at t = 0, its first time level recorded.
+    pub fn try_new(
+        model: &PrescribedVolumeModel,
+        programme: &'p P,
+        params: &PrescribedVolumeParams,
+    ) -> Result<Self, PrescribedVolumeError> {
+        crate::common::check("prescribed-volume run", params.validate())?;
+        let nozzle = Nozzle::try_new(model.nozzle, model.water)?;
+        let valve = Valve::try_new(model.valve, model.water)?;
+        let vortex = Vortex::try_new(model.vortex, model.water, nozzle.diameter())?;
+        let body = Body::try_new(
+            model.body,
+            model.water,
+            nozzle.area(),
+            nozzle.internal_column_length(),
+        )?;
+        let components = Components {
+            nozzle,
+            valve,
+            vortex,
+            body,
+        };
+        let mut y = [0.0; N];
+        y[fi::VOLUME] = programme.volume(0.0);
+        let v0 = y[fi::VOLUME];
+        let mut series = TimeSeries::default();
+        let system = System {
+            equations: equations(&components, params.overpressure_loads_nozzle),
+            programme,
+            pulse: PulseState::default(),
+        };
+        record(&mut series, &system, 0.0, &y, &[0.0; N], v0);
+        Ok(PrescribedVolumeRun {
+            components,
+            programme,
+            params: *params,
+            pulse: PulseState::default(),
+            y,
+            v0,
+            series,
+            pulse_starts: Vec::new(),
+            info: PrescribedVolumeInfo::default(),
+            bdf: Bdf2::new(N),
+            previous: None,
+            before_previous: None,
+            time: 0.0,
+            next_step: params.time_step,
+        })
+    }
+
+    /// Time of the current level (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Whether the run has reached the end time.
+    pub fn finished(&self) -> bool {
+        self.time >= self.params.end_time * (1.0 - 1e-14)
+    }
+
+    /// The level the next attempt ends on (s): the step control's step (clamped to its
+    /// bounds) or the fixed step, stretched onto the end time when it reaches it.
+    pub fn next_time(&self) -> f64 {
+        let h = match &self.params.step_control {
+            Some(c) => self.next_step.clamp(c.min_step, c.max_step),
+            None => self.next_step,
+        };
+        let remaining = self.params.end_time - self.time;
+        if h >= remaining * (1.0 - 1e-12) {
+            self.params.end_time
+        } else {
+            self.time + h
+        }
+    }
+
+    /// Every time level so far.
+    pub fn series(&self) -> &TimeSeries {
+        &self.series
+    }
+
+    /// One accepted step; with step control, rejected attempts are retried with a smaller
+    /// step until one is accepted or the step falls below `min_step`. A failed step leaves the
+    /// run at its last accepted level.
+    pub fn step(&mut self) -> Result<(), PrescribedVolumeError> {
+        assert!(
+            !self.finished(),
+            "a prescribed-volume step after the end time"
+        );
+        let params = self.params;
+        let v0 = self.v0;
+        let mut system = System {
+            equations: equations(&self.components, params.overpressure_loads_nozzle),
+            programme: self.programme,
+            pulse: self.pulse,
+        };
+        let components = &self.components;
+        let (y, info, h, t) = (&mut self.y, &mut self.info, &mut self.next_step, self.time);
+        loop {
+            if let Some(c) = &params.step_control {
+                *h = h.clamp(c.min_step, c.max_step);
+            }
+            let remaining = params.end_time - t;
+            let t_new = if *h >= remaining * (1.0 - 1e-12) {
+                params.end_time
+            } else {
+                t + *h
+            };
+            let h_step = t_new - t;
+            let old = *y;
+            let old_pulse = system.pulse;
+            components.vortex.begin_step(
+                &mut system.pulse,
+                y[fi::STROKE],
+                components.nozzle.velocity(y[fi::NOZZLE_FLOW]),
+                t,
+            );
+            let history = self.previous.as_ref().map(|(s, tp)| History {
+                state: s,
+                step: t - tp,
+            });
+            let result = self
+                .bdf
+                .step(&system, t_new, h_step, y, history, &params.newton);
+            let (ydot, step_info) = match (result, &params.step_control) {
+                (Ok((ydot, step_info)), _) => {
+                    (<[f64; N]>::try_from(ydot).expect("dimension N"), step_info)
+                }
+                (Err(source), None) => {
+                    *y = old;
+                    return Err(PrescribedVolumeError::Step {
+                        step: info.steps,
+                        source,
+                    });
+                }
+                (Err(source), Some(c)) => {
+                    *y = old;
+                    system.pulse = old_pulse;
+                    info.rejected_steps += 1;
+                    *h = 0.25 * h_step;
+                    if *h < c.min_step {
+                        return Err(PrescribedVolumeError::StepTooSmall {
+                            time: t,
+                            min_step: c.min_step,
+                            reason: source.to_string(),
+                        });
+                    }
+                    continue;
+                }
+            };
+            info.newton_iterations += step_info.iterations;
+            info.max_newton_iterations = info.max_newton_iterations.max(step_info.iterations);
+            if let (Some(c), Some((y1, t1)), Some((y0, t0))) =
+                (&params.step_control, &self.previous, &self.before_previous)
+            {
+                let e = local_error_norm([y0, y1, &old, y], [*t0, *t1, t, t_new], c.tolerance);
+                let factor = (0.9 * e.powf(-1.0 / 3.0)).clamp(0.2, 2.0);
+                if e > 1.0 {
+                    *y = old;
+                    system.pulse = old_pulse;
+                    info.rejected_steps += 1;
+                    *h = h_step * factor;
+                    if *h < c.min_step {
+                        return Err(PrescribedVolumeError::StepTooSmall {
+                            time: t,
+                            min_step: c.min_step,
+                            reason: format!("local error norm {e:.3e}"),
+                        });
+                    }
+                    continue;
+                }
+                *h = h_step * factor;
+            }
+            info.steps += 1;
+            record(&mut self.series, &system, t_new, y, &ydot, v0);
+            if components.vortex.end_step(
+                &mut system.pulse,
+                components.nozzle.velocity(y[fi::NOZZLE_FLOW]),
+            ) == PulseEvent::Started
+            {
+                self.pulse_starts.push(info.steps - 1);
+            }
+            self.before_previous = self.previous;
+            self.previous = Some((old, t));
+            self.time = t_new;
+            self.pulse = system.pulse;
+            return Ok(());
+        }
+    }
+
+    /// The run's statistics and pulse integrals over the levels so far.
+    pub fn statistics(&self) -> (PrescribedVolumeInfo, Vec<PulseIntegrals>) {
+        let mut info = self.info;
+        let v0 = self.v0;
+        let swing = self
+            .series
+            .chamber_volume
+            .iter()
+            .fold(0.0_f64, |m, v| m.max((v - v0).abs()));
+        let defect = self
+            .series
+            .mass_balance_defect
+            .iter()
+            .fold(0.0_f64, |m, d| m.max(d.abs()));
+        info.mass_balance_error = if swing > 0.0 { defect / swing } else { defect };
+        info.energy_balance_error = energy_balance_error(&self.series);
+        (info, pulse_integrals(&self.series, &self.pulse_starts))
+    }
+
+    /// The result: the series with the statistics and pulse integrals.
+    pub fn into_result(self) -> PrescribedVolumeResult {
+        let (info, pulses) = self.statistics();
+        PrescribedVolumeResult {
+            series: self.series,
+            pulses,
+            info,
+        }
+    }
 }
 
 fn record<P: VolumeProgramme>(

@@ -531,33 +531,88 @@ pub fn solve_static(
 }
 
 /// Static contraction sweep: solutions at each contraction of `contractions` (increasing, m),
-/// each continued from the previous one.
+/// each continued from the previous one ([`ContractionSweep`] point by point).
 pub fn contraction_sweep(
     ring: &RingModel,
     cables: &[Cable],
     contractions: &[f64],
     params: StaticParams,
 ) -> Result<Vec<StaticSolution>, StaticError> {
-    let mut out = Vec::with_capacity(contractions.len());
-    let mut previous: Option<(Vec<f64>, f64)> = None;
-    for &c in contractions {
+    let mut sweep = ContractionSweep::new(ring, cables, contractions.to_vec(), params);
+    (0..sweep.n_points()).map(|_| sweep.solve_next()).collect()
+}
+
+/// A contraction sweep in progress, one point per [`ContractionSweep::solve_next`]: the sweep
+/// is a continuation in the contraction, each point solved from the previous point's
+/// equilibrium (its load factor starting at `c_prev / c`), the first (or any at c = 0) from
+/// the reference state.
+pub struct ContractionSweep<'a> {
+    ring: &'a RingModel,
+    cables: &'a [Cable],
+    contractions: Vec<f64>,
+    params: StaticParams,
+    /// The last solved point: its full unknown vector and its contraction.
+    previous: Option<(Vec<f64>, f64)>,
+    solved: usize,
+}
+
+impl<'a> ContractionSweep<'a> {
+    /// A sweep over `contractions` (increasing, m) with nothing solved yet.
+    pub fn new(
+        ring: &'a RingModel,
+        cables: &'a [Cable],
+        contractions: Vec<f64>,
+        params: StaticParams,
+    ) -> Self {
+        ContractionSweep {
+            ring,
+            cables,
+            contractions,
+            params,
+            previous: None,
+            solved: 0,
+        }
+    }
+
+    /// Points of the sweep.
+    pub fn n_points(&self) -> usize {
+        self.contractions.len()
+    }
+
+    /// Points solved so far.
+    pub fn n_solved(&self) -> usize {
+        self.solved
+    }
+
+    /// The contraction of point `k` (m).
+    pub fn contraction(&self, k: usize) -> f64 {
+        self.contractions[k]
+    }
+
+    /// Solves the next point, continued from the last one.
+    pub fn solve_next(&mut self) -> Result<StaticSolution, StaticError> {
+        assert!(
+            self.solved < self.contractions.len(),
+            "solve_next after the sweep's last point"
+        );
+        let c = self.contractions[self.solved];
         let loads = StaticLoads {
-            cables: cables.to_vec(),
+            cables: self.cables.to_vec(),
             contraction: c,
             ..Default::default()
         };
-        let mut solver = StaticSolver::try_new(ring, &loads, params)?;
-        let (mut x, start) = match previous.take() {
+        let mut solver = StaticSolver::try_new(self.ring, &loads, self.params)?;
+        let (mut x, start) = match self.previous.take() {
             Some((x, c_prev)) if c > 0.0 => (x, c_prev / c),
             _ => {
                 let mut x = vec![0.0; solver.n_unknowns()];
-                x[..ring.n_dofs()].copy_from_slice(&ring.reference_state());
+                x[..self.ring.n_dofs()].copy_from_slice(&self.ring.reference_state());
                 (x, 0.0)
             }
         };
         let solution = solver.solve_from(&mut x, start)?;
-        previous = Some((x, c));
-        out.push(solution);
+        self.previous = Some((x, c));
+        self.solved += 1;
+        Ok(solution)
     }
-    Ok(out)
 }

@@ -121,6 +121,10 @@ pub enum Flow {
     Continue,
     /// Stop now: the run ends as [`Outcome::Interrupted`] with this reason.
     Interrupt(String),
+    /// The model is done (a sweep's last point, a stop condition such as full recovery): the
+    /// run ends now as [`Outcome::Completed`], after the other callbacks due at this time. It
+    /// wins over an [`Flow::Interrupt`] at the same time, since nothing is left to interrupt.
+    Stop,
 }
 
 /// Why a run failed.
@@ -154,7 +158,7 @@ pub enum SimulationError {
 /// How a run ended.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Outcome {
-    /// Reached the stop time.
+    /// Reached the stop time, or a callback said the model is done ([`Flow::Stop`]).
     Completed,
     /// A callback stopped it (Ctrl-C, a stop condition); the reason.
     Interrupted(String),
@@ -234,12 +238,12 @@ impl<'a, M: Model> Simulation<'a, M> {
         });
     }
 
-    /// Runs to the stop time (or until a callback interrupts, or the model fails).
+    /// Runs to the stop time (or until a callback interrupts or stops it, or the model fails).
     pub fn run(&mut self) -> Result<RunInfo, SimulationError> {
         let start = Instant::now();
         let mut steps = 0;
-        if let Some(reason) = self.call_due(steps, true)? {
-            return Ok(self.info(Outcome::Interrupted(reason), steps, start));
+        if let Some(outcome) = self.call_due(steps, true)? {
+            return Ok(self.info(outcome, steps, start));
         }
         while self.model.time() < self.stop_time * (1.0 - LANDING_SLACK) {
             let dt = self.next_step();
@@ -254,8 +258,8 @@ impl<'a, M: Model> Simulation<'a, M> {
                 })?;
             self.step_seconds += clock.elapsed().as_secs_f64();
             steps += 1;
-            if let Some(reason) = self.call_due(steps, false)? {
-                return Ok(self.info(Outcome::Interrupted(reason), steps, start));
+            if let Some(outcome) = self.call_due(steps, false)? {
+                return Ok(self.info(outcome, steps, start));
             }
         }
         Ok(self.info(Outcome::Completed, steps, start))
@@ -305,9 +309,11 @@ impl<'a, M: Model> Simulation<'a, M> {
         landing_step(target - t, self.model.max_step())
     }
 
-    fn call_due(&mut self, steps: usize, first: bool) -> Result<Option<String>, SimulationError> {
+    /// Calls the callbacks due now; `Some` when one of them ends the run.
+    fn call_due(&mut self, steps: usize, first: bool) -> Result<Option<Outcome>, SimulationError> {
         let t = self.model.time();
         let mut interrupt = None;
+        let mut stop = false;
         for e in &mut self.callbacks {
             let due = match e.schedule {
                 Schedule::EveryStep => true,
@@ -325,12 +331,20 @@ impl<'a, M: Model> Simulation<'a, M> {
                 let clock = Instant::now();
                 let flow = (e.call)(&self.model, steps);
                 e.seconds += clock.elapsed().as_secs_f64();
-                if let Flow::Interrupt(reason) = flow? {
-                    interrupt.get_or_insert(reason);
+                match flow? {
+                    Flow::Continue => {}
+                    Flow::Interrupt(reason) => {
+                        interrupt.get_or_insert(reason);
+                    }
+                    Flow::Stop => stop = true,
                 }
             }
         }
-        Ok(interrupt)
+        Ok(if stop {
+            Some(Outcome::Completed)
+        } else {
+            interrupt.map(Outcome::Interrupted)
+        })
     }
 }
 
@@ -485,5 +499,40 @@ mod tests {
         let info = sim.run().unwrap();
         assert_eq!(info.outcome, Outcome::Interrupted("enough".into()));
         assert!(info.simulated_time > 0.5 && info.simulated_time < 0.52);
+    }
+
+    /// A model that is done before the stop time ends the run as completed, after the step
+    /// that finished it, with every callback due then still called.
+    #[test]
+    fn a_callback_can_stop_a_run_as_completed() {
+        let mut last_sample = 0.0;
+        let mut sim = Simulation::new(Clock { t: 0.0, dt: 0.01 }, f64::INFINITY);
+        sim.add_callback("done", Schedule::EveryStep, |m: &Clock, _| {
+            Ok(if m.t >= 0.25 - 1e-12 {
+                Flow::Stop
+            } else {
+                Flow::Continue
+            })
+        });
+        sim.add_callback("user", Schedule::EveryStep, |m: &Clock, _| {
+            last_sample = m.t;
+            Ok(if m.t >= 0.25 - 1e-12 {
+                Flow::Interrupt("Ctrl-C".into())
+            } else {
+                Flow::Continue
+            })
+        });
+        let info = sim.run().unwrap();
+        drop(sim);
+        assert_eq!(info.outcome, Outcome::Completed);
+        assert_eq!(info.steps, 25);
+        assert!((info.simulated_time - 0.25).abs() < 1e-12);
+        assert_eq!(last_sample, info.simulated_time);
+
+        // Done at the start: no step at all.
+        let mut sim = Simulation::new(Clock { t: 0.0, dt: 0.01 }, 1.0);
+        sim.add_callback("done", Schedule::EveryStep, |_: &Clock, _| Ok(Flow::Stop));
+        let info = sim.run().unwrap();
+        assert_eq!((info.outcome, info.steps), (Outcome::Completed, 0));
     }
 }
