@@ -66,7 +66,7 @@ pub fn summary_row(r: &RunResult, m: Option<&RunMetrics>) -> SummaryRow {
             "rate label (Hz)",
             opt(r.case_f64("actuation.pulsation_label_hz")),
         ),
-        ("simulated time (s)", opt(r.time.last().copied())),
+        ("simulated time (s)", opt(r.simulated_time())),
     ];
     if let Some(m) = m {
         let impulse = |name: &str| m.impulse_per_cycle_n_s.get(name).copied().unwrap_or(nan);

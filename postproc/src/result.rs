@@ -92,7 +92,7 @@ pub struct RunResult {
     pub case: toml::Table,
     /// The `/summary` attributes as JSON values.
     pub summary: serde_json::Map<String, serde_json::Value>,
-    /// `/time`, s.
+    /// `/time`, s (for a static sweep: the sweep point index).
     pub time: Vec<f64>,
     /// Every dataset that shares `/time`, by path (`body/velocity`, ...).
     pub series: BTreeMap<String, Series>,
@@ -226,6 +226,15 @@ impl RunResult {
             v = v.get(p)?;
         }
         v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+    }
+
+    /// The simulated time the run reached (s): the last sample's time, or `None` without
+    /// samples and for a static analysis, whose `/time` counts its sweep points.
+    pub fn simulated_time(&self) -> Option<f64> {
+        if self.attr("analysis") == "static" {
+            return None;
+        }
+        self.time.last().copied()
     }
 
     /// A number from the summary attributes.
