@@ -621,13 +621,170 @@ mod run_tests {
     }
 
     #[test]
-    fn a_static_sweep_records_its_datasets_in_memory() {
+    fn a_static_sweep_streams_its_points_as_series() {
         let loaded = shortened("cases/verification/ring-static-sweep.toml", 0.0);
         let (summary, rec) = run_case_in_memory(&loaded).unwrap();
         assert_eq!(summary.status, Status::Completed, "{}", summary.message);
-        let c = &rec.datasets["static/contraction"];
-        assert_eq!(c.units, "m");
-        assert_eq!(rec.datasets["static/cable_tension"].shape, [c.shape[0], 4]);
+        // One sample per sweep point, its "time" the point index.
+        let expected: Vec<f64> = (0..=14).map(f64::from).collect();
+        assert_eq!(rec.time, expected);
+        let c = rec.series("static/contraction").unwrap();
+        assert_eq!(c.channel.units, "m");
+        assert_eq!(c.values[14], 0.028);
+        assert_eq!(rec.series("static/cable_tension").unwrap().channel.width, 4);
         assert_eq!(rec.snapshots.len(), 1);
+        assert_eq!(summary.simulated_time_s, 0.0);
+    }
+
+    /// The bundled cases of the four analyses that keep their own time levels, shortened.
+    fn own_level_cases() -> Vec<(&'static str, LoadedCase)> {
+        let dynamic = shortened("cases/verification/ring-dynamic-release.toml", 0.3);
+        let prescribed = shortened("cases/examples/prescribed-volume-test1.toml", 3.0);
+        let static_sweep = shortened("cases/verification/ring-static-sweep.toml", 0.0);
+        let free = crate::case::load(
+            &Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../cases/verification/ring-free-inflation.toml"),
+        )
+        .unwrap();
+        vec![
+            ("static", static_sweep),
+            ("dynamic-wall", dynamic),
+            ("prescribed-volume", prescribed),
+            ("free-inflation", free),
+        ]
+    }
+
+    /// Every series holds a whole row per sample, at increasing times.
+    fn assert_whole_rows(name: &str, rec: &MemoryRecorder) {
+        assert!(rec.time.windows(2).all(|w| w[0] < w[1]), "{name}: times");
+        for s in &rec.series {
+            assert_eq!(
+                s.values.len(),
+                s.channel.width * rec.time.len(),
+                "{name}: {}",
+                s.channel.path
+            );
+        }
+    }
+
+    /// `loaded` run in memory, interrupted (as by Ctrl-C) once the progress reaches `at`.
+    fn interrupted_at(loaded: &LoadedCase, at: f64) -> (Summary, MemoryRecorder) {
+        let flag = AtomicBool::new(false);
+        let mut rec = MemoryRecorder::new();
+        let control = RunControl {
+            interrupt: Some(&flag),
+            progress: Some(Box::new(|t, _| {
+                if t >= at {
+                    flag.store(true, Ordering::Relaxed);
+                }
+            })),
+        };
+        let summary = run_case_with(loaded, &mut rec, control).unwrap();
+        (summary, rec)
+    }
+
+    /// Static sweep, dynamic wall, prescribed volume and free inflation run through the driver:
+    /// interrupted half-way, each keeps the samples it took, the very rows of the whole run (the
+    /// last one is the state at the interruption), and says so in its status.
+    #[test]
+    fn an_interrupted_analysis_keeps_the_rows_of_the_whole_run_so_far() {
+        for (name, loaded) in own_level_cases() {
+            let (whole, full) = run_case_in_memory(&loaded).unwrap();
+            assert_eq!(whole.status, Status::Completed, "{name}: {}", whole.message);
+            assert_whole_rows(name, &full);
+            let at = 0.4 * full.time[full.time.len() - 1];
+            let (summary, rec) = interrupted_at(&loaded, at);
+            assert_eq!(summary.status, Status::Interrupted, "{name}");
+            assert_eq!(rec.status, Some(Status::Interrupted), "{name}");
+            assert_eq!(summary.message, "interrupted by the user", "{name}");
+            assert_whole_rows(name, &rec);
+            let n = rec.time.len();
+            assert!(n >= 2 && n < full.time.len(), "{name}: {n} rows");
+            assert!(rec.time[n - 1] >= at, "{name}");
+            assert_eq!(rec.time[..n - 1], full.time[..n - 1], "{name}");
+            for (s, f) in rec.series.iter().zip(&full.series) {
+                let k = s.channel.width * (n - 1);
+                assert_eq!(s.values[..k], f.values[..k], "{name}: {}", s.channel.path);
+            }
+        }
+    }
+
+    /// A run that fails mid-way keeps its samples so far and says `failed` with the error.
+    #[test]
+    fn a_failed_analysis_keeps_its_rows_so_far() {
+        // The wall pulled 60 mm in: it touches itself a quarter of a second in.
+        let mut dynamic = shortened("cases/verification/ring-dynamic-release.toml", 0.4);
+        dynamic.case.dynamic_wall.contraction = Some(0.06);
+        // 50 ms after release is far too short for 99 % recovery.
+        let mut free = own_level_cases().pop().unwrap().1;
+        free.case.time.end = 0.05;
+        for (name, loaded, error) in [
+            ("dynamic-wall", dynamic, "touches itself"),
+            ("free-inflation", free, "99 % recovery not reached"),
+        ] {
+            let (summary, rec) = run_case_in_memory(&loaded).unwrap();
+            assert_eq!(summary.status, Status::Failed, "{name}");
+            assert_eq!(rec.status, Some(Status::Failed), "{name}");
+            assert!(
+                summary.message.contains(error),
+                "{name}: {}",
+                summary.message
+            );
+            assert_whole_rows(name, &rec);
+            assert!(rec.time.len() > 10, "{name}: {} rows", rec.time.len());
+            assert!(rec.time[rec.time.len() - 1] > 0.2, "{name}");
+        }
+        // The static analysis solves the case's own load at setup: no sweep point is computed
+        // when that fails.
+        let mut statics = shortened("cases/verification/ring-static-sweep.toml", 0.0);
+        statics.case.static_analysis.contraction = Some(0.034);
+        let (summary, rec) = run_case_in_memory(&statics).unwrap();
+        assert_eq!(summary.status, Status::Failed);
+        assert!(
+            summary.message.starts_with("static solver: "),
+            "{}",
+            summary.message
+        );
+        assert!(rec.time.is_empty() && rec.summary.is_some());
+    }
+
+    /// The in-memory recorder and the HDF5 result file get the same rows.
+    #[cfg(feature = "hdf5")]
+    #[test]
+    fn the_memory_recorder_gets_the_rows_of_the_result_file() {
+        for (name, loaded) in own_level_cases() {
+            let dir =
+                std::env::temp_dir().join(format!("softjet-stream-{name}-{}", std::process::id()));
+            let never = AtomicBool::new(false);
+            let options = RunOptions {
+                output_dir: dir.clone(),
+                git_commit: "test".into(),
+                interrupt: &never,
+                progress: None,
+            };
+            let report = run_case(&loaded, options).unwrap();
+            let (_, rec) = run_case_in_memory(&loaded).unwrap();
+            let file = hdf5::File::open(&report.result_path).unwrap();
+            let time: Vec<f64> = file.dataset("time").unwrap().read_raw().unwrap();
+            assert_eq!(time, rec.time, "{name}");
+            assert!(!rec.series.is_empty(), "{name}");
+            for s in &rec.series {
+                let ds = file.dataset(s.channel.path).unwrap();
+                let values: Vec<f64> = if s.channel.flag {
+                    let flags: Vec<u8> = ds.read_raw().unwrap();
+                    flags.into_iter().map(f64::from).collect()
+                } else {
+                    ds.read_raw().unwrap()
+                };
+                assert_eq!(values, s.values, "{name}: {}", s.channel.path);
+            }
+            let snapshots: Vec<f64> = file
+                .dataset("wall/snapshot_time")
+                .map(|d| d.read_raw().unwrap())
+                .unwrap_or_default();
+            let times: Vec<f64> = rec.snapshots.iter().map(|(t, _)| *t).collect();
+            assert_eq!(snapshots, times, "{name}");
+            std::fs::remove_dir_all(&dir).unwrap();
+        }
     }
 }
