@@ -2,10 +2,12 @@
 //! progress, interruption, samples, wall snapshots, the per-step record for the metrics), the
 //! recorder and the summary.
 //!
-//! Time-stepped models (the lumped and the coupled swim) run through
-//! [`crate::time::Simulation`] and stream into the [`Recorder`] as they go. The ring's static and
-//! wall-only dynamic analyses and the prescribed-volume analysis run their own solvers to the end
-//! and are recorded afterwards (`ring_runs`, [`prescribed_runs`]).
+//! Every analysis is a [`Model`] run by [`drive`] through [`crate::time::Simulation`] and
+//! streamed into the [`Recorder`] as it goes: the swims (lumped, coupled ring) with steps that
+//! land on the output times ([`Sampling::Landed`]); the static sweep (one step per sweep point),
+//! the dynamic wall, the prescribed volume and free inflation on their own time levels
+//! ([`Sampling::OwnLevels`], `ring_runs`, [`prescribed_runs`]), which the driver leaves as they
+//! are so that their results do not depend on the output settings' landing.
 //!
 //! Where the results go is the caller's choice: [`run_case`] writes the HDF5 result file (feature
 //! `hdf5`), [`run_case_in_memory`] returns a [`MemoryRecorder`], and [`run_case_with`] takes
@@ -363,7 +365,7 @@ pub fn drive<M: Model>(
         } => {
             let mut thinning = interval.map(OutputThinning::new);
             sim.add_callback("output", Schedule::EveryStep, move |m: &M, steps| {
-                if thinning.as_mut().map_or(true, |t| t.keep(m.time())) {
+                if thinning.as_mut().is_none_or(|t| t.keep(m.time())) {
                     append(m, steps)?;
                 }
                 let due = if snapshot_every == 0 {

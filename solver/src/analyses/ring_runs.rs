@@ -48,7 +48,7 @@ impl StaticRun<'_> {
     fn finished(&self) -> bool {
         self.sweep
             .as_ref()
-            .map_or(true, |(s, _)| s.n_solved() == s.n_points())
+            .is_none_or(|(s, _)| s.n_solved() == s.n_points())
     }
 }
 

@@ -4,7 +4,7 @@
 //!
 //! A run calls `begin` once with its channels (and, for the wall, the reference outline), then
 //! `append` per sample and `append_snapshot` per outline, `write_dataset` for results that are
-//! not time series (a static sweep), and `finish` once with the outcome and the summary.
+//! not time series, and `finish` once with the outcome and the summary.
 
 use super::summary::{Status, Summary};
 use crate::time::Channel;
