@@ -2,10 +2,12 @@
 //! progress, interruption, samples, wall snapshots, the per-step record for the metrics), the
 //! recorder and the summary.
 //!
-//! Time-stepped models (the lumped and the coupled swim) run through
-//! [`crate::time::Simulation`] and stream into the [`Recorder`] as they go. The ring's static and
-//! wall-only dynamic analyses and the prescribed-volume analysis run their own solvers to the end
-//! and are recorded afterwards (`ring_runs`, [`prescribed_runs`]).
+//! Every analysis is a [`Model`] run by [`drive`] through [`crate::time::Simulation`] and
+//! streamed into the [`Recorder`] as it goes: the swims (lumped, coupled ring) with steps that
+//! land on the output times ([`Sampling::Landed`]); the static sweep (one step per sweep point),
+//! the dynamic wall, the prescribed volume and free inflation on their own time levels
+//! ([`Sampling::OwnLevels`], `ring_runs`, [`prescribed_runs`]), which the driver leaves as they
+//! are so that their results do not depend on the output settings' landing.
 //!
 //! Where the results go is the caller's choice: [`run_case`] writes the HDF5 result file (feature
 //! `hdf5`), [`run_case_in_memory`] returns a [`MemoryRecorder`], and [`run_case_with`] takes
@@ -26,15 +28,15 @@ mod wall_tests;
 
 pub use dynamic_wall::{
     run_dynamic_wall, DynamicError, DynamicInfo, DynamicLoads, DynamicParams, DynamicResult,
-    DynamicSample, DynamicWallSolver, Snapshot, WallState,
+    DynamicRun, DynamicSample, DynamicWallSolver, Snapshot, WallState,
 };
 pub use modal::{
     buckling_pressure, natural_modes, squared_natural_frequencies, BucklingError, BucklingInfo,
     BucklingParams,
 };
 pub use statics::{
-    contraction_sweep, solve_static, StaticError, StaticInfo, StaticLoads, StaticParams,
-    StaticSolution, StaticSolver,
+    contraction_sweep, solve_static, ContractionSweep, StaticError, StaticInfo, StaticLoads,
+    StaticParams, StaticSolution, StaticSolver,
 };
 
 use crate::case::{AnalysisKind, Case, LoadedCase, ModelKind, VolumeProgrammeKind};
@@ -42,7 +44,9 @@ use crate::coupled::CoupledModel;
 use crate::lumped::{self, LumpedModel};
 use crate::output::metrics::swim_metrics;
 use crate::output::{MemoryRecorder, OutputError, Recorder, Status, Summary, SwimSummary};
-use crate::time::{nan_check, Flow, Model, Outcome, Schedule, Simulation, StepRecord};
+use crate::time::{
+    nan_check, Flow, Model, Outcome, Schedule, Simulation, SimulationError, StepRecord,
+};
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -133,13 +137,17 @@ pub fn run_case_with(
 ) -> Result<Summary, RunError> {
     let case = &loaded.case;
     match (case.case.model, case.case.analysis) {
-        (ModelKind::Ring, AnalysisKind::Static) => return ring_runs::run_static(loaded, recorder),
-        (ModelKind::Ring, AnalysisKind::DynamicWall) => {
-            return ring_runs::run_dynamic_wall(loaded, recorder)
+        (ModelKind::Ring, AnalysisKind::Static) => {
+            return ring_runs::run_static(loaded, recorder, control)
         }
-        (_, AnalysisKind::PrescribedVolume) => return prescribed_runs::run(loaded, recorder),
+        (ModelKind::Ring, AnalysisKind::DynamicWall) => {
+            return ring_runs::run_dynamic_wall(loaded, recorder, control)
+        }
+        (_, AnalysisKind::PrescribedVolume) => {
+            return prescribed_runs::run(loaded, recorder, control)
+        }
         (ModelKind::Ring, AnalysisKind::FreeInflation) => {
-            return ring_runs::run_free_inflation(loaded, recorder)
+            return ring_runs::run_free_inflation(loaded, recorder, control)
         }
         _ => {}
     }
@@ -209,6 +217,71 @@ pub fn run_model<M: Model>(
     control: RunControl<'_>,
     swim: impl Fn(&M, &[StepRecord]) -> SwimSummary,
 ) -> Result<Summary, RunError> {
+    let sampling = Sampling::Landed {
+        end: loaded.case.time.end,
+        interval: loaded.case.output.interval,
+        snapshot_interval: loaded.case.output.snapshot_interval,
+    };
+    drive(
+        loaded,
+        model,
+        reference_outline,
+        recorder,
+        control,
+        sampling,
+        |_| false,
+        |m, h, summary| summary.swim = (h.len() >= 2).then(|| swim(m, h)),
+    )
+}
+
+/// How the driver times a model's samples and wall snapshots ([`drive`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Sampling {
+    /// Steps land on `end` (the stop time), on every multiple of `interval` (a sample) and of
+    /// `snapshot_interval` (a wall snapshot, when the run has a reference outline): for models
+    /// that take whatever step the driver gives them (the swims).
+    Landed {
+        /// Stop time, s.
+        end: f64,
+        /// Time between samples, s.
+        interval: f64,
+        /// Time between wall snapshots, s.
+        snapshot_interval: f64,
+    },
+    /// The model keeps its own time levels (a fixed grid, an error-controlled step, sweep
+    /// points), and they must not change: the driver has no stop time (landing on it would
+    /// split the last two steps) and takes the model's `max_step` as it is; the run ends when
+    /// the model is finished. Every step is offered to the output, which stores the first
+    /// sample at or after each multiple of `interval` (every sample for `None`) and the run's
+    /// last; a wall snapshot at the start and every `snapshot_every` steps (0: the start only).
+    OwnLevels {
+        /// The nominal end, for the progress report only (the model's time unit).
+        end: f64,
+        /// Time between stored samples (`None`: every step).
+        interval: Option<f64>,
+        /// Steps between wall snapshots (0: only the one at the start).
+        snapshot_every: usize,
+    },
+}
+
+/// Runs `model` through [`Simulation`] into `recorder`, whatever the analysis: NaN check, the
+/// per-step record, progress and interruption on every step, samples and snapshots as
+/// `sampling` says, streamed into the recorder as they are taken. `finished` ends an
+/// [`Sampling::OwnLevels`] run (by [`Flow::Stop`]); `finish` adds the analysis's own keys to the
+/// summary (it sees the model as the run left it, also after a failure, and may rewrite the
+/// base keys), which is then handed to [`Recorder::finish`]. A run that fails keeps what it
+/// recorded so far, with status `failed` and the error as its message.
+#[allow(clippy::too_many_arguments)]
+pub fn drive<M: Model>(
+    loaded: &LoadedCase,
+    model: M,
+    reference_outline: Option<&[[f64; 2]]>,
+    recorder: &mut dyn Recorder,
+    control: RunControl<'_>,
+    sampling: Sampling,
+    finished: impl Fn(&M) -> bool,
+    finish: impl FnOnce(&M, &[StepRecord], &mut Summary),
+) -> Result<Summary, RunError> {
     let case = &loaded.case;
     let channels = model.channels();
     recorder.begin(&channels, reference_outline)?;
@@ -216,12 +289,16 @@ pub fn run_model<M: Model>(
     let history = RefCell::new(Vec::<StepRecord>::with_capacity(
         (case.time.end / case.time.step) as usize + 2,
     ));
-    let end = case.time.end;
+    let (stop_time, end) = match sampling {
+        Sampling::Landed { end, .. } => (end, end),
+        Sampling::OwnLevels { end, .. } => (f64::INFINITY, end),
+    };
     let never = AtomicBool::new(false);
     let interrupt = control.interrupt.unwrap_or(&never);
     let mut progress = control.progress;
+    let write_error = |e: OutputError| SimulationError::Callback(e.to_string());
 
-    let mut sim = Simulation::new(model, end);
+    let mut sim = Simulation::new(model, stop_time);
     sim.add_callback("nan_check", Schedule::EveryStep, nan_check());
     sim.add_callback("record_and_progress", Schedule::EveryStep, |m: &M, _| {
         history.borrow_mut().push(m.step_record());
@@ -235,37 +312,92 @@ pub fn run_model<M: Model>(
         })
     });
     let writer_ref = &writer;
+    // The driver step after which the last sample was stored.
+    let last_row = std::cell::Cell::new(None::<usize>);
+    let last_row_ref = &last_row;
     let mut sample = Vec::new();
-    sim.add_callback(
-        "output",
-        Schedule::TimeInterval(case.output.interval),
-        move |m: &M, _| {
-            sample.clear();
-            m.record_into(&mut sample);
-            writer_ref
-                .borrow_mut()
-                .append(m.time(), &sample)
-                .map_err(|e| crate::time::SimulationError::Callback(e.to_string()))?;
-            Ok(Flow::Continue)
-        },
-    );
-    if reference_outline.is_some() {
-        let mut nodes = Vec::new();
-        sim.add_callback(
-            "output",
-            Schedule::TimeInterval(case.output.snapshot_interval),
-            move |m: &M, _| {
-                nodes.clear();
-                m.outline_into(&mut nodes);
-                writer_ref
-                    .borrow_mut()
-                    .append_snapshot(m.time(), &nodes)
-                    .map_err(|e| crate::time::SimulationError::Callback(e.to_string()))?;
+    let has_channels = !channels.is_empty();
+    let mut append = move |m: &M, steps: usize| {
+        if !has_channels {
+            // Nothing to store (a static analysis without a sweep): no `/time` rows either.
+            return Ok(());
+        }
+        sample.clear();
+        m.record_into(&mut sample);
+        last_row_ref.set(Some(steps));
+        writer_ref
+            .borrow_mut()
+            .append(m.time(), &sample)
+            .map_err(write_error)
+    };
+    let mut nodes = Vec::new();
+    let mut snapshot = move |m: &M| {
+        nodes.clear();
+        m.outline_into(&mut nodes);
+        writer_ref
+            .borrow_mut()
+            .append_snapshot(m.time(), &nodes)
+            .map_err(write_error)
+    };
+    match sampling {
+        Sampling::Landed {
+            interval,
+            snapshot_interval,
+            ..
+        } => {
+            sim.add_callback(
+                "output",
+                Schedule::TimeInterval(interval),
+                move |m: &M, steps| append(m, steps).map(|()| Flow::Continue),
+            );
+            if reference_outline.is_some() {
+                sim.add_callback(
+                    "output",
+                    Schedule::TimeInterval(snapshot_interval),
+                    move |m: &M, _| snapshot(m).map(|()| Flow::Continue),
+                );
+            }
+        }
+        Sampling::OwnLevels {
+            interval,
+            snapshot_every,
+            ..
+        } => {
+            let mut thinning = interval.map(OutputThinning::new);
+            sim.add_callback("output", Schedule::EveryStep, move |m: &M, steps| {
+                if thinning.as_mut().is_none_or(|t| t.keep(m.time())) {
+                    append(m, steps)?;
+                }
+                let due = if snapshot_every == 0 {
+                    steps == 0
+                } else {
+                    steps % snapshot_every == 0
+                };
+                if reference_outline.is_some() && due {
+                    snapshot(m)?;
+                }
                 Ok(Flow::Continue)
-            },
-        );
+            });
+            sim.add_callback("finished", Schedule::EveryStep, move |m: &M, _| {
+                Ok(if finished(m) {
+                    Flow::Stop
+                } else {
+                    Flow::Continue
+                })
+            });
+        }
     }
-    let result = sim.run();
+    let mut result = sim.run();
+    if let (Ok(info), Sampling::OwnLevels { .. }) = (&result, sampling) {
+        // The run's last sample, when the thinning passed it over.
+        if !channels.is_empty() && last_row.get() != Some(info.steps) {
+            let mut sample = Vec::new();
+            sim.model.record_into(&mut sample);
+            if let Err(e) = writer.borrow_mut().append(sim.model.time(), &sample) {
+                result = Err(write_error(e));
+            }
+        }
+    }
     let simulated_time = sim.model.time();
     let timings = match &result {
         Ok(info) => info.timings.clone(),
@@ -291,7 +423,6 @@ pub fn run_model<M: Model>(
             f64::NAN,
         ),
     };
-    let swim = (history.len() >= 2).then(|| swim(&model, &history));
     let mut extra = std::collections::BTreeMap::new();
     let counts = model.solver_counts();
     if !counts.is_empty() {
@@ -301,26 +432,48 @@ pub fn run_model<M: Model>(
             .collect();
         extra.insert("solver".to_string(), serde_json::Value::Object(counts));
     }
-    let summary = Summary {
+    let mut summary = Summary {
         case: case.case.name.clone(),
         model: case.case.model.as_str().into(),
         analysis: case.case.analysis.as_str().into(),
         status,
-        message: message.clone(),
+        message,
         simulated_time_s: simulated_time,
         wall_time_s: wall_time,
         steps,
-        swim,
+        swim: None,
         statics: None,
         extra,
         timings_s: timings.into_iter().collect(),
     };
-    writer.into_inner().finish(status, &message, &summary)?;
+    finish(&model, &history, &mut summary);
+    let message = summary.message.clone();
+    writer
+        .into_inner()
+        .finish(summary.status, &message, &summary)?;
     Ok(summary)
 }
 
-/// Which samples of a finished batch run to store: the first at or after each multiple of the
-/// output interval, and the last (the solvers' steps may be cut, so counting steps would not do).
+/// The run of an analysis whose model could not be built although the case is valid (its
+/// setup solves, as the static analysis's own load case): the result file holds the status
+/// `failed`, `message` and the keys every analysis has.
+fn failed_at_setup(
+    loaded: &LoadedCase,
+    recorder: &mut dyn Recorder,
+    reference_outline: Option<&[[f64; 2]]>,
+    message: String,
+    extra: impl FnOnce(&mut Summary),
+) -> Result<Summary, RunError> {
+    recorder.begin(&[], reference_outline)?;
+    let mut summary = base_summary(loaded, Status::Failed, message.clone(), 0.0, f64::NAN, 0);
+    extra(&mut summary);
+    recorder.finish(Status::Failed, &message, &summary)?;
+    Ok(summary)
+}
+
+/// Which samples of a run whose model keeps its own time levels to store: the first at or
+/// after each multiple of the output interval (the drivers' steps may be cut, so counting steps
+/// would not do); the run's last is added when the run ends.
 struct OutputThinning {
     interval: f64,
     next: f64,
@@ -334,9 +487,9 @@ impl OutputThinning {
         }
     }
 
-    /// Whether to store the sample at `time`; `last` marks the run's final sample.
-    fn keep(&mut self, time: f64, last: bool) -> bool {
-        if time < self.next - 1e-9 * self.interval && !last {
+    /// Whether to store the sample at `time`.
+    fn keep(&mut self, time: f64) -> bool {
+        if time < self.next - 1e-9 * self.interval {
             return false;
         }
         self.next = ((time / self.interval + 1e-9).floor() + 1.0) * self.interval;
@@ -470,13 +623,170 @@ mod run_tests {
     }
 
     #[test]
-    fn a_static_sweep_records_its_datasets_in_memory() {
+    fn a_static_sweep_streams_its_points_as_series() {
         let loaded = shortened("cases/verification/ring-static-sweep.toml", 0.0);
         let (summary, rec) = run_case_in_memory(&loaded).unwrap();
         assert_eq!(summary.status, Status::Completed, "{}", summary.message);
-        let c = &rec.datasets["static/contraction"];
-        assert_eq!(c.units, "m");
-        assert_eq!(rec.datasets["static/cable_tension"].shape, [c.shape[0], 4]);
+        // One sample per sweep point, its "time" the point index.
+        let expected: Vec<f64> = (0..=14).map(f64::from).collect();
+        assert_eq!(rec.time, expected);
+        let c = rec.series("static/contraction").unwrap();
+        assert_eq!(c.channel.units, "m");
+        assert_eq!(c.values[14], 0.028);
+        assert_eq!(rec.series("static/cable_tension").unwrap().channel.width, 4);
         assert_eq!(rec.snapshots.len(), 1);
+        assert_eq!(summary.simulated_time_s, 0.0);
+    }
+
+    /// The bundled cases of the four analyses that keep their own time levels, shortened.
+    fn own_level_cases() -> Vec<(&'static str, LoadedCase)> {
+        let dynamic = shortened("cases/verification/ring-dynamic-release.toml", 0.3);
+        let prescribed = shortened("cases/examples/prescribed-volume-test1.toml", 3.0);
+        let static_sweep = shortened("cases/verification/ring-static-sweep.toml", 0.0);
+        let free = crate::case::load(
+            &Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../cases/verification/ring-free-inflation.toml"),
+        )
+        .unwrap();
+        vec![
+            ("static", static_sweep),
+            ("dynamic-wall", dynamic),
+            ("prescribed-volume", prescribed),
+            ("free-inflation", free),
+        ]
+    }
+
+    /// Every series holds a whole row per sample, at increasing times.
+    fn assert_whole_rows(name: &str, rec: &MemoryRecorder) {
+        assert!(rec.time.windows(2).all(|w| w[0] < w[1]), "{name}: times");
+        for s in &rec.series {
+            assert_eq!(
+                s.values.len(),
+                s.channel.width * rec.time.len(),
+                "{name}: {}",
+                s.channel.path
+            );
+        }
+    }
+
+    /// `loaded` run in memory, interrupted (as by Ctrl-C) once the progress reaches `at`.
+    fn interrupted_at(loaded: &LoadedCase, at: f64) -> (Summary, MemoryRecorder) {
+        let flag = AtomicBool::new(false);
+        let mut rec = MemoryRecorder::new();
+        let control = RunControl {
+            interrupt: Some(&flag),
+            progress: Some(Box::new(|t, _| {
+                if t >= at {
+                    flag.store(true, Ordering::Relaxed);
+                }
+            })),
+        };
+        let summary = run_case_with(loaded, &mut rec, control).unwrap();
+        (summary, rec)
+    }
+
+    /// Static sweep, dynamic wall, prescribed volume and free inflation run through the driver:
+    /// interrupted half-way, each keeps the samples it took, the very rows of the whole run (the
+    /// last one is the state at the interruption), and says so in its status.
+    #[test]
+    fn an_interrupted_analysis_keeps_the_rows_of_the_whole_run_so_far() {
+        for (name, loaded) in own_level_cases() {
+            let (whole, full) = run_case_in_memory(&loaded).unwrap();
+            assert_eq!(whole.status, Status::Completed, "{name}: {}", whole.message);
+            assert_whole_rows(name, &full);
+            let at = 0.4 * full.time[full.time.len() - 1];
+            let (summary, rec) = interrupted_at(&loaded, at);
+            assert_eq!(summary.status, Status::Interrupted, "{name}");
+            assert_eq!(rec.status, Some(Status::Interrupted), "{name}");
+            assert_eq!(summary.message, "interrupted by the user", "{name}");
+            assert_whole_rows(name, &rec);
+            let n = rec.time.len();
+            assert!(n >= 2 && n < full.time.len(), "{name}: {n} rows");
+            assert!(rec.time[n - 1] >= at, "{name}");
+            assert_eq!(rec.time[..n - 1], full.time[..n - 1], "{name}");
+            for (s, f) in rec.series.iter().zip(&full.series) {
+                let k = s.channel.width * (n - 1);
+                assert_eq!(s.values[..k], f.values[..k], "{name}: {}", s.channel.path);
+            }
+        }
+    }
+
+    /// A run that fails mid-way keeps its samples so far and says `failed` with the error.
+    #[test]
+    fn a_failed_analysis_keeps_its_rows_so_far() {
+        // The wall pulled 60 mm in: it touches itself a quarter of a second in.
+        let mut dynamic = shortened("cases/verification/ring-dynamic-release.toml", 0.4);
+        dynamic.case.dynamic_wall.contraction = Some(0.06);
+        // 50 ms after release is far too short for 99 % recovery.
+        let mut free = own_level_cases().pop().unwrap().1;
+        free.case.time.end = 0.05;
+        for (name, loaded, error) in [
+            ("dynamic-wall", dynamic, "touches itself"),
+            ("free-inflation", free, "99 % recovery not reached"),
+        ] {
+            let (summary, rec) = run_case_in_memory(&loaded).unwrap();
+            assert_eq!(summary.status, Status::Failed, "{name}");
+            assert_eq!(rec.status, Some(Status::Failed), "{name}");
+            assert!(
+                summary.message.contains(error),
+                "{name}: {}",
+                summary.message
+            );
+            assert_whole_rows(name, &rec);
+            assert!(rec.time.len() > 10, "{name}: {} rows", rec.time.len());
+            assert!(rec.time[rec.time.len() - 1] > 0.2, "{name}");
+        }
+        // The static analysis solves the case's own load at setup: no sweep point is computed
+        // when that fails.
+        let mut statics = shortened("cases/verification/ring-static-sweep.toml", 0.0);
+        statics.case.static_analysis.contraction = Some(0.034);
+        let (summary, rec) = run_case_in_memory(&statics).unwrap();
+        assert_eq!(summary.status, Status::Failed);
+        assert!(
+            summary.message.starts_with("static solver: "),
+            "{}",
+            summary.message
+        );
+        assert!(rec.time.is_empty() && rec.summary.is_some());
+    }
+
+    /// The in-memory recorder and the HDF5 result file get the same rows.
+    #[cfg(feature = "hdf5")]
+    #[test]
+    fn the_memory_recorder_gets_the_rows_of_the_result_file() {
+        for (name, loaded) in own_level_cases() {
+            let dir =
+                std::env::temp_dir().join(format!("softjet-stream-{name}-{}", std::process::id()));
+            let never = AtomicBool::new(false);
+            let options = RunOptions {
+                output_dir: dir.clone(),
+                git_commit: "test".into(),
+                interrupt: &never,
+                progress: None,
+            };
+            let report = run_case(&loaded, options).unwrap();
+            let (_, rec) = run_case_in_memory(&loaded).unwrap();
+            let file = hdf5::File::open(&report.result_path).unwrap();
+            let time: Vec<f64> = file.dataset("time").unwrap().read_raw().unwrap();
+            assert_eq!(time, rec.time, "{name}");
+            assert!(!rec.series.is_empty(), "{name}");
+            for s in &rec.series {
+                let ds = file.dataset(s.channel.path).unwrap();
+                let values: Vec<f64> = if s.channel.flag {
+                    let flags: Vec<u8> = ds.read_raw().unwrap();
+                    flags.into_iter().map(f64::from).collect()
+                } else {
+                    ds.read_raw().unwrap()
+                };
+                assert_eq!(values, s.values, "{name}: {}", s.channel.path);
+            }
+            let snapshots: Vec<f64> = file
+                .dataset("wall/snapshot_time")
+                .map(|d| d.read_raw().unwrap())
+                .unwrap_or_default();
+            let times: Vec<f64> = rec.snapshots.iter().map(|(t, _)| *t).collect();
+            assert_eq!(snapshots, times, "{name}");
+            std::fs::remove_dir_all(&dir).unwrap();
+        }
     }
 }
