@@ -20,7 +20,7 @@ use softjet_solver::output::metrics::{
     averaging_window, completed_cycles, expelled_volume_range, position_at, swim_metrics,
     SwimMetrics,
 };
-use softjet_solver::time::StepRecord;
+use softjet_solver::output::StepRecord;
 use std::collections::BTreeMap;
 use std::f64::consts::{PI, TAU};
 

@@ -35,6 +35,7 @@ use crate::structure::area::SurfaceAreaKernel;
 use crate::structure::beam::{ViscousVelocity, WallKernel};
 use crate::structure::inertia::InertiaKernel;
 use crate::structure::ring::{first_self_intersection, polygon_area, RingModel};
+use crate::time::newmark::Newmark;
 use crate::time::newton::{self, Jacobian, NewtonError, NewtonParams};
 
 /// Prognostic state of the wall (plain data).
@@ -235,7 +236,7 @@ impl<'a> DynamicWallSolver<'a> {
                 params.time_step, params.end_time
             )));
         }
-        if !(params.gamma >= 0.5 && params.beta >= 0.25 * (params.gamma + 0.5).powi(2) - 1e-14) {
+        if !Newmark::is_unconditionally_stable(params.beta, params.gamma) {
             return Err(DynamicError::Invalid(format!(
                 "Newmark β = {}, γ = {} is not unconditionally stable (need γ ≥ 1/2, β ≥ (γ + 1/2)²/4)",
                 params.beta, params.gamma
@@ -661,22 +662,18 @@ impl<'a> DynamicWallSolver<'a> {
         dt: f64,
         info: &mut DynamicInfo,
     ) -> Result<usize, StepFailure> {
-        let (beta, gamma) = (self.params.beta, self.params.gamma);
+        let newmark = Newmark {
+            beta: self.params.beta,
+            gamma: self.params.gamma,
+            step: dt,
+        };
         let n = self.n_ring;
-        let q_star: Vec<f64> = (0..n)
-            .map(|k| {
-                state.position[k]
-                    + dt * state.velocity[k]
-                    + dt * dt * (0.5 - beta) * state.acceleration[k]
-            })
-            .collect();
-        let v_star: Vec<f64> = (0..n)
-            .map(|k| state.velocity[k] + dt * (1.0 - gamma) * state.acceleration[k])
-            .collect();
+        let (q_star, v_star) =
+            newmark.predictors(&state.position, &state.velocity, &state.acceleration);
         let time = state.time + dt;
         let contraction = (self.loads.contraction)(time);
         let pressure = (self.loads.chamber_pressure)(time);
-        let rate = gamma / (beta * dt);
+        let rate = newmark.velocity_factor();
         let wall = WallKernel {
             ring: self.ring,
             viscous: (self.ring.material.viscosity > 0.0).then(|| ViscousVelocity {
@@ -689,7 +686,7 @@ impl<'a> DynamicWallSolver<'a> {
         let inertia = InertiaKernel {
             masses: &self.masses,
             predictor: &q_star,
-            factor: 1.0 / (beta * dt * dt),
+            factor: newmark.inertia_factor(),
         };
         // Predictor: the previous position (the cable constraints hold there).
         let mut x: Vec<f64> = state.position.clone();
@@ -747,10 +744,9 @@ impl<'a> DynamicWallSolver<'a> {
                 return Err(StepFailure::Cycling(changes));
             }
         }
-        let factor = 1.0 / (beta * dt * dt);
         for k in 0..n {
-            let a_new = factor * (x[k] - q_star[k]);
-            state.velocity[k] = v_star[k] + gamma * dt * a_new;
+            let (a_new, v_new) = newmark.correct(x[k], q_star[k], v_star[k]);
+            state.velocity[k] = v_new;
             state.acceleration[k] = a_new;
             state.position[k] = x[k];
         }

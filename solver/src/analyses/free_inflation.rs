@@ -4,7 +4,8 @@
 
 use crate::coupled::fluid_index as fi;
 use crate::coupled::{CoupledError, CoupledModel, CoupledParams};
-use crate::time::{Channel, Model, StepError, StepRecord};
+use crate::output::{Channel, StepRecord};
+use crate::time::{Model, StepError};
 
 /// Result of [`free_inflation`].
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -43,10 +43,10 @@ use crate::case::{AnalysisKind, Case, LoadedCase, ModelKind, VolumeProgrammeKind
 use crate::coupled::CoupledModel;
 use crate::lumped::{self, LumpedModel};
 use crate::output::metrics::swim_metrics;
-use crate::output::{MemoryRecorder, OutputError, Recorder, Status, Summary, SwimSummary};
-use crate::time::{
-    nan_check, Flow, Model, Outcome, Schedule, Simulation, SimulationError, StepRecord,
+use crate::output::{
+    MemoryRecorder, OutputError, Recorder, Status, StepRecord, Summary, SwimSummary,
 };
+use crate::time::{nan_check, Flow, Model, Outcome, Schedule, Simulation, SimulationError};
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -11,8 +11,9 @@ use super::{drive, failed_at_setup, RunControl, RunError, Sampling};
 use crate::case::{LoadedCase, VolumeProgrammeKind};
 use crate::lumped::LumpedModel;
 use crate::output::metrics::swim_metrics;
+use crate::output::{Channel, StepRecord};
 use crate::output::{Recorder, Summary, SwimSummary};
-use crate::time::{Channel, Model, StepError, StepRecord};
+use crate::time::{Model, StepError};
 use serde_json::json;
 
 /// Width of the moving average applied to the lumped programme, s.

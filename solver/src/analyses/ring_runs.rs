@@ -15,9 +15,10 @@ use super::statics::{solve_static, ContractionSweep, StaticLoads, StaticParams, 
 use super::{drive, failed_at_setup, RunControl, RunError, Sampling};
 use crate::cables::rod;
 use crate::case::{LoadedCase, WallProgramme};
+use crate::output::{Channel, StepRecord};
 use crate::output::{Recorder, StaticSummary, Summary};
 use crate::structure::RingModel;
-use crate::time::{Channel, Model, StepError, StepRecord};
+use crate::time::{Model, StepError};
 use serde_json::json;
 use std::time::Instant;
 

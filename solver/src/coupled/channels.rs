@@ -4,7 +4,8 @@
 use super::fluid_index as fi;
 use super::model::CoupledModel;
 use super::state::*;
-use crate::time::{Channel, Model, StepError, StepRecord};
+use crate::output::{Channel, StepRecord};
+use crate::time::{Model, StepError};
 
 impl CoupledModel {
     /// The inner-surface outline now (m).

@@ -22,7 +22,8 @@ pub mod lobes;
 pub mod recovery;
 
 use crate::cables::rod;
-use crate::time::{Channel, Model, StepError, StepRecord};
+use crate::output::{Channel, StepRecord};
+use crate::time::{Model, StepError};
 use lobes::{LobeGeometry, LobeShape};
 use recovery::{RecoveryClock, RecoveryLaw};
 use std::f64::consts::TAU;

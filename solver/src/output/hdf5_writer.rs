@@ -9,10 +9,10 @@
 //! completed (replacing an earlier result), to `result.failed.h5` when it failed or was
 //! interrupted, so that a failing run never replaces a good result.
 
+use super::channels::Channel;
 use super::recorder::{OutputError, Recorder};
 use super::summary::{Status, Summary};
 use super::{RunMeta, FAILED_RESULT_FILE, RESULT_FILE};
-use crate::time::Channel;
 use hdf5::types::VarLenUnicode;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};

@@ -10,7 +10,7 @@
 //! (thrust, refill) are Σ f(t_i) (t_i − t_{i−1}) over the steps that end inside it: a record
 //! holds the step's value at its end, which for the implicit steppers is the value over the step.
 
-use crate::time::StepRecord;
+use super::channels::StepRecord;
 
 /// Swim metrics of one run.
 #[derive(Debug, Clone, PartialEq)]

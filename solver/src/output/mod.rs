@@ -1,12 +1,14 @@
 //! Results: where a run's series go ([`Recorder`]: the HDF5 result file with the `hdf5`
 //! feature, or memory), the run summary and the swim metrics.
 
+pub mod channels;
 #[cfg(feature = "hdf5")]
 mod hdf5_writer;
 pub mod metrics;
 mod recorder;
 mod summary;
 
+pub use channels::{Channel, StepRecord};
 #[cfg(feature = "hdf5")]
 pub use hdf5_writer::{Hdf5Recorder, ResultWriter};
 pub use recorder::{MemoryDataset, MemoryRecorder, MemorySeries, OutputError, Recorder};

@@ -6,8 +6,8 @@
 //! `append` per sample and `append_snapshot` per outline, `write_dataset` for results that are
 //! not time series, and `finish` once with the outcome and the summary.
 
+use super::channels::Channel;
 use super::summary::{Status, Summary};
-use crate::time::Channel;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 

@@ -3,17 +3,19 @@
 //! - [`simulation`]: the [`Model`] trait every time-stepped analysis implements and the
 //!   [`Simulation`] driver (stop time, schedules, callbacks; steps land on scheduled times).
 //! - [`newton`]: the one Newton iteration every implicit solve runs through.
+//! - [`newmark`]: Newmark's predictors and corrector (the wall-only dynamics).
 //! - [`bdf`]: the BDF2 coefficients and local-error estimate shared by every BDF2 user, and
 //!   BDF2 for small dense DAEs (the prescribed-volume fluid) on the shared Newton.
 //!
-//! Layer: imports `crate::linalg` and `crate::assembly` (for the kernel error) only
-//! (docs/architecture.md).
+//! Layer: imports `crate::linalg`, `crate::assembly` (the kernel error) and `crate::output`
+//! (the channels a model declares) only (docs/architecture.md).
 
 pub mod bdf;
+pub mod newmark;
 pub mod newton;
 pub mod simulation;
 
 pub use simulation::{
-    landing_step, nan_check, Channel, Flow, Model, Outcome, RunInfo, Schedule, Simulation,
-    SimulationError, StepError, StepRecord,
+    landing_step, nan_check, Flow, Model, Outcome, RunInfo, Schedule, Simulation, SimulationError,
+    StepError,
 };
