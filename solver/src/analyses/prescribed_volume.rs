@@ -37,7 +37,9 @@ use crate::fluid::equations::{index as fi, FluidBodyEquations, Linearisation, Vo
 use crate::fluid::nozzle::{Nozzle, NozzleParams};
 use crate::fluid::valve::{Valve, ValveParams};
 use crate::fluid::vortex::{PulseEvent, PulseState, Vortex, VortexParams};
-use crate::time::bdf::{Bdf2, DaeSystem, ErrorEstimate, History, NewtonError, NewtonParams};
+use crate::time::bdf::{
+    step_factor, Bdf2, DaeSystem, ErrorEstimate, History, NewtonError, NewtonParams,
+};
 use nalgebra::DMatrix;
 use thiserror::Error;
 
@@ -634,7 +636,7 @@ impl<'p, P: VolumeProgramme> PrescribedVolumeRun<'p, P> {
                 (&params.step_control, &self.previous, &self.before_previous)
             {
                 let e = local_error_norm([y0, y1, &old, y], [*t0, *t1, t, t_new], c.tolerance);
-                let factor = (0.9 * e.powf(-1.0 / 3.0)).clamp(0.2, 2.0);
+                let factor = step_factor(e);
                 if e > 1.0 {
                     *y = old;
                     system.pulse = old_pulse;

@@ -77,7 +77,6 @@ mod tests;
 pub use model::{CoupledError, CoupledModel, StepFailure};
 pub use params::{CoupledParams, IntegratorParams, MotorParams, RingParams, RodParams};
 pub use state::{CoupledInfo, CoupledState, EnergyLedger, EventKind, StepDiagnostics};
-pub use step::MAX_STEP_RATIO;
 
 pub use crate::assembly::DofMap;
 

@@ -20,7 +20,7 @@ use crate::structure::beam::ViscousVelocity;
 use crate::structure::inertia::InertiaKernel;
 use crate::structure::ring::first_self_intersection;
 use crate::structure::WallKernel;
-use crate::time::bdf::{self, quadratic_extrapolation, ErrorEstimate};
+use crate::time::bdf::{self, quadratic_extrapolation, ErrorEstimate, MAX_STEP_RATIO};
 use crate::time::landing_step;
 use crate::time::newton::{self, Jacobian, NewtonParams, NewtonSystem};
 
@@ -80,9 +80,6 @@ impl NewtonSystem for StepProblem<'_> {
         (norm, worst)
     }
 }
-
-/// Largest ratio of successive steps h_{n+1}/h_n.
-pub const MAX_STEP_RATIO: f64 = 2.0;
 
 /// A solved step, not yet accepted.
 struct Attempt {
@@ -449,7 +446,7 @@ impl CoupledModel {
             let ip = self.params.integrator;
             if let Some(rtol) = ip.error_tolerance {
                 let err = self.local_error(&attempt.unknowns, taken, rtol);
-                let factor = (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 2.0);
+                let factor = bdf::step_factor(err);
                 if err > 1.0 && taken > ip.min_time_step {
                     self.info.rejected_steps += 1;
                     h = (taken * factor).max(ip.min_time_step);

@@ -95,6 +95,17 @@ impl ErrorEstimate {
     }
 }
 
+/// Largest ratio of successive steps h_{n+1}/h_n that the step control allows (variable-step
+/// BDF2 is zero-stable for ratios below 1 + √2).
+pub const MAX_STEP_RATIO: f64 = 2.0;
+
+/// The factor of the next step from a scaled local-error norm (≤ 1 accepts): the error is
+/// O(h³), so h·e^(−1/3) would meet the tolerance; with the safety factor 0.9, and within
+/// [0.2, 2] so that one estimate neither collapses nor doubles the step beyond reason.
+pub fn step_factor(error_norm: f64) -> f64 {
+    (0.9 * error_norm.powf(-1.0 / 3.0)).clamp(0.2, 2.0)
+}
+
 /// A system of residuals F(t, y, ẏ) = 0 with dense Jacobians.
 pub trait DaeSystem {
     /// Number of unknowns (= number of residuals).
