@@ -423,29 +423,18 @@ pub fn drive<M: Model>(
             f64::NAN,
         ),
     };
-    let mut extra = std::collections::BTreeMap::new();
+    let mut summary = base_summary(loaded, status, message, simulated_time, wall_time, steps);
     let counts = model.solver_counts();
     if !counts.is_empty() {
         let counts: serde_json::Map<String, serde_json::Value> = counts
             .into_iter()
             .map(|(k, v)| (k.to_string(), serde_json::json!(v)))
             .collect();
-        extra.insert("solver".to_string(), serde_json::Value::Object(counts));
+        summary
+            .extra
+            .insert("solver".to_string(), serde_json::Value::Object(counts));
     }
-    let mut summary = Summary {
-        case: case.case.name.clone(),
-        model: case.case.model.as_str().into(),
-        analysis: case.case.analysis.as_str().into(),
-        status,
-        message,
-        simulated_time_s: simulated_time,
-        wall_time_s: wall_time,
-        steps,
-        swim: None,
-        statics: None,
-        extra,
-        timings_s: timings.into_iter().collect(),
-    };
+    summary.timings_s = timings.into_iter().collect();
     finish(&model, &history, &mut summary);
     let message = summary.message.clone();
     writer
