@@ -184,11 +184,7 @@ impl Model for FreeInflation {
         self.next_time() - self.model.time()
     }
     fn step(&mut self, dt: f64) -> Result<(), StepError> {
-        let own = self.max_step();
-        assert!(
-            (dt - own).abs() <= 1e-9 * own,
-            "free inflation keeps its own time levels: asked for a step of {dt} s, not {own} s"
-        );
+        super::assert_own_level("free inflation", dt, self.max_step());
         FreeInflation::step(self).map_err(|e| StepError {
             message: format!("coupled solver: {e}"),
         })

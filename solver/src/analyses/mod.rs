@@ -234,6 +234,15 @@ pub fn run_model<M: Model>(
     )
 }
 
+/// The step a model under [`Sampling::OwnLevels`] is asked for must be its own next step
+/// (`own`, what its `max_step` returned): asserts it, naming the model (`what`).
+pub(crate) fn assert_own_level(what: &str, dt: f64, own: f64) {
+    assert!(
+        (dt - own).abs() <= 1e-9 * own,
+        "{what} keeps its own time levels: asked for a step of {dt} s, not {own} s"
+    );
+}
+
 /// How the driver times a model's samples and wall snapshots ([`drive`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Sampling {

@@ -197,12 +197,7 @@ impl<P: VolumeProgramme> Model for PrescribedVolumeRun<'_, P> {
         self.next_time() - PrescribedVolumeRun::time(self)
     }
     fn step(&mut self, dt: f64) -> Result<(), StepError> {
-        let own = Model::max_step(self);
-        assert!(
-            (dt - own).abs() <= 1e-9 * own,
-            "the prescribed-volume run keeps its own time levels: asked for a step of {dt} s, \
-             not {own} s"
-        );
+        super::assert_own_level("the prescribed-volume run", dt, Model::max_step(self));
         PrescribedVolumeRun::step(self).map_err(|e| StepError {
             message: format!("prescribed-volume solver: {e}"),
         })

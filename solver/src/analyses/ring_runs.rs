@@ -62,7 +62,8 @@ impl Model for StaticRun<'_> {
     fn max_step(&self) -> f64 {
         1.0
     }
-    fn step(&mut self, _dt: f64) -> Result<(), StepError> {
+    fn step(&mut self, dt: f64) -> Result<(), StepError> {
+        super::assert_own_level("a static sweep", dt, self.max_step());
         let (sweep, latest) = self.sweep.as_mut().expect("a sweep step needs a sweep");
         let k = sweep.n_solved();
         match sweep.solve_next() {
@@ -260,12 +261,7 @@ impl Model for DynamicWallRun<'_> {
         self.solver.next_time(&self.run) - self.run.state.time
     }
     fn step(&mut self, dt: f64) -> Result<(), StepError> {
-        let own = self.max_step();
-        assert!(
-            (dt - own).abs() <= 1e-9 * own,
-            "the dynamic-wall integrator keeps its own time levels: asked for a step of {dt} s, \
-             not {own} s"
-        );
+        super::assert_own_level("the dynamic-wall integrator", dt, self.max_step());
         self.solver.step(&mut self.run).map_err(|e| StepError {
             message: format!("dynamic-wall solver: {e}"),
         })?;

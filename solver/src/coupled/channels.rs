@@ -3,7 +3,7 @@
 
 use super::fluid_index as fi;
 use super::model::CoupledModel;
-use super::state::*;
+use super::state::EventKind;
 use crate::output::{Channel, StepRecord};
 use crate::time::{Model, StepError};
 

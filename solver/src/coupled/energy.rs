@@ -5,7 +5,7 @@
 use super::fluid_index as fi;
 use super::kernels::{FluidBodyKernel, Rate};
 use super::model::{CoupledError, CoupledModel};
-use super::state::*;
+use super::state::StepDiagnostics;
 use super::step::StepContext;
 use crate::assembly::{assemble_residual_into, total_energy, KernelError};
 use crate::cables::rod;

@@ -6,9 +6,9 @@
 use super::fluid_index as fi;
 use super::kernels::motor_kernels;
 use super::kernels::{ChamberCouplingKernel, FluidBodyKernel, Rate};
-use super::params::*;
+use super::params::CoupledParams;
 use super::rod_index as ri;
-use super::state::*;
+use super::state::{CoupledInfo, CoupledState, EnergyLedger, EventKind, StepDiagnostics};
 use super::DofMap;
 use crate::assembly::{ElementKernel, SparseAssembler};
 use crate::body::Body;

@@ -10,7 +10,7 @@ use super::kernels::motor_kernels;
 use super::kernels::{ChamberCouplingKernel, FluidBodyKernel, Rate};
 use super::model::{CoupledError, CoupledModel, StepFailure};
 use super::rod_index as ri;
-use super::state::*;
+use super::state::{EventKind, PreviousLevel};
 use crate::assembly::{assemble_residual_into, ElementKernel, KernelError};
 use crate::cables::rod;
 use crate::cables::{ActiveSetRule, CableKernel, CableMode};
