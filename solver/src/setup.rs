@@ -37,7 +37,7 @@ use crate::fluid::nozzle::{EndCorrection, FrictionModel, NozzleParams};
 use crate::fluid::valve::ValveParams;
 use crate::fluid::vortex::VortexParams;
 use crate::lumped::{recovery, LumpedParams};
-use crate::structure::{MaterialModel, RingModel, WallMaterial};
+use crate::structure::{ContactParams, MaterialModel, RingModel, WallMaterial};
 use softjet_mesh::RingMeshError;
 use std::f64::consts::PI;
 
@@ -98,6 +98,11 @@ impl Case {
             .get_or_insert(xd.exit_added_mass_coefficient);
         x.formation_impulse_ratio
             .get_or_insert(xd.formation_impulse_ratio);
+
+        let k = &mut self.contact;
+        k.enabled.get_or_insert(true);
+        k.core_radius.get_or_insert(ContactParams::CORE_RADIUS);
+        k.self_contact.get_or_insert(true);
 
         let bd = BodyParams::default();
         let b = &mut self.body;
@@ -281,6 +286,23 @@ impl Case {
         self.ring_params().ring_and_cables()
     }
 
+    /// Contact parameters of the ring (a resolved case): the core centred on the fairlead,
+    /// detection and tolerance from the wall thickness.
+    pub fn contact_params(&self) -> ContactParams {
+        let k = &self.contact;
+        let h = self.wall.thickness;
+        if !k.enabled.expect("a resolved case") {
+            return ContactParams::off(h);
+        }
+        let r = k.core_radius.expect("a resolved case");
+        ContactParams {
+            core_radius: (r > 0.0).then_some(r),
+            core_centre: self.wall.fairlead,
+            self_contact: k.self_contact.expect("a resolved case"),
+            ..ContactParams::for_thickness(h)
+        }
+    }
+
     /// Parameters of the monolithic coupled model (a resolved case).
     pub fn coupled_params(&self) -> CoupledParams {
         let (a, sv) = (&self.actuation, &self.solver);
@@ -297,6 +319,7 @@ impl Case {
             valve: self.valve_params(),
             vortex: self.vortex_params(),
             body: self.body_params(),
+            contact: self.contact_params(),
             integrator: IntegratorParams {
                 time_step: self.time.step,
                 tolerance: sv.newton_tolerance.expect("a resolved case"),

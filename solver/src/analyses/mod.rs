@@ -185,6 +185,7 @@ pub fn run_case_with(
                     swim.mass_balance_error = m.info().max_relative_mass_balance_error;
                     swim.energy_balance_error =
                         Some(m.diagnostics_now().relative_energy_balance_error);
+                    swim.contact = Some(m.contact_summary());
                     swim
                 },
             )

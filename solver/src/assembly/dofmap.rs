@@ -16,6 +16,9 @@ pub struct DofMap {
     pub fluid: Range<usize>,
     /// Rod angle and speed with the gearmotor model; empty when the rod is prescribed.
     pub rod: Range<usize>,
+    /// Contact forces, one per tracked contact pair (last: their number changes as the wall
+    /// moves, and resizing the tail leaves every other index in place).
+    pub contacts: Range<usize>,
 }
 
 impl DofMap {
@@ -25,17 +28,27 @@ impl DofMap {
         let cables = wall.end..wall.end + cables;
         let fluid = cables.end..cables.end + fluid;
         let rod = fluid.end..fluid.end + rod;
+        let contacts = rod.end..rod.end;
         Self {
             wall,
             cables,
             fluid,
             rod,
+            contacts,
+        }
+    }
+
+    /// The same map with `contacts` contact forces at the end.
+    pub fn with_contacts(&self, contacts: usize) -> Self {
+        Self {
+            contacts: self.rod.end..self.rod.end + contacts,
+            ..self.clone()
         }
     }
 
     /// Total number of unknowns.
     pub fn n_dofs(&self) -> usize {
-        self.rod.end
+        self.contacts.end
     }
 
     /// Global index of fluid unknown `local`.
@@ -65,5 +78,9 @@ mod tests {
         assert_eq!(map.n_dofs(), 26);
         assert_eq!(map.fluid_dof(2), 15);
         assert_eq!(map.rod_dof(1), 25);
+        let with = map.with_contacts(3);
+        assert_eq!(with.contacts, 26..29);
+        assert_eq!(with.n_dofs(), 29);
+        assert_eq!(with.with_contacts(0), map);
     }
 }

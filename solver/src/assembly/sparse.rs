@@ -66,6 +66,13 @@ fn evaluate_elements(
     failure.map(|(_, error)| error)
 }
 
+impl Default for SparseAssembler {
+    /// The assembler of no unknowns (a placeholder while the real one is lent out).
+    fn default() -> Self {
+        Self::new(0, &[])
+    }
+}
+
 impl SparseAssembler {
     /// Builds the pattern of all kernels on `n_dofs` unknowns (every diagonal entry included).
     pub fn new(n_dofs: usize, kernels: &[&dyn ElementKernel]) -> Self {

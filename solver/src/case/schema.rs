@@ -26,6 +26,9 @@ pub struct Case {
     /// `[actuation]`: the rod that winds the cables.
     #[serde(default)]
     pub actuation: Actuation,
+    /// `[contact]`: the wall against the central mould and against itself (ring model).
+    #[serde(default)]
+    pub contact: Contact,
     /// `[nozzle]`: the rear nozzle. Required (length and diameter have no default).
     pub nozzle: Nozzle,
     /// `[lumped]`: parameters of the paper's lumped model only.
@@ -761,6 +764,22 @@ pub struct Valve {
     pub discharge_coefficient: Option<f64>,
     /// Opening/closing time constant, s. Default 0.030 (a soft flap; free parameter). > 0.
     pub time_constant: Option<f64>,
+}
+
+/// `[contact]`: frictionless contact of the wall's inner surface with the rigid central mould
+/// (the PCL block around the fixed pulley) and with itself (ring model; docs/physics.md §4.9).
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Contact {
+    /// Whether contact is modelled at all. Default true.
+    pub enabled: Option<bool>,
+    /// Radius of the rigid core at the cable plane, centred on the fairlead, m. Default 0.006
+    /// (estimate: the mould around the fixed pulley beside the 12 mm GM12A gearmotor; the paper
+    /// gives no dimension). 0 for no core. >= 0, inside the wall, and leaving room for the
+    /// full contraction 2 l.
+    pub core_radius: Option<f64>,
+    /// Contact of the inner surface with itself. Default true.
+    pub self_contact: Option<bool>,
 }
 
 /// `[vortex]`: the slug-model over-pressure at the nozzle exit.

@@ -13,6 +13,7 @@ pub fn validate(case: &Case) -> Vec<(String, String)> {
     v.nozzle(&case.nozzle, &case.body, &case.wall);
     v.lumped(&case.lumped);
     v.geometry_takes_contraction(case);
+    v.contact(case);
     v.fluid(&case.fluid);
     v.time(&case.time, &case.actuation);
     v.output(&case.output, &case.time);
@@ -218,6 +219,64 @@ impl Validator {
                     "the full stroke 2 l = {max_contraction} m needs {what} {travel} m, but the \
                      nearest cable attachment is only {closest:.4} m from the fairlead \
                      (at most 98 % of it can be travelled)"
+                ),
+            );
+        }
+    }
+
+    /// The core must sit inside the wall and leave room for the largest contraction the case
+    /// asks of the ring: an attachment's inner-surface point, pulled along its cable to
+    /// L₀ − c from the fairlead (the core's centre), stays outside the core.
+    fn contact(&mut self, case: &Case) {
+        let (k, w, b) = (&case.contact, &case.wall, &case.body);
+        let Some(r) = k.core_radius else { return };
+        if !(r.is_finite() && r >= 0.0) {
+            self.push(
+                "contact.core_radius",
+                format!("must be >= 0 and finite (got {r} m; 0 for no core)"),
+            );
+            return;
+        }
+        if r == 0.0 || k.enabled == Some(false) || case.case.model != ModelKind::Ring {
+            return;
+        }
+        let inner = b.outer_radius - w.thickness;
+        let [oy, oz] = w.fairlead;
+        if r + oy.hypot(oz) >= inner {
+            self.push(
+                "contact.core_radius",
+                format!(
+                    "the core ({r} m about the fairlead) must lie inside the wall's inner \
+                     radius {inner:.4} m"
+                ),
+            );
+            return;
+        }
+        let (contraction, key) = match case.case.analysis {
+            AnalysisKind::Static => (
+                case.static_analysis.contraction.unwrap_or(0.0),
+                "static.contraction",
+            ),
+            AnalysisKind::DynamicWall => (
+                case.dynamic_wall.contraction.unwrap_or(0.0),
+                "dynamic_wall.contraction",
+            ),
+            _ => (2.0 * case.actuation.rod_length, "actuation.rod_length"),
+        };
+        let r_m = b.outer_radius - 0.5 * w.thickness;
+        let closest = w
+            .attachment_angles_rad()
+            .iter()
+            .map(|t| (r_m * t.cos() - oy).hypot(r_m * t.sin() - oz))
+            .fold(f64::INFINITY, f64::min);
+        let reach = closest - contraction - 0.5 * w.thickness;
+        if contraction.is_finite() && reach < r {
+            self.push(
+                key,
+                format!(
+                    "the contraction {contraction} m is impossible with the core of \
+                     contact.core_radius = {r} m: the nearest attachment's inner surface would \
+                     reach {reach:.4} m from the fairlead, inside the core"
                 ),
             );
         }

@@ -176,6 +176,18 @@ impl Model for CoupledModel {
                 1,
                 "relative energy balance error",
             ),
+            ch(
+                "contact/force",
+                "N",
+                1,
+                "sum of the contact forces on the slice (core and wall on wall)",
+            ),
+            ch(
+                "contact/active_pairs",
+                "1",
+                1,
+                "number of active contact pairs",
+            ),
         ]
     }
 
@@ -219,6 +231,14 @@ impl Model for CoupledModel {
             e.motor_work,
             d.relative_energy_balance_error,
         ]);
+        let forces = &self.state.unknowns[self.dofs.contacts.clone()];
+        let active = &self.state.contact.active;
+        let (total, count) = forces
+            .iter()
+            .zip(active)
+            .filter(|(_, &a)| a)
+            .fold((0.0, 0.0), |(t, c), (f, _)| (t + f, c + 1.0));
+        out.extend_from_slice(&[total, count]);
     }
 
     fn step_record(&self) -> StepRecord {
@@ -272,6 +292,17 @@ impl Model for CoupledModel {
                 located(|k| *k == EventKind::FlowReversal),
             ),
             ("rod_turn_events", located(|k| *k == EventKind::RodTurn)),
+            (
+                "contact_events",
+                located(|k| {
+                    matches!(
+                        k,
+                        EventKind::ContactTouch(_) | EventKind::ContactRelease(_)
+                    )
+                }),
+            ),
+            ("contact_touches", i.contact_touches as u64),
+            ("contact_rebuilds", i.contact_rebuilds as u64),
         ]
     }
 }

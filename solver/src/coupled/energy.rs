@@ -11,6 +11,7 @@ use crate::assembly::{assemble_residual_into, total_energy, KernelError};
 use crate::cables::rod;
 use crate::cables::CableMode;
 use crate::structure::beam::ViscousVelocity;
+use crate::structure::contact;
 use crate::structure::{inner_area, WallKernel};
 
 impl CoupledModel {
@@ -38,6 +39,25 @@ impl CoupledModel {
             let gap_rate = -contraction_rate - along;
             if gap_rate < 0.0 {
                 loss += 0.5 * self.masses[3 * node] * gap_rate * gap_rate;
+            }
+        }
+        // Contacts that close over the step: ġ = ∇g · v before the impact, effective mass
+        // 1/m = Σ_a ∇_a g · M_a⁻¹ ∇_a g over the nodes the gap involves (lumped M).
+        let q = &s.unknowns[self.dofs.wall.clone()];
+        for (k, pair) in s.contact.pairs.iter().enumerate() {
+            if s.contact.active[k] || !ctx.contact_active[k] {
+                continue;
+            }
+            let mut rate = 0.0;
+            let mut compliance = 0.0;
+            for (node, g) in contact::gap_gradient(&self.ring, &self.params.contact, q, pair) {
+                for (a, ga) in g.iter().enumerate() {
+                    rate += ga * s.wall_velocity[3 * node + a];
+                    compliance += ga * ga / self.masses[3 * node + a];
+                }
+            }
+            if rate < 0.0 && compliance > 0.0 {
+                loss += 0.5 * rate * rate / compliance;
             }
         }
         loss

@@ -23,6 +23,7 @@ use super::model::CoupledModel;
 use super::state::EventKind;
 use super::step::StepContext;
 use crate::cables::{CableKernel, CableMode};
+use crate::structure::contact;
 use crate::coupled::fluid_index as fi;
 
 /// Regula-falsi trials per located event.
@@ -39,6 +40,7 @@ impl CoupledModel {
         x: &[f64],
         time: f64,
         modes: &[CableMode],
+        contact_active: &[bool],
     ) -> Vec<EventValue> {
         let (angle, _) = self.rod_at(x, time);
         let kernel = CableKernel {
@@ -73,6 +75,19 @@ impl CoupledModel {
         if self.params.rod.release_time.is_none() || self.params.motor.is_some() {
             g.push((EventKind::RodTurn, (0.5 * angle).sin(), 1e-12));
         }
+        // Contacts: an active pair releases when its force reaches zero, an inactive one
+        // touches when its gap (held geometry) does.
+        let q = &x[self.dofs.wall.clone()];
+        let h = self.params.ring.thickness;
+        for (k, pair) in self.state.contact.pairs.iter().enumerate() {
+            g.push(if contact_active[k] {
+                let dof = self.dofs.contacts.start + k;
+                (EventKind::ContactRelease(pair.node), x[dof], 1e-8)
+            } else {
+                let gap = contact::gap(&self.ring, &self.params.contact, q, pair);
+                (EventKind::ContactTouch(pair.node), gap, 1e-6 * h)
+            });
+        }
         g
     }
 
@@ -102,12 +117,17 @@ impl CoupledModel {
         ctx: StepContext,
     ) -> (Vec<f64>, StepContext, usize, Option<EventKind>) {
         let modes = ctx.modes.clone();
-        let start = self.event_functions(&self.state.unknowns, self.state.time, &modes);
-        let end = self.event_functions(&x, ctx.time, &modes);
+        let contact = ctx.contact_active.clone();
+        let start = self.event_functions(&self.state.unknowns, self.state.time, &modes, &contact);
+        let end = self.event_functions(&x, ctx.time, &modes, &contact);
         let Some((k, theta)) = Self::earliest_event(&start, &end) else {
             return (x, ctx, 0, None);
         };
-        let shortest = self.params.integrator.min_time_step.max(1e-3 * h);
+        // An event in the first 5 % of the step is left to the active set of the full step: a
+        // located sliver step (1e-5 s) makes a re-engaging cable stop its node within it, and
+        // the impulsive tension and chamber pressure that follow defeated Newton at every step
+        // cut (test3-ring at 2π f, t = 3.77 s), since each cut located the same sliver again.
+        let shortest = self.params.integrator.min_time_step.max(0.05 * h);
         if theta * h < shortest {
             return (x, ctx, 0, None);
         }
@@ -128,7 +148,7 @@ impl CoupledModel {
                 break;
             };
             iterations += it;
-            let g = self.event_functions(&xt, ct.time, &modes)[k].1;
+            let g = self.event_functions(&xt, ct.time, &modes, &contact)[k].1;
             if g.abs() <= tol {
                 return (xt, ct, iterations, Some(kind));
             }

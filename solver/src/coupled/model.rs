@@ -4,24 +4,20 @@
 //! `channels.rs`, event location in `events.rs`.
 
 use super::fluid_index as fi;
-use super::kernels::motor_kernels;
-use super::kernels::{ChamberCouplingKernel, FluidBodyKernel, Rate};
 use super::params::CoupledParams;
 use super::rod_index as ri;
 use super::state::{CoupledInfo, CoupledState, EnergyLedger, EventKind, StepDiagnostics};
 use super::DofMap;
-use crate::assembly::{ElementKernel, SparseAssembler};
+use crate::assembly::SparseAssembler;
 use crate::body::Body;
 use crate::cables::rod;
-use crate::cables::{Cable, CableKernel, CableMode};
+use crate::cables::{Cable, CableMode};
 use crate::common::ParamError;
 use crate::fluid::nozzle::Nozzle;
 use crate::fluid::valve::Valve;
 use crate::fluid::vortex::{PulseState, Vortex};
 use crate::linalg::ring_border;
-use crate::structure::beam::ViscousVelocity;
-use crate::structure::inertia::InertiaKernel;
-use crate::structure::{inner_area, RingModel, WallKernel};
+use crate::structure::{inner_area, ContactSet, RingModel};
 use crate::time::newton::NewtonError;
 
 /// The coupled model failed.
@@ -52,6 +48,11 @@ pub enum StepFailure {
     Newton(#[from] NewtonError),
     #[error("cable active set did not settle after {changes} changes")]
     ActiveSetCycling { changes: usize },
+    #[error(
+        "the wall penetrates the core or itself by {depth:.3e} m at node {node} (more than the \
+         contact tolerance)"
+    )]
+    Penetration { node: usize, depth: f64 },
 }
 
 /// The coupled model (see the module docs of `coupled`).
@@ -74,8 +75,9 @@ pub struct CoupledModel {
     pub(super) rates: [f64; fi::COUNT],
     /// Step the error control proposes next (s); the fixed step without it.
     pub(super) next_step: f64,
-    /// Scratch: (BDF rate factor a0/h, cable modes) of the LU factors held by the assembler.
-    pub(super) factors_for: Option<(f64, Vec<CableMode>)>,
+    /// Scratch: (BDF rate factor a0/h, cable modes, contact flags) of the LU factors held by
+    /// the assembler.
+    pub(super) factors_for: Option<(f64, Vec<CableMode>, Vec<bool>)>,
     pub(super) last: StepDiagnostics,
     pub(super) info: CoupledInfo,
     /// Every located event: the time its step ends (s) and what switched.
@@ -133,6 +135,7 @@ impl CoupledModel {
         let (ring, cables) = rp
             .ring_and_cables()
             .map_err(|e| CoupledError::Invalid(format!("ring mesh: {e}")))?;
+        check_contact(&params, &cables)?;
         let nozzle = Nozzle::try_new(params.nozzle, params.water)?;
         let valve = Valve::try_new(params.valve, params.water)?;
         let vortex = Vortex::try_new(params.vortex, params.water, nozzle.diameter())?;
@@ -174,62 +177,6 @@ impl CoupledModel {
         }
         let n_ring = dofs.wall.len();
 
-        let assembler = {
-            let zero = vec![0.0; n_ring];
-            let wall = WallKernel {
-                ring: &ring,
-                viscous: Some(ViscousVelocity {
-                    velocity_offset: zero.clone(),
-                    state_offset: zero.clone(),
-                    rate: 1.0,
-                }),
-            };
-            let inertia = InertiaKernel {
-                masses: &masses,
-                predictor: &zero,
-                factor: 1.0,
-            };
-            let cable_kernel = CableKernel {
-                cables: &cables,
-                contraction: 0.0,
-                modes: vec![CableMode::Taut; cables.len()],
-                tension_offset: dofs.cables.start,
-            };
-            let coupling = ChamberCouplingKernel {
-                ring: &ring,
-                volume_dof: dofs.fluid_dof(fi::VOLUME),
-                pressure_dof: dofs.fluid_dof(fi::PRESSURE),
-            };
-            let fluid = FluidBodyKernel {
-                dofs: &dofs,
-                nozzle: &nozzle,
-                valve: &valve,
-                vortex: &vortex,
-                body: &body,
-                pulse: PulseState::default(),
-                rate_factor: 1.0,
-                rates: [Rate::default(); fi::COUNT],
-                body_volume_offset: 0.0,
-            };
-            let modes = vec![CableMode::Taut; cables.len()];
-            let (cable_rod, motor) =
-                motor_kernels(&params, &dofs, &modes, 1.0, [Rate::default(); 2]);
-            let mut kernels: Vec<&dyn ElementKernel> =
-                vec![&wall, &inertia, &cable_kernel, &coupling, &fluid];
-            if let (Some(a), Some(b)) = (&cable_rod, &motor) {
-                kernels.push(a);
-                kernels.push(b);
-            }
-            let mut assembler = SparseAssembler::new(dofs.n_dofs(), &kernels);
-            // Node 0 cuts the ring's wrap-around; the cables, chamber, fluid, body and rod
-            // unknowns are the dense border (their rows and columns reach every wall dof).
-            if params.integrator.bordered_band_lu {
-                assembler
-                    .use_bordered_band(&ring_border(ring.n_nodes(), dofs.n_dofs()))
-                    .map_err(|e| CoupledError::Invalid(format!("bordered band LU: {e}")))?;
-            }
-            assembler
-        };
         let body_volume_offset = params.body.reference_chamber_volume - reference_volume;
         let n_cables = cables.len();
         let mut model = Self {
@@ -243,7 +190,7 @@ impl CoupledModel {
             dofs,
             masses,
             scales,
-            assembler,
+            assembler: SparseAssembler::default(),
             reference_volume,
             body_volume_offset,
             state: CoupledState {
@@ -251,6 +198,7 @@ impl CoupledModel {
                 unknowns,
                 wall_velocity: vec![0.0; n_ring],
                 taut: vec![true; n_cables],
+                contact: ContactSet::default(),
                 pulse: PulseState::default(),
                 previous: None,
                 older: None,
@@ -264,11 +212,73 @@ impl CoupledModel {
             events: Vec::new(),
         };
         model.next_step = model.params.integrator.time_step;
+        model.assembler = model.build_assembler()?;
         let (kinetic, elastic) =
             model.wall_energies(&model.state.unknowns, &model.state.wall_velocity)?;
         model.state.energy.initial_energy = kinetic + elastic;
         model.last = model.diagnostics(0)?;
         Ok(model)
+    }
+
+    /// The assembler of the current unknowns and contact pairs: the pattern of the step's
+    /// kernel list (`step.rs`), factorised by the bordered band LU when chosen. Node 0 cuts the
+    /// ring's wrap-around; the cables, chamber, fluid, body, rod and contact unknowns are the
+    /// dense border (their rows and columns reach wall dofs anywhere on the ring).
+    pub(super) fn build_assembler(&self) -> Result<SparseAssembler, CoupledError> {
+        let ctx = self.context(self.params.integrator.time_step);
+        let kernels = self.kernels(&ctx);
+        let mut assembler = SparseAssembler::new(self.dofs.n_dofs(), &kernels.list());
+        if self.params.integrator.bordered_band_lu {
+            assembler
+                .use_bordered_band(&ring_border(self.ring.n_nodes(), self.dofs.n_dofs()))
+                .map_err(|e| CoupledError::Invalid(format!("bordered band LU: {e}")))?;
+        }
+        Ok(assembler)
+    }
+
+    /// Re-projects the tracked contact pairs at the current state (`structure::contact`): the
+    /// held geometry of every pair is updated; when the pairs or the nodes they involve change,
+    /// the contact unknowns are resized (forces carried over by pair), and the pattern rebuilt.
+    pub(super) fn refresh_contacts(&mut self) -> Result<(), CoupledError> {
+        let q = &self.state.unknowns[self.dofs.wall.clone()];
+        let (set, old) = self.state.contact.rescan(&self.ring, &self.params.contact, q);
+        let nodes = |set: &ContactSet| -> Vec<[usize; 3]> {
+            let n = self.ring.n_nodes();
+            set.pairs
+                .iter()
+                .map(|p| match p.target {
+                    crate::structure::contact::Target::Core => [p.node, p.node, p.node],
+                    crate::structure::contact::Target::Surface { start, .. } => {
+                        [p.node, start, (start + 1) % n]
+                    }
+                })
+                .collect()
+        };
+        if nodes(&set) == nodes(&self.state.contact) {
+            self.state.contact = set;
+            return Ok(());
+        }
+        let base = self.dofs.contacts.start;
+        let remap = |x: &[f64]| -> Vec<f64> {
+            let mut y = x[..base].to_vec();
+            y.extend(old.iter().map(|k| k.map_or(0.0, |k| x[base + k])));
+            y
+        };
+        self.state.unknowns = remap(&self.state.unknowns);
+        for level in [&mut self.state.previous, &mut self.state.older]
+            .into_iter()
+            .flatten()
+        {
+            level.unknowns = remap(&level.unknowns);
+        }
+        self.scales.truncate(base);
+        self.scales.resize(base + set.len(), 1.0);
+        self.dofs = self.dofs.with_contacts(set.len());
+        self.state.contact = set;
+        self.assembler = self.build_assembler()?;
+        self.factors_for = None;
+        self.info.contact_rebuilds += 1;
+        Ok(())
     }
 
     pub fn params(&self) -> &CoupledParams {
@@ -293,6 +303,24 @@ impl CoupledModel {
 
     pub fn info(&self) -> CoupledInfo {
         self.info
+    }
+
+    /// The summary's contact keys from the counters so far.
+    pub fn contact_summary(&self) -> crate::output::ContactSummary {
+        let i = &self.info;
+        crate::output::ContactSummary {
+            contact_time_fraction: if self.state.time > 0.0 {
+                i.contact_time / self.state.time
+            } else {
+                0.0
+            },
+            peak_contact_force_n: i.peak_contact_force,
+            peak_total_contact_force_n: i.peak_total_contact_force,
+            contact_touches: i.contact_touches,
+            max_penetration_m: i.max_penetration,
+            inner_surface_crossing_steps: i.inner_crossing_steps,
+            outer_surface_crossing_steps: i.outer_crossing_steps,
+        }
     }
     /// Mutable state (tests set up states with slack cables, backflow, open valve).
     #[cfg(test)]
@@ -384,4 +412,51 @@ impl CoupledModel {
         };
         r.angular_velocity * ramp
     }
+}
+
+/// The contact parameters against the wall and the rod: a core inside the wall's inner radius
+/// (and clear of it at rest), and one that leaves room for every cable's full contraction
+/// 2 l: the attachment's inner-surface point, pulled along its cable to L₀ − 2 l from the
+/// fairlead, must stay outside the core.
+fn check_contact(params: &CoupledParams, cables: &[Cable]) -> Result<(), CoupledError> {
+    let cp = &params.contact;
+    let rp = &params.ring;
+    if !(cp.detection_distance > 0.0 && cp.penetration_tolerance > 0.0) {
+        return Err(CoupledError::Invalid(format!(
+            "contact: detection distance ({}) and penetration tolerance ({}) must be > 0",
+            cp.detection_distance, cp.penetration_tolerance
+        )));
+    }
+    let Some(r) = cp.core_radius else {
+        return Ok(());
+    };
+    let inner = rp.outer_radius - rp.thickness;
+    let c = cp.core_centre;
+    if !(r > 0.0 && c[0].hypot(c[1]) + r < inner) {
+        return Err(CoupledError::Invalid(format!(
+            "contact: the core (radius {r} m at {c:?}) must lie inside the wall's inner radius \
+             {inner} m"
+        )));
+    }
+    let c_max = 2.0 * params.rod.length;
+    let r_m = rp.mid_radius();
+    for (i, cable) in cables.iter().enumerate() {
+        let (o, l0) = (cable.fairlead, cable.rest_length);
+        let angle = rp.attachment_angles.get(i).copied().unwrap_or(0.0);
+        let x = [r_m * angle.cos(), r_m * angle.sin()];
+        let reach = (l0 - c_max - 0.5 * rp.thickness).max(0.0) / l0;
+        let p = [
+            o[0] + reach * (x[0] - o[0]),
+            o[1] + reach * (x[1] - o[1]),
+        ];
+        let clearance = (p[0] - c[0]).hypot(p[1] - c[1]) - r;
+        if clearance < 0.0 {
+            return Err(CoupledError::Invalid(format!(
+                "contact: the core (radius {r} m) makes the full contraction 2 l = {c_max} m \
+                 impossible: cable {i}'s attachment would reach {:.4} m from the core centre",
+                clearance + r
+            )));
+        }
+    }
+    Ok(())
 }

@@ -8,7 +8,7 @@ use crate::common::{robot, WaterParams};
 use crate::fluid::nozzle::NozzleParams;
 use crate::fluid::valve::ValveParams;
 use crate::fluid::vortex::VortexParams;
-use crate::structure::{RingModel, WallMaterial, WallSection};
+use crate::structure::{ContactParams, RingModel, WallMaterial, WallSection};
 use softjet_mesh::{ring_mesh, RingMeshError, RingMeshParams};
 
 /// The wall ring and its cables.
@@ -208,6 +208,9 @@ pub struct CoupledParams {
     pub integrator: IntegratorParams,
     /// DC gearmotor; `None` (default): the rod angle is prescribed by `rod`.
     pub motor: Option<MotorParams>,
+    /// Contact of the wall with the rigid core and with itself. Default on
+    /// ([`ContactParams::default`]).
+    pub contact: ContactParams,
 }
 
 impl CoupledParams {

@@ -3,6 +3,7 @@
 
 use crate::body::BodyForces;
 use crate::fluid::vortex::PulseState;
+use crate::structure::ContactSet;
 
 /// Which switch an event is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -19,6 +20,10 @@ pub enum EventKind {
     FlowReversal,
     /// The rod passes α = 2πk (contraction zero, dc/dt changes sign).
     RodTurn,
+    /// The inner surface at node `i` touches the core or the wall.
+    ContactTouch(usize),
+    /// The contact force at node `i` reaches zero.
+    ContactRelease(usize),
 }
 
 /// The state at the previous time level (for the two-step formula).
@@ -42,8 +47,9 @@ pub struct EnergyLedger {
     pub fluid_dissipated: f64,
     /// ∫ exit_loss ½ρu² Q_n⁺ dt: kinetic energy carried away by the jet.
     pub jet_energy: f64,
-    /// Σ ½ m ġ²: kinetic energy lost when a slack cable goes taut (a perfectly plastic
-    /// impact of its attachment node, of lumped mass m, closing its gap at rate ġ < 0).
+    /// Σ ½ m ġ²: kinetic energy lost when a slack cable goes taut or a contact closes (a
+    /// perfectly plastic impact of the nodes involved, of effective mass m, closing the gap at
+    /// rate ġ < 0).
     pub impact_dissipated: f64,
     /// Kinetic + elastic energy at t = 0.
     pub initial_energy: f64,
@@ -60,6 +66,9 @@ pub struct CoupledState {
     pub wall_velocity: Vec<f64>,
     /// Cable active set.
     pub taut: Vec<bool>,
+    /// Tracked contact pairs with their active flags (their forces are the unknowns of
+    /// `DofMap::contacts`).
+    pub contact: ContactSet,
     pub pulse: PulseState,
     pub previous: Option<PreviousLevel>,
     /// The level before `previous` (only its time step and unknowns are used: local error
@@ -106,11 +115,27 @@ pub struct CoupledInfo {
     /// Largest mass balance residual / max expelled volume seen (−).
     pub max_relative_mass_balance_error: f64,
     pub max_expelled_volume: f64,
-    /// Accepted steps after which the inner or outer wall surface intersects itself (the
-    /// model has no contact: such states are reported, not prevented).
-    pub self_contact_steps: usize,
-    /// Time of the first such step (s).
-    pub first_self_contact_time: Option<f64>,
+    /// Accepted steps after which the inner-surface polygon crosses itself (with contact on,
+    /// only by less than the penetration tolerance; without contact, a wall passing through
+    /// itself).
+    pub inner_crossing_steps: usize,
+    /// Accepted steps after which the outer-surface polygon crosses itself: the fold in the
+    /// notch at a pulled attachment, where the outer faces meet (not modelled as contact).
+    pub outer_crossing_steps: usize,
+    /// Time of the first inner crossing (s).
+    pub first_inner_crossing_time: Option<f64>,
+    /// Simulated time with at least one contact active (s).
+    pub contact_time: f64,
+    /// Largest contact force of one pair (N, on the slice).
+    pub peak_contact_force: f64,
+    /// Largest sum of the contact forces at one level (N).
+    pub peak_total_contact_force: f64,
+    /// Contacts that closed (inactive → active over a step).
+    pub contact_touches: usize,
+    /// Largest penetration of an accepted state (m; 0 when nothing penetrates).
+    pub max_penetration: f64,
+    /// Times the tracked contact pairs changed so that the pattern was rebuilt.
+    pub contact_rebuilds: usize,
     /// LU factorisations (fewer than Newton iterations with simplified Newton).
     pub factorisations: usize,
     pub assembly_s: f64,

@@ -6,7 +6,7 @@
 use std::time::Instant;
 
 use super::fluid_index as fi;
-use super::kernels::motor_kernels;
+use super::kernels::{motor_kernels, CableRodKernel, RodMotorKernel};
 use super::kernels::{ChamberCouplingKernel, FluidBodyKernel, Rate};
 use super::model::{CoupledError, CoupledModel, StepFailure};
 use super::rod_index as ri;
@@ -18,8 +18,9 @@ use crate::fluid::vortex::PulseState;
 use crate::linalg::LinearSolveError;
 use crate::structure::beam::ViscousVelocity;
 use crate::structure::inertia::InertiaKernel;
+use crate::structure::contact;
 use crate::structure::ring::first_self_intersection;
-use crate::structure::WallKernel;
+use crate::structure::{ContactKernel, ContactSet, WallKernel};
 use crate::time::bdf::{self, quadratic_extrapolation, ErrorEstimate, MAX_STEP_RATIO};
 use crate::time::landing_step;
 use crate::time::newton::{self, Jacobian, NewtonParams, NewtonSystem};
@@ -53,7 +54,11 @@ impl NewtonSystem for StepProblem<'_> {
         m.info.factorisations += 1;
         m.factors_for = None;
         factorised?;
-        m.factors_for = Some((self.ctx.rate_factor, self.ctx.modes.clone()));
+        m.factors_for = Some((
+            self.ctx.rate_factor,
+            self.ctx.modes.clone(),
+            self.ctx.contact_active.clone(),
+        ));
         Ok(())
     }
 
@@ -81,6 +86,37 @@ impl NewtonSystem for StepProblem<'_> {
     }
 }
 
+/// The kernels of one step (see [`CoupledModel::kernels`]).
+pub(super) struct StepKernels<'a> {
+    wall: WallKernel<'a>,
+    inertia: InertiaKernel<'a>,
+    cables: CableKernel<'a>,
+    coupling: ChamberCouplingKernel<'a>,
+    fluid: FluidBodyKernel<'a>,
+    cable_rod: Option<CableRodKernel<'a>>,
+    motor: Option<RodMotorKernel>,
+    contact: ContactKernel<'a>,
+}
+
+impl StepKernels<'_> {
+    /// Every kernel, in the fixed order of the pattern.
+    pub(super) fn list(&self) -> Vec<&dyn ElementKernel> {
+        let mut list: Vec<&dyn ElementKernel> = vec![
+            &self.wall,
+            &self.inertia,
+            &self.cables,
+            &self.coupling,
+            &self.fluid,
+        ];
+        if let (Some(a), Some(b)) = (&self.cable_rod, &self.motor) {
+            list.push(a);
+            list.push(b);
+        }
+        list.push(&self.contact);
+        list
+    }
+}
+
 /// A solved step, not yet accepted.
 struct Attempt {
     pub(super) unknowns: Vec<f64>,
@@ -97,6 +133,8 @@ pub(super) struct StepContext {
     pub(super) rate_factor: f64,
     pub(super) contraction: f64,
     pub(super) modes: Vec<CableMode>,
+    /// Active flags of the tracked contact pairs (`CoupledState::contact`).
+    pub(super) contact_active: Vec<bool>,
     pub(super) viscous: ViscousVelocity,
     pub(super) inertia_factor: f64,
     pub(super) inertia_predictor: Vec<f64>,
@@ -194,6 +232,7 @@ impl CoupledModel {
             rate_factor: c,
             contraction,
             modes,
+            contact_active: s.contact.active.clone(),
             viscous,
             inertia_factor: c * c,
             inertia_predictor: predictor,
@@ -225,6 +264,64 @@ impl CoupledModel {
         self.evaluate(ctx, x, residual, false)
     }
 
+    /// The kernels of the step problem in context `ctx`: the one list from which both the
+    /// Newton matrix and its pattern (`CoupledModel::build_assembler`) are made.
+    pub(super) fn kernels<'a>(&'a self, ctx: &'a StepContext) -> StepKernels<'a> {
+        let motor_on = self.params.motor.is_some();
+        let (cable_rod, motor) = motor_kernels(
+            &self.params,
+            &self.dofs,
+            &ctx.modes,
+            ctx.rate_factor,
+            ctx.rod_rates,
+        );
+        StepKernels {
+            wall: WallKernel {
+                ring: &self.ring,
+                viscous: Some(ctx.viscous.clone()),
+            },
+            inertia: InertiaKernel {
+                masses: &self.masses,
+                predictor: &ctx.inertia_predictor,
+                factor: ctx.inertia_factor,
+            },
+            cables: CableKernel {
+                cables: &self.cables,
+                // With the motor the contraction c(α) enters through `CableRodKernel`.
+                contraction: if motor_on { 0.0 } else { ctx.contraction },
+                modes: ctx.modes.clone(),
+                tension_offset: self.dofs.cables.start,
+            },
+            coupling: ChamberCouplingKernel {
+                ring: &self.ring,
+                volume_dof: self.dofs.fluid_dof(fi::VOLUME),
+                pressure_dof: self.dofs.fluid_dof(fi::PRESSURE),
+            },
+            fluid: FluidBodyKernel {
+                dofs: &self.dofs,
+                nozzle: &self.nozzle,
+                valve: &self.valve,
+                vortex: &self.vortex,
+                body: &self.body,
+                pulse: ctx.pulse,
+                rate_factor: ctx.rate_factor,
+                rates: ctx.rates,
+                body_volume_offset: self.body_volume_offset,
+            },
+            cable_rod,
+            motor,
+            contact: ContactKernel::new(
+                &self.ring,
+                &self.params.contact,
+                &ContactSet {
+                    pairs: self.state.contact.pairs.clone(),
+                    active: ctx.contact_active.clone(),
+                },
+                self.dofs.contacts.start,
+            ),
+        }
+    }
+
     /// Residual at `x`, and the Jacobian values into the assembler when `jacobian`.
     pub(super) fn evaluate(
         &mut self,
@@ -234,57 +331,17 @@ impl CoupledModel {
         jacobian: bool,
     ) -> Result<(), KernelError> {
         let start = Instant::now();
-        let wall = WallKernel {
-            ring: &self.ring,
-            viscous: Some(ctx.viscous.clone()),
-        };
-        let inertia = InertiaKernel {
-            masses: &self.masses,
-            predictor: &ctx.inertia_predictor,
-            factor: ctx.inertia_factor,
-        };
-        let motor_on = self.params.motor.is_some();
-        let cable_kernel = CableKernel {
-            cables: &self.cables,
-            // With the motor the contraction c(α) enters through `CableRodKernel`.
-            contraction: if motor_on { 0.0 } else { ctx.contraction },
-            modes: ctx.modes.clone(),
-            tension_offset: self.dofs.cables.start,
-        };
-        let coupling = ChamberCouplingKernel {
-            ring: &self.ring,
-            volume_dof: self.dofs.fluid_dof(fi::VOLUME),
-            pressure_dof: self.dofs.fluid_dof(fi::PRESSURE),
-        };
-        let fluid = FluidBodyKernel {
-            dofs: &self.dofs,
-            nozzle: &self.nozzle,
-            valve: &self.valve,
-            vortex: &self.vortex,
-            body: &self.body,
-            pulse: ctx.pulse,
-            rate_factor: ctx.rate_factor,
-            rates: ctx.rates,
-            body_volume_offset: self.body_volume_offset,
-        };
-        let (cable_rod, motor) = motor_kernels(
-            &self.params,
-            &self.dofs,
-            &ctx.modes,
-            ctx.rate_factor,
-            ctx.rod_rates,
-        );
-        let mut kernels: Vec<&dyn ElementKernel> =
-            vec![&wall, &inertia, &cable_kernel, &coupling, &fluid];
-        if let (Some(a), Some(b)) = (&cable_rod, &motor) {
-            kernels.push(a);
-            kernels.push(b);
-        }
+        // The kernels borrow the model; the assembler is taken out for the fill.
+        let mut assembler = std::mem::take(&mut self.assembler);
+        let kernels = self.kernels(ctx);
+        let list = kernels.list();
         let result = if jacobian {
-            self.assembler.assemble(&kernels, x, residual)
+            assembler.assemble(&list, x, residual)
         } else {
-            assemble_residual_into(&kernels, x, residual)
+            assemble_residual_into(&list, x, residual)
         };
+        drop(kernels);
+        self.assembler = assembler;
         self.info.assembly_s += start.elapsed().as_secs_f64();
         result
     }
@@ -299,10 +356,12 @@ impl CoupledModel {
     ) -> Result<usize, StepFailure> {
         let ip = self.params.integrator;
         // Factors from an earlier step are reusable only for the same BDF rate factor a0/h
-        // (step size and formula) and cable set.
+        // (step size and formula), cable set and contact set.
         let reusable = match &self.factors_for {
-            Some((rate, modes)) => {
-                (rate - ctx.rate_factor).abs() <= 1e-6 * ctx.rate_factor && *modes == ctx.modes
+            Some((rate, modes, contact)) => {
+                (rate - ctx.rate_factor).abs() <= 1e-6 * ctx.rate_factor
+                    && *modes == ctx.modes
+                    && *contact == ctx.contact_active
             }
             None => false,
         };
@@ -346,7 +405,25 @@ impl CoupledModel {
         for (mode, t) in ctx.modes.iter_mut().zip(taut) {
             *mode = if t { CableMode::Taut } else { CableMode::Slack };
         }
-        changed
+        // Contacts by the same rule: release a pair that pulls, close one that penetrates.
+        let q = &x[self.dofs.wall.clone()];
+        let pairs = &self.state.contact.pairs;
+        let force = |k: usize| x[self.dofs.contacts.start + k];
+        let gap = |k: usize| contact::gap(&self.ring, &self.params.contact, q, &pairs[k]);
+        let contact_changed =
+            ActiveSetRule::EXACT.update(&mut ctx.contact_active, force, gap, |_| {});
+        changed || contact_changed
+    }
+
+    /// The penetration of the wall at `x` (m; ≤ 0 when nothing penetrates): minus the smallest
+    /// gap of every pair, freshly projected and in both directions of the one-pass rule.
+    pub(super) fn penetration(&self, x: &[f64]) -> (f64, usize) {
+        let q = &x[self.dofs.wall.clone()];
+        let params = &self.params.contact;
+        match contact::smallest_gap(&self.ring, params, q, 0.0, false) {
+            Some((g, pair)) => (-g, pair.node),
+            None => (0.0, 0),
+        }
     }
 
     /// The step of length `h` solved with the cable set it starts with: unknowns, context and
@@ -395,6 +472,12 @@ impl CoupledModel {
                 iterations += self.newton(&ctx, &mut x)?;
             }
             if !self.update_active_set(&mut ctx, &x) {
+                if self.params.contact.enabled() {
+                    let (depth, node) = self.penetration(&x);
+                    if depth > self.params.contact.penetration_tolerance {
+                        return Err(StepFailure::Penetration { node, depth });
+                    }
+                }
                 return Ok(Attempt {
                     unknowns: x,
                     context: ctx,
@@ -426,6 +509,9 @@ impl CoupledModel {
             }
             // Land on t_end without a sliver step: the last two steps share what is left.
             let step = landing_step(remaining, cap);
+            if self.params.contact.enabled() {
+                self.refresh_contacts()?;
+            }
             let attempt = match self.attempt(step) {
                 Ok(attempt) => attempt,
                 Err(reason) => {
@@ -480,8 +566,14 @@ impl CoupledModel {
             self.state.energy.impact_dissipated += impact;
             self.last = self.diagnostics(self.last.newton_iterations)?;
         }
-        // A cable that goes taut stops its node (a velocity jump): BDF2 restarts after it.
-        if matches!(event, Some(EventKind::CableTaut(_))) {
+        // A cable that goes taut or a contact that closes stops its nodes (a velocity jump):
+        // BDF2 restarts after it.
+        if impact > 0.0
+            || matches!(
+                event,
+                Some(EventKind::CableTaut(_) | EventKind::ContactTouch(_))
+            )
+        {
             self.state.previous = None;
         }
         if event.is_some() {
@@ -518,6 +610,31 @@ impl CoupledModel {
         worst
     }
 
+    /// Books the contact counters of the step just accepted (`old_active`: the flags it
+    /// started with).
+    fn contact_statistics(&mut self, ctx: &StepContext, old_active: &[bool]) {
+        let forces = &self.state.unknowns[self.dofs.contacts.clone()];
+        if ctx.contact_active.iter().any(|&a| a) {
+            self.info.contact_time += ctx.step;
+        }
+        let (mut total, mut peak) = (0.0_f64, 0.0_f64);
+        for (k, &active) in ctx.contact_active.iter().enumerate() {
+            if active {
+                total += forces[k];
+                peak = peak.max(forces[k]);
+                if !old_active[k] {
+                    self.info.contact_touches += 1;
+                }
+            }
+        }
+        self.info.peak_contact_force = self.info.peak_contact_force.max(peak);
+        self.info.peak_total_contact_force = self.info.peak_total_contact_force.max(total);
+        if self.params.contact.enabled() {
+            let (depth, _) = self.penetration(&self.state.unknowns);
+            self.info.max_penetration = self.info.max_penetration.max(depth);
+        }
+    }
+
     pub(super) fn accept(
         &mut self,
         x: Vec<f64>,
@@ -545,6 +662,7 @@ impl CoupledModel {
         });
         self.state.time = ctx.time;
         self.state.taut = ctx.modes.iter().map(|m| *m == CableMode::Taut).collect();
+        let old_active = std::mem::replace(&mut self.state.contact.active, ctx.contact_active.clone());
         let mut pulse = ctx.pulse;
         let u = self.nozzle.velocity(self.fluid(fi::NOZZLE_FLOW));
         self.vortex.end_step(&mut pulse, u);
@@ -569,15 +687,17 @@ impl CoupledModel {
         }
         let q = &self.state.unknowns[self.dofs.wall.clone()];
         let h_wall = self.params.ring.thickness;
-        let touches = [0.5 * h_wall, -0.5 * h_wall]
-            .iter()
-            .any(|&z| first_self_intersection(&self.ring.surface_points(q, z)).is_some());
-        if touches {
-            self.info.self_contact_steps += 1;
+        let crosses = |z: f64| first_self_intersection(&self.ring.surface_points(q, z)).is_some();
+        if crosses(0.5 * h_wall) {
+            self.info.inner_crossing_steps += 1;
             self.info
-                .first_self_contact_time
+                .first_inner_crossing_time
                 .get_or_insert(self.state.time);
         }
+        if crosses(-0.5 * h_wall) {
+            self.info.outer_crossing_steps += 1;
+        }
+        self.contact_statistics(&ctx, &old_active);
         let expelled = self.reference_volume - self.fluid(fi::VOLUME);
         self.info.max_expelled_volume = self.info.max_expelled_volume.max(expelled);
         if self.info.max_expelled_volume > 0.0 {

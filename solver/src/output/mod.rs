@@ -12,7 +12,7 @@ pub use channels::{Channel, StepRecord};
 #[cfg(feature = "hdf5")]
 pub use hdf5_writer::{Hdf5Recorder, ResultWriter};
 pub use recorder::{MemoryDataset, MemoryRecorder, MemorySeries, OutputError, Recorder};
-pub use summary::{StaticSummary, Status, Summary, SwimSummary};
+pub use summary::{ContactSummary, StaticSummary, Status, Summary, SwimSummary};
 
 /// The file name of a completed run's result.
 pub const RESULT_FILE: &str = "result.h5";

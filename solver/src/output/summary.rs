@@ -98,6 +98,29 @@ pub struct SwimSummary {
     /// Valve share of the refill, valve / (valve + nozzle).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub refill_valve_fraction: Option<f64>,
+    /// Wall contact (ring model): what touched, how hard, how deep.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub contact: Option<ContactSummary>,
+}
+
+/// Contact keys of a ring swim (docs/physics.md §4.9).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ContactSummary {
+    /// Fraction of the simulated time with at least one contact active.
+    pub contact_time_fraction: f64,
+    /// Largest force of one contact pair, N (on the slice).
+    pub peak_contact_force_n: f64,
+    /// Largest sum of the contact forces at one time, N.
+    pub peak_total_contact_force_n: f64,
+    /// Contacts that closed.
+    pub contact_touches: usize,
+    /// Largest penetration of the core or of the wall into itself of an accepted state, m.
+    pub max_penetration_m: f64,
+    /// Accepted steps whose inner-surface polygon crosses itself.
+    pub inner_surface_crossing_steps: usize,
+    /// Accepted steps whose outer-surface polygon crosses itself (folds in the notches at the
+    /// attachments, not modelled as contact).
+    pub outer_surface_crossing_steps: usize,
 }
 
 impl SwimSummary {
@@ -118,6 +141,7 @@ impl SwimSummary {
             refill_valve_per_cycle_m3: None,
             refill_nozzle_per_cycle_m3: None,
             refill_valve_fraction: None,
+            contact: None,
         }
     }
 

@@ -14,7 +14,8 @@
 //!
 //! Files: [`section`] (materials and section laws), [`beam`] (element kinematics and kernel),
 //! [`area`] (enclosed area, exact gradient and Hessian, follower pressure), [`constraints`]
-//! (gauge constraints and dead loads), [`inertia`] (lumped inertia kernel), [`ring`]
+//! (gauge constraints and dead loads), [`contact`] (the wall against the rigid core and itself),
+//! [`inertia`] (lumped inertia kernel), [`ring`]
 //! (discretised ring and geometric queries). The analyses that solve with these kernels
 //! (statics, dynamic wall, modal) are in `crate::analyses`; the kernel trait and assembler in
 //! `crate::assembly`; the cables in `crate::cables`. Derivations: docs/physics.md §4; verification:
@@ -51,11 +52,13 @@
 pub mod area;
 pub mod beam;
 pub mod constraints;
+pub mod contact;
 pub mod inertia;
 pub mod ring;
 pub mod section;
 
 pub use area::SurfaceAreaKernel;
+pub use contact::{ContactKernel, ContactPair, ContactParams, ContactSet};
 pub use area::{inner_area, inner_area_gradient_into, inner_area_hessian};
 pub use beam::WallKernel;
 pub use inertia::InertiaKernel;

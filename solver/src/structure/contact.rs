@@ -1,0 +1,684 @@
+//! Frictionless contact of the wall's inner surface with a rigid core and with itself
+//! (DESIGN §4.2c, docs/physics.md §4.9).
+//!
+//! The contacting points are the inner-surface points of the nodes,
+//! `p_i = x_i + z n(ψ_i)`, `z = h/2`, `n = (−sin ψ, cos ψ)` the inward section normal
+//! (`crate::structure::ring`). Two kinds of contact pair:
+//!
+//! - **Core**: node `i` against the rigid core, a circle of radius `r_c` about `c` (the
+//!   central mould at the cable plane): gap `g = |p_i − c| − r_c`.
+//! - **Surface**: node `i` against the inner-surface segment from `p_j` to `p_{j+1}`, touched
+//!   from the chamber side: `g = ν · (p_i − (1 − s) p_j − s p_{j+1})`, with `s ∈ [0, 1]` the
+//!   projection of `p_i` on the segment and `ν` the normalised interpolation of the two nodal
+//!   section normals `(1 − s) n_j + s n_{j+1}` (the chamber side; continuous across nodes, so a
+//!   node meeting a corner sees the corner's own normal, not one of its two edges'). `s` and `ν`
+//!   are evaluated at the start of each step (or load level) and held fixed during it: the gap
+//!   is then a sum of functions of one node each, so its Hessian has no entry between the
+//!   contacting nodes and the wall block stays banded; the tangent of the gap actually enforced
+//!   is exact. Between steps the pair is projected afresh (a sliding node moves on to the next
+//!   segment). One pass: a node is tested against segment `j` only when
+//!   `(j − i) mod N < N/2` (ties broken by index), so two facing surfaces are never constrained
+//!   against each other twice (which would make the constraints linearly dependent when their
+//!   nodes face each other exactly); nodes within `neighbour_skip` of the segment are skipped
+//!   (the surface's own continuation).
+//!
+//! Each pair is a unilateral constraint like a cable: `g ≥ 0`, contact force `λ ≥ 0` (N, on the
+//! slice), `λ g = 0`, `λ` the Lagrange multiplier of `ℒ = Π − λ g`. An active pair contributes
+//! `−λ ∇g` to the wall rows and `−g` to its own row (the force on the wall, `+λ ∇g`, pushes the
+//! surfaces apart); an inactive pair only `−s λ` (s = 1 m/N), which pins `λ = 0`, as a slack
+//! cable does. The pairs change as the wall moves: [`scan`] finds every pair closer than a
+//! detection distance, the solvers hold the set fixed over a step, update active/inactive by the
+//! cables' active-set rule (`crate::cables::ActiveSetRule`) and end steps on the switches.
+//!
+//! [`ContactKernel`] splits each pair into one element per node it involves ("pieces":
+//! `g = Σ_a g_a(q_a)`), acting on `(x_a, y_a, θ_a, λ)`, so that the assembler's pattern couples
+//! each node only with the pair's multiplier.
+
+use super::ring::RingModel;
+use crate::assembly::{ElementKernel, KernelError};
+use crate::common::robot;
+
+/// The rigid core and which contacts are on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactParams {
+    /// Radius of the rigid core (m), `None` for none. Default 0.006 [E]: the central mould at
+    /// the cable plane holds the fixed pulley beside the GM12A gearmotor (12 mm housing); the
+    /// paper gives no dimension (docs/physics.md §4.9). Valid: > 0 and below the inner radius.
+    pub core_radius: Option<f64>,
+    /// Centre of the core (m). Default the ring centre.
+    pub core_centre: [f64; 2],
+    /// Inner surface against itself. Default true.
+    pub self_contact: bool,
+    /// Pairs closer than this are tracked (m). Default 0.5 h at construction by
+    /// [`ContactParams::for_thickness`]. Valid: > 0.
+    pub detection_distance: f64,
+    /// Largest penetration an accepted state may keep (m): the linearised geometry of a step
+    /// leaves a second-order residue. Default 0.02 h. Valid: > 0.
+    pub penetration_tolerance: f64,
+}
+
+impl ContactParams {
+    /// Default core radius (m), see [`ContactParams::core_radius`].
+    pub const CORE_RADIUS: f64 = 0.006;
+
+    /// The defaults for a wall of thickness `h` (m): core of [`Self::CORE_RADIUS`] at the
+    /// centre, self-contact on, detection at h/2, tolerance 0.02 h.
+    pub fn for_thickness(h: f64) -> Self {
+        Self {
+            core_radius: Some(Self::CORE_RADIUS),
+            core_centre: [0.0, 0.0],
+            self_contact: true,
+            detection_distance: 0.5 * h,
+            penetration_tolerance: 0.02 * h,
+        }
+    }
+
+    /// No contact at all (what the model did before contact existed).
+    pub fn off(h: f64) -> Self {
+        Self {
+            core_radius: None,
+            self_contact: false,
+            ..Self::for_thickness(h)
+        }
+    }
+
+    /// Whether any contact is modelled.
+    pub fn enabled(&self) -> bool {
+        self.core_radius.is_some() || self.self_contact
+    }
+}
+
+impl Default for ContactParams {
+    /// [`ContactParams::for_thickness`] of the robot's 5 mm wall.
+    fn default() -> Self {
+        Self::for_thickness(robot::WALL_THICKNESS)
+    }
+}
+
+/// What a node touches.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Target {
+    /// The rigid core.
+    Core,
+    /// The inner-surface segment from node `start` to the next, at parameter `s` with the
+    /// chamber-side normal `normal` (both held fixed over a step).
+    Surface {
+        start: usize,
+        s: f64,
+        normal: [f64; 2],
+    },
+}
+
+/// One contact pair: a node's inner-surface point and what it may touch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactPair {
+    pub node: usize,
+    pub target: Target,
+}
+
+impl ContactPair {
+    /// Identity across re-projections: the node and the kind of target (a node sliding onto
+    /// the next segment stays the same pair, keeping its force and active flag).
+    pub fn key(&self) -> (usize, bool) {
+        (self.node, matches!(self.target, Target::Core))
+    }
+}
+
+/// Inner-surface point of node `i` and the section normal there.
+fn surface_point(ring: &RingModel, q: &[f64], i: usize) -> ([f64; 2], [f64; 2]) {
+    let z = 0.5 * ring.section.thickness;
+    let psi = ring.node_tangent_angles[i] + q[3 * i + 2];
+    let n = [-psi.sin(), psi.cos()];
+    ([q[3 * i] + z * n[0], q[3 * i + 1] + z * n[1]], n)
+}
+
+/// Gap of `pair` at state `q` with its held geometry (m).
+pub fn gap(ring: &RingModel, params: &ContactParams, q: &[f64], pair: &ContactPair) -> f64 {
+    let (p, _) = surface_point(ring, q, pair.node);
+    match pair.target {
+        Target::Core => {
+            let c = params.core_centre;
+            (p[0] - c[0]).hypot(p[1] - c[1]) - params.core_radius.unwrap_or(0.0)
+        }
+        Target::Surface { start, s, normal } => {
+            let n = ring.n_nodes();
+            let (a, _) = surface_point(ring, q, start);
+            let (b, _) = surface_point(ring, q, (start + 1) % n);
+            let m = [(1.0 - s) * a[0] + s * b[0], (1.0 - s) * a[1] + s * b[1]];
+            normal[0] * (p[0] - m[0]) + normal[1] * (p[1] - m[1])
+        }
+    }
+}
+
+/// Nodes skipped on either side of a segment when looking for surface contact: the surface's
+/// own continuation within about one wall thickness (at least two elements).
+pub fn neighbour_skip(ring: &RingModel) -> usize {
+    let element = ring.elements.first().map_or(1.0, |e| e.length);
+    ((ring.section.thickness / element).ceil() as usize).max(2)
+}
+
+/// Every pair at state `q` whose gap is below `max_gap` (m), freshly projected: for each node
+/// its core pair and its nearest admissible surface pair (gap in `(−h/2, max_gap)`), in node
+/// order, core first; surface pairs by the one-pass rule (module docs).
+pub fn scan(ring: &RingModel, params: &ContactParams, q: &[f64], max_gap: f64) -> Vec<ContactPair> {
+    scan_pairs(ring, params, q, max_gap, true)
+}
+
+/// [`scan`], with the one-pass rule optional (without it, both surfaces of a facing pair are
+/// tested against each other: what measuring a penetration needs).
+fn scan_pairs(
+    ring: &RingModel,
+    params: &ContactParams,
+    q: &[f64],
+    max_gap: f64,
+    one_pass_only: bool,
+) -> Vec<ContactPair> {
+    let n = ring.n_nodes();
+    let points: Vec<([f64; 2], [f64; 2])> = (0..n).map(|i| surface_point(ring, q, i)).collect();
+    let h = ring.section.thickness;
+    let skip = neighbour_skip(ring);
+    // Segment boxes widened by the detection distance, sorted by their left edge, so each node
+    // is compared only with the segments whose x-range contains it.
+    let reach = max_gap.max(0.5 * h);
+    let mut boxes: Vec<(f64, f64, f64, f64, usize)> = (0..n)
+        .map(|j| {
+            let (a, b) = (points[j].0, points[(j + 1) % n].0);
+            (
+                a[0].min(b[0]) - reach,
+                a[0].max(b[0]) + reach,
+                a[1].min(b[1]) - reach,
+                a[1].max(b[1]) + reach,
+                j,
+            )
+        })
+        .collect();
+    boxes.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let mut pairs = Vec::new();
+    for (i, &(p, _)) in points.iter().enumerate() {
+        if let Some(r) = params.core_radius {
+            let c = params.core_centre;
+            if (p[0] - c[0]).hypot(p[1] - c[1]) - r < max_gap {
+                pairs.push(ContactPair {
+                    node: i,
+                    target: Target::Core,
+                });
+            }
+        }
+        if !params.self_contact {
+            continue;
+        }
+        let mut best: Option<(f64, ContactPair)> = None;
+        for &(x0, x1, y0, y1, j) in &boxes {
+            if x0 > p[0] {
+                break;
+            }
+            if p[0] > x1 || p[1] < y0 || p[1] > y1 {
+                continue;
+            }
+            let ahead = (j + n - i) % n;
+            if ahead <= skip || n - ahead <= skip + 1 {
+                continue;
+            }
+            let k = (j + 1) % n;
+            let ((a, na), (b, nb)) = (points[j], points[k]);
+            let t = [b[0] - a[0], b[1] - a[1]];
+            let length2 = t[0] * t[0] + t[1] * t[1];
+            if length2 == 0.0 {
+                continue;
+            }
+            let s = ((p[0] - a[0]) * t[0] + (p[1] - a[1]) * t[1]) / length2;
+            if !(0.0..=1.0).contains(&s) {
+                continue;
+            }
+            // One pass, decided on the segment end nearest the projection, so that the rule is
+            // antisymmetric also when a node faces a node (a corner of two segments).
+            let facing = if s < 0.5 { j } else { k };
+            let ahead = (facing + n - i) % n;
+            if one_pass_only && !(2 * ahead < n || (2 * ahead == n && i < facing)) {
+                continue;
+            }
+            let nu = [(1.0 - s) * na[0] + s * nb[0], (1.0 - s) * na[1] + s * nb[1]];
+            let norm = nu[0].hypot(nu[1]);
+            if norm < 1e-6 {
+                continue;
+            }
+            let normal = [nu[0] / norm, nu[1] / norm];
+            let m = [a[0] + s * t[0], a[1] + s * t[1]];
+            let g = normal[0] * (p[0] - m[0]) + normal[1] * (p[1] - m[1]);
+            if g > -0.5 * h && g < max_gap && best.is_none_or(|(bg, _)| g < bg) {
+                best = Some((
+                    g,
+                    ContactPair {
+                        node: i,
+                        target: Target::Surface {
+                            start: j,
+                            s,
+                            normal,
+                        },
+                    },
+                ));
+            }
+        }
+        if let Some((_, pair)) = best {
+            pairs.push(pair);
+        }
+    }
+    pairs
+}
+
+/// The tracked pairs and their active flags.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ContactSet {
+    pub pairs: Vec<ContactPair>,
+    /// Whether each pair is active (`g = 0` enforced) or inactive (`λ = 0`).
+    pub active: Vec<bool>,
+}
+
+impl ContactSet {
+    /// Re-projects the set at state `q`: the pairs closer than the detection distance, plus
+    /// every active pair (whatever its gap), flags carried over by [`ContactPair::key`].
+    /// Returns the new set and, for each new pair, its index in the old set (to carry its
+    /// multiplier).
+    pub fn rescan(
+        &self,
+        ring: &RingModel,
+        params: &ContactParams,
+        q: &[f64],
+    ) -> (ContactSet, Vec<Option<usize>>) {
+        let mut pairs = scan(ring, params, q, params.detection_distance);
+        let keys: Vec<_> = pairs.iter().map(|p| p.key()).collect();
+        // An active pair stays tracked even when the scan (gap window, projection range)
+        // would drop it: its release is the active-set rule's to decide.
+        for (pair, &active) in self.pairs.iter().zip(&self.active) {
+            if active && !keys.contains(&pair.key()) {
+                let fresh = scan(ring, params, q, f64::INFINITY)
+                    .into_iter()
+                    .find(|p| p.key() == pair.key());
+                pairs.push(fresh.unwrap_or(*pair));
+            }
+        }
+        pairs.sort_by_key(|p| (p.node, !matches!(p.target, Target::Core)));
+        let old: Vec<Option<usize>> = pairs
+            .iter()
+            .map(|p| self.pairs.iter().position(|o| o.key() == p.key()))
+            .collect();
+        let active = old.iter().map(|k| k.is_some_and(|k| self.active[k])).collect();
+        (ContactSet { pairs, active }, old)
+    }
+
+    /// Whether `other` tracks the same pairs (by key, in order).
+    pub fn same_pairs(&self, other: &ContactSet) -> bool {
+        self.pairs.len() == other.pairs.len()
+            && self.pairs.iter().zip(&other.pairs).all(|(a, b)| a.key() == b.key())
+    }
+
+    pub fn len(&self) -> usize {
+        self.pairs.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.pairs.is_empty()
+    }
+}
+
+/// How one piece of a pair's gap depends on its node's surface point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum PieceLaw {
+    /// `g_a = |p_a − c| − r`.
+    Core { centre: [f64; 2], radius: f64 },
+    /// `g_a = w · p_a`.
+    Linear { weight: [f64; 2] },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Piece {
+    pair: usize,
+    node: usize,
+    law: PieceLaw,
+    /// The first piece of its pair carries the pinning row of an inactive pair.
+    first: bool,
+    active: bool,
+}
+
+/// Compliance pinning the force of an inactive pair to zero (m/N), as for a slack cable.
+const INACTIVE_COMPLIANCE: f64 = 1.0;
+
+/// The contact pairs as an [`ElementKernel`] (module docs): one element per (pair, node),
+/// acting on `(x_a, y_a, θ_a, λ_k)`, `λ_k` the unknown at `multiplier_offset + k`.
+pub struct ContactKernel<'a> {
+    ring: &'a RingModel,
+    pieces: Vec<Piece>,
+    multiplier_offset: usize,
+}
+
+impl<'a> ContactKernel<'a> {
+    pub fn new(
+        ring: &'a RingModel,
+        params: &ContactParams,
+        set: &ContactSet,
+        multiplier_offset: usize,
+    ) -> Self {
+        let n = ring.n_nodes();
+        let mut pieces = Vec::new();
+        for (k, (pair, &active)) in set.pairs.iter().zip(&set.active).enumerate() {
+            match pair.target {
+                Target::Core => pieces.push(Piece {
+                    pair: k,
+                    node: pair.node,
+                    law: PieceLaw::Core {
+                        centre: params.core_centre,
+                        radius: params.core_radius.unwrap_or(0.0),
+                    },
+                    first: true,
+                    active,
+                }),
+                Target::Surface { start, s, normal } => {
+                    let weighted = |c: f64| PieceLaw::Linear {
+                        weight: [c * normal[0], c * normal[1]],
+                    };
+                    for (node, c, first) in [
+                        (pair.node, 1.0, true),
+                        (start, -(1.0 - s), false),
+                        ((start + 1) % n, -s, false),
+                    ] {
+                        pieces.push(Piece {
+                            pair: k,
+                            node,
+                            law: weighted(c),
+                            first,
+                            active,
+                        });
+                    }
+                }
+            }
+        }
+        Self {
+            ring,
+            pieces,
+            multiplier_offset,
+        }
+    }
+
+    /// g_a, ∇g_a (3) and ∇²g_a (3×3 row-major) of piece `e` at its node's `(x, y, θ)`.
+    fn piece_gap(&self, e: usize, local: &[f64]) -> Result<(f64, [f64; 3], [f64; 9]), KernelError> {
+        let piece = &self.pieces[e];
+        let z = 0.5 * self.ring.section.thickness;
+        let psi = self.ring.node_tangent_angles[piece.node] + local[2];
+        let (sin, cos) = psi.sin_cos();
+        let p = [local[0] - z * sin, local[1] + z * cos];
+        // ∂p/∂θ and ∂²p/∂θ².
+        let dp = [-z * cos, -z * sin];
+        let ddp = [z * sin, -z * cos];
+        let mut hessian = [0.0; 9];
+        match piece.law {
+            PieceLaw::Core { centre, radius } => {
+                let d = [p[0] - centre[0], p[1] - centre[1]];
+                let rho = d[0].hypot(d[1]);
+                if !(rho > 1e-12) {
+                    return Err(KernelError::NonFinite { element: e });
+                }
+                let u = [d[0] / rho, d[1] / rho];
+                // ∂g/∂p = u, ∂²g/∂p² = (I − u uᵀ)/ρ; chain through J = [I | dp].
+                let j = [[1.0, 0.0, dp[0]], [0.0, 1.0, dp[1]]];
+                let hp = [
+                    [(1.0 - u[0] * u[0]) / rho, -u[0] * u[1] / rho],
+                    [-u[0] * u[1] / rho, (1.0 - u[1] * u[1]) / rho],
+                ];
+                let grad = [u[0], u[1], u[0] * dp[0] + u[1] * dp[1]];
+                for a in 0..3 {
+                    for b in 0..3 {
+                        let mut v = 0.0;
+                        for k in 0..2 {
+                            for l in 0..2 {
+                                v += j[k][a] * hp[k][l] * j[l][b];
+                            }
+                        }
+                        hessian[3 * a + b] = v;
+                    }
+                }
+                hessian[8] += u[0] * ddp[0] + u[1] * ddp[1];
+                Ok((rho - radius, grad, hessian))
+            }
+            PieceLaw::Linear { weight: w } => {
+                let grad = [w[0], w[1], w[0] * dp[0] + w[1] * dp[1]];
+                hessian[8] = w[0] * ddp[0] + w[1] * ddp[1];
+                Ok((w[0] * p[0] + w[1] * p[1], grad, hessian))
+            }
+        }
+    }
+}
+
+impl ElementKernel for ContactKernel<'_> {
+    fn n_elements(&self) -> usize {
+        self.pieces.len()
+    }
+
+    fn n_local_dofs(&self) -> usize {
+        4
+    }
+
+    fn local_dofs_into(&self, element: usize, dofs: &mut [usize]) {
+        let piece = &self.pieces[element];
+        let i = 3 * piece.node;
+        dofs.copy_from_slice(&[i, i + 1, i + 2, self.multiplier_offset + piece.pair]);
+    }
+
+    fn energy(&self, element: usize, local: &[f64]) -> Result<f64, KernelError> {
+        let piece = &self.pieces[element];
+        let lambda = local[3];
+        Ok(if piece.active {
+            -lambda * self.piece_gap(element, local)?.0
+        } else if piece.first {
+            -0.5 * INACTIVE_COMPLIANCE * lambda * lambda
+        } else {
+            0.0
+        })
+    }
+
+    fn internal_force_into(
+        &self,
+        element: usize,
+        local: &[f64],
+        force: &mut [f64],
+    ) -> Result<(), KernelError> {
+        let mut stiffness = [0.0; 16];
+        self.force_and_stiffness_into(element, local, force, &mut stiffness)
+    }
+
+    fn stiffness_into(
+        &self,
+        element: usize,
+        local: &[f64],
+        stiffness: &mut [f64],
+    ) -> Result<(), KernelError> {
+        let mut force = [0.0; 4];
+        self.force_and_stiffness_into(element, local, &mut force, stiffness)
+    }
+
+    fn force_and_stiffness_into(
+        &self,
+        element: usize,
+        local: &[f64],
+        force: &mut [f64],
+        stiffness: &mut [f64],
+    ) -> Result<(), KernelError> {
+        let piece = &self.pieces[element];
+        let lambda = local[3];
+        force.iter_mut().for_each(|f| *f = 0.0);
+        stiffness.iter_mut().for_each(|k| *k = 0.0);
+        if piece.active {
+            let (g, grad, hessian) = self.piece_gap(element, local)?;
+            for a in 0..3 {
+                force[a] = -lambda * grad[a];
+                for b in 0..3 {
+                    stiffness[4 * a + b] = -lambda * hessian[3 * a + b];
+                }
+                stiffness[4 * a + 3] = -grad[a];
+                stiffness[12 + a] = -grad[a];
+            }
+            force[3] = -g;
+        } else if piece.first {
+            force[3] = -INACTIVE_COMPLIANCE * lambda;
+            stiffness[15] = -INACTIVE_COMPLIANCE;
+        }
+        if force.iter().chain(stiffness.iter()).any(|v| !v.is_finite()) {
+            return Err(KernelError::NonFinite { element });
+        }
+        Ok(())
+    }
+}
+
+/// ∇g of `pair` at `q` with its held geometry: one `(node, [∂g/∂x, ∂g/∂y, ∂g/∂θ])` per node
+/// the gap involves (for the impact loss of a closing contact).
+pub fn gap_gradient(
+    ring: &RingModel,
+    params: &ContactParams,
+    q: &[f64],
+    pair: &ContactPair,
+) -> Vec<(usize, [f64; 3])> {
+    let set = ContactSet {
+        pairs: vec![*pair],
+        active: vec![true],
+    };
+    let kernel = ContactKernel::new(ring, params, &set, 0);
+    (0..kernel.pieces.len())
+        .filter_map(|e| {
+            let node = kernel.pieces[e].node;
+            let local = [q[3 * node], q[3 * node + 1], q[3 * node + 2], 0.0];
+            kernel.piece_gap(e, &local).ok().map(|(_, g, _)| (node, g))
+        })
+        .collect()
+}
+
+/// Smallest gap over every pair the scan finds at `q` (freshly projected; `one_pass` as in
+/// [`scan`], off to measure a penetration from both sides), with its pair; `None` when no pair
+/// is within `max_gap`. What "the wall penetrates" is measured by.
+pub fn smallest_gap(
+    ring: &RingModel,
+    params: &ContactParams,
+    q: &[f64],
+    max_gap: f64,
+    one_pass: bool,
+) -> Option<(f64, ContactPair)> {
+    scan_pairs(ring, params, q, max_gap, one_pass)
+        .into_iter()
+        .map(|p| (gap(ring, params, q, &p), p))
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::assembly::testing::check_kernels;
+    use crate::coupled::RingParams;
+
+    fn ring(n_elements: usize) -> RingModel {
+        RingParams {
+            n_elements,
+            ..RingParams::default()
+        }
+        .ring_and_cables()
+        .expect("mesh")
+        .0
+    }
+
+    /// A state with the ring squashed into an ellipse of semi-axes (a, b) and rotations
+    /// `theta(i)`: two flanks facing each other across the minor axis.
+    fn ellipse(ring: &RingModel, a: f64, b: f64, theta: impl Fn(usize) -> f64) -> Vec<f64> {
+        let mut q = ring.reference_state();
+        for (i, angle) in ring.mesh.node_angles_rad.iter().enumerate() {
+            q[3 * i] = a * angle.cos();
+            q[3 * i + 1] = b * angle.sin();
+            q[3 * i + 2] = theta(i);
+        }
+        q
+    }
+
+    /// FD check of the kernel with every branch: core pairs and surface pairs, active and
+    /// inactive, at a deformed state with non-zero multipliers. Per-block scaling: a 0.1 %
+    /// error in any block (the geometric λ ∇²g block included) fails the 1e-6 tolerance.
+    #[test]
+    fn tangent_and_force_match_finite_differences_on_every_branch() {
+        let ring = ring(32);
+        let n = ring.n_nodes();
+        let h = ring.section.thickness;
+        let q = ellipse(&ring, 0.036, 0.0045, |i| 0.05 * (i as f64).sin());
+        let params = ContactParams {
+            core_radius: Some(0.001),
+            detection_distance: 0.01,
+            ..ContactParams::for_thickness(h)
+        };
+        let pairs = scan(&ring, &params, &q, 0.02);
+        let surface = pairs
+            .iter()
+            .filter(|p| matches!(p.target, Target::Surface { .. }))
+            .count();
+        let core = pairs.len() - surface;
+        assert!(surface >= 4 && core >= 4, "{surface} surface and {core} core pairs");
+        let set = ContactSet {
+            active: (0..pairs.len()).map(|k| k % 3 != 2).collect(),
+            pairs,
+        };
+        let offset = 3 * n;
+        let kernel = ContactKernel::new(&ring, &params, &set, offset);
+        let mut state = q.clone();
+        state.extend((0..set.len()).map(|k| 0.3 + 0.1 * k as f64));
+        let steps: Vec<f64> = (0..state.len())
+            .map(|i| if i < offset && i % 3 != 2 { 1e-7 } else { 1e-6 })
+            .collect();
+        let classes: Vec<usize> = (0..state.len())
+            .map(|i| if i >= offset { 2 } else { usize::from(i % 3 == 2) })
+            .collect();
+        let check = check_kernels(&[&kernel], &state, &steps, &classes, true);
+        // force = ∇energy to the round-off of differencing an energy of ~0.6 J·m/m against the
+        // 1e-3 N m rotation forces (1e-6); the tangent to 1e-9.
+        assert!(check.force_error < 1e-5, "{check:?}");
+        assert!(check.tangent_error < 1e-6, "{check:?}");
+    }
+
+    #[test]
+    fn the_surface_gap_is_the_distance_across_a_squashed_ring_and_one_pass() {
+        let ring = ring(64);
+        let h = ring.section.thickness;
+        let params = ContactParams {
+            core_radius: None,
+            ..ContactParams::for_thickness(h)
+        };
+        // Semi-minor axis b: the inner surfaces at the top and bottom are 2 (b − h/2) apart.
+        let b = 0.004;
+        let q = ellipse(&ring, 0.04, b, |_| 0.0);
+        let pairs = scan(&ring, &params, &q, 2.0 * h);
+        let top = 16; // node at 90°
+        let pair = pairs
+            .iter()
+            .find(|p| p.node == top && matches!(p.target, Target::Surface { .. }))
+            .expect("the top node sees the bottom surface");
+        let g = gap(&ring, &params, &q, pair);
+        // Along the interpolated nodal normal the gap is the distance across to second order
+        // in the tilt between the segment and the normals (here 3.6e-6 relative).
+        assert!((g / (2.0 * (b - 0.5 * h)) - 1.0).abs() < 1e-5, "gap {g}");
+        // One pass: the bottom node does not also see the top surface.
+        assert!(!pairs
+            .iter()
+            .any(|p| p.node == 48 && matches!(p.target, Target::Surface { .. })));
+        // Both passes, as the penetration measure takes them, see it.
+        let (smallest, _) = smallest_gap(&ring, &params, &q, 2.0 * h, false).expect("pairs");
+        assert!((smallest - g).abs() < 1e-9, "{smallest} vs {g}");
+    }
+
+    #[test]
+    fn the_core_gap_and_a_rest_state_with_nothing_near() {
+        let ring = ring(32);
+        let h = ring.section.thickness;
+        let params = ContactParams::for_thickness(h);
+        let q = ring.reference_state();
+        assert!(scan(&ring, &params, &q, params.detection_distance).is_empty());
+        let pair = ContactPair {
+            node: 3,
+            target: Target::Core,
+        };
+        let inner = 0.040 - h;
+        let g = gap(&ring, &params, &q, &pair);
+        assert!((g - (inner - ContactParams::CORE_RADIUS)).abs() < 1e-12, "{g}");
+    }
+}
