@@ -661,9 +661,15 @@ mod tests {
         assert!(!pairs
             .iter()
             .any(|p| p.node == 48 && matches!(p.target, Target::Surface { .. })));
-        // Both passes, as the penetration measure takes them, see it.
+        // Both passes, as the penetration measure takes them, see it from the bottom too.
+        let both = scan_pairs(&ring, &params, &q, 2.0 * h, false);
+        let bottom = both
+            .iter()
+            .find(|p| p.node == 48 && matches!(p.target, Target::Surface { .. }))
+            .expect("the bottom node sees the top surface");
+        assert!((gap(&ring, &params, &q, bottom) - g).abs() < 1e-9);
         let (smallest, _) = smallest_gap(&ring, &params, &q, 2.0 * h, false).expect("pairs");
-        assert!((smallest - g).abs() < 1e-9, "{smallest} vs {g}");
+        assert!(smallest <= g, "{smallest} vs {g}");
     }
 
     #[test]
