@@ -21,6 +21,8 @@ pub mod statics;
 
 #[cfg(test)]
 mod bordered_ring_tests;
+#[cfg(test)]
+mod contact_tests;
 pub mod prescribed_runs;
 mod ring_runs;
 #[cfg(test)]

@@ -21,6 +21,7 @@ use crate::linalg::LinearSolveError;
 use crate::structure::area::SurfaceAreaKernel;
 use crate::structure::beam::WallKernel;
 use crate::structure::constraints::{GaugeKernel, NodalForce, NodalForceKernel};
+use crate::structure::contact::{self, ContactKernel, ContactParams, ContactSet};
 use crate::structure::ring::{first_self_intersection, polygon_area, RingModel};
 use crate::time::newton::{self, Jacobian, NewtonError, NewtonParams, NewtonSystem};
 
@@ -39,6 +40,10 @@ pub struct StaticLoads {
     pub pressure_surface_offset: Option<f64>,
     /// Dead nodal forces (N).
     pub nodal_forces: Vec<NodalForce>,
+    /// Contact of the inner surface with a rigid core and with itself
+    /// (`structure::contact`); `None` (default): none, and a wall that crosses itself is a
+    /// [`StaticError::SelfContact`].
+    pub contact: Option<ContactParams>,
 }
 
 /// Parameters of the static solver.
@@ -106,6 +111,9 @@ pub struct StaticSolution {
     /// Self-intersection of a wall surface at the solution, `(surface, edges)`; only ever `Some`
     /// when `check_self_contact` is off (otherwise it is an error).
     pub self_contact: Option<(&'static str, (usize, usize))>,
+    /// Active contact pairs at the solution: node, force (N on the slice), whether the target
+    /// is the core.
+    pub contacts: Vec<(usize, f64, bool)>,
     pub info: StaticInfo,
 }
 
@@ -137,6 +145,15 @@ pub enum StaticError {
         "cable active set did not settle after {changes} changes at load factor {load_factor}"
     )]
     ActiveSetCycling { changes: usize, load_factor: f64 },
+    #[error(
+        "the wall penetrates the core or itself by {depth:.3e} m at node {node} at load factor \
+         {load_factor}, more than the contact tolerance"
+    )]
+    Penetration {
+        load_factor: f64,
+        node: usize,
+        depth: f64,
+    },
     #[error("invalid static problem: {0}")]
     Invalid(String),
 }
@@ -205,6 +222,8 @@ pub struct StaticSolver<'a> {
     gauge_active: [bool; 3],
     fairlead: [f64; 2],
     assembler: SparseAssembler,
+    /// Tracked contact pairs; their forces are the unknowns after the gauge multipliers.
+    contact: ContactSet,
 }
 
 impl<'a> StaticSolver<'a> {
@@ -249,15 +268,44 @@ impl<'a> StaticSolver<'a> {
             gauge_active,
             fairlead,
             assembler: SparseAssembler::new(0, &[]),
+            contact: ContactSet::default(),
         };
-        let modes = vec![CableMode::Slack; loads.cables.len()];
-        let assembler = {
-            let kernels = solver.kernels(1.0, &modes);
-            let refs: Vec<&dyn ElementKernel> = kernels.iter().map(|k| k.as_ref()).collect();
-            SparseAssembler::new(n_total, &refs)
-        };
-        solver.assembler = assembler;
+        solver.rebuild_assembler();
         Ok(solver)
+    }
+
+    /// The pattern of the current unknowns (ring, tensions, gauge, contact forces).
+    fn rebuild_assembler(&mut self) {
+        let modes = vec![CableMode::Slack; self.loads.cables.len()];
+        let kernels = self.kernels(1.0, &modes);
+        let refs: Vec<&dyn ElementKernel> = kernels.iter().map(|k| k.as_ref()).collect();
+        let assembler = SparseAssembler::new(self.n_total, &refs);
+        drop(kernels);
+        self.assembler = assembler;
+    }
+
+    /// First unknown of the contact forces.
+    fn contact_offset(&self) -> usize {
+        self.n_ring + self.loads.cables.len() + 3
+    }
+
+    /// Re-projects the contact pairs at `x` (`structure::contact`), resizing `x`'s contact
+    /// tail (forces carried over by pair) and the pattern when the pairs change.
+    fn refresh_contacts(&mut self, x: &mut Vec<f64>) {
+        let Some(params) = &self.loads.contact else {
+            return;
+        };
+        let (set, old) = self.contact.rescan(self.ring, params, &x[..self.n_ring]);
+        if set.same_pairs(&self.contact) && set.pairs == self.contact.pairs {
+            return;
+        }
+        let base = self.contact_offset();
+        let forces: Vec<f64> = old.iter().map(|k| k.map_or(0.0, |k| x[base + k])).collect();
+        x.truncate(base);
+        x.extend(forces);
+        self.n_total = x.len();
+        self.contact = set;
+        self.rebuild_assembler();
     }
 
     fn kernels(&self, load_factor: f64, modes: &[CableMode]) -> Vec<Box<dyn ElementKernel + 'a>> {
@@ -285,6 +333,12 @@ impl<'a> StaticSolver<'a> {
                 forces: &loads.nodal_forces,
                 factor: load_factor,
             }),
+            Box::new(ContactKernel::new(
+                ring,
+                &loads.contact.unwrap_or_else(|| ContactParams::off(ring.section.thickness)),
+                &self.contact,
+                self.contact_offset(),
+            )),
         ]
     }
 
@@ -337,9 +391,16 @@ impl<'a> StaticSolver<'a> {
     /// Continues from `x` (full unknown vector, equilibrium at `start_load_factor`) to 1.
     pub fn solve_from(
         &mut self,
-        x: &mut [f64],
+        x: &mut Vec<f64>,
         start_load_factor: f64,
     ) -> Result<StaticSolution, StaticError> {
+        // A vector from another solver (a sweep's previous point) carries its own contact
+        // tail: start this solver's pairs empty and re-project from the wall state.
+        self.contact = ContactSet::default();
+        x.truncate(self.contact_offset());
+        x.resize(self.contact_offset(), 0.0);
+        self.n_total = x.len();
+        self.rebuild_assembler();
         let n_cables = self.loads.cables.len();
         let mut info = StaticInfo::default();
         // Every constraint cable starts taut: at zero contraction `g = 0, T = 0` satisfies the
@@ -349,13 +410,14 @@ impl<'a> StaticSolver<'a> {
         let mut step = (1.0 / self.params.initial_steps as f64).min(self.params.max_step);
         while converged < 1.0 {
             let target = (converged + step).min(1.0);
+            self.refresh_contacts(x);
             let mut trial = x.to_vec();
             match self.solve_level(&mut trial, target, &mut taut, &mut info) {
                 Ok(iterations) => {
                     x.copy_from_slice(&trial);
                     converged = target;
                     info.load_steps += 1;
-                    if self.params.check_self_contact {
+                    if self.params.check_self_contact && self.loads.contact.is_none() {
                         self.check_contact(x, converged)?;
                     }
                     if iterations <= 6 {
@@ -367,6 +429,17 @@ impl<'a> StaticSolver<'a> {
                         changes,
                         load_factor: target,
                     })
+                }
+                Err(LevelFailure::Penetration { node, depth }) => {
+                    info.rejected_steps += 1;
+                    step *= 0.5;
+                    if step < self.params.min_step {
+                        return Err(StaticError::Penetration {
+                            load_factor: target,
+                            node,
+                            depth,
+                        });
+                    }
                 }
                 Err(LevelFailure::Newton(reason)) => {
                     info.rejected_steps += 1;
@@ -400,7 +473,7 @@ impl<'a> StaticSolver<'a> {
             iterations += self
                 .newton(x, load_factor, &modes)
                 .map_err(LevelFailure::Newton)?;
-            if self.loads.cable_tensions.is_some() {
+            if self.loads.cable_tensions.is_some() && self.loads.contact.is_none() {
                 break;
             }
             let kernel = CableKernel {
@@ -417,9 +490,40 @@ impl<'a> StaticSolver<'a> {
             let tensions: Vec<f64> = x[n_ring..n_ring + cables.len()].to_vec();
             let gap = |i: usize| kernel.gap(i, ring.node_position(x, cables[i].attachment_node));
             let mut released = Vec::new();
-            let changed = rule.update(taut, |i| tensions[i], gap, |i| released.push(i));
+            // Prescribed tensions have no active set.
+            let mut changed = self.loads.cable_tensions.is_none()
+                && rule.update(taut, |i| tensions[i], gap, |i| released.push(i));
             for i in released {
                 x[n_ring + i] = 0.0;
+            }
+            if let Some(params) = &self.loads.contact {
+                let base = self.contact_offset();
+                let q = &x[..n_ring];
+                let pairs = &self.contact.pairs;
+                let forces: Vec<f64> = x[base..].to_vec();
+                let mut active = self.contact.active.clone();
+                let contact_rule = ActiveSetRule {
+                    tension_tolerance: self.params.tension_tolerance,
+                    gap_tolerance: self.params.gap_tolerance * self.ring.mesh.mid_radius,
+                };
+                changed |= contact_rule.update(
+                    &mut active,
+                    |k| forces[k],
+                    |k| contact::gap(ring, params, q, &pairs[k]),
+                    |_| {},
+                );
+                self.contact.active = active;
+                if !changed {
+                    let found = contact::smallest_gap(ring, params, q, 0.0, false);
+                    if let Some((g, pair)) = found {
+                        if -g > params.penetration_tolerance {
+                            return Err(LevelFailure::Penetration {
+                                node: pair.node,
+                                depth: -g,
+                            });
+                        }
+                    }
+                }
             }
             if !changed {
                 break;
@@ -490,7 +594,7 @@ impl<'a> StaticSolver<'a> {
                 }
             })
             .collect();
-        info.max_gauge_reaction = x[self.n_ring + self.loads.cables.len()..]
+        info.max_gauge_reaction = x[self.n_ring + self.loads.cables.len()..self.contact_offset()]
             .iter()
             .fold(0.0, |m: f64, v| m.max(v.abs()));
         let self_contact = [("inner", 0.5 * h), ("outer", -0.5 * h)]
@@ -498,7 +602,18 @@ impl<'a> StaticSolver<'a> {
             .find_map(|(surface, z)| {
                 first_self_intersection(&ring.surface_points(q, z)).map(|edges| (surface, edges))
             });
+        let base = self.contact_offset();
+        let contacts = self
+            .contact
+            .pairs
+            .iter()
+            .zip(&self.contact.active)
+            .enumerate()
+            .filter(|(_, (_, &a))| a)
+            .map(|(k, (p, _))| (p.node, x[base + k], p.key().1))
+            .collect();
         StaticSolution {
+            contacts,
             self_contact,
             state: q.to_vec(),
             enclosed_area: polygon_area(&ring.surface_points(q, 0.5 * h)),
@@ -519,6 +634,7 @@ impl<'a> StaticSolver<'a> {
 enum LevelFailure {
     Newton(NewtonError),
     Cycling(usize),
+    Penetration { node: usize, depth: f64 },
 }
 
 /// Convenience: static solution of `loads` on `ring` from the reference state.

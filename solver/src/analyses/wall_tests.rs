@@ -479,7 +479,7 @@ fn robot_ring_four_loads_against_thin_and_corrected_forms() {
     assert!((curved_ratio - 1.0).abs() > 1e-3 && (curved_ratio - 1.0).abs() < 0.05);
 }
 
-fn robot_cables(model: &RingModel, fairlead: [f64; 2]) -> Vec<Cable> {
+pub(crate) fn robot_cables(model: &RingModel, fairlead: [f64; 2]) -> Vec<Cable> {
     model
         .mesh
         .attachment_nodes

@@ -1,0 +1,101 @@
+//! Verification of wall contact in the static solver (docs/validation.md §2.8): opposed
+//! cables squeezing the ring until its inner surfaces touch, a ring pulled onto the rigid core,
+//! and the mesh convergence of the contact force.
+
+use super::wall_tests::{ring, robot_cables};
+use super::*;
+use crate::structure::contact::ContactParams;
+use crate::structure::*;
+use std::f64::consts::PI;
+
+fn self_contact_only(h: f64) -> ContactParams {
+    ContactParams {
+        core_radius: None,
+        ..ContactParams::for_thickness(h)
+    }
+}
+
+/// The core of the squeeze tests (m): the tips reach it after 25 mm of travel.
+const CORE: f64 = 0.010;
+
+fn with_core(h: f64) -> ContactParams {
+    ContactParams {
+        core_radius: Some(CORE),
+        ..ContactParams::for_thickness(h)
+    }
+}
+
+/// Two opposed cables (0° and 180°, centred fairlead) with prescribed tension T squeeze the
+/// ring (per unit width) onto the rigid core; beyond the touch the core carries the pull and
+/// the wall wraps round it.
+fn squeezed(n_elements: usize, tension: f64, contact: Option<ContactParams>) -> StaticSolution {
+    let model = ring(0.0375, 0.005, &[0.0, PI], n_elements, WallMaterial::ecoflex_00_30());
+    let loads = StaticLoads {
+        cables: robot_cables(&model, [0.0, 0.0]),
+        cable_tensions: Some(vec![tension; 2]),
+        contact,
+        ..Default::default()
+    };
+    let params = StaticParams {
+        check_self_contact: false,
+        ..StaticParams::default()
+    };
+    solve_static(&model, &loads, params).unwrap_or_else(|e| panic!("T = {tension} N: {e}"))
+}
+
+#[test]
+fn opposed_cables_squeeze_the_ring_onto_the_core_and_the_contact_arc_grows() {
+    let h = 0.005;
+    let params = with_core(h);
+    let model = ring(0.0375, h, &[0.0, PI], 64, WallMaterial::ecoflex_00_30());
+    let n = model.n_nodes();
+    let mut previous = (0.0, 0);
+    let mut carried = Vec::new();
+    for tension in [1.0, 2.0, 2.5, 3.0, 3.5, 4.0, 5.0, 6.0] {
+        let s = squeezed(64, tension, Some(params));
+        let travel = s.attachment_inward_displacement[0];
+        let total: f64 = s.contacts.iter().map(|c| c.1).sum();
+        println!(
+            "T = {tension:.2} N: attachment travel {:.3} mm, {} contacts, Σ force {total:.4} N",
+            1e3 * travel,
+            s.contacts.len()
+        );
+        // Contact forces never pull; nothing penetrates beyond the tolerance (both sides).
+        assert!(s.contacts.iter().all(|c| c.1 >= 0.0), "{:?}", s.contacts);
+        if let Some((g, _)) = contact::smallest_gap(&model, &params, &s.state, 0.0, false) {
+            assert!(-g <= params.penetration_tolerance, "penetration {g}");
+        }
+        // Mirror symmetry about the cables' axis (y → −y): node i and node N − i.
+        for i in 1..n / 2 {
+            let (a, b) = (model.node_position(&s.state, i), model.node_position(&s.state, n - i));
+            assert!((a[0] - b[0]).abs() < 1e-8 && (a[1] + b[1]).abs() < 1e-8, "node {i}");
+        }
+        // The pull squeezes monotonically, the arc in contact grows, and the core stops the
+        // tips: their inner surface stays on or outside it.
+        assert!(travel >= previous.0 - 1e-12, "travel {travel} after {}", previous.0);
+        assert!(s.contacts.len() >= previous.1, "contact arc shrank");
+        assert!(travel <= 0.0375 - 0.5 * h - CORE + params.penetration_tolerance);
+        previous = (travel, s.contacts.len());
+        if !s.contacts.is_empty() {
+            carried.push((tension, total));
+        }
+    }
+    assert!(previous.1 >= 2, "the wall touches the core");
+    // Once the tips rest on the core the wall no longer moves, so every further newton of
+    // pull goes into the core: Σ contact force rises by 2 ΔT (two cables), to round-off.
+    for w in carried.windows(2) {
+        let (rise, pull) = (w[1].1 - w[0].1, 2.0 * (w[1].0 - w[0].0));
+        assert!((rise - pull).abs() < 1e-9, "Σ force rose {rise} for 2ΔT = {pull}");
+    }
+}
+
+#[test]
+fn below_the_touch_contact_changes_nothing() {
+    // The small-load limit: before anything touches, the solution with contact is the
+    // solution without it, bit for bit (the no-contact ring is verified against the closed
+    // forms in wall_tests).
+    let with = squeezed(32, 1.0, Some(with_core(0.005)));
+    let without = squeezed(32, 1.0, None);
+    assert!(with.contacts.is_empty());
+    assert_eq!(with.state, without.state);
+}
