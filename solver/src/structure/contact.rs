@@ -53,7 +53,7 @@ pub struct ContactParams {
     /// [`ContactParams::for_thickness`]. Valid: > 0.
     pub detection_distance: f64,
     /// Largest penetration an accepted state may keep (m): the linearised geometry of a step
-    /// leaves a second-order residue. Default 0.02 h. Valid: > 0.
+    /// leaves a residue (docs/physics.md §4.9). Default 0.05 h. Valid: > 0.
     pub penetration_tolerance: f64,
 }
 
@@ -62,14 +62,14 @@ impl ContactParams {
     pub const CORE_RADIUS: f64 = 0.006;
 
     /// The defaults for a wall of thickness `h` (m): core of [`Self::CORE_RADIUS`] at the
-    /// centre, self-contact on, detection at h/2, tolerance 0.02 h.
+    /// centre, self-contact on, detection at h/2, tolerance 0.05 h.
     pub fn for_thickness(h: f64) -> Self {
         Self {
             core_radius: Some(Self::CORE_RADIUS),
             core_centre: [0.0, 0.0],
             self_contact: true,
             detection_distance: 0.5 * h,
-            penetration_tolerance: 0.02 * h,
+            penetration_tolerance: 0.05 * h,
         }
     }
 
