@@ -202,8 +202,12 @@ fn main() {
     println!("  cables slack seen {slack_seen:?}, re-tightened {retaut_after_slack:?}");
     println!("  rejected steps (error control) {}", info.rejected_steps);
     println!(
-        "  self-contact steps {} (first at {:?} s)",
-        info.self_contact_steps, info.first_self_contact_time
+        "  inner-surface crossing steps {} (first at {:?} s), contact touches {}, max \
+         penetration {:.2e} m",
+        info.inner_crossing_steps,
+        info.first_inner_crossing_time,
+        info.contact_touches,
+        info.max_penetration
     );
     println!("  total slack time per cable {slack_time:.3?} s");
     println!(

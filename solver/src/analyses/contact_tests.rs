@@ -62,7 +62,7 @@ fn opposed_cables_squeeze_the_ring_onto_the_core_and_the_contact_arc_grows() {
         );
         // Contact forces never pull; nothing penetrates beyond the tolerance (both sides).
         assert!(s.contacts.iter().all(|c| c.1 >= 0.0), "{:?}", s.contacts);
-        if let Some((g, _)) = contact::smallest_gap(&model, &params, &s.state, 0.0, false) {
+        if let Some((g, _)) = contact::smallest_gap(&model, &params, &s.state, 0.0) {
             assert!(-g <= params.penetration_tolerance, "penetration {g}");
         }
         // Mirror symmetry about the cables' axis (y → −y): node i and node N − i.

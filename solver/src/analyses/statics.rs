@@ -514,9 +514,9 @@ impl<'a> StaticSolver<'a> {
                 );
                 self.contact.active = active;
                 if !changed {
-                    let found = contact::smallest_gap(ring, params, q, 0.0, false);
-                    if let Some((g, pair)) = found {
-                        if -g > params.penetration_tolerance {
+                    {
+                        let found = contact::smallest_gap(ring, params, q, 0.0);
+                        if let Some((g, pair)) = found.filter(|f| -f.0 > params.penetration_tolerance) {
                             return Err(LevelFailure::Penetration {
                                 node: pair.node,
                                 depth: -g,

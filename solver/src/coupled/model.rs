@@ -421,10 +421,12 @@ impl CoupledModel {
 fn check_contact(params: &CoupledParams, cables: &[Cable]) -> Result<(), CoupledError> {
     let cp = &params.contact;
     let rp = &params.ring;
-    if !(cp.detection_distance > 0.0 && cp.penetration_tolerance > 0.0) {
+    if !(cp.detection_distance > 0.0 && cp.penetration_tolerance > 0.0 && cp.compliance_fraction > 0.0)
+    {
         return Err(CoupledError::Invalid(format!(
-            "contact: detection distance ({}) and penetration tolerance ({}) must be > 0",
-            cp.detection_distance, cp.penetration_tolerance
+            "contact: detection distance ({}), penetration tolerance ({}) and compliance \
+             fraction ({}) must be > 0",
+            cp.detection_distance, cp.penetration_tolerance, cp.compliance_fraction
         )));
     }
     let Some(r) = cp.core_radius else {

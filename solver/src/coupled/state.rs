@@ -132,7 +132,8 @@ pub struct CoupledInfo {
     pub peak_total_contact_force: f64,
     /// Contacts that closed (inactive → active over a step).
     pub contact_touches: usize,
-    /// Largest penetration of an accepted state (m; 0 when nothing penetrates).
+    /// Largest penetration of an accepted state, measured from both sides (m; 0 when nothing
+    /// penetrates).
     pub max_penetration: f64,
     /// Times the tracked contact pairs changed so that the pattern was rebuilt.
     pub contact_rebuilds: usize,

@@ -415,12 +415,12 @@ impl CoupledModel {
         changed || contact_changed
     }
 
-    /// The penetration of the wall at `x` (m; ≤ 0 when nothing penetrates): minus the smallest
-    /// gap of every pair, freshly projected and in both directions of the one-pass rule.
+    /// The penetration of the wall at `x` (m; 0 when nothing penetrates) and the node: minus
+    /// the smallest gap of every pair, freshly projected, from both sides.
     pub(super) fn penetration(&self, x: &[f64]) -> (f64, usize) {
         let q = &x[self.dofs.wall.clone()];
         let params = &self.params.contact;
-        match contact::smallest_gap(&self.ring, params, q, 0.0, false) {
+        match contact::smallest_gap(&self.ring, params, q, 0.0) {
             Some((g, pair)) => (-g, pair.node),
             None => (0.0, 0),
         }

@@ -492,3 +492,48 @@ fn residual_only_assembly_equals_the_full_one() {
         );
     }
 }
+
+/// Table II test 6 (Nozzle-3 at 2π f = 16.7 rad/s) for 2 s: the wall is sucked onto itself and
+/// the core during the refills (first contact at about 1.45 s with 2 ms steps). Contact forces
+/// never pull, nothing penetrates beyond the tolerance, and the energy balance, with the contact
+/// impacts booked, stays as close as without contact (4.9e-3 at 2 ms).
+///
+/// Not asserted: that the balance improves with the step. At this rate the trajectory itself is
+/// not converged at 2 ms: with 0.5 ms steps nothing touches within the 2 s (measured, see
+/// docs/validation.md §6.4), so the runs compare different contact histories.
+#[test]
+fn dynamic_contact_at_the_real_rate_keeps_the_wall_apart_and_the_energy_balanced() {
+    for h in [2e-3, 1e-3] {
+        let mut p = coarse_params(64);
+        p.rod.angular_velocity = std::f64::consts::TAU * 2.66;
+        p.nozzle.length = 0.06;
+        p.nozzle.diameter = 0.02;
+        p.integrator.time_step = h;
+        let model = run(p, 2.0);
+        let info = model.info();
+        let d = model.diagnostics_now();
+        println!(
+            "h {h}: touches {}, contact time {:.3} s, peak force {:.3e} N, penetration {:.2e} m, \
+             energy balance {:.3e} (max {:.3e})",
+            info.contact_touches,
+            info.contact_time,
+            info.peak_contact_force,
+            info.max_penetration,
+            d.relative_energy_balance_error,
+            info.max_relative_energy_balance_error
+        );
+        let cp = model.params().contact;
+        assert!(info.contact_touches > 0 && info.contact_time > 0.0);
+        assert!(info.max_penetration <= cp.penetration_tolerance);
+        let forces = &model.state().unknowns[model.dofs().contacts.clone()];
+        assert!(forces
+            .iter()
+            .zip(&model.state().contact.active)
+            .all(|(f, &a)| !a || *f >= 0.0));
+        assert!(
+            info.max_relative_energy_balance_error < 1e-2,
+            "energy balance {:.3e}",
+            info.max_relative_energy_balance_error
+        );
+    }
+}

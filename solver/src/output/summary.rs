@@ -114,7 +114,8 @@ pub struct ContactSummary {
     pub peak_total_contact_force_n: f64,
     /// Contacts that closed.
     pub contact_touches: usize,
-    /// Largest penetration of the core or of the wall into itself of an accepted state, m.
+    /// Largest penetration of the wall into the core or into itself of an accepted state,
+    /// measured from both sides, m.
     pub max_penetration_m: f64,
     /// Accepted steps whose inner-surface polygon crosses itself.
     pub inner_surface_crossing_steps: usize,

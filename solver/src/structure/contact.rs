@@ -7,19 +7,22 @@
 //!
 //! - **Core**: node `i` against the rigid core, a circle of radius `r_c` about `c` (the
 //!   central mould at the cable plane): gap `g = |p_i − c| − r_c`.
-//! - **Surface**: node `i` against the inner-surface segment from `p_j` to `p_{j+1}`, touched
-//!   from the chamber side: `g = ν · (p_i − (1 − s) p_j − s p_{j+1})`, with `s ∈ [0, 1]` the
-//!   projection of `p_i` on the segment and `ν` the normalised interpolation of the two nodal
+//! - **Surface**: node `i` against the nearest inner-surface segment from `p_j` to `p_{j+1}`,
+//!   touched from the chamber side: `g = ν · (p_i − (1 − s) p_j − s p_{j+1})`, with `s ∈ [0, 1]`
+//!   the projection of `p_i` on the segment clamped to its ends (a node facing a convex corner
+//!   meets the corner node) and `ν` the normalised interpolation of the two nodal
 //!   section normals `(1 − s) n_j + s n_{j+1}` (the chamber side; continuous across nodes, so a
 //!   node meeting a corner sees the corner's own normal, not one of its two edges'). `s` and `ν`
 //!   are evaluated at the start of each step (or load level) and held fixed during it: the gap
 //!   is then a sum of functions of one node each, so its Hessian has no entry between the
 //!   contacting nodes and the wall block stays banded; the tangent of the gap actually enforced
 //!   is exact. Between steps the pair is projected afresh (a sliding node moves on to the next
-//!   segment). One pass: a node is tested against segment `j` only when
-//!   `(j − i) mod N < N/2` (ties broken by index), so two facing surfaces are never constrained
-//!   against each other twice (which would make the constraints linearly dependent when their
-//!   nodes face each other exactly); nodes within `neighbour_skip` of the segment are skipped
+//!   segment). Both surfaces' nodes are tested against the other's segments (two passes):
+//!   with one pass the master side's nodes poked through the slave segments at the attachment
+//!   tips by up to 0.5 mm. Where nodes face nodes, or along a flat contact, the two passes give
+//!   redundant pairs; a small compliance `ε` (`g + ε λ ≥ 0`, ε = 1e-3 of the wall's
+//!   through-thickness compliance, about 1e-6 m/N) keeps their multipliers solvable and
+//!   shares the force between them. Segments within `neighbour_skip` of the node are skipped
 //!   (the surface's own continuation).
 //!
 //! Each pair is a unilateral constraint like a cable: `g ≥ 0`, contact force `λ ≥ 0` (N, on the
@@ -52,9 +55,15 @@ pub struct ContactParams {
     /// Pairs closer than this are tracked (m). Default 0.5 h at construction by
     /// [`ContactParams::for_thickness`]. Valid: > 0.
     pub detection_distance: f64,
-    /// Largest penetration an accepted state may keep (m): the linearised geometry of a step
-    /// leaves a residue (docs/physics.md §4.9). Default 0.05 h. Valid: > 0.
+    /// Largest penetration an accepted state may keep (m), measured from both sides: the
+    /// geometry held over a step and the regularising compliance leave small residues.
+    /// Default 0.02 h. Valid: > 0.
     pub penetration_tolerance: f64,
+    /// Compliance of a wall-on-wall pair as a fraction of the wall's through-thickness
+    /// compliance h/(E L w) over one element (−): `g + ε λ ≥ 0`. It keeps the redundant pairs
+    /// of a two-sided contact (each surface's nodes against the other's segments) solvable.
+    /// Default 1e-3 (ε ≈ 1e-6 m/N for the robot: a 1 N force leaves 1 µm). Valid: > 0.
+    pub compliance_fraction: f64,
 }
 
 impl ContactParams {
@@ -62,14 +71,15 @@ impl ContactParams {
     pub const CORE_RADIUS: f64 = 0.006;
 
     /// The defaults for a wall of thickness `h` (m): core of [`Self::CORE_RADIUS`] at the
-    /// centre, self-contact on, detection at h/2, tolerance 0.05 h.
+    /// centre, self-contact on, detection at h/2, tolerance 0.02 h, compliance fraction 1e-3.
     pub fn for_thickness(h: f64) -> Self {
         Self {
             core_radius: Some(Self::CORE_RADIUS),
             core_centre: [0.0, 0.0],
             self_contact: true,
             detection_distance: 0.5 * h,
-            penetration_tolerance: 0.05 * h,
+            penetration_tolerance: 0.02 * h,
+            compliance_fraction: 1e-3,
         }
     }
 
@@ -159,20 +169,8 @@ pub fn neighbour_skip(ring: &RingModel) -> usize {
 
 /// Every pair at state `q` whose gap is below `max_gap` (m), freshly projected: for each node
 /// its core pair and its nearest admissible surface pair (gap in `(−h/2, max_gap)`), in node
-/// order, core first; surface pairs by the one-pass rule (module docs).
+/// order, core first; surface pairs from both sides (module docs).
 pub fn scan(ring: &RingModel, params: &ContactParams, q: &[f64], max_gap: f64) -> Vec<ContactPair> {
-    scan_pairs(ring, params, q, max_gap, true)
-}
-
-/// [`scan`], with the one-pass rule optional (without it, both surfaces of a facing pair are
-/// tested against each other: what measuring a penetration needs).
-fn scan_pairs(
-    ring: &RingModel,
-    params: &ContactParams,
-    q: &[f64],
-    max_gap: f64,
-    one_pass_only: bool,
-) -> Vec<ContactPair> {
     let n = ring.n_nodes();
     let points: Vec<([f64; 2], [f64; 2])> = (0..n).map(|i| surface_point(ring, q, i)).collect();
     let h = ring.section.thickness;
@@ -226,17 +224,9 @@ fn scan_pairs(
             if length2 == 0.0 {
                 continue;
             }
-            let s = ((p[0] - a[0]) * t[0] + (p[1] - a[1]) * t[1]) / length2;
-            if !(0.0..=1.0).contains(&s) {
-                continue;
-            }
-            // One pass, decided on the segment end nearest the projection, so that the rule is
-            // antisymmetric also when a node faces a node (a corner of two segments).
-            let facing = if s < 0.5 { j } else { k };
-            let ahead = (facing + n - i) % n;
-            if one_pass_only && !(2 * ahead < n || (2 * ahead == n && i < facing)) {
-                continue;
-            }
+            // Clamped to the segment: a node facing a convex corner of the other surface (in
+            // the dead zone between its two segments' normals) meets the corner node itself.
+            let s = (((p[0] - a[0]) * t[0] + (p[1] - a[1]) * t[1]) / length2).clamp(0.0, 1.0);
             let nu = [(1.0 - s) * na[0] + s * nb[0], (1.0 - s) * na[1] + s * nb[1]];
             let norm = nu[0].hypot(nu[1]);
             if norm < 1e-6 {
@@ -245,9 +235,11 @@ fn scan_pairs(
             let normal = [nu[0] / norm, nu[1] / norm];
             let m = [a[0] + s * t[0], a[1] + s * t[1]];
             let g = normal[0] * (p[0] - m[0]) + normal[1] * (p[1] - m[1]);
-            if g > -0.5 * h && g < max_gap && best.is_none_or(|(bg, _)| g < bg) {
+            // The nearest segment (Euclidean) is the one the node faces.
+            let distance = (p[0] - m[0]).hypot(p[1] - m[1]);
+            if g > -0.5 * h && g < max_gap && best.is_none_or(|(bd, _)| distance < bd) {
                 best = Some((
-                    g,
+                    distance,
                     ContactPair {
                         node: i,
                         target: Target::Surface {
@@ -335,9 +327,12 @@ struct Piece {
     pair: usize,
     node: usize,
     law: PieceLaw,
-    /// The first piece of its pair carries the pinning row of an inactive pair.
+    /// The first piece of its pair carries the pinning row of an inactive pair and the
+    /// compliance of an active one.
     first: bool,
     active: bool,
+    /// Compliance ε of the pair (m/N; 0 for the core).
+    compliance: f64,
 }
 
 /// Compliance pinning the force of an inactive pair to zero (m/N), as for a slack cable.
@@ -359,6 +354,7 @@ impl<'a> ContactKernel<'a> {
         multiplier_offset: usize,
     ) -> Self {
         let n = ring.n_nodes();
+        let compliance = wall_compliance(ring, params);
         let mut pieces = Vec::new();
         for (k, (pair, &active)) in set.pairs.iter().zip(&set.active).enumerate() {
             match pair.target {
@@ -371,6 +367,7 @@ impl<'a> ContactKernel<'a> {
                     },
                     first: true,
                     active,
+                    compliance: 0.0,
                 }),
                 Target::Surface { start, s, normal } => {
                     let weighted = |c: f64| PieceLaw::Linear {
@@ -387,6 +384,7 @@ impl<'a> ContactKernel<'a> {
                             law: weighted(c),
                             first,
                             active,
+                            compliance,
                         });
                     }
                 }
@@ -467,7 +465,8 @@ impl ElementKernel for ContactKernel<'_> {
         let piece = &self.pieces[element];
         let lambda = local[3];
         Ok(if piece.active {
-            -lambda * self.piece_gap(element, local)?.0
+            let own = if piece.first { piece.compliance } else { 0.0 };
+            -lambda * self.piece_gap(element, local)?.0 - 0.5 * own * lambda * lambda
         } else if piece.first {
             -0.5 * INACTIVE_COMPLIANCE * lambda * lambda
         } else {
@@ -517,6 +516,10 @@ impl ElementKernel for ContactKernel<'_> {
                 stiffness[12 + a] = -grad[a];
             }
             force[3] = -g;
+            if piece.first {
+                force[3] -= piece.compliance * lambda;
+                stiffness[15] = -piece.compliance;
+            }
         } else if piece.first {
             force[3] = -INACTIVE_COMPLIANCE * lambda;
             stiffness[15] = -INACTIVE_COMPLIANCE;
@@ -526,6 +529,14 @@ impl ElementKernel for ContactKernel<'_> {
         }
         Ok(())
     }
+}
+
+/// Compliance ε of a wall-on-wall pair (m/N): `compliance_fraction · h / (E L w)`, the wall's
+/// through-thickness compliance over one element of length L and the slice width w.
+pub fn wall_compliance(ring: &RingModel, params: &ContactParams) -> f64 {
+    let length = ring.elements.first().map_or(1.0, |e| e.length);
+    let (h, w) = (ring.section.thickness, ring.section.width);
+    params.compliance_fraction * h / (ring.material.small_strain_youngs_modulus() * length * w)
 }
 
 /// ∇g of `pair` at `q` with its held geometry: one `(node, [∂g/∂x, ∂g/∂y, ∂g/∂θ])` per node
@@ -550,17 +561,16 @@ pub fn gap_gradient(
         .collect()
 }
 
-/// Smallest gap over every pair the scan finds at `q` (freshly projected; `one_pass` as in
-/// [`scan`], off to measure a penetration from both sides), with its pair; `None` when no pair
-/// is within `max_gap`. What "the wall penetrates" is measured by.
+/// Smallest gap over every pair the scan finds at `q` (freshly projected, from both sides),
+/// with its pair; `None` when no pair is within `max_gap`. What "the wall penetrates" is
+/// measured by.
 pub fn smallest_gap(
     ring: &RingModel,
     params: &ContactParams,
     q: &[f64],
     max_gap: f64,
-    one_pass: bool,
 ) -> Option<(f64, ContactPair)> {
-    scan_pairs(ring, params, q, max_gap, one_pass)
+    scan(ring, params, q, max_gap)
         .into_iter()
         .map(|p| (gap(ring, params, q, &p), p))
         .min_by(|a, b| a.0.total_cmp(&b.0))
@@ -570,16 +580,18 @@ pub fn smallest_gap(
 mod tests {
     use super::*;
     use crate::assembly::testing::check_kernels;
-    use crate::coupled::RingParams;
+    use crate::structure::{WallMaterial, WallSection};
+    use softjet_mesh::{ring_mesh, RingMeshParams};
 
+    /// The robot's ring: R_m = 37.5 mm, h = 5 mm, w = 32 mm, attachments at 0°, 90°, ...
     fn ring(n_elements: usize) -> RingModel {
-        RingParams {
+        let mesh = ring_mesh(&RingMeshParams {
+            mid_radius: 0.0375,
+            attachment_angles_rad: (0..4).map(|k| k as f64 * std::f64::consts::FRAC_PI_2).collect(),
             n_elements,
-            ..RingParams::default()
-        }
-        .ring_and_cables()
-        .expect("mesh")
-        .0
+        })
+        .expect("mesh");
+        RingModel::new(mesh, WallMaterial::ecoflex_00_30(), WallSection::new(0.005, 0.032))
     }
 
     /// A state with the ring squashed into an ellipse of semi-axes (a, b) and rotations
@@ -637,7 +649,7 @@ mod tests {
     }
 
     #[test]
-    fn the_surface_gap_is_the_distance_across_a_squashed_ring_and_one_pass() {
+    fn the_surface_gap_is_the_distance_across_a_squashed_ring_from_both_sides() {
         let ring = ring(64);
         let h = ring.section.thickness;
         let params = ContactParams {
@@ -657,18 +669,14 @@ mod tests {
         // Along the interpolated nodal normal the gap is the distance across to second order
         // in the tilt between the segment and the normals (here 3.6e-6 relative).
         assert!((g / (2.0 * (b - 0.5 * h)) - 1.0).abs() < 1e-5, "gap {g}");
-        // One pass: the bottom node does not also see the top surface.
-        assert!(!pairs
-            .iter()
-            .any(|p| p.node == 48 && matches!(p.target, Target::Surface { .. })));
-        // Both passes, as the penetration measure takes them, see it from the bottom too.
-        let both = scan_pairs(&ring, &params, &q, 2.0 * h, false);
-        let bottom = both
+        // Both sides: the bottom node sees the top surface across the same gap (the pairs are
+        // redundant where nodes face nodes; the compliance keeps them solvable).
+        let bottom = pairs
             .iter()
             .find(|p| p.node == 48 && matches!(p.target, Target::Surface { .. }))
             .expect("the bottom node sees the top surface");
         assert!((gap(&ring, &params, &q, bottom) - g).abs() < 1e-9);
-        let (smallest, _) = smallest_gap(&ring, &params, &q, 2.0 * h, false).expect("pairs");
+        let (smallest, _) = smallest_gap(&ring, &params, &q, 2.0 * h).expect("pairs");
         assert!(smallest <= g, "{smallest} vs {g}");
     }
 
