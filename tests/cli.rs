@@ -121,6 +121,28 @@ fn every_problem_is_reported_at_once() {
 }
 
 #[test]
+fn added_mass_modes_beyond_the_mesh_and_added_mass_in_vacuum_are_rejected() {
+    assert_rejected(
+        "added-mass-modes",
+        |t| t.replace("[wall]\n", "[wall]\nadded_mass_modes = 32\n"),
+        &[
+            "wall.added_mass_modes",
+            "(wall.elements − 1)/2 = 31",
+            "got 32",
+        ],
+    );
+    assert_rejected(
+        "added-mass-dynamic-wall",
+        |t| {
+            t.replace("model = \"lumped\"", "model = \"ring\"")
+                .replace("analysis = \"swim\"", "analysis = \"dynamic-wall\"")
+                .replace("[wall]\n", "[wall]\nadded_mass = true\n")
+        },
+        &["wall.added_mass", "in vacuum"],
+    );
+}
+
+#[test]
 fn a_stroke_the_geometry_cannot_take_is_rejected() {
     assert_rejected(
         "stroke",

@@ -36,6 +36,9 @@ pub mod robot {
     pub const SHEAR_CORRECTION: f64 = 5.0 / 6.0;
     /// Ring elements of the finite-element wall.
     pub const RING_ELEMENTS: usize = 64;
+    /// Fourier modes n = 1..=N of the wall's radial displacement that carry the water's added
+    /// mass (`structure::added_mass`; the choice is measured in docs/validation.md §2.9).
+    pub const ADDED_MASS_MODES: usize = 8;
     /// Cables, equispaced from 0 (paper).
     pub const CABLES: usize = 4;
     /// EcoFlex 00-30 neo-Hookean shear modulus μ, Pa (fit, physics-data.md).

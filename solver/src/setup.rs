@@ -32,7 +32,9 @@ use crate::body::{self, BodyParams};
 use crate::cables::Cable;
 use crate::case::*;
 use crate::common::WaterParams;
-use crate::coupled::{CoupledParams, IntegratorParams, MotorParams, RingParams, RodParams};
+use crate::coupled::{
+    AddedMassParams, CoupledParams, IntegratorParams, MotorParams, RingParams, RodParams,
+};
 use crate::fluid::nozzle::{EndCorrection, FrictionModel, NozzleParams};
 use crate::fluid::valve::ValveParams;
 use crate::fluid::vortex::VortexParams;
@@ -122,6 +124,18 @@ impl Case {
         d.hold_time.get_or_insert(0.0);
         d.release_time.get_or_insert(0.01);
         d.chamber_pressure.get_or_insert(0.0);
+
+        let w = &mut self.wall;
+        w.added_mass.get_or_insert(matches!(
+            self.case.analysis,
+            AnalysisKind::Swim | AnalysisKind::FreeInflation
+        ));
+        w.added_mass_modes.get_or_insert(
+            AddedMassParams::default()
+                .modes
+                .min(w.elements.saturating_sub(1) / 2)
+                .max(1),
+        );
 
         let md = MotorParams::default();
         let a = &mut self.actuation;
@@ -305,6 +319,13 @@ impl Case {
                 event_location: sv.event_location.expect("a resolved case"),
                 ..IntegratorParams::default()
             },
+            added_mass: self
+                .wall
+                .added_mass
+                .expect("a resolved case")
+                .then(|| AddedMassParams {
+                    modes: self.wall.added_mass_modes.expect("a resolved case"),
+                }),
             motor: match a.drive.expect("a resolved case") {
                 Drive::Prescribed => None,
                 Drive::Motor => Some(MotorParams {

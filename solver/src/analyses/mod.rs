@@ -31,8 +31,8 @@ pub use dynamic_wall::{
     DynamicRun, DynamicSample, DynamicWallSolver, Snapshot, WallState,
 };
 pub use modal::{
-    buckling_pressure, natural_modes, squared_natural_frequencies, BucklingError, BucklingInfo,
-    BucklingParams,
+    buckling_pressure, natural_modes, natural_modes_in_water, squared_natural_frequencies,
+    BucklingError, BucklingInfo, BucklingParams,
 };
 pub use statics::{
     contraction_sweep, solve_static, ContractionSweep, StaticError, StaticInfo, StaticLoads,

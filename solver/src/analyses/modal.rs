@@ -2,7 +2,9 @@
 //!
 //! Natural frequencies: the generalised eigenproblem `K φ = ω² M φ` with the lumped mass
 //! (`ring::lumped_masses`), solved densely as the symmetric `M^{-1/2} K M^{-1/2}` (nalgebra);
-//! the three rigid-body modes give `ω ≈ 0` and come first.
+//! the three rigid-body modes give `ω ≈ 0` and come first. In water
+//! ([`natural_modes_in_water`]) the mass is `M + M_a` with the water's modal added mass
+//! (`structure::added_mass`), dense: `L⁻¹ K L⁻ᵀ` with the Cholesky factor `M + M_a = L Lᵀ`.
 //!
 //! Buckling under a uniform follower pressure: along the fundamental (uniformly contracted)
 //! path of a perfect ring under external pressure `p_ext = −p`, the tangent
@@ -19,6 +21,7 @@ use nalgebra::{DMatrix, SymmetricEigen};
 
 use crate::analyses::statics::{solve_static, StaticError, StaticLoads, StaticParams};
 use crate::assembly::{assemble_dense_tangent, ElementKernel, KernelError};
+use crate::structure::added_mass::AddedMass;
 use crate::structure::area::SurfaceAreaKernel;
 use crate::structure::beam::WallKernel;
 use crate::structure::ring::RingModel;
@@ -53,6 +56,46 @@ pub fn natural_modes(ring: &RingModel, q: &[f64]) -> Result<Vec<(f64, Vec<f64>)>
                 .map(|i| eigen.eigenvectors[(i, m)] * inv_sqrt[i])
                 .collect();
             (eigen.eigenvalues[m], shape)
+        })
+        .collect();
+    modes.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(modes)
+}
+
+/// Sorted `(ω², φ)` pairs of the elastic ring about `q` in water: `K φ = ω² (M + M_a) φ` with
+/// the added mass `added_mass` of the ring's water, `φ` normalised to `φᵀ (M + M_a) φ = 1`.
+pub fn natural_modes_in_water(
+    ring: &RingModel,
+    q: &[f64],
+    added_mass: &AddedMass,
+) -> Result<Vec<(f64, Vec<f64>)>, KernelError> {
+    let wall = WallKernel::elastic(ring);
+    let k = assemble_dense_tangent(&[&wall], q)?;
+    let masses = ring.lumped_masses();
+    let n = ring.n_dofs();
+    let mut total = added_mass.dense_matrix();
+    for d in 0..n {
+        total[(d, d)] += masses[d / 3][if d % 3 == 2 { 1 } else { 0 }];
+    }
+    let l = total
+        .cholesky()
+        .expect("the lumped mass plus the added mass is positive definite")
+        .l();
+    let l_inv = l
+        .clone()
+        .try_inverse()
+        .expect("a Cholesky factor with a positive diagonal is invertible");
+    let symmetric = 0.5 * (&k + k.transpose());
+    let a = &l_inv * symmetric * l_inv.transpose();
+    let a = 0.5 * (&a + a.transpose());
+    let eigen = SymmetricEigen::new(a);
+    let shapes = l_inv.transpose() * &eigen.eigenvectors;
+    let mut modes: Vec<(f64, Vec<f64>)> = (0..n)
+        .map(|m| {
+            (
+                eigen.eigenvalues[m],
+                shapes.column(m).iter().copied().collect(),
+            )
         })
         .collect();
     modes.sort_by(|a, b| a.0.total_cmp(&b.0));

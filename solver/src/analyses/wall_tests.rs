@@ -647,6 +647,137 @@ fn thin_ring_n2_frequency_matches_inextensional_formula() {
     assert!(errors[2] < 0.01, "{}", errors[2]);
 }
 
+/// Squared frequency ratio in water over vacuum of the thin ring's inextensional mode n
+/// (docs/physics.md §4.9): Rayleigh's quotient with u_r = a cos nθ, u_θ = −(a/n) sin nθ, the
+/// wall's kinetic energy ½ ρ_s h w π R_m (1 + 1/n²) ȧ² and the water's
+/// ½ ρ π w (R_o² + R_i²)/n ȧ² give ω²/ω_vac² = 1/(1 + ρ (R_o² + R_i²) n / (ρ_s h R_m (n² + 1))),
+/// which for R_o = R_i = R is 1/(1 + 2ρR n/(ρ_s h (n² + 1))).
+fn in_water_ratio(rho: f64, rho_s: f64, r_m: f64, h: f64, n: usize) -> f64 {
+    let (r_o, r_i) = (r_m + 0.5 * h, r_m - 0.5 * h);
+    let n = n as f64;
+    1.0 / (1.0 + rho * (r_o * r_o + r_i * r_i) * n / (rho_s * h * r_m * (n * n + 1.0)))
+}
+
+/// `ω²` of the first mode whose radial displacement is mostly Fourier mode `n`, one per
+/// `n` in `1..=max_n` (0 where none is found): modes in water are not in the vacuum order
+/// once the added mass is truncated.
+fn squared_frequencies_by_mode(
+    ring: &RingModel,
+    modes: &[(f64, Vec<f64>)],
+    max_n: usize,
+) -> Vec<f64> {
+    let probe = AddedMass::try_new(ring, 1.0, (ring.n_elements() - 1) / 2).unwrap();
+    let mut out = vec![0.0; max_n + 1];
+    for (w2, shape) in modes {
+        let mut amplitudes = vec![0.0; probe.n_amplitudes()];
+        probe.project_into(shape, &mut amplitudes);
+        let power: Vec<f64> = amplitudes
+            .chunks(2)
+            .map(|p| p[0] * p[0] + p[1] * p[1])
+            .collect();
+        let total: f64 = power.iter().sum();
+        let (k, p) =
+            power.iter().enumerate().fold(
+                (0, 0.0),
+                |best, (k, &p)| if p > best.1 { (k, p) } else { best },
+            );
+        let n = k + 1;
+        if p > 0.9 * total && n <= max_n && out[n] == 0.0 {
+            out[n] = *w2;
+        }
+    }
+    out
+}
+
+/// In-water frequencies of a thin ring (h = 0.02 R) for n = 2, 3, 4: the finite-element ring
+/// with the modal added mass against the Rayleigh formula of [`in_water_ratio`], both as the
+/// ratio to the ring's own vacuum frequency and as the absolute frequency from the closed-form
+/// vacuum frequency ω_n = n(n²−1)/√(n²+1) √(EI/(m R⁴)); within 1 % at 128 elements.
+#[test]
+fn thin_ring_in_water_frequencies_match_the_added_mass_formula() {
+    let r = 0.0375;
+    let h = 0.02 * r;
+    let rho = 1000.0;
+    let model = ring(r, h, &[], 128, linear_material(48e3, 0.49));
+    let ei = model.section_law.small_strain_stiffness()[2];
+    let m = model.material.density * h * model.section.width;
+    let added_mass = AddedMass::try_new(&model, rho, 8).unwrap();
+    let q0 = model.reference_state();
+    let vacuum_modes = modal::natural_modes(&model, &q0).unwrap();
+    let water_modes = modal::natural_modes_in_water(&model, &q0, &added_mass).unwrap();
+    let scale = vacuum_modes[5].0;
+    assert!(
+        water_modes[..3].iter().all(|m| m.0.abs() < 1e-8 * scale),
+        "rigid modes stay at 0"
+    );
+    let vacuum = squared_frequencies_by_mode(&model, &vacuum_modes, 4);
+    let water = squared_frequencies_by_mode(&model, &water_modes, 4);
+    for n in 2..=4usize {
+        // The degenerate pair's partner: the next mode in water.
+        let k = water_modes.iter().position(|m| m.0 == water[n]).unwrap();
+        // Equal to the dense eigensolver's round-off, which is relative to the largest ω².
+        let split = (water_modes[k + 1].0 - water[n]).abs() / water_modes.last().unwrap().0;
+        println!("n {n}: pair split {split:.3e} of the largest ω²");
+        assert!(split < 1e-13, "n {n}: a degenerate pair");
+        let k = n;
+        let ratio = water[k] / vacuum[k];
+        let formula = in_water_ratio(rho, model.material.density, r, h, n);
+        let nf = n as f64;
+        let vacuum_closed =
+            nf * (nf * nf - 1.0) / (nf * nf + 1.0).sqrt() * (ei / (m * r.powi(4))).sqrt();
+        let water_closed = vacuum_closed * formula.sqrt();
+        let omega = water[k].sqrt();
+        println!(
+            "n {n}: ω_vac {:.5} rad/s (closed form {vacuum_closed:.5}), ω_water {omega:.5} \
+             (formula {water_closed:.5}); ω²/ω²_vac {ratio:.6} (formula {formula:.6}), the issue's \
+             1/(1 + 2ρR/(n ρ_s h)) {:.6}",
+            vacuum[k].sqrt(),
+            1.0 / (1.0 + 2.0 * rho * r / (nf * model.material.density * h))
+        );
+        assert!(
+            (ratio / formula - 1.0).abs() < 0.01,
+            "n {n}: ratio {ratio} vs {formula}"
+        );
+        assert!(
+            (omega / water_closed - 1.0).abs() < 0.01,
+            "n {n}: {omega} vs {water_closed}"
+        );
+    }
+}
+
+/// Frequencies of the robot's ring (R_o = 40 mm, h = 5 mm, 64 elements) for modes n = 2..8:
+/// vacuum, in water with N = 4, 8, 16 added-mass modes, and the thin-ring formula applied to the
+/// ring's own vacuum frequency (docs/validation.md §2.9).
+#[test]
+#[ignore = "table for docs/validation.md §2.9"]
+fn robot_ring_in_water_frequency_table() {
+    let model = robot_ring(64, WallMaterial::ecoflex_00_30());
+    let q0 = model.reference_state();
+    let vacuum =
+        squared_frequencies_by_mode(&model, &modal::natural_modes(&model, &q0).unwrap(), 8);
+    let waters: Vec<Vec<f64>> = [4, 8, 16]
+        .iter()
+        .map(|&modes| {
+            let am = AddedMass::try_new(&model, 1000.0, modes).unwrap();
+            let in_water = modal::natural_modes_in_water(&model, &q0, &am).unwrap();
+            squared_frequencies_by_mode(&model, &in_water, 8)
+        })
+        .collect();
+    println!("| n | vacuum (Hz) | water N=4 | N=8 | N=16 | formula (Hz) |");
+    for k in 2..=8usize {
+        let n = k;
+        let f = |w2: f64| w2.sqrt() / (2.0 * PI);
+        let formula = f(vacuum[k] * in_water_ratio(1000.0, 1070.0, 0.0375, 0.005, n));
+        println!(
+            "| {n} | {:.3} | {:.3} | {:.3} | {:.3} | {formula:.3} |",
+            f(vacuum[k]),
+            f(waters[0][k]),
+            f(waters[1][k]),
+            f(waters[2][k])
+        );
+    }
+}
+
 #[test]
 fn robot_contraction_to_28_mm_is_symmetric_monotone_and_invariant() {
     let contractions = [0.0, 0.007, 0.014, 0.021, 0.028];

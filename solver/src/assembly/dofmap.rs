@@ -3,8 +3,9 @@
 use std::ops::Range;
 
 /// Contiguous index ranges of the subsystems in the global unknown vector: the wall (structure
-/// kernels expect it to start at 0), the cable tensions, the fluid and body unknowns, and the
-/// rod (empty unless the rod is an unknown). Coupling terms are kernels on the combined space;
+/// kernels expect it to start at 0), the cable tensions, the fluid and body unknowns, the
+/// rod (empty unless the rod is an unknown) and the water's added-mass amplitudes (empty
+/// without added mass). Coupling terms are kernels on the combined space;
 /// the map only says where each block lives.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct DofMap {
@@ -16,6 +17,9 @@ pub struct DofMap {
     pub fluid: Range<usize>,
     /// Rod angle and speed with the gearmotor model; empty when the rod is prescribed.
     pub rod: Range<usize>,
+    /// Fourier amplitudes of the wall's radial displacement that carry the water's added mass
+    /// (`crate::structure::added_mass`); empty without added mass.
+    pub added_mass: Range<usize>,
 }
 
 impl DofMap {
@@ -25,17 +29,25 @@ impl DofMap {
         let cables = wall.end..wall.end + cables;
         let fluid = cables.end..cables.end + fluid;
         let rod = fluid.end..fluid.end + rod;
+        let added_mass = rod.end..rod.end;
         Self {
             wall,
             cables,
             fluid,
             rod,
+            added_mass,
         }
+    }
+
+    /// The same map with `n` added-mass amplitudes after the rod.
+    pub fn with_added_mass(mut self, n: usize) -> Self {
+        self.added_mass = self.rod.end..self.rod.end + n;
+        self
     }
 
     /// Total number of unknowns.
     pub fn n_dofs(&self) -> usize {
-        self.rod.end
+        self.added_mass.end
     }
 
     /// Global index of fluid unknown `local`.
@@ -65,5 +77,9 @@ mod tests {
         assert_eq!(map.n_dofs(), 26);
         assert_eq!(map.fluid_dof(2), 15);
         assert_eq!(map.rod_dof(1), 25);
+        assert!(map.added_mass.is_empty());
+        let map = map.with_added_mass(6);
+        assert_eq!(map.added_mass, 26..32);
+        assert_eq!(map.n_dofs(), 32);
     }
 }

@@ -321,6 +321,16 @@ pub struct Wall {
     /// Shear correction factor κ of the section. Default 5/6 (rectangle). In (0, 1].
     #[serde(default = "d_shear_correction")]
     pub shear_correction: f64,
+    /// Ring model: the water's added mass on the wall for its shape changes (potential flow
+    /// outside and inside the ring, Fourier modes 1..=`added_mass_modes`; docs/physics.md
+    /// §4.9). Default true for "swim" and "free-inflation", false for "dynamic-wall" (the wall
+    /// in vacuum, which does not support it); not used by the other analyses.
+    #[serde(default)]
+    pub added_mass: Option<bool>,
+    /// Highest Fourier mode N of the added mass. Default 8, or (elements − 1)/2 on a coarser
+    /// ring. 1 ..= (elements − 1)/2 (the projection on the nodes is exact for n < elements/2).
+    #[serde(default)]
+    pub added_mass_modes: Option<usize>,
 }
 
 /// The wall's constitutive law (ring model).
@@ -398,6 +408,8 @@ impl Default for Wall {
             effective_width: d_effective_width(),
             elements: d_elements(),
             shear_correction: d_shear_correction(),
+            added_mass: None,
+            added_mass_modes: None,
         }
     }
 }

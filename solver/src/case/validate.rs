@@ -9,6 +9,7 @@ pub fn validate(case: &Case) -> Vec<(String, String)> {
     v.case_table(&case.case);
     v.body(&case.body);
     v.wall(&case.wall, &case.body);
+    v.added_mass(case);
     v.actuation(&case.actuation);
     v.nozzle(&case.nozzle, &case.body, &case.wall);
     v.lumped(&case.lumped);
@@ -350,6 +351,29 @@ impl Validator {
                     "must be between {min_elements} (two per cable, at least 8) and 4096 (got {})",
                     w.elements
                 ),
+            );
+        } else if let Some(modes) = w.added_mass_modes {
+            let most = (w.elements - 1) / 2;
+            if modes < 1 || modes > most {
+                self.push(
+                    "wall.added_mass_modes",
+                    format!(
+                        "must be between 1 and (wall.elements − 1)/2 = {most}: the projection on \
+                         the {} nodes is exact only for modes n < elements/2 (got {modes})",
+                        w.elements
+                    ),
+                );
+            }
+        }
+    }
+
+    fn added_mass(&mut self, case: &Case) {
+        if case.case.analysis == AnalysisKind::DynamicWall && case.wall.added_mass == Some(true) {
+            self.push(
+                "wall.added_mass",
+                "the dynamic-wall analysis is the wall in vacuum and has no added mass: set it \
+                 to false or leave it out"
+                    .to_string(),
             );
         }
     }

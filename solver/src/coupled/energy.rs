@@ -20,11 +20,13 @@ impl CoupledModel {
     /// velocity v now (before the impact) and the rod's dc/dt at the step's end (after a rod
     /// turn, which is where the cables re-engage); e is the unit vector from the fairlead to
     /// the node. With lumped masses the plastic impulse stops the node alone, so this is the
-    /// loss of the discrete system as h → 0 (docs/physics.md §6.8).
+    /// loss of the discrete system as h → 0 (docs/physics.md §6.8). With the water's added
+    /// mass the impulses move the whole wall, and the loss is ½ ġᵀ G⁻¹ ġ with the mobility G.
     pub(super) fn impact_loss(&self, x: &[f64], ctx: &StepContext) -> f64 {
         let s = &self.state;
         let contraction_rate = self.contraction_at(x, ctx.time).1;
-        let mut loss = 0.0;
+        // (attachment node, unit vector e, gap rate ġ) of every cable that closes its gap.
+        let mut closing = Vec::new();
         for (i, mode) in ctx.modes.iter().enumerate() {
             if s.taut[i] || *mode != CableMode::Taut {
                 continue;
@@ -37,10 +39,34 @@ impl CoupledModel {
             let along = ((x[0] - o[0]) * v[0] + (x[1] - o[1]) * v[1]) / d;
             let gap_rate = -contraction_rate - along;
             if gap_rate < 0.0 {
-                loss += 0.5 * self.masses[3 * node] * gap_rate * gap_rate;
+                closing.push((node, [(x[0] - o[0]) / d, (x[1] - o[1]) / d], gap_rate));
             }
         }
-        loss
+        let Some(added_mass) = &self.added_mass else {
+            return closing
+                .iter()
+                .map(|&(node, _, g)| 0.5 * self.masses[3 * node] * g * g)
+                .sum();
+        };
+        if closing.is_empty() {
+            return 0.0;
+        }
+        // With the water's added mass the impulses move the whole wall: the plastic impact
+        // that zeroes the gap rates ġ loses ½ ġᵀ G⁻¹ ġ, G = E (M + M_a)⁻¹ Eᵀ the mobility.
+        let loads: Vec<(usize, [f64; 2])> = closing.iter().map(|&(n, e, _)| (n, e)).collect();
+        let g = added_mass.mobility(&self.masses, &loads);
+        let rates = nalgebra::DVector::from_iterator(closing.len(), closing.iter().map(|c| c.2));
+        match g.cholesky() {
+            Some(chol) => 0.5 * rates.dot(&chol.solve(&rates)),
+            // Two cables on one node (a singular G): the single-cable losses bound it.
+            None => closing
+                .iter()
+                .zip(&loads)
+                .map(|(&(_, _, gr), &load)| {
+                    0.5 * gr * gr / added_mass.mobility(&self.masses, &[load])[(0, 0)]
+                })
+                .fold(0.0, f64::max),
+        }
     }
 
     /// [motor, wall viscous, fluid dissipation, jet energy flux] powers (W) at the new level.
@@ -74,11 +100,14 @@ impl CoupledModel {
     }
 
     pub(super) fn wall_energies(&self, x: &[f64], v: &[f64]) -> Result<(f64, f64), CoupledError> {
-        let kinetic = 0.5
+        let mut kinetic = 0.5
             * v.iter()
                 .zip(&self.masses)
                 .map(|(v, m)| m * v * v)
                 .sum::<f64>();
+        if let Some(a) = &self.added_mass {
+            kinetic += a.kinetic_energy(v);
+        }
         let elastic = total_energy(
             &[&WallKernel::elastic(&self.ring)],
             &x[self.dofs.wall.clone()],

@@ -75,7 +75,9 @@ mod step;
 mod tests;
 
 pub use model::{CoupledError, CoupledModel, StepFailure};
-pub use params::{CoupledParams, IntegratorParams, MotorParams, RingParams, RodParams};
+pub use params::{
+    AddedMassParams, CoupledParams, IntegratorParams, MotorParams, RingParams, RodParams,
+};
 pub use state::{CoupledInfo, CoupledState, EnergyLedger, EventKind, StepDiagnostics};
 
 pub use crate::assembly::DofMap;

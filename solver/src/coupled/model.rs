@@ -21,7 +21,7 @@ use crate::fluid::vortex::{PulseState, Vortex};
 use crate::linalg::ring_border;
 use crate::structure::beam::ViscousVelocity;
 use crate::structure::inertia::InertiaKernel;
-use crate::structure::{inner_area, RingModel, WallKernel};
+use crate::structure::{inner_area, AddedMass, AddedMassKernel, RingModel, WallKernel};
 use crate::time::newton::NewtonError;
 
 /// The coupled model failed.
@@ -65,6 +65,8 @@ pub struct CoupledModel {
     pub(super) body: Body,
     pub(super) dofs: DofMap,
     pub(super) masses: Vec<f64>,
+    /// The water's added mass on the wall (`None`: off); its amplitudes are `dofs.added_mass`.
+    pub(super) added_mass: Option<AddedMass>,
     pub(super) scales: Vec<f64>,
     pub(super) assembler: SparseAssembler,
     pub(super) reference_volume: f64,
@@ -142,12 +144,18 @@ impl CoupledModel {
             nozzle.area(),
             nozzle.internal_column_length(),
         )?;
+        let added_mass = params
+            .added_mass
+            .map(|a| AddedMass::try_new(&ring, params.water.density, a.modes))
+            .transpose()
+            .map_err(|e| CoupledError::Invalid(e.to_string()))?;
         let dofs = DofMap::from_sizes(
             3 * ring.n_nodes(),
             cables.len(),
             fi::COUNT,
             if params.motor.is_some() { ri::COUNT } else { 0 },
-        );
+        )
+        .with_added_mass(added_mass.as_ref().map_or(0, AddedMass::n_amplitudes));
         let masses: Vec<f64> = ring
             .lumped_masses()
             .iter()
@@ -163,6 +171,10 @@ impl CoupledModel {
             .for_each(|s| *s = 1.0);
         scales[dofs.fluid.clone()].copy_from_slice(&crate::fluid::equations::SCALES);
         scales[dofs.rod.clone()].iter_mut().for_each(|s| *s = 1.0);
+        // Amplitudes of the wall's radial displacement: a length like the wall positions.
+        scales[dofs.added_mass.clone()]
+            .iter_mut()
+            .for_each(|s| *s = r_m);
 
         let q0 = ring.reference_state();
         let reference_volume = rp.width * inner_area(&ring, &q0);
@@ -214,15 +226,26 @@ impl CoupledModel {
             let modes = vec![CableMode::Taut; cables.len()];
             let (cable_rod, motor) =
                 motor_kernels(&params, &dofs, &modes, 1.0, [Rate::default(); 2]);
+            let predictor = vec![0.0; dofs.added_mass.len()];
+            let added = added_mass.as_ref().map(|a| AddedMassKernel {
+                added_mass: a,
+                amplitude_offset: dofs.added_mass.start,
+                predictor: &predictor,
+                factor: 1.0,
+            });
             let mut kernels: Vec<&dyn ElementKernel> =
                 vec![&wall, &inertia, &cable_kernel, &coupling, &fluid];
             if let (Some(a), Some(b)) = (&cable_rod, &motor) {
                 kernels.push(a);
                 kernels.push(b);
             }
+            if let Some(a) = &added {
+                kernels.push(a);
+            }
             let mut assembler = SparseAssembler::new(dofs.n_dofs(), &kernels);
-            // Node 0 cuts the ring's wrap-around; the cables, chamber, fluid, body and rod
-            // unknowns are the dense border (their rows and columns reach every wall dof).
+            // Node 0 cuts the ring's wrap-around; the cables, chamber, fluid, body, rod and
+            // added-mass unknowns are the dense border (their rows and columns reach every
+            // wall dof).
             if params.integrator.bordered_band_lu {
                 assembler
                     .use_bordered_band(&ring_border(ring.n_nodes(), dofs.n_dofs()))
@@ -242,6 +265,7 @@ impl CoupledModel {
             body,
             dofs,
             masses,
+            added_mass,
             scales,
             assembler,
             reference_volume,

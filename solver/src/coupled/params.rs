@@ -195,8 +195,26 @@ impl Default for IntegratorParams {
     }
 }
 
+/// The water's added mass on the wall for its shape changes (`structure::added_mass`): the
+/// potential-flow modal masses ρ π w (R_o² + R_i²)/n of the modes n = 1..=`modes`, with the
+/// water's density.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AddedMassParams {
+    /// Highest Fourier mode N (−). Default 8 (`robot::ADDED_MASS_MODES`). Valid: ≥ 1 and
+    /// < `ring.n_elements / 2`.
+    pub modes: usize,
+}
+
+impl Default for AddedMassParams {
+    fn default() -> Self {
+        Self {
+            modes: robot::ADDED_MASS_MODES,
+        }
+    }
+}
+
 /// Everything the coupled model needs, SI, no TOML.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct CoupledParams {
     pub ring: RingParams,
     pub rod: RodParams,
@@ -208,6 +226,26 @@ pub struct CoupledParams {
     pub integrator: IntegratorParams,
     /// DC gearmotor; `None` (default): the rod angle is prescribed by `rod`.
     pub motor: Option<MotorParams>,
+    /// The water's added mass on the wall; `None`: the wall moves as in vacuum (apart from
+    /// the chamber's volume change, which the nozzle carries). Default on.
+    pub added_mass: Option<AddedMassParams>,
+}
+
+impl Default for CoupledParams {
+    fn default() -> Self {
+        Self {
+            ring: RingParams::default(),
+            rod: RodParams::default(),
+            water: WaterParams::default(),
+            nozzle: NozzleParams::default(),
+            valve: ValveParams::default(),
+            vortex: VortexParams::default(),
+            body: BodyParams::default(),
+            integrator: IntegratorParams::default(),
+            motor: None,
+            added_mass: Some(AddedMassParams::default()),
+        }
+    }
 }
 
 impl CoupledParams {

@@ -19,7 +19,7 @@ use crate::linalg::LinearSolveError;
 use crate::structure::beam::ViscousVelocity;
 use crate::structure::inertia::InertiaKernel;
 use crate::structure::ring::first_self_intersection;
-use crate::structure::WallKernel;
+use crate::structure::{AddedMassKernel, WallKernel};
 use crate::time::bdf::{self, quadratic_extrapolation, ErrorEstimate, MAX_STEP_RATIO};
 use crate::time::landing_step;
 use crate::time::newton::{self, Jacobian, NewtonParams, NewtonSystem};
@@ -100,6 +100,8 @@ pub(super) struct StepContext {
     pub(super) viscous: ViscousVelocity,
     pub(super) inertia_factor: f64,
     pub(super) inertia_predictor: Vec<f64>,
+    /// The added-mass amplitudes' predictor η* = Φᵀ (q* − q₀) (empty without added mass).
+    pub(super) added_mass_predictor: Vec<f64>,
     pub(super) rates: [Rate; fi::COUNT],
     pub(super) rod_rates: [Rate; ri::COUNT],
     pub(super) pulse: PulseState,
@@ -129,6 +131,11 @@ impl CoupledModel {
         let predictor: Vec<f64> = (0..n_ring)
             .map(|i| s.unknowns[i] - (c * beta_q[i] - c * s.wall_velocity[i] + beta_v[i]) / (c * c))
             .collect();
+        // η is linear in q, so its BDF2 acceleration is c² (η − Φᵀ (q* − q₀)) exactly.
+        let added_mass_predictor = self
+            .added_mass
+            .as_ref()
+            .map_or_else(Vec::new, |a| a.amplitudes(&predictor));
         let viscous = ViscousVelocity {
             velocity_offset: beta_q,
             state_offset: s.unknowns[..n_ring].to_vec(),
@@ -197,6 +204,7 @@ impl CoupledModel {
             viscous,
             inertia_factor: c * c,
             inertia_predictor: predictor,
+            added_mass_predictor,
             rates,
             rod_rates,
             pulse,
@@ -274,11 +282,20 @@ impl CoupledModel {
             ctx.rate_factor,
             ctx.rod_rates,
         );
+        let added = self.added_mass.as_ref().map(|a| AddedMassKernel {
+            added_mass: a,
+            amplitude_offset: self.dofs.added_mass.start,
+            predictor: &ctx.added_mass_predictor,
+            factor: ctx.inertia_factor,
+        });
         let mut kernels: Vec<&dyn ElementKernel> =
             vec![&wall, &inertia, &cable_kernel, &coupling, &fluid];
         if let (Some(a), Some(b)) = (&cable_rod, &motor) {
             kernels.push(a);
             kernels.push(b);
+        }
+        if let Some(a) = &added {
+            kernels.push(a);
         }
         let result = if jacobian {
             self.assembler.assemble(&kernels, x, residual)
@@ -494,7 +511,8 @@ impl CoupledModel {
 
     /// Estimated BDF2 local error of a candidate `x` for a step `h`, scaled by
     /// rtol (s_i + |x_i|) and maximised over the differential unknowns (wall, Q_n, y_v, S,
-    /// x_b, U, W_n, W_v, V_c and the rod; not the multipliers p_c, p_o, Q_v, T). y''' comes from
+    /// x_b, U, W_n, W_v, V_c and the rod; not the multipliers p_c, p_o, Q_v, T, nor the
+    /// added-mass amplitudes, which are linear in the wall's unknowns). y''' comes from
     /// the quadratic through the last three levels: x − x_pred = (y'''/6) Π_k (t − t_k); the
     /// variable-step BDF2 error is (1+ω)²/(6ω(1+2ω)) h³ y''' (`time::bdf::ErrorEstimate`). 0 until
     /// three levels exist.
@@ -509,7 +527,10 @@ impl CoupledModel {
             [fi::PRESSURE, fi::OVERPRESSURE, fi::VALVE_FLOW].map(|k| self.dofs.fluid_dof(k));
         let mut worst: f64 = 0.0;
         for (i, &xi) in x.iter().enumerate() {
-            if self.dofs.cables.contains(&i) || algebraic.contains(&i) {
+            if self.dofs.cables.contains(&i)
+                || self.dofs.added_mass.contains(&i)
+                || algebraic.contains(&i)
+            {
                 continue;
             }
             let lte = estimate.error([p2.unknowns[i], p1.unknowns[i], s.unknowns[i], xi]);

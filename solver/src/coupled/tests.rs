@@ -6,9 +6,13 @@ use super::*;
 use crate::cables::CableMode;
 use crate::time::newton::NewtonError;
 
+/// The robot on `n_elements` ring elements, with as many added-mass modes as the default
+/// allows on that ring (at most (n_elements − 1)/2).
 fn coarse_params(n_elements: usize) -> CoupledParams {
     let mut p = CoupledParams::robot_test1();
     p.ring.n_elements = n_elements;
+    let modes = AddedMassParams::default().modes.min((n_elements - 1) / 2);
+    p.added_mass = Some(AddedMassParams { modes });
     p
 }
 
@@ -91,15 +95,20 @@ fn worst_jacobian_error(model: &mut CoupledModel, qn: f64, p: f64, u: f64, seed:
 
 /// The assembled Jacobian equals central differences of the residual, with two cables taut
 /// and two slack, the valve open and the nozzle in backflow (first state) or in outflow during
-/// ring formation (second), for the prescribed rod and (third) with the DC gearmotor.
+/// ring formation (second), for the prescribed rod and (third) with the DC gearmotor; the
+/// water's added mass is on (7 modes on 16 elements) except in the fourth, without it.
 #[test]
 fn jacobian_matches_central_differences() {
     let mut seed = 0x9e3779b97f4a7c15_u64;
     let mut prescribed = CoupledModel::try_new(coarse_params(16)).unwrap();
+    assert_eq!(prescribed.dofs().added_mass.len(), 14);
     let mut p = coarse_params(16);
     p.motor = Some(MotorParams::default());
     let mut motor = CoupledModel::try_new(p).unwrap();
-    for model in [&mut prescribed, &mut motor] {
+    let mut p = coarse_params(16);
+    p.added_mass = None;
+    let mut vacuum = CoupledModel::try_new(p).unwrap();
+    for model in [&mut prescribed, &mut motor, &mut vacuum] {
         for _ in 0..3 {
             model.advance(2e-3).unwrap();
         }
@@ -107,6 +116,7 @@ fn jacobian_matches_central_differences() {
     let cases = [
         ("prescribed, backflow", &mut prescribed, -2e-4, -60.0, 0.05),
         ("motor, outflow", &mut motor, 3e-4, 40.0, 0.08),
+        ("no added mass, outflow", &mut vacuum, 3e-4, 40.0, 0.08),
     ];
     for (name, model, qn, p, u) in cases {
         let worst = worst_jacobian_error(model, qn, p, u, &mut seed);
@@ -192,17 +202,29 @@ fn mass_balance_holds_to_round_off() {
 /// Motor work = wall kinetic + elastic + column kinetic + wall and fluid dissipation + jet
 /// energy, to the integrator's error, which falls at second order with the step (with the
 /// rod's spin-up; an impulsive start leaves an O(h) residue).
+///
+/// With the water's added mass (default) and without it, to the same tolerance; with it the
+/// wall's kinetic energy includes the water's ½ q̇ᵀ M_a q̇.
 #[test]
 fn energy_balance_closes_and_converges() {
+    energy_balance_closes_and_converges_with(true);
+    energy_balance_closes_and_converges_with(false);
+}
+
+fn energy_balance_closes_and_converges_with(added_mass: bool) {
     let mut errors = Vec::new();
     for h in [2e-3, 1e-3] {
         let mut p = coarse_params(32);
+        if !added_mass {
+            p.added_mass = None;
+        }
         p.integrator.time_step = h;
         let model = run(p, 0.4);
         let d = model.diagnostics_now();
         let e = model.state().energy;
         println!(
-            "h {h}: motor work {:.4e} J, balance {:.3e} J, relative {:.3e}; kinetic {:.3e}, \
+            "added mass {added_mass}, h {h}: motor work {:.4e} J, balance {:.3e} J, relative \
+             {:.3e}; kinetic {:.3e}, \
              elastic {:.3e}, dissipated {:.3e}, jet {:.3e}",
             e.motor_work,
             d.energy_balance,

@@ -14,7 +14,8 @@
 //!
 //! Files: [`section`] (materials and section laws), [`beam`] (element kinematics and kernel),
 //! [`area`] (enclosed area, exact gradient and Hessian, follower pressure), [`constraints`]
-//! (gauge constraints and dead loads), [`inertia`] (lumped inertia kernel), [`ring`]
+//! (gauge constraints and dead loads), [`inertia`] (lumped inertia kernel), [`added_mass`]
+//! (the water's added mass for the wall's shape changes), [`ring`]
 //! (discretised ring and geometric queries). The analyses that solve with these kernels
 //! (statics, dynamic wall, modal) are in `crate::analyses`; the kernel trait and assembler in
 //! `crate::assembly`; the cables in `crate::cables`. Derivations: docs/physics.md §4; verification:
@@ -48,6 +49,7 @@
 //! assert!(last.cables.iter().all(|c| c.taut && c.tension > 0.0));
 //! ```
 
+pub mod added_mass;
 pub mod area;
 pub mod beam;
 pub mod constraints;
@@ -55,6 +57,7 @@ pub mod inertia;
 pub mod ring;
 pub mod section;
 
+pub use added_mass::{AddedMass, AddedMassError, AddedMassKernel};
 pub use area::SurfaceAreaKernel;
 pub use area::{inner_area, inner_area_gradient_into, inner_area_hessian};
 pub use beam::WallKernel;
