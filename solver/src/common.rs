@@ -37,8 +37,10 @@ pub mod robot {
     /// Ring elements of the finite-element wall.
     pub const RING_ELEMENTS: usize = 64;
     /// Fourier modes n = 1..=N of the wall's radial displacement that carry the water's added
-    /// mass (`structure::added_mass`; the choice is measured in docs/validation.md §2.9).
-    pub const ADDED_MASS_MODES: usize = 8;
+    /// mass (`structure::added_mass`): N = 4 reaches the 4-cable lobe mode; 8 and 16 change
+    /// no swim metric in the fourth digit and cost 20-45 % more per step (docs/validation.md
+    /// §2.9).
+    pub const ADDED_MASS_MODES: usize = 4;
     /// Cables, equispaced from 0 (paper).
     pub const CABLES: usize = 4;
     /// EcoFlex 00-30 neo-Hookean shear modulus μ, Pa (fit, physics-data.md).

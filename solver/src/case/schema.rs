@@ -327,7 +327,7 @@ pub struct Wall {
     /// in vacuum, which does not support it); not used by the other analyses.
     #[serde(default)]
     pub added_mass: Option<bool>,
-    /// Highest Fourier mode N of the added mass. Default 8, or (elements − 1)/2 on a coarser
+    /// Highest Fourier mode N of the added mass. Default 4, or (elements − 1)/2 on a coarser
     /// ring. 1 ..= (elements − 1)/2 (the projection on the nodes is exact for n < elements/2).
     #[serde(default)]
     pub added_mass_modes: Option<usize>,

@@ -200,7 +200,7 @@ impl Default for IntegratorParams {
 /// water's density.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AddedMassParams {
-    /// Highest Fourier mode N (−). Default 8 (`robot::ADDED_MASS_MODES`). Valid: ≥ 1 and
+    /// Highest Fourier mode N (−). Default 4 (`robot::ADDED_MASS_MODES`). Valid: ≥ 1 and
     /// < `ring.n_elements / 2`.
     pub modes: usize,
 }

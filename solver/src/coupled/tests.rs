@@ -96,12 +96,12 @@ fn worst_jacobian_error(model: &mut CoupledModel, qn: f64, p: f64, u: f64, seed:
 /// The assembled Jacobian equals central differences of the residual, with two cables taut
 /// and two slack, the valve open and the nozzle in backflow (first state) or in outflow during
 /// ring formation (second), for the prescribed rod and (third) with the DC gearmotor; the
-/// water's added mass is on (7 modes on 16 elements) except in the fourth, without it.
+/// water's added mass is on (the default 4 modes) except in the fourth, without it.
 #[test]
 fn jacobian_matches_central_differences() {
     let mut seed = 0x9e3779b97f4a7c15_u64;
     let mut prescribed = CoupledModel::try_new(coarse_params(16)).unwrap();
-    assert_eq!(prescribed.dofs().added_mass.len(), 14);
+    assert_eq!(prescribed.dofs().added_mass.len(), 8);
     let mut p = coarse_params(16);
     p.motor = Some(MotorParams::default());
     let mut motor = CoupledModel::try_new(p).unwrap();

@@ -33,13 +33,16 @@
 //!
 //! ```text
 //! wall rows:      + Φ C η̈,             η̈ = c² (η − η*)                            (N)
-//! amplitude rows: C c² (Φᵀ (q − q₀) − η) = 0                                         (N)
+//! amplitude rows: Φᵀ (q − q₀) − η = 0                                                (m)
 //! ```
 //!
 //! `c² (η − η*)` the BDF2 acceleration of the wall (`η* = Φᵀ (q* − q₀)` from the wall's own
-//! predictor `q*`), exact because η is linear in q. The amplitude rows carry the weight `C c²`
-//! so that they are forces like the wall rows and the block is symmetric:
-//! `[[K, Φ C c²], [C c² Φᵀ, −C c²]]`, whose Schur complement on the wall is `K + c² M_a`.
+//! predictor `q*`), exact because η is linear in q. The Jacobian block is
+//! `[[K, Φ C c²], [Φᵀ, −I]]`, whose Schur complement on the wall is `K + c² M_a`. The amplitude
+//! rows stay in metres with entries of order 1, like the cable rows: weighted by `C c²` (which
+//! would make the block symmetric) they were 10⁴-10⁵ times larger than the other border rows,
+//! and the partial pivoting of the dense Schur complement then lost the cable tensions' last
+//! digits (Newton stalled between 1e-8 and 1e-9 on an off-centre fairlead).
 
 use crate::assembly::{ElementKernel, KernelError};
 
@@ -237,7 +240,7 @@ impl AddedMass {
 
 /// The added mass in the step's Newton system (module docs): element i acts on
 /// `[x_i, y_i, η_0 .. η_{2N−1}]`, adding `Σ_k Φ_ik C_k c² (η_k − η*_k)` to node i's rows and
-/// `C_k c² Φ_ik (q_i − q₀_i)` to amplitude row k; element 0 also carries the `−C_k c² η_k`.
+/// `Φ_ik (q_i − q₀_i)` to amplitude row k; element 0 also carries the `−η_k`.
 pub struct AddedMassKernel<'a> {
     pub added_mass: &'a AddedMass,
     /// Global index of amplitude 0 (the amplitudes are contiguous).
@@ -288,9 +291,9 @@ impl ElementKernel for AddedMassKernel<'_> {
             let eta = local[2 + k];
             force[0] += p[0] * m * (eta - self.predictor[k]);
             force[1] += p[1] * m * (eta - self.predictor[k]);
-            force[2 + k] = m * (p[0] * u[0] + p[1] * u[1]);
+            force[2 + k] = p[0] * u[0] + p[1] * u[1];
             if element == 0 {
-                force[2 + k] -= m * eta;
+                force[2 + k] -= eta;
             }
         }
         Ok(())
@@ -309,10 +312,10 @@ impl ElementKernel for AddedMassKernel<'_> {
             let m = am.coefficients[k] * self.factor;
             for a in 0..2 {
                 stiffness[a * n + 2 + k] = p[a] * m;
-                stiffness[(2 + k) * n + a] = m * p[a];
+                stiffness[(2 + k) * n + a] = p[a];
             }
             if element == 0 {
-                stiffness[(2 + k) * n + 2 + k] = -m;
+                stiffness[(2 + k) * n + 2 + k] = -1.0;
             }
         }
         Ok(())
@@ -471,7 +474,6 @@ mod tests {
         state[n_ring..].copy_from_slice(&eta);
         let mut r = vec![0.0; n];
         crate::assembly::assemble_residual_into(&[&kernel], &state, &mut r).unwrap();
-        let scale = am.coefficients()[0] * 2.5e5 * 1e-3;
-        assert!(r[n_ring..].iter().all(|v| v.abs() < 1e-12 * scale), "{r:?}");
+        assert!(r[n_ring..].iter().all(|v| v.abs() < 1e-18), "{r:?}");
     }
 }
