@@ -3,8 +3,9 @@
 use std::ops::Range;
 
 /// Contiguous index ranges of the subsystems in the global unknown vector: the wall (structure
-/// kernels expect it to start at 0), the cable tensions, the fluid and body unknowns, and the
-/// rod (empty unless the rod is an unknown). Coupling terms are kernels on the combined space;
+/// kernels expect it to start at 0), the cable tensions, the fluid and body unknowns, the
+/// rod (empty unless the rod is an unknown) and the water's added-mass amplitudes (empty
+/// without added mass). Coupling terms are kernels on the combined space;
 /// the map only says where each block lives.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct DofMap {
@@ -16,6 +17,9 @@ pub struct DofMap {
     pub fluid: Range<usize>,
     /// Rod angle and speed with the gearmotor model; empty when the rod is prescribed.
     pub rod: Range<usize>,
+    /// Fourier amplitudes of the wall's radial displacement that carry the water's added mass
+    /// (`crate::structure::added_mass`); empty without added mass.
+    pub added_mass: Range<usize>,
     /// Contact forces, one per tracked contact pair (last: their number changes as the wall
     /// moves, and resizing the tail leaves every other index in place).
     pub contacts: Range<usize>,
@@ -28,12 +32,14 @@ impl DofMap {
         let cables = wall.end..wall.end + cables;
         let fluid = cables.end..cables.end + fluid;
         let rod = fluid.end..fluid.end + rod;
+        let added_mass = rod.end..rod.end;
         let contacts = rod.end..rod.end;
         Self {
             wall,
             cables,
             fluid,
             rod,
+            added_mass,
             contacts,
         }
     }
@@ -41,9 +47,18 @@ impl DofMap {
     /// The same map with `contacts` contact forces at the end.
     pub fn with_contacts(&self, contacts: usize) -> Self {
         Self {
-            contacts: self.rod.end..self.rod.end + contacts,
+            contacts: self.added_mass.end..self.added_mass.end + contacts,
             ..self.clone()
         }
+    }
+
+    /// The same map with `n` added-mass amplitudes after the rod (and the contact forces after
+    /// them).
+    pub fn with_added_mass(mut self, n: usize) -> Self {
+        self.added_mass = self.rod.end..self.rod.end + n;
+        let k = self.contacts.len();
+        self.contacts = self.added_mass.end..self.added_mass.end + k;
+        self
     }
 
     /// Total number of unknowns.
@@ -78,9 +93,13 @@ mod tests {
         assert_eq!(map.n_dofs(), 26);
         assert_eq!(map.fluid_dof(2), 15);
         assert_eq!(map.rod_dof(1), 25);
+        assert!(map.added_mass.is_empty());
+        let map = map.with_added_mass(6);
+        assert_eq!(map.added_mass, 26..32);
+        assert_eq!(map.n_dofs(), 32);
         let with = map.with_contacts(3);
-        assert_eq!(with.contacts, 26..29);
-        assert_eq!(with.n_dofs(), 29);
+        assert_eq!(with.contacts, 32..35);
+        assert_eq!(with.n_dofs(), 35);
         assert_eq!(with.with_contacts(0), map);
     }
 }

@@ -17,7 +17,7 @@ use crate::fluid::nozzle::Nozzle;
 use crate::fluid::valve::Valve;
 use crate::fluid::vortex::{PulseState, Vortex};
 use crate::linalg::ring_border;
-use crate::structure::{inner_area, ContactSet, RingModel};
+use crate::structure::{inner_area, AddedMass, ContactSet, RingModel};
 use crate::time::newton::NewtonError;
 
 /// The coupled model failed.
@@ -66,6 +66,8 @@ pub struct CoupledModel {
     pub(super) body: Body,
     pub(super) dofs: DofMap,
     pub(super) masses: Vec<f64>,
+    /// The water's added mass on the wall (`None`: off); its amplitudes are `dofs.added_mass`.
+    pub(super) added_mass: Option<AddedMass>,
     pub(super) scales: Vec<f64>,
     pub(super) assembler: SparseAssembler,
     pub(super) reference_volume: f64,
@@ -145,12 +147,18 @@ impl CoupledModel {
             nozzle.area(),
             nozzle.internal_column_length(),
         )?;
+        let added_mass = params
+            .added_mass
+            .map(|a| AddedMass::try_new(&ring, params.water.density, a.modes))
+            .transpose()
+            .map_err(|e| CoupledError::Invalid(e.to_string()))?;
         let dofs = DofMap::from_sizes(
             3 * ring.n_nodes(),
             cables.len(),
             fi::COUNT,
             if params.motor.is_some() { ri::COUNT } else { 0 },
-        );
+        )
+        .with_added_mass(added_mass.as_ref().map_or(0, AddedMass::n_amplitudes));
         let masses: Vec<f64> = ring
             .lumped_masses()
             .iter()
@@ -166,6 +174,10 @@ impl CoupledModel {
             .for_each(|s| *s = 1.0);
         scales[dofs.fluid.clone()].copy_from_slice(&crate::fluid::equations::SCALES);
         scales[dofs.rod.clone()].iter_mut().for_each(|s| *s = 1.0);
+        // Amplitudes of the wall's radial displacement: a length like the wall positions.
+        scales[dofs.added_mass.clone()]
+            .iter_mut()
+            .for_each(|s| *s = r_m);
 
         let q0 = ring.reference_state();
         let reference_volume = rp.width * inner_area(&ring, &q0);
@@ -189,6 +201,7 @@ impl CoupledModel {
             body,
             dofs,
             masses,
+            added_mass,
             scales,
             assembler: SparseAssembler::default(),
             reference_volume,

@@ -103,7 +103,7 @@ pub struct SwimSummary {
     pub contact: Option<ContactSummary>,
 }
 
-/// Contact keys of a ring swim (docs/physics.md §4.9).
+/// Contact keys of a ring swim (docs/physics.md §4.10).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ContactSummary {
     /// Fraction of the simulated time with at least one contact active.

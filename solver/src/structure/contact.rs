@@ -1,5 +1,5 @@
 //! Frictionless contact of the wall's inner surface with a rigid core and with itself
-//! (DESIGN §4.2c, docs/physics.md §4.9).
+//! (DESIGN §4.2c, docs/physics.md §4.10).
 //!
 //! The contacting points are the inner-surface points of the nodes,
 //! `p_i = x_i + z n(ψ_i)`, `z = h/2`, `n = (−sin ψ, cos ψ)` the inward section normal
@@ -46,7 +46,7 @@ use crate::common::robot;
 pub struct ContactParams {
     /// Radius of the rigid core (m), `None` for none. Default 0.006 [E]: the central mould at
     /// the cable plane holds the fixed pulley beside the GM12A gearmotor (12 mm housing); the
-    /// paper gives no dimension (docs/physics.md §4.9). Valid: > 0 and below the inner radius.
+    /// paper gives no dimension (docs/physics.md §4.10). Valid: > 0 and below the inner radius.
     pub core_radius: Option<f64>,
     /// Centre of the core (m). Default the ring centre.
     pub core_centre: [f64; 2],
