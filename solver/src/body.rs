@@ -283,6 +283,17 @@ impl Body {
         &self.params
     }
 
+    /// ρ L_col (kg/m²): the coefficient of the column reaction ρ L_col dQ_n/dt on the body and
+    /// of the body-frame term ρ L_col dU/dt on the column (`fluid::equations`); 0 when
+    /// `column_reaction` is off.
+    pub fn column_inertia(&self) -> f64 {
+        if self.params.column_reaction {
+            self.density * self.column_length
+        } else {
+            0.0
+        }
+    }
+
     /// The added-mass coefficient k in use (−).
     pub fn added_mass_coefficient(&self) -> f64 {
         self.added_mass_coefficient
@@ -322,11 +333,7 @@ impl Body {
         let jet_thrust = rho * q_out * q / area;
         let d_jet = rho * (dq_out * q + q_out) / area;
         let overpressure_thrust = area * x.overpressure;
-        let column = if p.column_reaction {
-            rho * self.column_length
-        } else {
-            0.0
-        };
+        let column = self.column_inertia();
         let column_reaction = column * x.nozzle_flow_rate;
         let beta = p.backflow_momentum_recovery;
         let backflow_thrust = beta * rho * q_back * q_back / area;

@@ -302,6 +302,9 @@ pub struct TimeSeries {
     pub dissipation_rate: Vec<f64>,
     /// Work rate against the exit pressure, p_e Q_n (W); 0 unless p_o loads the nozzle.
     pub exit_work_rate: Vec<f64>,
+    /// Power of the body-frame inertial force on the nozzle column, ρ L_col (dU/dt) Q_n (W): the
+    /// column is in the accelerating body frame (`fluid::equations`).
+    pub frame_work_rate: Vec<f64>,
 }
 
 /// Integrals over one pulse (from its start to the next pulse's start), trapezoidal rule.
@@ -355,8 +358,10 @@ pub struct PrescribedVolumeInfo {
     pub max_newton_iterations: usize,
     /// max_n |(V_c − V_c(0)) − (W_v − W_n)| / max_n |V_c − V_c(0)| (−).
     pub mass_balance_error: f64,
-    /// |∫P_chamber dt − ΔE_column − ∫(jet + dissipation + exit work) dt| / ∫|P_chamber| dt
-    /// (trapezoidal sums; −): the fluid energy balance, closing at the integrator's O(h²).
+    /// |∫(P_chamber + P_frame) dt − ΔE_column − ∫(jet + dissipation + exit work) dt| /
+    /// ∫|P_chamber + P_frame| dt (trapezoidal sums; −): the body-frame fluid energy balance,
+    /// closing at the integrator's O(h²); P_frame = ρL_col (dU/dt) Q_n is the work of the
+    /// body frame's inertial force on the column.
     pub energy_balance_error: f64,
 }
 
@@ -747,6 +752,8 @@ fn record<P: VolumeProgramme>(
         .push(nozzle_dissipation + c.valve.dissipation(y[fi::OPENING], y[fi::PRESSURE]));
     s.exit_work_rate
         .push(c.exit_pressure(y) * y[fi::NOZZLE_FLOW]);
+    s.frame_work_rate
+        .push(c.body.column_inertia() * yd[fi::VELOCITY] * y[fi::NOZZLE_FLOW]);
 }
 
 /// max_i |C h³ y'''_i| / (tol (s_i + |y_i|)) over the differential unknowns, from the four
@@ -767,7 +774,7 @@ fn energy_balance_error(s: &TimeSeries) -> f64 {
     let (mut input, mut input_abs, mut output) = (0.0, 0.0, 0.0);
     for i in 0..n - 1 {
         let dt = s.time[i + 1] - s.time[i];
-        let p = |k: usize| s.chamber_power[k];
+        let p = |k: usize| s.chamber_power[k] + s.frame_work_rate[k];
         let out = |k: usize| s.jet_energy_flux[k] + s.dissipation_rate[k] + s.exit_work_rate[k];
         input += 0.5 * (p(i) + p(i + 1)) * dt;
         input_abs += 0.5 * (p(i).abs() + p(i + 1).abs()) * dt;

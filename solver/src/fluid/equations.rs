@@ -20,7 +20,7 @@
 //! ```text
 //! V_c: V_c − V_ref = 0                                   (m³)   see "the V_c row" below
 //! p_c: dV_c/dt − Q_v + Q_n = 0                           (m³/s) chamber::mass_balance_residual
-//! Q_n: I dQ_n/dt − (p_c − p_e) + Δp_loss(Q_n) = 0        (Pa)   nozzle, p_e = 0 or p_o
+//! Q_n: I dQ_n/dt − ρL_col dU/dt − (p_c − p_e) + Δp_loss(Q_n) = 0  (Pa)  nozzle, p_e = 0 or p_o
 //! Q_v: Q_v − Q(A(y_v), p_amb − p_c) = 0                  (m³/s) valve orifice law
 //! y_v: τ dy_v/dt − (y*(p_amb − p_c) − y_v) = 0           (−)    valve opening lag
 //! p_o: p_o − P(Q_n, dQ_n/dt, S; pulse) = 0               (Pa)   vortex over-pressure
@@ -38,6 +38,17 @@
 //! slice carries the volume change, the body's reference volume the rest). The exit pressure is
 //! ambient (p_e = 0) unless [`FluidBodyEquations::overpressure_loads_nozzle`] feeds p_o into it
 //! (the outlet end correction already carries the outer fluid's inertia, docs/physics.md §5).
+//!
+//! The nozzle row is the column's momentum in the body's frame, which accelerates at dU/dt
+//! along +x: the fictitious force −ρ dU/dt (per volume, along x) on the water of the tube and
+//! of the chamber-side end correction (length L_col = L + δ_in, the part that moves with the
+//! body) points along the flow direction −x, so it adds ρ L_col dU/dt to the driving pressure
+//! (a body accelerating forwards leaves its column behind: outflow). Its coefficient is the
+//! body's column-reaction coefficient ρL_col ([`Body::column_inertia`], 0 when the reaction is
+//! switched off): the two are the off-diagonal entries of one symmetric inertia matrix
+//! [[m_tot, −ρL_col], [−ρL_col, I]] on (U, Q_n), the kinetic energy ½m_tot U² − ρL_col Q_n U
+//! + ½ I Q_n² of body and column in the ground frame (docs/physics.md §6.5). The outer end
+//! correction δ_out is water outside the body, in the ground frame: it gets no such term.
 //!
 //! The V_c row is the only equation in which the two models differ, so it is a parameter
 //! ([`VolumeRow`]), not a second copy of the set:
@@ -253,6 +264,10 @@ impl FluidBodyEquations<'_> {
         jy(fi::NOZZLE_FLOW, fi::NOZZLE_FLOW, nz.d_flow);
         jyd(fi::NOZZLE_FLOW, fi::NOZZLE_FLOW, nz.d_flow_rate);
         jy(fi::NOZZLE_FLOW, fi::PRESSURE, nz.d_chamber_pressure);
+        // The column in the accelerating body frame (module docs).
+        let column = self.body.column_inertia();
+        r[fi::NOZZLE_FLOW] -= column * yd[fi::VELOCITY];
+        jyd(fi::NOZZLE_FLOW, fi::VELOCITY, -column);
         if self.overpressure_loads_nozzle {
             jy(fi::NOZZLE_FLOW, fi::OVERPRESSURE, nz.d_exit_pressure);
         }
@@ -432,6 +447,66 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The nozzle row carries the body-frame term −ρ L_col dU/dt: a body accelerating forwards
+    /// (dU/dt > 0) drives outflow, exactly as a chamber over-pressure of ρ L_col dU/dt would,
+    /// with L_col = L + δ_in; its coefficient is the body's column reaction's (a symmetric
+    /// inertia coupling), and it is off with the column reaction.
+    #[test]
+    fn nozzle_row_sees_the_body_acceleration() {
+        let c = components();
+        let y = [
+            3.6e-4, 150.0, 2e-4, 1e-6, 0.1, 12.0, 0.12, 0.3, 0.05, 1e-4, 1e-6,
+        ];
+        let yd = [-2e-4, 0.0, 1e-3, 0.0, -2.0, 0.0, 0.3, 0.05, 0.2, 2e-4, 1e-6];
+        let pulse = PulseState::default();
+        let residual = |body: &Body, y: &[f64; N], yd: &[f64; N]| {
+            let eq = FluidBodyEquations {
+                nozzle: &c.nozzle,
+                valve: &c.valve,
+                vortex: &c.vortex,
+                body,
+                overpressure_loads_nozzle: false,
+                body_volume_offset: 0.0,
+            };
+            let mut lin = Linearisation::default();
+            eq.linearise_into(y, yd, &pulse, VolumeRow::Wall, &mut lin);
+            lin
+        };
+        let rho_l = 1000.0 * c.nozzle.internal_column_length();
+        assert_eq!(c.body.column_inertia(), rho_l);
+        let a = 0.7;
+        let mut accelerating = yd;
+        accelerating[fi::VELOCITY] += a;
+        let mut pressurised = y;
+        pressurised[fi::PRESSURE] += rho_l * a;
+        let (base, acc, press) = (
+            residual(&c.body, &y, &yd),
+            residual(&c.body, &y, &accelerating),
+            residual(&c.body, &pressurised, &yd),
+        );
+        let change = acc.residual[fi::NOZZLE_FLOW] - base.residual[fi::NOZZLE_FLOW];
+        println!("ρ L_col = {rho_l:.3} kg/m², row change at dU/dt = {a}: {change:.4} Pa");
+        assert!((change + rho_l * a).abs() < 1e-9 * rho_l);
+        assert!((acc.residual[fi::NOZZLE_FLOW] - press.residual[fi::NOZZLE_FLOW]).abs() < 1e-9);
+        assert_eq!(base.d_ydot(fi::NOZZLE_FLOW, fi::VELOCITY), -rho_l);
+        // The body row's ∂/∂(dQ_n/dt) is the same coefficient: a symmetric inertia matrix.
+        assert_eq!(base.d_ydot(fi::VELOCITY, fi::NOZZLE_FLOW), -rho_l);
+        let off = BodyParams {
+            column_reaction: false,
+            ..*c.body.params()
+        };
+        let off = Body::try_new(
+            off,
+            WaterParams::default(),
+            c.nozzle.area(),
+            c.nozzle.internal_column_length(),
+        )
+        .unwrap();
+        let (base, acc) = (residual(&off, &y, &yd), residual(&off, &y, &accelerating));
+        assert_eq!(acc.residual[fi::NOZZLE_FLOW], base.residual[fi::NOZZLE_FLOW]);
+        assert_eq!(base.d_ydot(fi::NOZZLE_FLOW, fi::VELOCITY), 0.0);
     }
 
     /// The V_c row is the only one the two models differ in.
