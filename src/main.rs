@@ -434,6 +434,9 @@ fn print_summary(s: &Summary) {
         if let Some(e) = w.energy_balance_error {
             println!("  energy balance error            {e:.2e}");
         }
+        if let Some(e) = w.energy_balance_error_ground {
+            println!("  ... in the ground frame         {e:.2e}");
+        }
     }
     if let Some(st) = &s.statics {
         let mm = |v: &[f64]| {

@@ -199,6 +199,11 @@ fn main() {
         model.diagnostics_now().relative_energy_balance_error,
         info.max_relative_energy_balance_error
     );
+    println!(
+        "  ... in the ground frame   {:.3e} now, {:.3e} max after 0.1 s",
+        model.diagnostics_now().relative_energy_balance_error_ground,
+        info.max_relative_energy_balance_error_ground
+    );
     println!("  cables slack seen {slack_seen:?}, re-tightened {retaut_after_slack:?}");
     println!("  rejected steps (error control) {}", info.rejected_steps);
     println!(

@@ -180,11 +180,14 @@ pub fn run_case_with(
                 |m, h| {
                     let metrics = swim_metrics(h, period, ad);
                     let mut swim = SwimSummary::from_metrics(&metrics).with_refill_split(&metrics);
-                    // The coupled model's own balances: the volume constraint and flow counters
-                    // (mass) and the energy ledger (docs/physics.md §6).
-                    swim.mass_balance_error = m.info().max_relative_mass_balance_error;
-                    swim.energy_balance_error =
-                        Some(m.diagnostics_now().relative_energy_balance_error);
+                    // The coupled model's own balances, their largest over the run: the volume
+                    // constraint and flow counters (mass) and the energy ledger in both frames
+                    // (docs/physics.md §6.5).
+                    let info = m.info();
+                    swim.mass_balance_error = info.max_relative_mass_balance_error;
+                    swim.energy_balance_error = Some(info.max_relative_energy_balance_error);
+                    swim.energy_balance_error_ground =
+                        Some(info.max_relative_energy_balance_error_ground);
                     swim
                 },
             )
@@ -634,6 +637,58 @@ mod run_tests {
         assert_eq!(rec.series("static/cable_tension").unwrap().channel.width, 4);
         assert_eq!(rec.snapshots.len(), 1);
         assert_eq!(summary.simulated_time_s, 0.0);
+    }
+
+    /// A ring swim's summary reports both frames' energy balance errors as their largest over
+    /// the run after the first 0.1 s (at least every sampled value there, and the final one),
+    /// and free inflation's summary and series carry them too.
+    #[test]
+    fn ring_summaries_report_the_largest_energy_balance_errors_of_both_frames() {
+        let mut swim = shortened("cases/serchi2013/test1-ring.toml", 0.6);
+        swim.case.wall.elements = 16;
+        let (summary, rec) = run_case_in_memory(&swim).unwrap();
+        assert_eq!(summary.status, Status::Completed, "{}", summary.message);
+        let s = summary.swim.as_ref().unwrap();
+        let keys = [
+            ("energy/balance_error", s.energy_balance_error.unwrap()),
+            (
+                "energy/balance_error_ground",
+                s.energy_balance_error_ground.unwrap(),
+            ),
+        ];
+        for (path, reported) in keys {
+            let values = rec.scalar(path).unwrap();
+            let sampled = rec
+                .time
+                .iter()
+                .zip(values)
+                .filter(|(t, _)| **t > 0.1)
+                .fold(0.0_f64, |m, (_, v)| m.max(*v));
+            let last = values[values.len() - 1];
+            println!("{path}: summary {reported:.3e}, sampled max {sampled:.3e}, final {last:.3e}");
+            assert!(reported >= sampled && reported >= last && sampled > 0.0, "{path}");
+            assert!(reported < 1e-2, "{path}: {reported:.3e}");
+        }
+        let json = summary.to_json();
+        assert!(json["energy_balance_error_ground"].is_number());
+
+        let free = own_level_cases().pop().unwrap().1;
+        let (summary, rec) = run_case_in_memory(&free).unwrap();
+        assert_eq!(summary.status, Status::Completed, "{}", summary.message);
+        for key in ["energy_balance_error", "energy_balance_error_ground"] {
+            let e = summary.extra[key].as_f64().unwrap();
+            println!("free inflation {key}: {e:.3e}");
+            assert!(e > 0.0 && e < 1e-2, "{key}: {e}");
+        }
+        // Its time series: the release and the refill are in them.
+        let expelled = rec.scalar("chamber/expelled_volume").unwrap();
+        let peak = expelled.iter().fold(0.0_f64, |m, v| m.max(*v));
+        assert!(peak > 50e-6, "peak expelled {peak:.3e}");
+        assert!(expelled[expelled.len() - 1] < 0.05 * peak);
+        assert!(rec.time.len() > 20);
+        for path in ["body/velocity", "valve/flow_rate", "energy/kinetic_ground"] {
+            assert!(rec.scalar(path).is_some(), "free inflation lacks {path}");
+        }
     }
 
     /// The bundled cases of the four analyses that keep their own time levels, shortened.

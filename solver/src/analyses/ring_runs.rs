@@ -530,6 +530,16 @@ pub(super) fn run_free_inflation(
                 );
                 extra.insert("release_time_s".into(), json!(info.release_time_s));
             }
+            let info = m.model().info();
+            let extra = &mut summary.extra;
+            extra.insert(
+                "energy_balance_error".into(),
+                json!(info.max_relative_energy_balance_error),
+            );
+            extra.insert(
+                "energy_balance_error_ground".into(),
+                json!(info.max_relative_energy_balance_error_ground),
+            );
         },
     )
 }

@@ -1,15 +1,41 @@
 //! The coupled model's energy ledger terms and diagnostics: the impact loss of a re-engaging
-//! cable, the powers (motor, wall viscosity, fluid dissipation, jet energy flux), the wall's
-//! energies, and the per-step mass and energy balances (docs/physics.md §6.5).
+//! cable, the powers, the wall's and the body's energies, and the per-step mass and energy
+//! balances, in the body frame and in the ground frame (docs/physics.md §6.5).
+//!
+//! Body frame (the wall equation dotted with q̇ plus the fluid rows times their flows):
+//!
+//! ```text
+//! W_motor + W_frame = Δ(½q̇ᵀMq̇ + Π + ½IQ_n²) + D_wall + D_fluid + D_impact + E_jet
+//! W_frame = ∫ ρL_col (dU/dt) Q_n dt       (the accelerating frame's force on the column)
+//! ```
+//!
+//! Ground frame: the body frame's balance plus U times the body row. The column reaction's
+//! power U ρL_col dQ_n/dt and W_frame make d/dt(ρL_col Q_n U); the chamber water's and the
+//! added mass's changing mass and the ram drag split into kinetic energy carried in or out
+//! and dissipation:
+//!
+//! ```text
+//! W_motor + W_o + W_back = ΔE_ground + D_wall + D_fluid + D_impact + E_jet,ground
+//!                          + W_drag + D_ram + E_leak + E_am
+//! E_ground = ½q̇ᵀMq̇ + Π + ½IQ_n² − ρL_col Q_n U + ½ m_tot U²,  m_tot = M + ρV_b + m_a
+//! E_jet,ground = ∫ (exit_loss ½ρu²Q⁺ − U T_jet + ½ρQ⁺U²) dt     (= ½ρQ(u − U)², outflow)
+//! W_drag = ∫ D U dt,   D_ram = ∫ ½ρ(Q_v⁺ + Q⁻)U² dt,   E_leak = ∫ ½ρ(Q_v⁺ − Q_v)U² dt
+//! E_am = ∫ (−U F_var − ½ ṁ_a U²) dt,  W_o = ∫ U A_n p_o dt,  W_back = ∫ U T_back dt
+//! ```
+//!
+//! Every integral is trapezoidal over the accepted steps; both balances close to the time
+//! discretisation's error when every term is right.
 
 use super::fluid_index as fi;
 use super::kernels::{FluidBodyKernel, Rate};
 use super::model::{CoupledError, CoupledModel};
-use super::state::StepDiagnostics;
+use super::state::{LedgerPowers, StepDiagnostics};
 use super::step::StepContext;
 use crate::assembly::{assemble_residual_into, total_energy, KernelError};
+use crate::body::{BodyForces, BodyInputs};
 use crate::cables::rod;
 use crate::cables::CableMode;
+use crate::common::smooth_positive_part;
 use crate::structure::beam::ViscousVelocity;
 use crate::structure::{inner_area, WallKernel};
 
@@ -43,8 +69,45 @@ impl CoupledModel {
         loss
     }
 
-    /// [motor, wall viscous, fluid dissipation, jet energy flux] powers (W) at the new level.
-    pub(super) fn powers(&self, ctx: &StepContext) -> Result<[f64; 4], CoupledError> {
+    /// The fluid-body kernel at the current level (rates from the last accepted step), for
+    /// the body's inputs and forces.
+    fn fluid_kernel_now(&self) -> FluidBodyKernel<'_> {
+        let rates: [Rate; fi::COUNT] = std::array::from_fn(|k| Rate {
+            start: 0.0,
+            history: self.rates[k],
+        });
+        FluidBodyKernel {
+            dofs: &self.dofs,
+            nozzle: &self.nozzle,
+            valve: &self.valve,
+            vortex: &self.vortex,
+            body: &self.body,
+            pulse: self.state.pulse,
+            rate_factor: 0.0,
+            rates,
+            body_volume_offset: self.body_volume_offset,
+        }
+    }
+
+    /// The body's inputs and forces at the current level.
+    pub(super) fn body_now(&self) -> (BodyInputs, BodyForces) {
+        let local = &self.state.unknowns[self.dofs.fluid.clone()];
+        let inputs = self.fluid_kernel_now().body_inputs(local);
+        (inputs, self.body.forces(&inputs))
+    }
+
+    /// The ground frame's extra kinetic energy ½ m_tot U² and −ρ L_col Q_n U (J) now.
+    pub(super) fn ground_kinetic(&self) -> (f64, f64) {
+        let (inputs, forces) = self.body_now();
+        let u = inputs.velocity;
+        (
+            0.5 * forces.total_mass * u * u,
+            -self.body.column_inertia() * inputs.nozzle_flow * u,
+        )
+    }
+
+    /// The ledger's powers (W) at the new level (docs/physics.md §6.5).
+    pub(super) fn powers(&self, ctx: &StepContext) -> Result<LedgerPowers, CoupledError> {
         let q = &self.state.unknowns[self.dofs.wall.clone()];
         let v = &self.state.wall_velocity;
         let c_rate = self.contraction_at(&self.state.unknowns, self.state.time).1;
@@ -65,12 +128,39 @@ impl CoupledModel {
         assemble_residual_into(&[&WallKernel::elastic(&self.ring)], q, &mut elastic)
             .map_err(kernel_error)?;
         let wall: f64 = (0..n).map(|i| (total[i] - elastic[i]) * v[i]).sum();
-        let (jet, nozzle_loss) = self.nozzle.loss_power(self.fluid(fi::NOZZLE_FLOW));
+        let qn = self.fluid(fi::NOZZLE_FLOW);
+        let (jet, nozzle_loss) = self.nozzle.loss_power(qn);
         let valve_loss = self
             .valve
             .dissipation(self.fluid(fi::OPENING), self.fluid(fi::PRESSURE));
         let _ = ctx;
-        Ok([motor, wall, nozzle_loss + valve_loss, jet])
+
+        // Ground frame: U times the body row, term by term (docs/physics.md §6.5). The flows'
+        // positive parts are the body's own (same regularisation), so Q⁺ − Q⁻ = Q exactly.
+        let (inputs, f) = self.body_now();
+        let (u, rho) = (inputs.velocity, self.params.water.density);
+        let eps = self.body.params().flow_regularisation;
+        let q_out = smooth_positive_part(qn, eps).0;
+        let q_back = smooth_positive_part(-qn, eps).0;
+        let q_valve_in = smooth_positive_part(inputs.valve_flow, eps).0;
+        let q_valve_out = q_valve_in - inputs.valve_flow;
+        let half_u2 = 0.5 * rho * u * u;
+        let added_mass_rate = self.body.added_mass_coefficient() * rho * inputs.chamber_volume_rate;
+        Ok(LedgerPowers {
+            motor,
+            wall_viscous: wall,
+            fluid_dissipation: nozzle_loss + valve_loss,
+            jet,
+            frame: self.body.column_inertia() * inputs.acceleration * qn,
+            // p_e = 0: the coupled model's nozzle exit is ambient (kernels::FluidBodyKernel).
+            overpressure: u * f.overpressure_thrust,
+            backflow_thrust: u * f.backflow_thrust,
+            drag: u * f.drag,
+            ram: half_u2 * (q_valve_in + q_back),
+            leakage: half_u2 * q_valve_out,
+            added_mass_variation: -u * f.added_mass_variation - 0.5 * added_mass_rate * u * u,
+            jet_ground: jet - u * f.jet_thrust + half_u2 * q_out,
+        })
     }
 
     pub(super) fn wall_energies(&self, x: &[f64], v: &[f64]) -> Result<(f64, f64), CoupledError> {
@@ -97,32 +187,29 @@ impl CoupledModel {
         let column_kinetic = 0.5 * self.nozzle.inertance() * qn * qn;
         let e = &s.energy;
         let stored = wall_kinetic + elastic + column_kinetic - e.initial_energy;
-        let energy_balance = e.motor_work
-            - stored
-            - e.wall_dissipated
-            - e.fluid_dissipated
-            - e.impact_dissipated
-            - e.jet_energy;
-        let scale = e.motor_work.abs().max(stored.abs());
+        let energy_balance =
+            e.motor_work + e.frame_work - stored - e.dissipated() - e.jet_energy;
+        let scale = (e.motor_work.abs() + e.frame_work.abs()).max(stored.abs());
+        let (body_kinetic, column_cross_kinetic) = self.ground_kinetic();
+        let stored_ground = stored + body_kinetic + column_cross_kinetic - e.initial_ground_energy;
+        let inputs_ground = e.motor_work + e.overpressure_work + e.backflow_work;
+        let energy_balance_ground = inputs_ground
+            - stored_ground
+            - e.dissipated()
+            - e.jet_energy_ground
+            - e.ground_losses();
+        let scale_ground = (e.motor_work.abs() + e.overpressure_work.abs() + e.backflow_work.abs())
+            .max(stored_ground.abs());
+        let relative = |balance: f64, scale: f64| {
+            if scale > 0.0 {
+                balance.abs() / scale
+            } else {
+                0.0
+            }
+        };
         let (alpha, _) = self.rod_now();
         let slope = rod::contraction_slope(self.params.rod.length, alpha);
-        let rates: [Rate; fi::COUNT] = std::array::from_fn(|k| Rate {
-            start: 0.0,
-            history: self.rates[k],
-        });
-        let fluid = FluidBodyKernel {
-            dofs: &self.dofs,
-            nozzle: &self.nozzle,
-            valve: &self.valve,
-            vortex: &self.vortex,
-            body: &self.body,
-            pulse: s.pulse,
-            rate_factor: 0.0,
-            rates,
-            body_volume_offset: self.body_volume_offset,
-        };
-        let local = &s.unknowns[self.dofs.fluid.clone()];
-        let forces = self.body.forces(&fluid.body_inputs(local));
+        let (inputs, forces) = self.body_now();
         let area_volume =
             self.params.ring.width * inner_area(&self.ring, &s.unknowns[self.dofs.wall.clone()]);
         let v = self.fluid(fi::VOLUME);
@@ -135,16 +222,16 @@ impl CoupledModel {
             contraction: self.contraction_at(&s.unknowns, s.time).0,
             rod_torque: self.tensions().iter().map(|t| t * slope).sum(),
             forces,
-            acceleration: rates[fi::VELOCITY].history,
+            acceleration: inputs.acceleration,
             wall_kinetic,
             elastic,
             column_kinetic,
+            body_kinetic,
+            column_cross_kinetic,
             energy_balance,
-            relative_energy_balance_error: if scale > 0.0 {
-                energy_balance.abs() / scale
-            } else {
-                0.0
-            },
+            relative_energy_balance_error: relative(energy_balance, scale),
+            energy_balance_ground,
+            relative_energy_balance_error_ground: relative(energy_balance_ground, scale_ground),
             mass_balance_residual,
             formation_time: self.vortex.formation_time(self.fluid(fi::STROKE), &s.pulse),
             newton_iterations,

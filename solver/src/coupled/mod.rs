@@ -76,7 +76,9 @@ mod tests;
 
 pub use model::{CoupledError, CoupledModel, StepFailure};
 pub use params::{CoupledParams, IntegratorParams, MotorParams, RingParams, RodParams};
-pub use state::{CoupledInfo, CoupledState, EnergyLedger, EventKind, StepDiagnostics};
+pub use state::{
+    CoupledInfo, CoupledState, EnergyLedger, EventKind, LedgerPowers, StepDiagnostics,
+};
 
 pub use crate::assembly::DofMap;
 

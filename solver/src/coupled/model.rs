@@ -267,6 +267,8 @@ impl CoupledModel {
         let (kinetic, elastic) =
             model.wall_energies(&model.state.unknowns, &model.state.wall_velocity)?;
         model.state.energy.initial_energy = kinetic + elastic;
+        let (body_kinetic, column_cross) = model.ground_kinetic();
+        model.state.energy.initial_ground_energy = body_kinetic + column_cross;
         model.last = model.diagnostics(0)?;
         Ok(model)
     }

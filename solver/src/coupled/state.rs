@@ -30,8 +30,31 @@ pub struct PreviousLevel {
     pub wall_velocity: Vec<f64>,
 }
 
+/// The integrands of the ledger at one time level (W); see [`EnergyLedger`] for each term.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LedgerPowers {
+    pub motor: f64,
+    pub wall_viscous: f64,
+    pub fluid_dissipation: f64,
+    pub jet: f64,
+    pub frame: f64,
+    pub overpressure: f64,
+    pub backflow_thrust: f64,
+    pub drag: f64,
+    pub ram: f64,
+    pub leakage: f64,
+    pub added_mass_variation: f64,
+    pub jet_ground: f64,
+}
+
 /// Works and dissipations accumulated since t = 0 (J), trapezoidal in time, and the powers at
-/// the current level (W).
+/// the current level (W). Two balances are kept (docs/physics.md §6.5):
+///
+/// ```text
+/// body frame:   W_motor + W_frame = ΔE_body-frame + D_wall + D_fluid + D_impact + E_jet
+/// ground frame: W_motor + W_o + W_back = ΔE_ground + D_wall + D_fluid + D_impact + E_jet,ground
+///                                        + W_drag + D_ram + E_leak + E_am
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct EnergyLedger {
     /// ∫ Σ T_i dc/dt dt: work of the rod on the cables.
@@ -40,14 +63,74 @@ pub struct EnergyLedger {
     pub wall_dissipated: f64,
     /// ∫ (nozzle losses other than the jet's dynamic head + valve orifice loss) dt.
     pub fluid_dissipated: f64,
-    /// ∫ exit_loss ½ρu² Q_n⁺ dt: kinetic energy carried away by the jet.
+    /// ∫ exit_loss ½ρu² Q_n⁺ dt: kinetic energy carried away by the jet (body frame).
     pub jet_energy: f64,
     /// Σ ½ m ġ²: kinetic energy lost when a slack cable goes taut (a perfectly plastic
     /// impact of its attachment node, of lumped mass m, closing its gap at rate ġ < 0).
     pub impact_dissipated: f64,
-    /// Kinetic + elastic energy at t = 0.
+    /// ∫ ρL_col (dU/dt) Q_n dt: work of the body frame's inertial force on the nozzle column
+    /// (body frame only; in the ground frame it is part of the column's kinetic energy).
+    pub frame_work: f64,
+    /// ∫ (U A_n p_o − p_e Q_n) dt: work of the over-pressure thrust on the body less the exit
+    /// pressure's work on the column (p_e = 0 in the coupled model). The over-pressure models
+    /// the outer water's response to the forming ring; the model keeps no energy account of
+    /// that water, so in the ground frame this is an input.
+    pub overpressure_work: f64,
+    /// ∫ U β ρ (Q_n⁻)²/A_n dt: work of the backflow-recovery force, an input likewise.
+    pub backflow_work: f64,
+    /// ∫ D U dt: work against the hydrodynamic drag.
+    pub drag_work: f64,
+    /// ∫ ½ ρ (Q_v⁺ + Q_n⁻) U² dt: dissipated when ingested water at rest is brought to U (half
+    /// the ram-drag power; the other half is the kinetic energy the water brings into the
+    /// chamber's ½ρV_c U²).
+    pub ram_dissipated: f64,
+    /// ∫ ½ ρ Q_v⁻ U² dt, Q_v⁻ = Q_v⁺ − Q_v: kinetic energy of the leakage, which leaves
+    /// sideways at U.
+    pub leakage_energy: f64,
+    /// ∫ (−U F_var − ½ (dm_a/dt) U²) dt: the added-mass variation force's work beyond the
+    /// change of ½ m_a U² (½ (dm_a/dt) U² with the force on, −½ (dm_a/dt) U² without).
+    pub added_mass_variation_energy: f64,
+    /// ∫ (exit_loss ½ρu² Q_n⁺ − U T_jet + ½ ρ Q_n⁺ U²) dt: the jet's kinetic-energy flux in the
+    /// ground frame, ½ ρ Q_n (u − U)² for outflow with exit_loss 1.
+    pub jet_energy_ground: f64,
+    /// Kinetic + elastic energy of the body-frame ledger at t = 0.
     pub initial_energy: f64,
-    pub(super) powers: [f64; 4],
+    /// ½ m_tot U² − ρ L_col Q_n U at t = 0 (the ground frame's extra kinetic energy).
+    pub initial_ground_energy: f64,
+    pub(super) powers: LedgerPowers,
+}
+
+impl EnergyLedger {
+    /// Adds the trapezoidal integrals over a step of length `h` from the stored powers to
+    /// `powers`, which become the stored ones.
+    pub(super) fn integrate(&mut self, powers: LedgerPowers, h: f64) {
+        let (a, b) = (self.powers, powers);
+        let t = |x: f64, y: f64| 0.5 * h * (x + y);
+        self.motor_work += t(a.motor, b.motor);
+        self.wall_dissipated += t(a.wall_viscous, b.wall_viscous);
+        self.fluid_dissipated += t(a.fluid_dissipation, b.fluid_dissipation);
+        self.jet_energy += t(a.jet, b.jet);
+        self.frame_work += t(a.frame, b.frame);
+        self.overpressure_work += t(a.overpressure, b.overpressure);
+        self.backflow_work += t(a.backflow_thrust, b.backflow_thrust);
+        self.drag_work += t(a.drag, b.drag);
+        self.ram_dissipated += t(a.ram, b.ram);
+        self.leakage_energy += t(a.leakage, b.leakage);
+        self.added_mass_variation_energy += t(a.added_mass_variation, b.added_mass_variation);
+        self.jet_energy_ground += t(a.jet_ground, b.jet_ground);
+        self.powers = powers;
+    }
+
+    /// Every dissipation of the body-frame ledger: wall, fluid, impacts (J).
+    pub fn dissipated(&self) -> f64 {
+        self.wall_dissipated + self.fluid_dissipated + self.impact_dissipated
+    }
+
+    /// What the ground frame adds to the losses: drag work, ram dissipation, leakage and
+    /// added-mass variation (J).
+    pub fn ground_losses(&self) -> f64 {
+        self.drag_work + self.ram_dissipated + self.leakage_energy + self.added_mass_variation_energy
+    }
 }
 
 /// Prognostic state (plain data).
@@ -81,10 +164,20 @@ pub struct StepDiagnostics {
     pub elastic: f64,
     /// ½ I Q_n².
     pub column_kinetic: f64,
-    /// motor work − (ΔE_kin + ΔE_el + dissipated + jet) (J).
+    /// ½ m_tot U²: body, chamber water and added mass moving at U (J).
+    pub body_kinetic: f64,
+    /// −ρ L_col Q_n U: the cross term of the nozzle column's ground-frame kinetic energy (J).
+    pub column_cross_kinetic: f64,
+    /// motor work + frame work − (ΔE_kin + ΔE_el + dissipated + jet) (J), body frame.
     pub energy_balance: f64,
-    /// |energy_balance| / max(|motor work|, stored energy) (−).
+    /// |energy_balance| / max(|motor work| + |frame work|, |stored energy|) (−).
     pub relative_energy_balance_error: f64,
+    /// motor + over-pressure + backflow work − (ΔE_ground + dissipated + ground jet + drag +
+    /// ram + leakage + added-mass variation) (J), ground frame.
+    pub energy_balance_ground: f64,
+    /// |energy_balance_ground| / max(|motor| + |over-pressure| + |backflow work|, |ΔE_ground|)
+    /// (−).
+    pub relative_energy_balance_error_ground: f64,
     /// |(V_c − V_c0) − (W_v − W_n)| + |V_c − w A(q)| (m³).
     pub mass_balance_residual: f64,
     pub formation_time: f64,
@@ -103,6 +196,8 @@ pub struct CoupledInfo {
     /// Largest relative energy balance error seen after the first 0.1 s (−): earlier, every
     /// energy is so small that the ratio says little.
     pub max_relative_energy_balance_error: f64,
+    /// The same for the ground-frame balance (−).
+    pub max_relative_energy_balance_error_ground: f64,
     /// Largest mass balance residual / max expelled volume seen (−).
     pub max_relative_mass_balance_error: f64,
     pub max_expelled_volume: f64,

@@ -475,11 +475,12 @@ impl CoupledModel {
             self.events.push((attempt.context.time, kind));
         }
         let impact = self.impact_loss(&attempt.unknowns, &attempt.context);
-        self.accept(attempt.unknowns, attempt.context, attempt.iterations)?;
-        if impact > 0.0 {
-            self.state.energy.impact_dissipated += impact;
-            self.last = self.diagnostics(self.last.newton_iterations)?;
-        }
+        self.accept(
+            attempt.unknowns,
+            attempt.context,
+            attempt.iterations,
+            impact,
+        )?;
         // A cable that goes taut stops its node (a velocity jump): BDF2 restarts after it.
         if matches!(event, Some(EventKind::CableTaut(_))) {
             self.state.previous = None;
@@ -518,11 +519,15 @@ impl CoupledModel {
         worst
     }
 
+    /// Makes `x` the new level: rates, history, cable set, pulse, the ledger (with the
+    /// step's cable impact loss `impact`, J, booked before the balances are evaluated, so that
+    /// the run's maxima never see a step without its impact), diagnostics and counters.
     pub(super) fn accept(
         &mut self,
         x: Vec<f64>,
         ctx: StepContext,
         iterations: usize,
+        impact: f64,
     ) -> Result<(), CoupledError> {
         let n_ring = self.dofs.wall.len();
         let v: Vec<f64> = (0..n_ring)
@@ -549,15 +554,9 @@ impl CoupledModel {
         let u = self.nozzle.velocity(self.fluid(fi::NOZZLE_FLOW));
         self.vortex.end_step(&mut pulse, u);
         self.state.pulse = pulse;
-        let old_powers = self.state.energy.powers;
         let powers = self.powers(&ctx)?;
-        let e = &mut self.state.energy;
-        let half = 0.5 * ctx.step;
-        e.motor_work += half * (old_powers[0] + powers[0]);
-        e.wall_dissipated += half * (old_powers[1] + powers[1]);
-        e.fluid_dissipated += half * (old_powers[2] + powers[2]);
-        e.jet_energy += half * (old_powers[3] + powers[3]);
-        e.powers = powers;
+        self.state.energy.integrate(powers, ctx.step);
+        self.state.energy.impact_dissipated += impact;
         self.info.steps += 1;
         self.info.newton_iterations += iterations;
         self.last = self.diagnostics(iterations)?;
@@ -566,6 +565,10 @@ impl CoupledModel {
                 .info
                 .max_relative_energy_balance_error
                 .max(self.last.relative_energy_balance_error);
+            self.info.max_relative_energy_balance_error_ground = self
+                .info
+                .max_relative_energy_balance_error_ground
+                .max(self.last.relative_energy_balance_error_ground);
         }
         let q = &self.state.unknowns[self.dofs.wall.clone()];
         let h_wall = self.params.ring.thickness;

@@ -226,6 +226,110 @@ fn energy_balance_closes_and_converges() {
     );
 }
 
+/// The ground-frame ledger (docs/physics.md §6.5): motor + over-pressure + backflow work =
+/// Δ(wall, column, body, chamber water and added-mass kinetic energy + elastic energy) +
+/// dissipations + the jet's ground-frame energy flux + drag work + ram dissipation + leakage +
+/// added-mass variation, to the integrator's error, which falls at second order over the
+/// first pull (no cable impact yet). Each term that only the ground frame has is far larger
+/// than the residue, so a wrong sign in any one of them breaks the balance: shown for the
+/// drag work, the body's kinetic energy and the jet flux's frame change.
+#[test]
+fn ground_frame_energy_balance_closes_and_converges() {
+    let mut errors = Vec::new();
+    let mut last = None;
+    for h in [2e-3, 1e-3, 5e-4] {
+        let mut p = coarse_params(32);
+        p.integrator.time_step = h;
+        let model = run(p, 1.5);
+        let d = model.diagnostics_now().clone();
+        let e = model.state().energy;
+        println!(
+            "h {h}: body frame {:.3e}, ground frame {:.3e} (balance {:.3e} J); motor {:.4e} J, \
+             frame work {:.3e}, body kinetic {:.3e}, column cross {:.3e}, drag {:.3e}, ram \
+             {:.3e}, jet {:.4e} / ground {:.4e}, over-pressure work {:.3e}, added-mass \
+             variation {:.3e}, U {:.4} m/s",
+            d.relative_energy_balance_error,
+            d.relative_energy_balance_error_ground,
+            d.energy_balance_ground,
+            e.motor_work,
+            e.frame_work,
+            d.body_kinetic,
+            d.column_cross_kinetic,
+            e.drag_work,
+            e.ram_dissipated,
+            e.jet_energy,
+            e.jet_energy_ground,
+            e.overpressure_work,
+            e.added_mass_variation_energy,
+            model.fluid(fi::VELOCITY)
+        );
+        errors.push(d.relative_energy_balance_error_ground);
+        last = Some((d, e));
+    }
+    let orders: Vec<f64> = errors.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+    let shown: Vec<String> = errors.iter().map(|e| format!("{e:.3e}")).collect();
+    println!("ground-frame errors {shown:?}, observed orders {orders:.2?}");
+    assert!(errors[2] < 1e-4, "ground-frame balance {:.3e}", errors[2]);
+    assert!(
+        orders.iter().all(|&o| o > 1.6),
+        "second order expected: {orders:?}"
+    );
+    let (d, e) = last.unwrap();
+    let scale = e.motor_work.abs() + e.overpressure_work.abs() + e.backflow_work.abs();
+    let residue = d.energy_balance_ground.abs();
+    for (name, term) in [
+        ("drag work", e.drag_work),
+        ("body kinetic energy", d.body_kinetic),
+        ("jet flux frame change", e.jet_energy_ground - e.jet_energy),
+        ("ram dissipation", e.ram_dissipated),
+        ("over-pressure work", e.overpressure_work),
+    ] {
+        // The balance with this term's sign flipped is off by 2|term|.
+        let flipped = (residue - 2.0 * term.abs()).abs() / scale;
+        println!("{name}: {term:.3e} J; with its sign flipped the balance is {flipped:.3e}");
+        assert!(
+            term.abs() > 20.0 * residue,
+            "{name} {term:.3e} J does not stand out of the residue {residue:.3e} J"
+        );
+    }
+}
+
+/// The summary's maxima: `max_relative_energy_balance_error{,_ground}` bound every step's
+/// relative error after the first 0.1 s.
+#[test]
+fn energy_balance_maxima_are_over_the_run() {
+    let mut p = coarse_params(16);
+    p.integrator.time_step = 4e-3;
+    let h = p.integrator.time_step;
+    let mut model = CoupledModel::try_new(p).unwrap();
+    let (mut body, mut ground) = (0.0_f64, 0.0_f64);
+    // Past the first rod turn (1.67 s), where the cables re-engage with an impact loss.
+    let n = (1.9 / h).round() as usize;
+    for k in 1..=n {
+        model.advance(k as f64 * h - model.state().time).unwrap();
+        if model.state().time > 0.1 {
+            let d = model.diagnostics_now();
+            body = body.max(d.relative_energy_balance_error);
+            ground = ground.max(d.relative_energy_balance_error_ground);
+        }
+    }
+    let info = model.info();
+    let d = model.diagnostics_now();
+    println!(
+        "max body {:.3e} (final {:.3e}), max ground {:.3e} (final {:.3e})",
+        info.max_relative_energy_balance_error,
+        d.relative_energy_balance_error,
+        info.max_relative_energy_balance_error_ground,
+        d.relative_energy_balance_error_ground
+    );
+    assert!(body > 0.0 && ground > 0.0);
+    // ≥: `advance` may split a driver step at events, whose levels the loop does not see.
+    assert!(info.max_relative_energy_balance_error >= body);
+    assert!(info.max_relative_energy_balance_error_ground >= ground);
+    assert!(info.max_relative_energy_balance_error < 1.5 * body);
+    assert!(info.max_relative_energy_balance_error_ground < 1.5 * ground);
+}
+
 /// A short swim of the robot (test 1): at the end of the release (rod angle near 2π, where the
 /// rod pays out cable fastest) the wall no longer keeps up and every cable goes slack (paper
 /// Fig. 6b); the next pull re-tightens them; the refill opens the valve and draws water back through the nozzle; the body moves
@@ -355,6 +459,11 @@ fn model_runs_under_the_driver_with_consistent_channels() {
         "energy/dissipated",
         "energy/jet",
         "energy/motor_work",
+        "energy/balance_error",
+        "energy/kinetic_ground",
+        "energy/jet_ground",
+        "energy/drag_work",
+        "energy/balance_error_ground",
     ] {
         assert!(paths.contains(&required), "missing channel {required}");
     }

@@ -83,9 +83,14 @@ pub struct SwimSummary {
     pub mean_thrust_n: f64,
     /// Relative mass (volume) balance error.
     pub mass_balance_error: f64,
-    /// Relative energy balance error (coupled model only).
+    /// Relative energy balance error (coupled model: the body-frame ledger's largest after
+    /// the first 0.1 s; prescribed volume: the whole run's fluid balance).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub energy_balance_error: Option<f64>,
+    /// Relative energy balance error of the ground-frame ledger, largest after the first 0.1 s
+    /// (coupled model only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub energy_balance_error_ground: Option<f64>,
     /// Start and end of the averaging window, s.
     pub averaging_window_s: [f64; 2],
     /// Refill through the valve per cycle (last half), m³; absent where the model has no
@@ -114,6 +119,7 @@ impl SwimSummary {
             mean_thrust_n: m.mean_thrust,
             mass_balance_error: m.mass_balance_error,
             energy_balance_error: None,
+            energy_balance_error_ground: None,
             averaging_window_s: [m.window.0, m.window.1],
             refill_valve_per_cycle_m3: None,
             refill_nozzle_per_cycle_m3: None,
