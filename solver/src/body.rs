@@ -9,7 +9,7 @@
 //! T_jet    = ρ Q⁺ Q / A_n           jet momentum flux ρ A_n u², outflow only
 //! T_o      = A_n p_o                exit over-pressure (fluid::vortex)
 //! T_col    = ρ (L + δ_in) dQ_n/dt   reaction of the accelerating nozzle column (switchable)
-//! T_back   = β ρ Q⁻² / A_n          momentum of backflow recovered in the chamber, β ∈ [0, 1]
+//! T_back   = β ρ Q⁻² / A_n          backflow momentum recovered (β > 0) or re-ingested (β < 0)
 //! R_valve  = ρ Q_v⁺ U               ram drag: water drawn in at rest is brought to speed U
 //! R_nozzle = ρ Q⁻ U                 the same for backflow through the nozzle
 //! D        = ½ ρ C_d A_ref U|U|     hydrodynamic drag (paper eq. 1, C_d = 0.8)
@@ -24,14 +24,20 @@
 //! force is then the Lagally force of a sink in the stream, −ρ|Q_n|U: the suction of the
 //! converging inflow on the rear of the body cancels the momentum influx through the exit plane
 //! (the ideal reverse-sprinkler balance), and only the ram drag remains: β = 0 (default).
-//! β = ½ is the naive estimate that only the inlet-plane suction −½ρu² A acts. A documented
-//! modelling choice, not a measured one.
+//! β = ½ is the naive estimate that only the inlet-plane suction −½ρu² A acts. β < 0 is
+//! re-ingestion: the backflow draws in the previous jet's water, which still moves backwards
+//! at some v_w in the ground frame, so the ingested momentum adds −ρ|Q_n| v_w to the ram drag;
+//! β = −v_w/|u| (u the backflow velocity). Valid range [−1, 1]: the momentum flux recovered or
+//! re-ingested is at most the inflow's own ρA u². A documented modelling choice, not a
+//! measured one (docs/physics.md §5.6).
 //!
-//! Added mass: k from Lamb's prolate spheroid (semi-axes a = L/2 > b = D/2, Imlay 1961 form)
+//! Added mass: k from Daniel 1985, α = (2h/d)^−1.4 on the capsule's volume (default, the
+//! paper's reference [24], as the cases), or Lamb's prolate spheroid on the spheroid's own
+//! volume (semi-axes a = L/2 > b = D/2, Imlay 1961 form)
 //! ```text
 //! e = sqrt(1 − (b/a)²),  α0 = 2(1 − e²)/e³ (½ ln((1+e)/(1−e)) − e),  k1 = α0/(2 − α0)
 //! ```
-//! (a/b = 2.625: k1 = 0.146), or Daniel 1985's α = (2h/d)^−1.4 [R], or a given k. The volume
+//! (a/b = 2.625: k1 = 0.146), or a given k. The volume
 //! change of the body follows the chamber's; −U dm_a/dt is the force of a body whose added mass
 //! changes (Weymouth & Triantafyllou 2013, JFM 717) [R].
 //!
@@ -79,8 +85,9 @@ pub struct BodyParams {
     pub added_mass_variation: bool,
     /// Include the nozzle-column reaction ρ(L + δ_in) dQ_n/dt. Default true.
     pub column_reaction: bool,
-    /// β, fraction of the backflow's momentum flux recovered as thrust (−). Default 0.0 (see
-    /// module docs). Valid: [0, 1].
+    /// β, fraction of the backflow's momentum flux recovered as thrust (−); negative: the
+    /// re-ingested previous jet's backward momentum (see module docs). Default 0.0.
+    /// Valid: [−1, 1].
     pub backflow_momentum_recovery: f64,
     /// ε of the smooth positive parts of the flows (m³/s). Default 1e-9 (1 ml/s is 1e-6).
     /// Valid: ≥ 0.
@@ -139,10 +146,13 @@ impl BodyParams {
             "reference_chamber_volume",
             self.reference_chamber_volume,
         );
-        if !(0.0..=1.0).contains(&self.backflow_momentum_recovery) {
+        if !(-1.0..=1.0).contains(&self.backflow_momentum_recovery) {
             p.push((
                 "backflow_momentum_recovery",
-                format!("must be in [0, 1], got {}", self.backflow_momentum_recovery),
+                format!(
+                    "must be in [-1, 1], got {}",
+                    self.backflow_momentum_recovery
+                ),
             ));
         }
         non_negative(&mut p, "flow_regularisation", self.flow_regularisation);
@@ -530,6 +540,43 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// β may be negative (re-ingestion of the previous jet) down to −1 and up to 1; outside
+    /// that the parameters are rejected with the field's name. A negative β turns the
+    /// backflow term into extra drag.
+    #[test]
+    fn backflow_recovery_range_admits_re_ingestion() {
+        let with = |beta: f64| BodyParams {
+            backflow_momentum_recovery: beta,
+            flow_regularisation: 0.0,
+            ..BodyParams::default()
+        };
+        for beta in [-1.0, -0.4, 0.0, 0.5, 1.0] {
+            assert!(with(beta).validate().is_empty(), "β = {beta}");
+        }
+        for beta in [-1.01, 1.01, f64::NAN] {
+            let problems = with(beta).validate();
+            assert_eq!(problems.len(), 1, "β = {beta}");
+            assert_eq!(problems[0].0, "backflow_momentum_recovery");
+        }
+        let water = WaterParams::default();
+        let inputs = BodyInputs {
+            velocity: 0.05,
+            nozzle_flow: -1e-4,
+            chamber_volume: 4.2e-4,
+            ..BodyInputs::default()
+        };
+        let area = 7.0e-4;
+        let force = |beta: f64| {
+            Body::try_new(with(beta), water, area, 0.03)
+                .unwrap()
+                .forces(&inputs)
+        };
+        let (neutral, reingested) = (force(0.0), force(-0.4));
+        let flux = 1000.0 * 1e-8 / area;
+        assert!((reingested.backflow_thrust + 0.4 * flux).abs() < 1e-12);
+        assert!((reingested.net - (neutral.net - 0.4 * flux)).abs() < 1e-12);
     }
 
     #[test]

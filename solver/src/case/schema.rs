@@ -205,11 +205,13 @@ pub struct Body {
     /// Default true.
     #[serde(default)]
     pub added_mass_variation: Option<bool>,
-    /// Fluid models: include the nozzle-column reaction ρ (L + δ_in) dQ_n/dt. Default true.
+    /// Fluid models: include the nozzle-column reaction ρ (L + δ_in) dQ_n/dt on the body and,
+    /// with it, the body-frame term ρ (L + δ_in) dU/dt on the column. Default true.
     #[serde(default)]
     pub column_reaction: Option<bool>,
-    /// Fluid models: fraction of the backflow's momentum flux recovered as thrust, in [0, 1].
-    /// Default 0 (ideal sink flow; docs/physics.md).
+    /// Fluid models: fraction of the backflow's momentum flux recovered as thrust, in [−1, 1];
+    /// negative for re-ingestion of the previous jet (its backward momentum adds drag).
+    /// Default 0 (ideal sink flow; docs/physics.md §5.6).
     #[serde(default)]
     pub backflow_momentum_recovery: Option<f64>,
 }
