@@ -72,10 +72,13 @@ pub struct BodyParams {
     pub drag_coefficient: f64,
     /// Drag reference area (m²); `None`: the frontal area π d²/4 = 5.03e-3 m². Valid: > 0.
     pub reference_area: Option<f64>,
-    /// Added-mass model. Default Lamb's spheroid (k1 = 0.146 for the robot).
+    /// Added-mass model. Default Daniel 1985 (α = 0.098 for the robot: m_a = 0.090 kg on the
+    /// capsule), the paper's reference [24] and the cases' default (docs/physics.md §5.6).
     pub added_mass: AddedMassModel,
-    /// Displaced volume V_b0 at the reference chamber volume (m³); `None`: the spheroid
-    /// 4/3 π (L/2)(d/2)² = 7.04e-4 m³. Valid: > 0.
+    /// Displaced volume V_b0 at the reference chamber volume (m³); `None`: for Lamb the
+    /// spheroid 4/3 π (L/2)(d/2)² = 7.04e-4 m³ (his coefficient belongs to it), otherwise the
+    /// capsule of Table I, a cylinder of length L − d with hemispherical ends,
+    /// π (d/2)² (L − d) + π d³/6 = 9.22e-4 m³. Valid: > 0.
     pub displaced_volume: Option<f64>,
     /// Chamber volume V_c0 at which the displaced volume is V_b0 (m³). Default 4.2e-4: the
     /// capsule of Table I (cylinder 130 mm + two hemispheres, radius 40 mm: 0.921 l) minus the
@@ -102,7 +105,7 @@ impl Default for BodyParams {
             diameter: 2.0 * robot::BODY_OUTER_RADIUS,
             drag_coefficient: robot::DRAG_COEFFICIENT,
             reference_area: None,
-            added_mass: AddedMassModel::LambSpheroid,
+            added_mass: AddedMassModel::Daniel,
             displaced_volume: None,
             reference_chamber_volume: robot::CHAMBER_VOLUME,
             added_mass_variation: true,
@@ -179,6 +182,19 @@ pub fn lamb_k1(axis_ratio: f64) -> f64 {
     };
     let alpha0 = 2.0 * (1.0 - e2) * bracket_over_e3;
     alpha0 / (2.0 - alpha0)
+}
+
+/// Volume of the prolate spheroid of the body's length and diameter, 4/3 π (L/2)(d/2)² (m³).
+pub fn spheroid_volume(length: f64, diameter: f64) -> f64 {
+    std::f64::consts::PI / 6.0 * length * diameter * diameter
+}
+
+/// Volume of the capsule of the body's length and diameter: a cylinder of length L − d (none
+/// when L < d) with hemispherical ends, π (d/2)² (L − d) + π d³/6 (m³).
+pub fn capsule_volume(length: f64, diameter: f64) -> f64 {
+    let r = 0.5 * diameter;
+    std::f64::consts::PI * r * r * (length - diameter).max(0.0)
+        + 4.0 / 3.0 * std::f64::consts::PI * r.powi(3)
 }
 
 /// Daniel 1985's added-mass coefficient α = (2h/d)^−1.4 [R].
@@ -274,13 +290,15 @@ impl Body {
             AddedMassModel::Daniel => daniel_coefficient(params.length, params.diameter),
             AddedMassModel::Coefficient(k) => k,
         };
+        let default_volume = match params.added_mass {
+            AddedMassModel::LambSpheroid => spheroid_volume(params.length, params.diameter),
+            _ => capsule_volume(params.length, params.diameter),
+        };
         Ok(Self {
             params,
             density: water.density,
             added_mass_coefficient: k,
-            displaced_volume: params
-                .displaced_volume
-                .unwrap_or(4.0 / 3.0 * std::f64::consts::PI * a * b * b),
+            displaced_volume: params.displaced_volume.unwrap_or(default_volume),
             reference_area: params
                 .reference_area
                 .unwrap_or(std::f64::consts::PI * b * b),
@@ -415,18 +433,29 @@ mod tests {
         let e = 0.3f64;
         let r = 1.0 / (1.0 - e * e).sqrt();
         assert!((lamb_k1(r * (1.0 - 1e-12)) - lamb_k1(r * (1.0 + 1e-12))).abs() < 1e-10);
-        // Robot: spheroid 0.704 l, m_a ≈ 0.103 kg.
-        let body =
-            Body::try_new(BodyParams::default(), WaterParams::default(), 7.07e-4, 0.03).unwrap();
+        // Robot, Lamb: spheroid 0.704 l, m_a ≈ 0.103 kg.
+        let lamb = BodyParams {
+            added_mass: AddedMassModel::LambSpheroid,
+            ..BodyParams::default()
+        };
+        let body = Body::try_new(lamb, WaterParams::default(), 7.07e-4, 0.03).unwrap();
         let m_a = body.added_mass(4.2e-4);
         println!(
             "robot: k1 = {:.4}, m_a = {m_a:.4} kg",
             body.added_mass_coefficient()
         );
         assert!((m_a - 0.103).abs() < 1e-3);
+        // The default, Daniel: α = 0.098 on the capsule's 0.922 l, m_a ≈ 0.090 kg.
         let daniel = daniel_coefficient(0.210, 0.080);
         println!("Daniel α = {daniel:.4}");
         assert!((daniel - 0.098).abs() < 1e-3);
+        assert!((capsule_volume(0.210, 0.080) - 9.215e-4).abs() < 1e-7);
+        let body =
+            Body::try_new(BodyParams::default(), WaterParams::default(), 7.07e-4, 0.03).unwrap();
+        let m_a = body.added_mass(4.2e-4);
+        println!("robot, default (Daniel): m_a = {m_a:.4} kg");
+        assert_eq!(body.added_mass_coefficient(), daniel);
+        assert!((m_a - 0.0903).abs() < 5e-4);
     }
 
     #[test]

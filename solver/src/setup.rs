@@ -24,9 +24,10 @@
 //! - docs/case-format.md and the doc comments repeat the numbers for the reader; the code
 //!   never reads them from there.
 //!
-//! Known exception: `BodyParams::default()` uses Lamb's spheroid for the added mass, while a
-//! case defaults to Daniel's coefficient on the torpedo volume ([`Case::body_params`] always
-//! sets both); the two are different models, not one number written twice.
+//! The added mass follows the rule too: the case's default model (Daniel 1985, the paper's
+//! reference [24]) is `BodyParams::default()`'s, and the displaced volume it multiplies (the
+//! torpedo's capsule; the spheroid's own for Lamb) is chosen by `crate::body` alone, so a case
+//! and the library's robot carry the same added mass (test `added_mass_default_is_one`).
 
 use crate::body::{self, BodyParams};
 use crate::cables::Cable;
@@ -204,12 +205,12 @@ impl Case {
         }
     }
 
-    /// Body parameters of the fluid models (a resolved case). The displaced volume is the
-    /// torpedo's (cylinder with hemispherical ends), as in the lumped model.
+    /// Body parameters of the fluid models (a resolved case). The displaced volume is
+    /// `crate::body`'s default: the torpedo's (cylinder with hemispherical ends, as in the
+    /// lumped model), the spheroid's for Lamb.
     pub fn body_params(&self) -> BodyParams {
         let b = &self.body;
         let r = b.outer_radius;
-        let displaced = b.torpedo_volume();
         BodyParams {
             mass: b.mass,
             length: b.length,
@@ -224,11 +225,7 @@ impl Case {
                 }
                 AddedMassModel::None => body::AddedMassModel::Coefficient(0.0),
             },
-            displaced_volume: Some(match b.added_mass {
-                // Lamb's coefficient belongs to the spheroid's own volume.
-                AddedMassModel::Lamb => 4.0 / 3.0 * PI * (0.5 * b.length) * r * r,
-                _ => displaced,
-            }),
+            displaced_volume: None,
             reference_chamber_volume: b.chamber_volume,
             added_mass_variation: b.added_mass_variation.expect("a resolved case"),
             column_reaction: b.column_reaction.expect("a resolved case"),
@@ -480,5 +477,27 @@ mod tests {
         );
         assert_eq!(b.reference_chamber_volume, bd.reference_chamber_volume);
         assert_eq!(case.water_params(), WaterParams::default());
+    }
+
+    /// A case without `body.added_mass` and `BodyParams::default()` give the same added-mass
+    /// model on the same displaced volume: one added mass (Daniel's on the capsule, 0.090 kg),
+    /// which is also the lumped model's.
+    #[test]
+    fn added_mass_default_is_one() {
+        let case = ring_case(None);
+        let (b, bd) = (case.body_params(), BodyParams::default());
+        assert_eq!(b.added_mass, bd.added_mass);
+        assert_eq!(bd.added_mass, body::AddedMassModel::Daniel);
+        let (water, area) = (WaterParams::default(), 7.0e-4);
+        let of = |p: BodyParams| {
+            body::Body::try_new(p, water, area, 0.03)
+                .unwrap()
+                .added_mass(p.reference_chamber_volume)
+        };
+        let (m_case, m_library) = (of(b), of(bd));
+        println!("added mass: case {m_case:.5} kg, library {m_library:.5} kg");
+        assert_eq!(m_case, m_library);
+        assert!((m_case - case.lumped_added_mass()).abs() < 1e-15);
+        assert!((m_case - 0.0903).abs() < 5e-4);
     }
 }
