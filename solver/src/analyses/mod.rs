@@ -666,7 +666,10 @@ mod run_tests {
                 .fold(0.0_f64, |m, (_, v)| m.max(*v));
             let last = values[values.len() - 1];
             println!("{path}: summary {reported:.3e}, sampled max {sampled:.3e}, final {last:.3e}");
-            assert!(reported >= sampled && reported >= last && sampled > 0.0, "{path}");
+            assert!(
+                reported >= sampled && reported >= last && sampled > 0.0,
+                "{path}"
+            );
             assert!(reported < 1e-2, "{path}: {reported:.3e}");
         }
         let json = summary.to_json();

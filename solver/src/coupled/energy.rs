@@ -187,8 +187,7 @@ impl CoupledModel {
         let column_kinetic = 0.5 * self.nozzle.inertance() * qn * qn;
         let e = &s.energy;
         let stored = wall_kinetic + elastic + column_kinetic - e.initial_energy;
-        let energy_balance =
-            e.motor_work + e.frame_work - stored - e.dissipated() - e.jet_energy;
+        let energy_balance = e.motor_work + e.frame_work - stored - e.dissipated() - e.jet_energy;
         let scale = (e.motor_work.abs() + e.frame_work.abs()).max(stored.abs());
         let (body_kinetic, column_cross_kinetic) = self.ground_kinetic();
         let stored_ground = stored + body_kinetic + column_cross_kinetic - e.initial_ground_energy;

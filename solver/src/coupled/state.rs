@@ -129,7 +129,10 @@ impl EnergyLedger {
     /// What the ground frame adds to the losses: drag work, ram dissipation, leakage and
     /// added-mass variation (J).
     pub fn ground_losses(&self) -> f64 {
-        self.drag_work + self.ram_dissipated + self.leakage_energy + self.added_mass_variation_energy
+        self.drag_work
+            + self.ram_dissipated
+            + self.leakage_energy
+            + self.added_mass_variation_energy
     }
 }
 

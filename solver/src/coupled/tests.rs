@@ -63,6 +63,13 @@ fn worst_jacobian_error(model: &mut CoupledModel, qn: f64, p: f64, u: f64, seed:
     let mut r = vec![0.0; n];
     model.assemble(&ctx, &x, &mut r).unwrap();
     let jac = model.jacobian_dense();
+    // The nozzle row's body-frame term −ρ L_col dU/dt reaches the body velocity through its
+    // BDF rate: the entry is there, and the comparison below covers it.
+    let (row, col) = (
+        dofs.fluid_dof(fi::NOZZLE_FLOW),
+        dofs.fluid_dof(fi::VELOCITY),
+    );
+    assert!(jac[(row, col)] < 0.0, "∂r_n/∂U = {}", jac[(row, col)]);
     let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
     let mut fd = nalgebra::DMatrix::<f64>::zeros(n, n);
     for j in 0..n {

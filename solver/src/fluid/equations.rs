@@ -46,9 +46,10 @@
 //! (a body accelerating forwards leaves its column behind: outflow). Its coefficient is the
 //! body's column-reaction coefficient ρL_col ([`Body::column_inertia`], 0 when the reaction is
 //! switched off): the two are the off-diagonal entries of one symmetric inertia matrix
-//! [[m_tot, −ρL_col], [−ρL_col, I]] on (U, Q_n), the kinetic energy ½m_tot U² − ρL_col Q_n U
-//! + ½ I Q_n² of body and column in the ground frame (docs/physics.md §6.5). The outer end
-//! correction δ_out is water outside the body, in the ground frame: it gets no such term.
+//! `[[m_tot, −ρL_col], [−ρL_col, I]]` on (U, Q_n), whose quadratic form is the kinetic energy
+//! of body and column in the ground frame, ½m_tot U² − ρL_col Q_n U + ½ I Q_n²
+//! (docs/physics.md §6.5). The outer end correction δ_out is water outside the body, in the
+//! ground frame: it gets no such term.
 //!
 //! The V_c row is the only equation in which the two models differ, so it is a parameter
 //! ([`VolumeRow`]), not a second copy of the set:
@@ -505,7 +506,10 @@ mod tests {
         )
         .unwrap();
         let (base, acc) = (residual(&off, &y, &yd), residual(&off, &y, &accelerating));
-        assert_eq!(acc.residual[fi::NOZZLE_FLOW], base.residual[fi::NOZZLE_FLOW]);
+        assert_eq!(
+            acc.residual[fi::NOZZLE_FLOW],
+            base.residual[fi::NOZZLE_FLOW]
+        );
         assert_eq!(base.d_ydot(fi::NOZZLE_FLOW, fi::VELOCITY), 0.0);
     }
 
