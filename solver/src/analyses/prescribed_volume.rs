@@ -358,10 +358,11 @@ pub struct PrescribedVolumeInfo {
     pub max_newton_iterations: usize,
     /// max_n |(V_c − V_c(0)) − (W_v − W_n)| / max_n |V_c − V_c(0)| (−).
     pub mass_balance_error: f64,
-    /// |∫(P_chamber + P_frame) dt − ΔE_column − ∫(jet + dissipation + exit work) dt| /
-    /// ∫|P_chamber + P_frame| dt (trapezoidal sums; −): the body-frame fluid energy balance,
-    /// closing at the integrator's O(h²); P_frame = ρL_col (dU/dt) Q_n is the work of the
-    /// body frame's inertial force on the column.
+    /// max over the run (after its first 0.1 s) of |∫(P_chamber + P_frame) dt − ΔE_column −
+    /// ∫(jet + dissipation + exit work) dt| / ∫|P_chamber + P_frame| dt, the integrals from the
+    /// start (trapezoidal sums; −): the body-frame fluid energy balance, closing at the
+    /// integrator's O(h²); P_frame = ρL_col (dU/dt) Q_n is the work of the body frame's
+    /// inertial force on the column.
     pub energy_balance_error: f64,
 }
 
@@ -769,23 +770,27 @@ fn local_error_norm(levels: [&[f64; N]; 4], times: [f64; 4], tolerance: f64) -> 
     norm
 }
 
+/// The largest relative fluid energy balance error over the levels at least 0.1 s after the
+/// start (earlier every energy is so small that the ratio says little; the whole run when it is
+/// shorter than that): |∫P_in − ΔE_column − ∫outputs| / ∫|P_in| up to each level.
 fn energy_balance_error(s: &TimeSeries) -> f64 {
     let n = s.time.len();
+    let p = |k: usize| s.chamber_power[k] + s.frame_work_rate[k];
+    let out = |k: usize| s.jet_energy_flux[k] + s.dissipation_rate[k] + s.exit_work_rate[k];
+    let from = s.time[0] + 0.1_f64.min(s.time[n - 1] - s.time[0]);
     let (mut input, mut input_abs, mut output) = (0.0, 0.0, 0.0);
+    let mut worst = 0.0_f64;
     for i in 0..n - 1 {
         let dt = s.time[i + 1] - s.time[i];
-        let p = |k: usize| s.chamber_power[k] + s.frame_work_rate[k];
-        let out = |k: usize| s.jet_energy_flux[k] + s.dissipation_rate[k] + s.exit_work_rate[k];
         input += 0.5 * (p(i) + p(i + 1)) * dt;
         input_abs += 0.5 * (p(i).abs() + p(i + 1).abs()) * dt;
         output += 0.5 * (out(i) + out(i + 1)) * dt;
+        let stored = s.column_energy[i + 1] - s.column_energy[0];
+        if s.time[i + 1] >= from && input_abs > 0.0 {
+            worst = worst.max((input - stored - output).abs() / input_abs);
+        }
     }
-    let stored = s.column_energy[n - 1] - s.column_energy[0];
-    if input_abs > 0.0 {
-        (input - stored - output).abs() / input_abs
-    } else {
-        0.0
-    }
+    worst
 }
 
 fn pulse_integrals(s: &TimeSeries, starts: &[usize]) -> Vec<PulseIntegrals> {
@@ -1112,8 +1117,9 @@ mod tests {
         );
     }
 
-    /// The fluid energy balance −p_c dV_c/dt = d(½IQ²)/dt + jet flux + dissipation closes at
-    /// the integrator's second order (it is an identity of the continuous equations).
+    /// The fluid energy balance −p_c dV_c/dt + ρL_col (dU/dt) Q_n = d(½IQ²)/dt + jet flux +
+    /// dissipation closes at the integrator's second order (it is an identity of the
+    /// continuous equations); the error is the largest over the run after 0.1 s.
     #[test]
     fn energy_balance_closes_at_second_order() {
         let mut previous: Option<f64> = None;

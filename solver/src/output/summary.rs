@@ -83,8 +83,8 @@ pub struct SwimSummary {
     pub mean_thrust_n: f64,
     /// Relative mass (volume) balance error.
     pub mass_balance_error: f64,
-    /// Relative energy balance error (coupled model: the body-frame ledger's largest after
-    /// the first 0.1 s; prescribed volume: the whole run's fluid balance).
+    /// Relative energy balance error, the largest after the first 0.1 s of the run (coupled
+    /// model: the body-frame ledger; prescribed volume: the fluid balance).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub energy_balance_error: Option<f64>,
     /// Relative energy balance error of the ground-frame ledger, largest after the first 0.1 s
