@@ -9,7 +9,7 @@
 //! T_jet    = ρ Q⁺ Q / A_n           jet momentum flux ρ A_n u², outflow only
 //! T_o      = A_n p_o                exit over-pressure (fluid::vortex)
 //! T_col    = ρ (L + δ_in) dQ_n/dt   reaction of the accelerating nozzle column (switchable)
-//! T_back   = β ρ Q⁻² / A_n          momentum of backflow recovered in the chamber, β ∈ [0, 1]
+//! T_back   = β ρ Q⁻² / A_n          backflow momentum recovered (β > 0) or re-ingested (β < 0)
 //! R_valve  = ρ Q_v⁺ U               ram drag: water drawn in at rest is brought to speed U
 //! R_nozzle = ρ Q⁻ U                 the same for backflow through the nozzle
 //! D        = ½ ρ C_d A_ref U|U|     hydrodynamic drag (paper eq. 1, C_d = 0.8)
@@ -24,14 +24,20 @@
 //! force is then the Lagally force of a sink in the stream, −ρ|Q_n|U: the suction of the
 //! converging inflow on the rear of the body cancels the momentum influx through the exit plane
 //! (the ideal reverse-sprinkler balance), and only the ram drag remains: β = 0 (default).
-//! β = ½ is the naive estimate that only the inlet-plane suction −½ρu² A acts. A documented
-//! modelling choice, not a measured one.
+//! β = ½ is the naive estimate that only the inlet-plane suction −½ρu² A acts. β < 0 is
+//! re-ingestion: the backflow draws in the previous jet's water, which still moves backwards
+//! at some v_w in the ground frame, so the ingested momentum adds −ρ|Q_n| v_w to the ram drag;
+//! β = −v_w/|u| (u the backflow velocity). Valid range [−1, 1]: the momentum flux recovered or
+//! re-ingested is at most the inflow's own ρA u². A documented modelling choice, not a
+//! measured one (docs/physics.md §5.6).
 //!
-//! Added mass: k from Lamb's prolate spheroid (semi-axes a = L/2 > b = D/2, Imlay 1961 form)
+//! Added mass: k from Daniel 1985, α = (2h/d)^−1.4 on the capsule's volume (default, the
+//! paper's reference [24], as the cases), or Lamb's prolate spheroid on the spheroid's own
+//! volume (semi-axes a = L/2 > b = D/2, Imlay 1961 form)
 //! ```text
 //! e = sqrt(1 − (b/a)²),  α0 = 2(1 − e²)/e³ (½ ln((1+e)/(1−e)) − e),  k1 = α0/(2 − α0)
 //! ```
-//! (a/b = 2.625: k1 = 0.146), or Daniel 1985's α = (2h/d)^−1.4 [R], or a given k. The volume
+//! (a/b = 2.625: k1 = 0.146), or a given k. The volume
 //! change of the body follows the chamber's; −U dm_a/dt is the force of a body whose added mass
 //! changes (Weymouth & Triantafyllou 2013, JFM 717) [R].
 //!
@@ -66,10 +72,13 @@ pub struct BodyParams {
     pub drag_coefficient: f64,
     /// Drag reference area (m²); `None`: the frontal area π d²/4 = 5.03e-3 m². Valid: > 0.
     pub reference_area: Option<f64>,
-    /// Added-mass model. Default Lamb's spheroid (k1 = 0.146 for the robot).
+    /// Added-mass model. Default Daniel 1985 (α = 0.098 for the robot: m_a = 0.090 kg on the
+    /// capsule), the paper's reference [24] and the cases' default (docs/physics.md §5.6).
     pub added_mass: AddedMassModel,
-    /// Displaced volume V_b0 at the reference chamber volume (m³); `None`: the spheroid
-    /// 4/3 π (L/2)(d/2)² = 7.04e-4 m³. Valid: > 0.
+    /// Displaced volume V_b0 at the reference chamber volume (m³); `None`: for Lamb the
+    /// spheroid 4/3 π (L/2)(d/2)² = 7.04e-4 m³ (his coefficient belongs to it), otherwise the
+    /// capsule of Table I, a cylinder of length L − d with hemispherical ends,
+    /// π (d/2)² (L − d) + π d³/6 = 9.22e-4 m³. Valid: > 0.
     pub displaced_volume: Option<f64>,
     /// Chamber volume V_c0 at which the displaced volume is V_b0 (m³). Default 4.2e-4: the
     /// capsule of Table I (cylinder 130 mm + two hemispheres, radius 40 mm: 0.921 l) minus the
@@ -79,8 +88,9 @@ pub struct BodyParams {
     pub added_mass_variation: bool,
     /// Include the nozzle-column reaction ρ(L + δ_in) dQ_n/dt. Default true.
     pub column_reaction: bool,
-    /// β, fraction of the backflow's momentum flux recovered as thrust (−). Default 0.0 (see
-    /// module docs). Valid: [0, 1].
+    /// β, fraction of the backflow's momentum flux recovered as thrust (−); negative: the
+    /// re-ingested previous jet's backward momentum (see module docs). Default 0.0.
+    /// Valid: [−1, 1].
     pub backflow_momentum_recovery: f64,
     /// ε of the smooth positive parts of the flows (m³/s). Default 1e-9 (1 ml/s is 1e-6).
     /// Valid: ≥ 0.
@@ -95,7 +105,7 @@ impl Default for BodyParams {
             diameter: 2.0 * robot::BODY_OUTER_RADIUS,
             drag_coefficient: robot::DRAG_COEFFICIENT,
             reference_area: None,
-            added_mass: AddedMassModel::LambSpheroid,
+            added_mass: AddedMassModel::Daniel,
             displaced_volume: None,
             reference_chamber_volume: robot::CHAMBER_VOLUME,
             added_mass_variation: true,
@@ -139,10 +149,13 @@ impl BodyParams {
             "reference_chamber_volume",
             self.reference_chamber_volume,
         );
-        if !(0.0..=1.0).contains(&self.backflow_momentum_recovery) {
+        if !(-1.0..=1.0).contains(&self.backflow_momentum_recovery) {
             p.push((
                 "backflow_momentum_recovery",
-                format!("must be in [0, 1], got {}", self.backflow_momentum_recovery),
+                format!(
+                    "must be in [-1, 1], got {}",
+                    self.backflow_momentum_recovery
+                ),
             ));
         }
         non_negative(&mut p, "flow_regularisation", self.flow_regularisation);
@@ -169,6 +182,19 @@ pub fn lamb_k1(axis_ratio: f64) -> f64 {
     };
     let alpha0 = 2.0 * (1.0 - e2) * bracket_over_e3;
     alpha0 / (2.0 - alpha0)
+}
+
+/// Volume of the prolate spheroid of the body's length and diameter, 4/3 π (L/2)(d/2)² (m³).
+pub fn spheroid_volume(length: f64, diameter: f64) -> f64 {
+    std::f64::consts::PI / 6.0 * length * diameter * diameter
+}
+
+/// Volume of the capsule of the body's length and diameter: a cylinder of length L − d (none
+/// when L < d) with hemispherical ends, π (d/2)² (L − d) + π d³/6 (m³).
+pub fn capsule_volume(length: f64, diameter: f64) -> f64 {
+    let r = 0.5 * diameter;
+    std::f64::consts::PI * r * r * (length - diameter).max(0.0)
+        + 4.0 / 3.0 * std::f64::consts::PI * r.powi(3)
 }
 
 /// Daniel 1985's added-mass coefficient α = (2h/d)^−1.4 [R].
@@ -264,13 +290,15 @@ impl Body {
             AddedMassModel::Daniel => daniel_coefficient(params.length, params.diameter),
             AddedMassModel::Coefficient(k) => k,
         };
+        let default_volume = match params.added_mass {
+            AddedMassModel::LambSpheroid => spheroid_volume(params.length, params.diameter),
+            _ => capsule_volume(params.length, params.diameter),
+        };
         Ok(Self {
             params,
             density: water.density,
             added_mass_coefficient: k,
-            displaced_volume: params
-                .displaced_volume
-                .unwrap_or(4.0 / 3.0 * std::f64::consts::PI * a * b * b),
+            displaced_volume: params.displaced_volume.unwrap_or(default_volume),
             reference_area: params
                 .reference_area
                 .unwrap_or(std::f64::consts::PI * b * b),
@@ -281,6 +309,17 @@ impl Body {
 
     pub fn params(&self) -> &BodyParams {
         &self.params
+    }
+
+    /// ρ L_col (kg/m²): the coefficient of the column reaction ρ L_col dQ_n/dt on the body and
+    /// of the body-frame term ρ L_col dU/dt on the column (`fluid::equations`); 0 when
+    /// `column_reaction` is off.
+    pub fn column_inertia(&self) -> f64 {
+        if self.params.column_reaction {
+            self.density * self.column_length
+        } else {
+            0.0
+        }
     }
 
     /// The added-mass coefficient k in use (−).
@@ -322,11 +361,7 @@ impl Body {
         let jet_thrust = rho * q_out * q / area;
         let d_jet = rho * (dq_out * q + q_out) / area;
         let overpressure_thrust = area * x.overpressure;
-        let column = if p.column_reaction {
-            rho * self.column_length
-        } else {
-            0.0
-        };
+        let column = self.column_inertia();
         let column_reaction = column * x.nozzle_flow_rate;
         let beta = p.backflow_momentum_recovery;
         let backflow_thrust = beta * rho * q_back * q_back / area;
@@ -398,18 +433,29 @@ mod tests {
         let e = 0.3f64;
         let r = 1.0 / (1.0 - e * e).sqrt();
         assert!((lamb_k1(r * (1.0 - 1e-12)) - lamb_k1(r * (1.0 + 1e-12))).abs() < 1e-10);
-        // Robot: spheroid 0.704 l, m_a ≈ 0.103 kg.
-        let body =
-            Body::try_new(BodyParams::default(), WaterParams::default(), 7.07e-4, 0.03).unwrap();
+        // Robot, Lamb: spheroid 0.704 l, m_a ≈ 0.103 kg.
+        let lamb = BodyParams {
+            added_mass: AddedMassModel::LambSpheroid,
+            ..BodyParams::default()
+        };
+        let body = Body::try_new(lamb, WaterParams::default(), 7.07e-4, 0.03).unwrap();
         let m_a = body.added_mass(4.2e-4);
         println!(
             "robot: k1 = {:.4}, m_a = {m_a:.4} kg",
             body.added_mass_coefficient()
         );
         assert!((m_a - 0.103).abs() < 1e-3);
+        // The default, Daniel: α = 0.098 on the capsule's 0.922 l, m_a ≈ 0.090 kg.
         let daniel = daniel_coefficient(0.210, 0.080);
         println!("Daniel α = {daniel:.4}");
         assert!((daniel - 0.098).abs() < 1e-3);
+        assert!((capsule_volume(0.210, 0.080) - 9.215e-4).abs() < 1e-7);
+        let body =
+            Body::try_new(BodyParams::default(), WaterParams::default(), 7.07e-4, 0.03).unwrap();
+        let m_a = body.added_mass(4.2e-4);
+        println!("robot, default (Daniel): m_a = {m_a:.4} kg");
+        assert_eq!(body.added_mass_coefficient(), daniel);
+        assert!((m_a - 0.0903).abs() < 5e-4);
     }
 
     #[test]
@@ -523,6 +569,43 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// β may be negative (re-ingestion of the previous jet) down to −1 and up to 1; outside
+    /// that the parameters are rejected with the field's name. A negative β turns the
+    /// backflow term into extra drag.
+    #[test]
+    fn backflow_recovery_range_admits_re_ingestion() {
+        let with = |beta: f64| BodyParams {
+            backflow_momentum_recovery: beta,
+            flow_regularisation: 0.0,
+            ..BodyParams::default()
+        };
+        for beta in [-1.0, -0.4, 0.0, 0.5, 1.0] {
+            assert!(with(beta).validate().is_empty(), "β = {beta}");
+        }
+        for beta in [-1.01, 1.01, f64::NAN] {
+            let problems = with(beta).validate();
+            assert_eq!(problems.len(), 1, "β = {beta}");
+            assert_eq!(problems[0].0, "backflow_momentum_recovery");
+        }
+        let water = WaterParams::default();
+        let inputs = BodyInputs {
+            velocity: 0.05,
+            nozzle_flow: -1e-4,
+            chamber_volume: 4.2e-4,
+            ..BodyInputs::default()
+        };
+        let area = 7.0e-4;
+        let force = |beta: f64| {
+            Body::try_new(with(beta), water, area, 0.03)
+                .unwrap()
+                .forces(&inputs)
+        };
+        let (neutral, reingested) = (force(0.0), force(-0.4));
+        let flux = 1000.0 * 1e-8 / area;
+        assert!((reingested.backflow_thrust + 0.4 * flux).abs() < 1e-12);
+        assert!((reingested.net - (neutral.net - 0.4 * flux)).abs() < 1e-12);
     }
 
     #[test]

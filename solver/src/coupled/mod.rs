@@ -78,7 +78,9 @@ pub use model::{CoupledError, CoupledModel, StepFailure};
 pub use params::{
     AddedMassParams, CoupledParams, IntegratorParams, MotorParams, RingParams, RodParams,
 };
-pub use state::{CoupledInfo, CoupledState, EnergyLedger, EventKind, StepDiagnostics};
+pub use state::{
+    CoupledInfo, CoupledState, EnergyLedger, EventKind, LedgerPowers, StepDiagnostics,
+};
 
 pub use crate::assembly::DofMap;
 
