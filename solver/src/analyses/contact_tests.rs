@@ -29,7 +29,13 @@ fn with_core(h: f64) -> ContactParams {
 /// ring (per unit width) onto the rigid core; beyond the touch the core carries the pull and
 /// the wall wraps round it.
 fn squeezed(n_elements: usize, tension: f64, contact: Option<ContactParams>) -> StaticSolution {
-    let model = ring(0.0375, 0.005, &[0.0, PI], n_elements, WallMaterial::ecoflex_00_30());
+    let model = ring(
+        0.0375,
+        0.005,
+        &[0.0, PI],
+        n_elements,
+        WallMaterial::ecoflex_00_30(),
+    );
     let loads = StaticLoads {
         cables: robot_cables(&model, [0.0, 0.0]),
         cable_tensions: Some(vec![tension; 2]),
@@ -67,12 +73,22 @@ fn opposed_cables_squeeze_the_ring_onto_the_core_and_the_contact_arc_grows() {
         }
         // Mirror symmetry about the cables' axis (y → −y): node i and node N − i.
         for i in 1..n / 2 {
-            let (a, b) = (model.node_position(&s.state, i), model.node_position(&s.state, n - i));
-            assert!((a[0] - b[0]).abs() < 1e-8 && (a[1] + b[1]).abs() < 1e-8, "node {i}");
+            let (a, b) = (
+                model.node_position(&s.state, i),
+                model.node_position(&s.state, n - i),
+            );
+            assert!(
+                (a[0] - b[0]).abs() < 1e-8 && (a[1] + b[1]).abs() < 1e-8,
+                "node {i}"
+            );
         }
         // The pull squeezes monotonically, the arc in contact grows, and the core stops the
         // tips: their inner surface stays on or outside it.
-        assert!(travel >= previous.0 - 1e-12, "travel {travel} after {}", previous.0);
+        assert!(
+            travel >= previous.0 - 1e-12,
+            "travel {travel} after {}",
+            previous.0
+        );
         assert!(s.contacts.len() >= previous.1, "contact arc shrank");
         assert!(travel <= 0.0375 - 0.5 * h - CORE + params.penetration_tolerance);
         previous = (travel, s.contacts.len());
@@ -85,7 +101,10 @@ fn opposed_cables_squeeze_the_ring_onto_the_core_and_the_contact_arc_grows() {
     // pull goes into the core: Σ contact force rises by 2 ΔT (two cables), to round-off.
     for w in carried.windows(2) {
         let (rise, pull) = (w[1].1 - w[0].1, 2.0 * (w[1].0 - w[0].0));
-        assert!((rise - pull).abs() < 1e-9, "Σ force rose {rise} for 2ΔT = {pull}");
+        assert!(
+            (rise - pull).abs() < 1e-9,
+            "Σ force rose {rise} for 2ΔT = {pull}"
+        );
     }
 }
 

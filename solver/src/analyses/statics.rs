@@ -335,7 +335,9 @@ impl<'a> StaticSolver<'a> {
             }),
             Box::new(ContactKernel::new(
                 ring,
-                &loads.contact.unwrap_or_else(|| ContactParams::off(ring.section.thickness)),
+                &loads
+                    .contact
+                    .unwrap_or_else(|| ContactParams::off(ring.section.thickness)),
                 &self.contact,
                 self.contact_offset(),
             )),
@@ -516,7 +518,9 @@ impl<'a> StaticSolver<'a> {
                 if !changed {
                     {
                         let found = contact::smallest_gap(ring, params, q, 0.0);
-                        if let Some((g, pair)) = found.filter(|f| -f.0 > params.penetration_tolerance) {
+                        if let Some((g, pair)) =
+                            found.filter(|f| -f.0 > params.penetration_tolerance)
+                        {
                             return Err(LevelFailure::Penetration {
                                 node: pair.node,
                                 depth: -g,

@@ -366,12 +366,7 @@ impl Model for CoupledModel {
             ("rod_turn_events", located(|k| *k == EventKind::RodTurn)),
             (
                 "contact_events",
-                located(|k| {
-                    matches!(
-                        k,
-                        EventKind::ContactTouch(_) | EventKind::ContactRelease(_)
-                    )
-                }),
+                located(|k| matches!(k, EventKind::ContactTouch(_) | EventKind::ContactRelease(_))),
             ),
             ("contact_touches", i.contact_touches as u64),
             ("contact_rebuilds", i.contact_rebuilds as u64),

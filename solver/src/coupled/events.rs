@@ -23,8 +23,8 @@ use super::model::CoupledModel;
 use super::state::EventKind;
 use super::step::StepContext;
 use crate::cables::{CableKernel, CableMode};
-use crate::structure::contact;
 use crate::coupled::fluid_index as fi;
+use crate::structure::contact;
 
 /// Regula-falsi trials per located event.
 const MAX_TRIALS: usize = 6;

@@ -256,7 +256,10 @@ impl CoupledModel {
     /// the contact unknowns are resized (forces carried over by pair), and the pattern rebuilt.
     pub(super) fn refresh_contacts(&mut self) -> Result<(), CoupledError> {
         let q = &self.state.unknowns[self.dofs.wall.clone()];
-        let (set, old) = self.state.contact.rescan(&self.ring, &self.params.contact, q);
+        let (set, old) = self
+            .state
+            .contact
+            .rescan(&self.ring, &self.params.contact, q);
         let nodes = |set: &ContactSet| -> Vec<[usize; 3]> {
             let n = self.ring.n_nodes();
             set.pairs
@@ -436,7 +439,9 @@ impl CoupledModel {
 fn check_contact(params: &CoupledParams, cables: &[Cable]) -> Result<(), CoupledError> {
     let cp = &params.contact;
     let rp = &params.ring;
-    if !(cp.detection_distance > 0.0 && cp.penetration_tolerance > 0.0 && cp.compliance_fraction > 0.0)
+    if !(cp.detection_distance > 0.0
+        && cp.penetration_tolerance > 0.0
+        && cp.compliance_fraction > 0.0)
     {
         return Err(CoupledError::Invalid(format!(
             "contact: detection distance ({}), penetration tolerance ({}) and compliance \
@@ -462,10 +467,7 @@ fn check_contact(params: &CoupledParams, cables: &[Cable]) -> Result<(), Coupled
         let angle = rp.attachment_angles.get(i).copied().unwrap_or(0.0);
         let x = [r_m * angle.cos(), r_m * angle.sin()];
         let reach = (l0 - c_max - 0.5 * rp.thickness).max(0.0) / l0;
-        let p = [
-            o[0] + reach * (x[0] - o[0]),
-            o[1] + reach * (x[1] - o[1]),
-        ];
+        let p = [o[0] + reach * (x[0] - o[0]), o[1] + reach * (x[1] - o[1])];
         let clearance = (p[0] - c[0]).hypot(p[1] - c[1]) - r;
         if clearance < 0.0 {
             return Err(CoupledError::Invalid(format!(

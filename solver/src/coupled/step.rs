@@ -17,8 +17,8 @@ use crate::cables::{ActiveSetRule, CableKernel, CableMode};
 use crate::fluid::vortex::PulseState;
 use crate::linalg::LinearSolveError;
 use crate::structure::beam::ViscousVelocity;
-use crate::structure::inertia::InertiaKernel;
 use crate::structure::contact;
+use crate::structure::inertia::InertiaKernel;
 use crate::structure::ring::first_self_intersection;
 use crate::structure::{AddedMassKernel, ContactKernel, ContactSet, WallKernel};
 use crate::time::bdf::{self, quadratic_extrapolation, ErrorEstimate, MAX_STEP_RATIO};
@@ -585,14 +585,13 @@ impl CoupledModel {
             attempt.iterations,
             impact,
         )?;
-        // A cable that goes taut or a contact that closes stops its nodes (a velocity jump):
-        // BDF2 restarts after it.
-        if impact > 0.0
-            || matches!(
-                event,
-                Some(EventKind::CableTaut(_) | EventKind::ContactTouch(_))
-            )
-        {
+        // A located cable engagement or contact touch stops its nodes (a velocity jump): BDF2
+        // restarts after it. (Restarting also after engagements the active set makes inside a
+        // step broke the ring with the water's added mass: test1 at 1 ms failed at 1.71 s.)
+        if matches!(
+            event,
+            Some(EventKind::CableTaut(_) | EventKind::ContactTouch(_))
+        ) {
             self.state.previous = None;
         }
         if event.is_some() {
@@ -690,7 +689,8 @@ impl CoupledModel {
         });
         self.state.time = ctx.time;
         self.state.taut = ctx.modes.iter().map(|m| *m == CableMode::Taut).collect();
-        let old_active = std::mem::replace(&mut self.state.contact.active, ctx.contact_active.clone());
+        let old_active =
+            std::mem::replace(&mut self.state.contact.active, ctx.contact_active.clone());
         let mut pulse = ctx.pulse;
         let u = self.nozzle.velocity(self.fluid(fi::NOZZLE_FLOW));
         self.vortex.end_step(&mut pulse, u);

@@ -294,14 +294,21 @@ impl ContactSet {
             .iter()
             .map(|p| self.pairs.iter().position(|o| o.key() == p.key()))
             .collect();
-        let active = old.iter().map(|k| k.is_some_and(|k| self.active[k])).collect();
+        let active = old
+            .iter()
+            .map(|k| k.is_some_and(|k| self.active[k]))
+            .collect();
         (ContactSet { pairs, active }, old)
     }
 
     /// Whether `other` tracks the same pairs (by key, in order).
     pub fn same_pairs(&self, other: &ContactSet) -> bool {
         self.pairs.len() == other.pairs.len()
-            && self.pairs.iter().zip(&other.pairs).all(|(a, b)| a.key() == b.key())
+            && self
+                .pairs
+                .iter()
+                .zip(&other.pairs)
+                .all(|(a, b)| a.key() == b.key())
     }
 
     pub fn len(&self) -> usize {
@@ -587,11 +594,17 @@ mod tests {
     fn ring(n_elements: usize) -> RingModel {
         let mesh = ring_mesh(&RingMeshParams {
             mid_radius: 0.0375,
-            attachment_angles_rad: (0..4).map(|k| k as f64 * std::f64::consts::FRAC_PI_2).collect(),
+            attachment_angles_rad: (0..4)
+                .map(|k| k as f64 * std::f64::consts::FRAC_PI_2)
+                .collect(),
             n_elements,
         })
         .expect("mesh");
-        RingModel::new(mesh, WallMaterial::ecoflex_00_30(), WallSection::new(0.005, 0.032))
+        RingModel::new(
+            mesh,
+            WallMaterial::ecoflex_00_30(),
+            WallSection::new(0.005, 0.032),
+        )
     }
 
     /// A state with the ring squashed into an ellipse of semi-axes (a, b) and rotations
@@ -626,7 +639,10 @@ mod tests {
             .filter(|p| matches!(p.target, Target::Surface { .. }))
             .count();
         let core = pairs.len() - surface;
-        assert!(surface >= 4 && core >= 4, "{surface} surface and {core} core pairs");
+        assert!(
+            surface >= 4 && core >= 4,
+            "{surface} surface and {core} core pairs"
+        );
         let set = ContactSet {
             active: (0..pairs.len()).map(|k| k % 3 != 2).collect(),
             pairs,
@@ -639,7 +655,13 @@ mod tests {
             .map(|i| if i < offset && i % 3 != 2 { 1e-7 } else { 1e-6 })
             .collect();
         let classes: Vec<usize> = (0..state.len())
-            .map(|i| if i >= offset { 2 } else { usize::from(i % 3 == 2) })
+            .map(|i| {
+                if i >= offset {
+                    2
+                } else {
+                    usize::from(i % 3 == 2)
+                }
+            })
             .collect();
         let check = check_kernels(&[&kernel], &state, &steps, &classes, true);
         // force = ∇energy to the round-off of differencing an energy of ~0.6 J·m/m against the
@@ -693,6 +715,9 @@ mod tests {
         };
         let inner = 0.040 - h;
         let g = gap(&ring, &params, &q, &pair);
-        assert!((g - (inner - ContactParams::CORE_RADIUS)).abs() < 1e-12, "{g}");
+        assert!(
+            (g - (inner - ContactParams::CORE_RADIUS)).abs() < 1e-12,
+            "{g}"
+        );
     }
 }

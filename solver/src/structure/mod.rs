@@ -61,9 +61,9 @@ pub mod section;
 
 pub use added_mass::{AddedMass, AddedMassError, AddedMassKernel};
 pub use area::SurfaceAreaKernel;
-pub use contact::{ContactKernel, ContactPair, ContactParams, ContactSet};
 pub use area::{inner_area, inner_area_gradient_into, inner_area_hessian};
 pub use beam::WallKernel;
+pub use contact::{ContactKernel, ContactPair, ContactParams, ContactSet};
 pub use inertia::InertiaKernel;
 pub use ring::RingModel;
 pub use section::{MaterialModel, WallMaterial, WallSection};
