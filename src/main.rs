@@ -9,7 +9,7 @@ use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use softjet_postproc as postproc;
 use softjet_solver::analyses::{self, RunOptions};
-use softjet_solver::case::{self, CaseError, LoadedCase, ModelKind};
+use softjet_solver::case::{self, CaseError, LoadedCase, ModelKind, RateReading};
 use softjet_solver::lumped::LumpedModel;
 use softjet_solver::output::{Status, Summary};
 use std::io::IsTerminal;
@@ -162,6 +162,7 @@ fn check(path: &Path, json: bool) -> Result<ExitCode, Failure> {
             1e6 * c.body.max_expelled_volume,
             c.body.max_expelled_volume / c.nozzle.area_times_diameter()
         );
+        println!("# {}", rod_speed_line(&c.actuation));
         println!("# Resolved case (every default filled in):\n");
         println!("{}", loaded.resolved_toml());
         println!("# Derived quantities");
@@ -174,12 +175,42 @@ fn check(path: &Path, json: bool) -> Result<ExitCode, Failure> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// Where the rod speed w came from, with its value in rad/s and rpm (a resolved case).
+fn rod_speed_line(a: &case::Actuation) -> String {
+    let w = a.angular_velocity();
+    let rpm = w * 60.0 / std::f64::consts::TAU;
+    let source = match (a.rate_reading, a.pulsation_label_hz) {
+        (Some(RateReading::PulseFrequency), Some(f)) => {
+            format!("rate_reading \"pulse-frequency\": 2π × {f} Hz, one rod revolution per pulse")
+        }
+        (Some(RateReading::PaperModel), Some(f)) => format!(
+            "rate_reading \"paper-model\": 2 × {f} Hz, the paper's model section as published"
+        ),
+        (None, Some(_)) => "angular_velocity, given explicitly".into(),
+        _ => "angular_velocity, the default (no pulsation label)".into(),
+    };
+    let line = format!("rod speed w = {w:.4} rad/s ({rpm:.1} rpm), from {source}");
+    if a.drive == Some(case::Drive::Motor) {
+        let (w0, ts) = (
+            a.motor_no_load_speed.unwrap_or(f64::NAN),
+            a.motor_stall_torque.unwrap_or(f64::NAN),
+        );
+        format!(
+            "{line}\n# drive = \"motor\": the gearmotor line (unloaded {w0:.3} rad/s = {:.0} rpm, stall \
+             {ts:.4} N m) sets the rod speed; w above only sets the swim metrics' cycle",
+            w0 * 60.0 / std::f64::consts::TAU
+        )
+    } else {
+        line
+    }
+}
+
 /// Quantities a user wants before running: stroke ratios, periods, the model's volume.
 fn derived_quantities(loaded: &LoadedCase) -> Result<serde_json::Value, Failure> {
     use std::f64::consts::{PI, TAU};
     let c = &loaded.case;
     let (area, ad) = (c.nozzle.area(), c.nozzle.area_times_diameter());
-    let w = c.actuation.angular_velocity;
+    let w = c.actuation.angular_velocity();
     let mut out = serde_json::Map::new();
     let mut put = |k: &str, v: f64| {
         out.insert(k.to_string(), serde_json::json!(round_sig(v, 6)));
@@ -188,6 +219,8 @@ fn derived_quantities(loaded: &LoadedCase) -> Result<serde_json::Value, Failure>
     put("nozzle_area_times_diameter_m3", ad);
     put("nominal_stroke_ratio", c.body.max_expelled_volume / ad);
     put("nominal_stroke_volume_m3", c.body.max_expelled_volume);
+    put("rod_angular_velocity_rad_per_s", w);
+    put("rod_speed_rpm", w * 60.0 / TAU);
     put("rod_revolution_period_s", TAU / w);
     put("release_half_turn_s", PI / w);
     put("max_cable_contraction_m", 2.0 * c.actuation.rod_length);
@@ -202,6 +235,10 @@ fn derived_quantities(loaded: &LoadedCase) -> Result<serde_json::Value, Failure>
         put("lumped_full_stroke_ratio", v / ad);
         put("inflation_time_s", c.lumped.inflation_time);
     }
+    out.insert(
+        "rate_reading".to_string(),
+        serde_json::json!(c.actuation.rate_reading.map(RateReading::as_str)),
+    );
     Ok(serde_json::Value::Object(out))
 }
 
@@ -366,9 +403,7 @@ fn compare(path: &Path, output: Option<PathBuf>, json: bool) -> Result<ExitCode,
         output_dir: dir.clone(),
         git_commit: env!("SOFTJET_GIT_COMMIT").to_string(),
         interrupt: &INTERRUPTED,
-        on_run: Some(Box::new(|model: ModelKind| {
-            eprintln!("running the {} model ...", model.as_str())
-        })),
+        on_run: Some(Box::new(|run: &str| eprintln!("running {run} ..."))),
     };
     let c = compare::run_comparison(&loaded, options).map_err(|e| match e {
         ComparisonError::NotSwim { .. }

@@ -151,6 +151,184 @@ fn check_prints_the_papers_stroke_ratios() {
     }
 }
 
+/// `check --json` of a case text: (exit code, derived quantities or stderr).
+fn check_json(name: &str, text: &str) -> (Option<i32>, serde_json::Value, String) {
+    let dir = scratch(name);
+    let path = dir.join("case.toml");
+    std::fs::write(&path, text).unwrap();
+    let out = softjet(&["check", "--json", path.to_str().unwrap()]);
+    let v = serde_json::from_slice(&out.stdout).unwrap_or(serde_json::Value::Null);
+    (out.status.code(), v, stderr(&out))
+}
+
+#[test]
+fn the_rate_reading_sets_the_rod_speed_and_defaults_by_model() {
+    let case = |model: &str, actuation: &str| {
+        format!(
+            "[case]\nname = \"r\"\nmodel = \"{model}\"\n[actuation]\n{actuation}\n\
+             [nozzle]\nlength = 0.02\ndiameter = 0.03\n[time]\nend = 1.0\nstep = 2.0e-3\n"
+        )
+    };
+    let tau = std::f64::consts::TAU;
+    for (model, actuation, reading, w) in [
+        (
+            "ring",
+            "pulsation_label_hz = 1.88",
+            "pulse-frequency",
+            tau * 1.88,
+        ),
+        ("lumped", "pulsation_label_hz = 1.88", "paper-model", 3.76),
+        (
+            "ring",
+            "pulsation_label_hz = 2.66\nrate_reading = \"paper-model\"",
+            "paper-model",
+            5.32,
+        ),
+        (
+            "lumped",
+            "pulsation_label_hz = 2.66\nrate_reading = \"pulse-frequency\"",
+            "pulse-frequency",
+            tau * 2.66,
+        ),
+    ] {
+        let (code, v, err) = check_json("reading", &case(model, actuation));
+        assert_eq!(code, Some(0), "{model} {actuation}: {err}");
+        let got = v["case"]["actuation"]["angular_velocity"].as_f64().unwrap();
+        assert!(
+            (got - w).abs() < 1e-12 * w,
+            "{model} {actuation}: w = {got}"
+        );
+        assert_eq!(v["case"]["actuation"]["rate_reading"], reading);
+        assert_eq!(v["derived"]["rate_reading"], reading);
+        let rpm = v["derived"]["rod_speed_rpm"].as_f64().unwrap();
+        assert!((rpm - w * 60.0 / tau).abs() < 1e-3, "{rpm}");
+    }
+    // An explicit w is used as given; no reading is recorded.
+    let (code, v, err) = check_json(
+        "explicit",
+        &case("ring", "pulsation_label_hz = 1.88\nangular_velocity = 3.76"),
+    );
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(v["case"]["actuation"]["angular_velocity"], 3.76);
+    assert!(v["case"]["actuation"]["rate_reading"].is_null());
+    // The human output says which reading and the rpm.
+    let dir = scratch("reading-text");
+    let path = dir.join("case.toml");
+    std::fs::write(&path, case("ring", "pulsation_label_hz = 1.88")).unwrap();
+    let out = softjet(&["check", path.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains(
+            "rod speed w = 11.8124 rad/s (112.8 rpm), from rate_reading \"pulse-frequency\""
+        ),
+        "{text}"
+    );
+}
+
+#[test]
+fn a_bad_rate_reading_or_a_disagreeing_pair_is_rejected() {
+    assert_rejected(
+        "reading-value",
+        |t| t.replace("\"paper-model\"", "\"paper\""),
+        &[
+            "case.toml:26:16: actuation.rate_reading",
+            "pulse-frequency",
+            "paper-model",
+        ],
+    );
+    assert_rejected(
+        "reading-both",
+        |t| t.replace("rate_reading", "angular_velocity = 11.81\nrate_reading"),
+        &[
+            "case.toml:26:20: actuation.angular_velocity",
+            "11.81 rad/s is given together with rate_reading = \"paper-model\"",
+            "3.760000 rad/s",
+            "not both",
+        ],
+    );
+    assert_rejected(
+        "reading-no-label",
+        |t| t.replace("pulsation_label_hz = 1.88", ""),
+        &[
+            "actuation.rate_reading",
+            "reads actuation.pulsation_label_hz, which the case does not give",
+        ],
+    );
+    assert_rejected(
+        "motor-voltage",
+        |t| {
+            t.replace(
+                "rod_length = 0.014",
+                "rod_length = 0.014\nmotor_voltage = 12.0",
+            )
+        },
+        &[
+            "actuation.motor_voltage",
+            "must be in (0, 8.4] V (got 12 V)",
+        ],
+    );
+    assert_rejected(
+        "motor-both",
+        |t| {
+            t.replace(
+                "rod_length = 0.014",
+                "rod_length = 0.014\nmotor_voltage = 6.0\nmotor_stall_torque = 0.2",
+            )
+        },
+        &["actuation.motor_stall_torque", "0.192000 N m", "not both"],
+    );
+}
+
+#[test]
+fn the_motor_voltage_follows_the_table_i_line() {
+    let tau = std::f64::consts::TAU;
+    for (volts, rpm, stall) in [
+        (3.0, 85.0, 0.110),
+        (6.0, 169.0, 0.192),
+        (6.5, 183.0, 0.2056667),
+        (8.0, 225.0, 0.2466667),
+    ] {
+        let text = std::fs::read_to_string(repo().join("cases/serchi2013/test1-ring.toml"))
+            .unwrap()
+            .replace(
+                "[nozzle]",
+                &format!("drive = \"motor\"\nmotor_voltage = {volts}\n\n[nozzle]"),
+            );
+        let (code, v, err) = check_json("voltage", &text);
+        assert_eq!(code, Some(0), "{volts} V: {err}");
+        let a = &v["case"]["actuation"];
+        let speed = a["motor_no_load_speed"].as_f64().unwrap() * 60.0 / tau;
+        let torque = a["motor_stall_torque"].as_f64().unwrap();
+        assert!((speed - rpm).abs() < 1e-9, "{volts} V: {speed} rpm");
+        assert!((torque - stall).abs() < 1e-7, "{volts} V: {torque} N m");
+    }
+}
+
+#[test]
+fn the_paper_rate_variants_are_the_ring_cases_at_the_paper_rate() {
+    use softjet_solver::case::{load, parse_str};
+    for test in 1..=6 {
+        let text =
+            std::fs::read_to_string(repo().join(format!("cases/serchi2013/test{test}-ring.toml")))
+                .unwrap();
+        let edited = text.replace("\"pulse-frequency\"", "\"paper-model\"");
+        assert_ne!(text, edited, "test {test}: the ring case says its reading");
+        let variant =
+            load(&repo().join(format!("cases/serchi2013/paper-rate/test{test}-ring.toml")))
+                .unwrap();
+        let mut expected = parse_str(&edited).unwrap();
+        expected.case.name = variant.case.case.name.clone();
+        expected.case.description = variant.case.case.description.clone();
+        // The lumped-only keys the ring files carry are the defaults the variants leave out.
+        assert_eq!(variant.case, expected, "test {test}");
+        let w = variant.case.actuation.angular_velocity();
+        assert!(
+            (w - [3.76, 5.32][(test + 1) % 2]).abs() < 1e-15,
+            "test {test}: {w}"
+        );
+    }
+}
+
 #[test]
 fn every_bundled_case_validates() {
     let mut n = 0;
@@ -614,8 +792,10 @@ fn post_compare_tabulates_and_plots_speed_versus_rate() {
 }
 
 #[test]
-fn compare_runs_both_models_and_prints_one_json_object() {
-    let dir = scratch("compare");
+fn compare_runs_both_models_at_both_rate_readings_and_prints_one_json_object() {
+    // Not "compare": that folder is post_compare_tabulates_and_plots_speed_versus_rate's, and
+    // the two tests run in parallel.
+    let dir = scratch("compare-run");
     let case = dir.join("case.toml");
     let text = std::fs::read_to_string(repo().join("cases/serchi2013/test1.toml"))
         .unwrap()
@@ -635,19 +815,80 @@ fn compare_runs_both_models_and_prints_one_json_object() {
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert_eq!(v["lumped"]["model"], "lumped");
     assert_eq!(v["ring"]["model"], "ring");
-    for model in ["lumped", "ring"] {
-        assert_eq!(v[model]["status"], "completed");
-        assert!(
-            v[model]["mean_speed_m_per_s"].as_f64().unwrap() > 0.0,
-            "{model}"
-        );
-        assert!(out_dir.join(model).join("result.h5").is_file());
+    // Each model at both readings of the rates, labelled by model and reading.
+    let tau = std::f64::consts::TAU;
+    let runs = v["runs"].as_array().unwrap();
+    let expected = [
+        (
+            "lumped, paper rate",
+            "lumped",
+            "paper-model",
+            3.76,
+            "lumped-paper-rate",
+        ),
+        (
+            "ring, 2πf",
+            "ring",
+            "pulse-frequency",
+            tau * 1.88,
+            "ring-2pif",
+        ),
+        (
+            "ring, paper rate",
+            "ring",
+            "paper-model",
+            3.76,
+            "ring-paper-rate",
+        ),
+        (
+            "lumped, 2πf",
+            "lumped",
+            "pulse-frequency",
+            tau * 1.88,
+            "lumped-2pif",
+        ),
+    ];
+    assert_eq!(runs.len(), expected.len());
+    for (run, (label, model, reading, w, folder)) in runs.iter().zip(expected) {
+        assert_eq!(run["label"], label);
+        assert_eq!(run["model"], model);
+        assert_eq!(run["rate_reading"], reading);
+        assert_eq!(run["folder"], folder);
+        let got = run["angular_velocity_rad_per_s"].as_f64().unwrap();
+        assert!((got - w).abs() < 1e-12 * w, "{label}: {got}");
+        let s = &run["summary"];
+        assert_eq!(s["status"], "completed", "{label}");
+        assert!(s["mean_speed_m_per_s"].as_f64().unwrap() > 0.0, "{label}");
+        assert!(out_dir.join(folder).join("result.h5").is_file(), "{label}");
     }
+    // The headline keys are each model at its default reading.
+    assert_eq!(v["lumped"], runs[0]["summary"]);
+    assert_eq!(v["ring"], runs[1]["summary"]);
     // Only the ring model has refill paths to split.
     assert!(v["lumped"].get("refill_valve_fraction").is_none());
     assert!(v["ring"]["refill_valve_fraction"].as_f64().is_some());
-    assert!(out_dir.join("figures/compare-velocity.svg").is_file());
-    assert!(out_dir.join("compare.md").is_file());
+    let velocity = std::fs::read_to_string(out_dir.join("figures/compare-velocity.svg")).unwrap();
+    let rate = std::fs::read_to_string(out_dir.join("figures/speed-vs-rate.svg")).unwrap();
+    for (label, ..) in expected {
+        assert!(
+            velocity.contains(label),
+            "compare-velocity.svg lacks {label:?}"
+        );
+    }
+    assert!(rate.contains("rod revolution frequency") && rate.contains("ring model"));
+    let table = std::fs::read_to_string(out_dir.join("compare.md")).unwrap();
+    assert!(
+        table.starts_with(
+            "| serchi2013-test1 | lumped, paper rate | ring, 2πf | ring, paper rate | lumped, 2πf |"
+        ),
+        "{table}"
+    );
+    assert!(
+        table.contains("| rod speed w (rad/s) | 3.76 | 11.81 | 3.76 | 11.81 |"),
+        "{table}"
+    );
+    let summary = std::fs::read_to_string(out_dir.join("summary.md")).unwrap();
+    assert!(summary.contains("| ring, 2πf |"), "{summary}");
 }
 
 #[test]

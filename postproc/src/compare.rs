@@ -1,6 +1,8 @@
 //! `softjet post --compare A B ...`: several results overlaid, the speed-versus-rate picture of
 //! the paper's Fig. 3(d), and a summary table (markdown and CSV); and `softjet compare CASE`
-//! ([`run_comparison`]): one swim case run with the lumped and with the ring model, side by side.
+//! ([`run_comparison`]): one swim case run with the lumped and with the ring model, each at both
+//! readings of the paper's rates (w = 2 f as its model section, w = 2π f as the experiments
+//! ran; docs/physics.md §1.1), side by side.
 //!
 //! Rate axis: the paper plots its tests at their Hz labels (1.88 and 2.66 Hz), so when every
 //! result's case has `actuation.pulsation_label_hz` the axis is that label; otherwise the rod's
@@ -14,7 +16,7 @@ use crate::plot::{Line, Panel, StackedFigure};
 use crate::result::RunResult;
 use crate::{draw_planned, figures::Planned, PostError, FIGURES_DIR, REPORT_FILE};
 use softjet_solver::analyses::{self, RunError, RunOptions};
-use softjet_solver::case::{self, AnalysisKind, LoadedCase, ModelKind};
+use softjet_solver::case::{self, AnalysisKind, LoadedCase, ModelKind, RateReading};
 use softjet_solver::output::{Status, Summary};
 use std::collections::BTreeMap;
 use std::f64::consts::TAU;
@@ -54,13 +56,51 @@ pub fn rate_axis(results: &[RunResult]) -> (String, Vec<f64>) {
             labels.into_iter().flatten().collect(),
         )
     } else {
-        (
-            "rod revolution frequency w/2π (Hz)".into(),
-            results
-                .iter()
-                .map(|r| r.case_f64("actuation.angular_velocity").unwrap_or(f64::NAN) / TAU)
-                .collect(),
-        )
+        (ROD_RATE_AXIS.into(), results.iter().map(rod_rate).collect())
+    }
+}
+
+/// The axis of the rod's revolution frequency.
+const ROD_RATE_AXIS: &str = "rod revolution frequency w/2π (Hz)";
+
+/// w/2π of a result's case, Hz (NaN without one).
+fn rod_rate(r: &RunResult) -> f64 {
+    r.case_f64("actuation.angular_velocity").unwrap_or(f64::NAN) / TAU
+}
+
+/// Mean speed versus the rod's revolution frequency w/2π, one line per model: the runs of
+/// `softjet compare` (one case, one nozzle, several rates).
+fn speed_versus_rod_rate(results: &[RunResult], metrics: &[Option<RunMetrics>]) -> StackedFigure {
+    let mut groups: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
+    for (r, m) in results.iter().zip(metrics) {
+        if let Some(m) = m {
+            groups
+                .entry(r.attr("model").to_string())
+                .or_default()
+                .push((rod_rate(r), 1e3 * m.swim.mean_speed));
+        }
+    }
+    let lines = groups
+        .into_iter()
+        .enumerate()
+        .map(|(i, (model, mut pts))| {
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let (x, y) = pts.into_iter().unzip();
+            let mut line = Line::new(format!("{model} model"), x, y, i);
+            line.markers = true;
+            line.marker_size = 8;
+            line
+        })
+        .collect();
+    StackedFigure {
+        x_label: ROD_RATE_AXIS.into(),
+        panels: vec![Panel {
+            y_label: "mean speed (mm/s)".into(),
+            lines,
+            ..Panel::default()
+        }],
+        pad_x: true,
+        legend: crate::plot::Corner::UpperLeft,
     }
 }
 
@@ -119,6 +159,7 @@ pub fn speed_versus_rate(results: &[RunResult], metrics: &[Option<RunMetrics>]) 
 /// time since their start so that runs of different rates share the axis.
 fn overlay(
     results: &[RunResult],
+    names: &[String],
     metrics: &[Option<RunMetrics>],
     path: &str,
     y_label: &str,
@@ -126,7 +167,7 @@ fn overlay(
     detail: bool,
 ) -> Option<StackedFigure> {
     let mut lines = Vec::new();
-    for (i, (r, m)) in results.iter().zip(metrics).enumerate() {
+    for (i, ((r, m), name)) in results.iter().zip(metrics).zip(names).enumerate() {
         let Some(v) = r.scalar(path).filter(|v| v.len() >= 2) else {
             continue;
         };
@@ -143,7 +184,7 @@ fn overlay(
             .filter(|(t, _)| **t >= a - 1e-12 && **t <= b + 1e-12)
             .map(|(&t, &v)| (t - shift, scale * v))
             .unzip();
-        let mut l = Line::new(r.label(), x, y, i);
+        let mut l = Line::new(name.clone(), x, y, i);
         l.dashed = i >= crate::plot::PALETTE.len();
         lines.push(l);
     }
@@ -163,16 +204,40 @@ fn overlay(
 }
 
 /// Reads the results, writes figures, `summary.md`, `summary.csv` and `report.md` into `out`.
+/// Results are named by their case names and grouped by nozzle.
 pub fn compare(paths: &[PathBuf], out: &Path) -> Result<CompareInfo, PostError> {
+    compare_labelled(paths, None, out)
+}
+
+/// [`compare`], with `labels` (one per path) naming the results in tables and legends instead
+/// of their case names; the speed-versus-rate figure then plots against the rod's revolution
+/// frequency w/2π with one line per model (the runs of one case at several rates).
+pub fn compare_labelled(
+    paths: &[PathBuf],
+    labels: Option<&[String]>,
+    out: &Path,
+) -> Result<CompareInfo, PostError> {
     let results = paths
         .iter()
         .map(|p| RunResult::open(p))
         .collect::<Result<Vec<_>, _>>()?;
+    let names: Vec<String> = match labels {
+        Some(l) => {
+            assert_eq!(l.len(), results.len(), "one label per result");
+            l.to_vec()
+        }
+        None => results.iter().map(RunResult::label).collect(),
+    };
     let metrics: Vec<Option<RunMetrics>> = results.iter().map(|r| run_metrics(r).ok()).collect();
     let rows: Vec<_> = results
         .iter()
         .zip(&metrics)
-        .map(|(r, m)| summary_row(r, m.as_ref()))
+        .zip(&names)
+        .map(|((r, m), name)| {
+            let mut row = summary_row(r, m.as_ref());
+            row.label = name.clone();
+            row
+        })
         .collect();
     std::fs::create_dir_all(out).map_err(|source| PostError::Write {
         path: out.to_path_buf(),
@@ -190,10 +255,11 @@ pub fn compare(paths: &[PathBuf], out: &Path) -> Result<CompareInfo, PostError> 
     let summary_md = write(SUMMARY_MD, table.clone())?;
     let summary_csv = write(SUMMARY_CSV, csv_table(&rows))?;
 
-    let mut planned = vec![Planned::Stacked(
-        "speed-vs-rate",
-        speed_versus_rate(&results, &metrics),
-    )];
+    let speed_figure = match labels {
+        Some(_) => speed_versus_rod_rate(&results, &metrics),
+        None => speed_versus_rate(&results, &metrics),
+    };
+    let mut planned = vec![Planned::Stacked("speed-vs-rate", speed_figure)];
     for (name, path, label, scale, detail) in [
         (
             "compare-velocity",
@@ -218,7 +284,7 @@ pub fn compare(paths: &[PathBuf], out: &Path) -> Result<CompareInfo, PostError> 
             true,
         ),
     ] {
-        match overlay(&results, &metrics, path, label, scale, detail) {
+        match overlay(&results, &names, &metrics, path, label, scale, detail) {
             Some(f) => planned.push(Planned::Stacked(name, f)),
             None => planned.push(Planned::Skipped(name, format!("no result has /{path}"))),
         }
@@ -226,16 +292,19 @@ pub fn compare(paths: &[PathBuf], out: &Path) -> Result<CompareInfo, PostError> 
     let (figures, notes) = draw_planned(&planned, &out.join(FIGURES_DIR))?;
 
     let mut report = String::from("# Comparison\n\n");
-    for (r, p) in results.iter().zip(paths) {
+    for ((r, p), name) in results.iter().zip(paths).zip(&names) {
         let _ = writeln!(
             report,
-            "- {} ({} model): `{}`",
-            r.label(),
+            "- {name} ({} model, w = {:.2} rad/s): `{}`",
             r.attr("model"),
+            r.case_f64("actuation.angular_velocity").unwrap_or(f64::NAN),
             p.display()
         );
     }
-    let (rate_label, _) = rate_axis(&results);
+    let rate_label = match labels {
+        Some(_) => ROD_RATE_AXIS.to_string(),
+        None => rate_axis(&results).0,
+    };
     let _ = writeln!(
         report,
         "\nRate axis: {rate_label}. Tables: [{SUMMARY_MD}]({SUMMARY_MD}), [{SUMMARY_CSV}]({SUMMARY_CSV}).\n"
@@ -267,28 +336,118 @@ pub const COMPARE_MD: &str = "compare.md";
 
 /// How to run [`run_comparison`].
 pub struct ComparisonOptions<'a> {
-    /// Output folder: the runs go to DIR/lumped and DIR/ring, the comparison to DIR.
+    /// Output folder: the runs go to DIR/<run folder> ([`ComparedRun::folder`]), the
+    /// comparison to DIR.
     pub output_dir: PathBuf,
     /// `git describe` of the build (stored in the result files).
     pub git_commit: String,
     /// Set from outside (Ctrl-C) to stop the running model cleanly.
     pub interrupt: &'a AtomicBool,
-    /// Called before each model's run.
-    pub on_run: Option<Box<dyn FnMut(ModelKind) + 'a>>,
+    /// Called before each run with its label ("ring, 2πf").
+    pub on_run: Option<Box<dyn FnMut(&str) + 'a>>,
+}
+
+/// One run of a comparison: a model at a rod speed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannedRun {
+    /// The model.
+    pub model: ModelKind,
+    /// The reading of the pulsation label that set w; `None` when the case gives w itself.
+    pub rate_reading: Option<RateReading>,
+    /// The rod speed w, rad/s.
+    pub angular_velocity: f64,
+}
+
+impl PlannedRun {
+    /// Tables and legends: "lumped, paper rate", "ring, 2πf", or "ring, w = 3.76 rad/s".
+    pub fn label(&self) -> String {
+        match self.rate_reading {
+            Some(r) => format!("{}, {}", self.model.as_str(), r.label()),
+            None => format!(
+                "{}, w = {} rad/s",
+                self.model.as_str(),
+                self.angular_velocity
+            ),
+        }
+    }
+
+    /// The run's folder under DIR: "lumped-paper-rate", "ring-2pif", or the bare model name.
+    pub fn folder(&self) -> String {
+        match self.rate_reading {
+            Some(RateReading::PaperModel) => format!("{}-paper-rate", self.model.as_str()),
+            Some(RateReading::PulseFrequency) => format!("{}-2pif", self.model.as_str()),
+            None => self.model.as_str().to_string(),
+        }
+    }
+}
+
+/// The runs of `softjet compare` on `case`. With a pulsation label read by `rate_reading`
+/// (every bundled Table II case): the lumped model at the paper rate (its model as published),
+/// the ring model at 2π f (the experiments' rate) and at the paper rate, and the lumped model at
+/// 2π f (cheap, and it shows what the paper's own model says of the real rate). With an
+/// explicit `angular_velocity`: both models at that w.
+pub fn planned_runs(case: &case::Case) -> Vec<PlannedRun> {
+    let a = &case.actuation;
+    let at = |model, reading: RateReading| PlannedRun {
+        model,
+        rate_reading: Some(reading),
+        angular_velocity: a.read_rate(reading).expect("a reading implies a label"),
+    };
+    match a.rate_reading {
+        Some(_) => vec![
+            at(ModelKind::Lumped, RateReading::PaperModel),
+            at(ModelKind::Ring, RateReading::PulseFrequency),
+            at(ModelKind::Ring, RateReading::PaperModel),
+            at(ModelKind::Lumped, RateReading::PulseFrequency),
+        ],
+        None => [ModelKind::Lumped, ModelKind::Ring]
+            .into_iter()
+            .map(|model| PlannedRun {
+                model,
+                rate_reading: None,
+                angular_velocity: a.angular_velocity(),
+            })
+            .collect(),
+    }
+}
+
+/// A finished run of a comparison.
+#[derive(Debug, Clone)]
+pub struct ComparedRun {
+    /// What was run.
+    pub run: PlannedRun,
+    /// Its summary.
+    pub summary: Summary,
+}
+
+impl ComparedRun {
+    /// One element of `runs` in compare.json.
+    fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "label": self.run.label(),
+            "model": self.run.model.as_str(),
+            "rate_reading": self.run.rate_reading.map(RateReading::as_str),
+            "angular_velocity_rad_per_s": self.run.angular_velocity,
+            "folder": self.run.folder(),
+            "summary": self.summary.to_json(),
+        })
+    }
 }
 
 /// What [`run_comparison`] produced.
 #[derive(Debug, Clone)]
 pub struct Comparison {
-    /// The lumped run's summary.
-    pub lumped: Summary,
-    /// The ring run's summary.
-    pub ring: Summary,
-    /// `{"lumped": summary, "ring": summary}` (also in DIR/compare.json).
+    /// The runs, in [`planned_runs`] order.
+    pub runs: Vec<ComparedRun>,
+    /// DIR/compare.json: `{"lumped": summary, "ring": summary, "runs": [...]}`, where "lumped"
+    /// and "ring" are each model at its default reading (lumped: paper rate; ring: 2π f) or at
+    /// the case's w, and each element of "runs" is `{"label", "model", "rate_reading"
+    /// ("pulse-frequency" | "paper-model" | null), "angular_velocity_rad_per_s", "folder",
+    /// "summary"}`.
     pub json: serde_json::Value,
     /// The side-by-side Markdown table (also in DIR/compare.md).
     pub table: String,
-    /// The overlay figures and tables of `post --compare` on the two runs.
+    /// The overlay figures and tables of `post --compare` on the runs.
     pub figures: CompareInfo,
 }
 
@@ -303,13 +462,13 @@ pub enum ComparisonError {
         /// Its analysis.
         analysis: &'static str,
     },
-    /// The case is not valid for one of the models (bad input).
-    #[error("{}: not valid for the {model} model: {}", path.display(), problems.join("; "))]
+    /// The case is not valid for one of the runs (bad input).
+    #[error("{}: not valid for the run \"{run}\": {}", path.display(), problems.join("; "))]
     Invalid {
         /// The case file.
         path: PathBuf,
-        /// The model.
-        model: &'static str,
+        /// The run's label.
+        run: String,
         /// "key: problem" for each problem.
         problems: Vec<String>,
     },
@@ -317,10 +476,10 @@ pub enum ComparisonError {
     #[error(transparent)]
     Run(#[from] RunError),
     /// A run failed or was interrupted (its data are kept).
-    #[error("the {model} run did not complete: {message} (data in {})", result_path.display())]
+    #[error("the run \"{run}\" did not complete: {message} (data in {})", result_path.display())]
     Incomplete {
-        /// The model.
-        model: &'static str,
+        /// The run's label.
+        run: String,
         /// The run's message.
         message: String,
         /// Its result file.
@@ -331,9 +490,9 @@ pub enum ComparisonError {
     Post(#[from] PostError),
 }
 
-/// `softjet compare`: runs the swim case `loaded` with the lumped and with the ring model (its
-/// `model` key is overridden), writes DIR/lumped and DIR/ring, the `post --compare` figures and
-/// tables, DIR/compare.json and DIR/compare.md.
+/// `softjet compare`: runs the swim case `loaded` as [`planned_runs`] says (its `model` key and
+/// rod speed overridden), writes each run to DIR/<folder>, the `post --compare` figures and
+/// tables with the runs' labels, DIR/compare.json and DIR/compare.md.
 pub fn run_comparison(
     loaded: &LoadedCase,
     options: ComparisonOptions<'_>,
@@ -347,23 +506,21 @@ pub fn run_comparison(
     }
     let dir = &options.output_dir;
     let mut on_run = options.on_run;
-    let mut summaries = Vec::new();
-    for model in [ModelKind::Lumped, ModelKind::Ring] {
+    let mut runs = Vec::new();
+    for planned in planned_runs(&loaded.case) {
+        let label = planned.label();
         let mut variant = loaded.clone();
-        variant.case.case.model = model;
-        let problems = case::validate(&variant.case);
-        if !problems.is_empty() {
-            return Err(ComparisonError::Invalid {
+        variant.case =
+            variant_case(&loaded.text, &planned).map_err(|problems| ComparisonError::Invalid {
                 path: path.clone(),
-                model: model.as_str(),
-                problems: problems.iter().map(|(k, m)| format!("{k}: {m}")).collect(),
-            });
-        }
+                run: label.clone(),
+                problems,
+            })?;
         if let Some(f) = on_run.as_mut() {
-            f(model);
+            f(&label);
         }
         let run = RunOptions {
-            output_dir: dir.join(model.as_str()),
+            output_dir: dir.join(planned.folder()),
             git_commit: options.git_commit.clone(),
             interrupt: options.interrupt,
             progress: None,
@@ -371,47 +528,111 @@ pub fn run_comparison(
         let report = analyses::run_case(&variant, run)?;
         if report.summary.status != Status::Completed {
             return Err(ComparisonError::Incomplete {
-                model: model.as_str(),
+                run: label,
                 message: report.summary.message,
                 result_path: report.result_path,
             });
         }
-        summaries.push(report.summary);
+        runs.push(ComparedRun {
+            run: planned,
+            summary: report.summary,
+        });
     }
-    let ring = summaries.pop().expect("two runs");
-    let lumped = summaries.pop().expect("two runs");
-    let runs = [dir.join("lumped"), dir.join("ring")];
-    let figures = compare(&runs, dir)?;
-    let json = serde_json::json!({ "lumped": lumped.to_json(), "ring": ring.to_json() });
+    let paths: Vec<PathBuf> = runs.iter().map(|r| dir.join(r.run.folder())).collect();
+    let labels: Vec<String> = runs.iter().map(|r| r.run.label()).collect();
+    let figures = compare_labelled(&paths, Some(&labels), dir)?;
+    let headline = |model: ModelKind| {
+        runs.iter()
+            .find(|r| {
+                r.run.model == model
+                    && r.run
+                        .rate_reading
+                        .is_none_or(|x| x == RateReading::default_for(model))
+            })
+            .map(|r| r.summary.to_json())
+    };
+    let json = serde_json::json!({
+        "lumped": headline(ModelKind::Lumped),
+        "ring": headline(ModelKind::Ring),
+        "runs": runs.iter().map(ComparedRun::to_json).collect::<Vec<_>>(),
+    });
     let write = |name: &str, text: &str| {
         let path = dir.join(name);
         std::fs::write(&path, text).map_err(|source| PostError::Write { path, source })
     };
     write(COMPARE_JSON, &format!("{json:#}\n"))?;
-    let table = comparison_table(&lumped, &ring);
+    let table = comparison_table(&loaded.case.case.name, &runs);
     write(COMPARE_MD, &table)?;
     Ok(Comparison {
-        lumped,
-        ring,
+        runs,
         json,
         table,
         figures,
     })
 }
 
-/// The side-by-side Markdown table of `softjet compare`.
-pub fn comparison_table(lumped: &Summary, ring: &Summary) -> String {
+/// The case of `text` as `run` needs it, resolved and validated as if the file said so: its
+/// `case.model` replaced and, for a run at a reading, `actuation.rate_reading` set in place of
+/// any `angular_velocity` (so that every default that follows w, such as a prescribed-volume
+/// period, follows it too). Problems as "key: message".
+fn variant_case(text: &str, run: &PlannedRun) -> Result<case::Case, Vec<String>> {
+    let mut table: toml::Table = text.parse().map_err(|e| vec![format!("{e}")])?;
+    let sub = |table: &mut toml::Table, name: &str| {
+        let entry = table
+            .entry(name)
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        entry.as_table_mut().map(std::mem::take).unwrap_or_default()
+    };
+    let mut case_table = sub(&mut table, "case");
+    case_table.insert("model".into(), run.model.as_str().into());
+    table.insert("case".into(), case_table.into());
+    if let Some(reading) = run.rate_reading {
+        let mut actuation = sub(&mut table, "actuation");
+        actuation.remove("angular_velocity");
+        actuation.insert("rate_reading".into(), reading.as_str().into());
+        table.insert("actuation".into(), actuation.into());
+    }
+    case::parse_str(&table.to_string()).map_err(|problems| {
+        problems
+            .iter()
+            .map(|p| format!("{}: {}", p.key, p.message))
+            .collect()
+    })
+}
+
+/// The side-by-side Markdown table of `softjet compare`: one column per run, headed by its
+/// label.
+pub fn comparison_table(case_name: &str, runs: &[ComparedRun]) -> String {
     let row = |name: &str, f: &dyn Fn(&Summary) -> Option<f64>, scale: f64, digits: usize| {
-        let cell = |s: &Summary| match f(s) {
-            Some(v) if v.is_finite() => format!("{:.*}", digits, scale * v),
-            _ => "n/a".to_string(),
-        };
-        format!("| {name} | {} | {} |\n", cell(lumped), cell(ring))
+        let mut line = format!("| {name} |");
+        for r in runs {
+            let cell = match f(&r.summary) {
+                Some(v) if v.is_finite() => format!("{:.*}", digits, scale * v),
+                _ => "n/a".to_string(),
+            };
+            line += &format!(" {cell} |");
+        }
+        line + "\n"
     };
     let sw = |s: &Summary| s.swim.clone();
-    let mut out = format!(
-        "| {} | lumped | ring |\n|---|---|---|\n",
-        lumped.case.trim_end_matches("-ring")
+    let mut out = format!("| {} |", case_name.trim_end_matches("-ring"));
+    for r in runs {
+        out += &format!(" {} |", r.run.label());
+    }
+    out += &format!("\n|---|{}\n", "---|".repeat(runs.len()));
+    let w: Vec<f64> = runs.iter().map(|r| r.run.angular_velocity).collect();
+    let mut by_run = |name: &str, v: &dyn Fn(f64) -> f64, digits: usize| {
+        out += &format!("| {name} |");
+        for &w in &w {
+            out += &format!(" {:.*} |", digits, v(w));
+        }
+        out += "\n";
+    };
+    by_run("rod speed w (rad/s)", &|w| w, 2);
+    by_run(
+        "release half-turn π/w (s)",
+        &|w| std::f64::consts::PI / w,
+        2,
     );
     out += &row(
         "mean speed (mm/s)",

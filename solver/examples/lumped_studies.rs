@@ -27,7 +27,7 @@ fn main() {
             "| {test} | {:.0} x {:.0} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.3} |",
             1e3 * c.nozzle.length,
             1e3 * c.nozzle.diameter,
-            c.actuation.angular_velocity,
+            c.actuation.angular_velocity(),
             1e3 * m.mean_speed,
             1e6 * m.expelled_volume_per_cycle,
             1e6 * m.max_expelled_volume,

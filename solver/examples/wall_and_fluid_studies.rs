@@ -72,7 +72,8 @@ fn main() {
         ));
         if test % 2 == 0 {
             // The same nozzle at the higher rate.
-            loaded.case.actuation.angular_velocity = 5.32;
+            loaded.case.actuation.angular_velocity = Some(5.32);
+            loaded.case.actuation.rate_reading = None;
             loaded.case.actuation.pulsation_label_hz = Some(2.66);
             loaded.case.prescribed_volume.period = Some(2.0 * PI / 5.32);
         }
@@ -105,7 +106,7 @@ fn main() {
             "| {test} | {:.0} x {:.0} | {} | {:.3} | {:.4} | {:.2} % | {:.1} % | {:.1} % | {:.1} | {:.0} | {:.0} |",
             1e3 * c.nozzle.length,
             1e3 * c.nozzle.diameter,
-            c.actuation.angular_velocity,
+            c.actuation.angular_velocity(),
             1e3 * jet,
             1e3 * over,
             100.0 * over / jet,

@@ -50,6 +50,28 @@ pub mod robot {
     /// labelled 1.88 Hz).
     pub const ROD_ANGULAR_VELOCITY: f64 = 3.76;
 
+    /// The two points of the GM12A gearmotor's line in Table I: (voltage V, unloaded speed
+    /// rad/s, stall torque N m) at 3 V (85 rpm, 0.110 N m) and at 6 V (169 rpm, 0.192 N m).
+    pub const GEARMOTOR_TABLE_I: [(f64, f64, f64); 2] = [
+        (3.0, 85.0 * std::f64::consts::TAU / 60.0, 0.110),
+        (6.0, 169.0 * std::f64::consts::TAU / 60.0, 0.192),
+    ];
+    /// Highest motor voltage a case may ask for, V: the robot's two 3.7 V LiPo cells (Sec. III)
+    /// charged full (2 × 4.2 V); the tests ran at "about 8 V and 6.5 V" (Sec. IV).
+    pub const GEARMOTOR_MAX_VOLTAGE: f64 = 8.4;
+
+    /// The gearmotor at `voltage` V, as (unloaded speed ω₀ rad/s, stall torque τ_s N m): the
+    /// straight line through the two points of Table I, ω₀ = 85 + 28 (V − 3) rpm and
+    /// τ_s = 0.110 + 0.02733 (V − 3) N m. Between 3 and 6 V an interpolation; above 6 V (the
+    /// tests' 6.5 and 8 V) an extrapolation, which is what a permanent-magnet DC motor's
+    /// back-EMF and winding resistance give while friction and saturation stay small
+    /// (docs/physics.md, "Which rod speed").
+    pub fn gearmotor_at_voltage(voltage: f64) -> (f64, f64) {
+        let [(v0, w0, t0), (v1, w1, t1)] = GEARMOTOR_TABLE_I;
+        let s = (voltage - v0) / (v1 - v0);
+        (w0 + s * (w1 - w0), t0 + s * (t1 - t0))
+    }
+
     /// The `n` equispaced cable attachment angles from 0, rad.
     pub fn equispaced_angles(n: usize) -> Vec<f64> {
         (0..n)

@@ -123,8 +123,25 @@ impl Case {
         d.release_time.get_or_insert(0.01);
         d.chamber_pressure.get_or_insert(0.0);
 
-        let md = MotorParams::default();
+        // The rod speed: explicit, else the model's reading of the pulsation label, else the
+        // rod's default. A reading without a label is left for `validate` to report.
+        let model = self.case.model;
         let a = &mut self.actuation;
+        if a.angular_velocity.is_none() {
+            let reading = a.rate_reading.unwrap_or(RateReading::default_for(model));
+            match a.read_rate(reading) {
+                Some(w) => {
+                    a.angular_velocity = Some(w);
+                    a.rate_reading = Some(reading);
+                }
+                None => a.angular_velocity = Some(RodParams::default().angular_velocity),
+            }
+        }
+
+        let md = match a.motor_voltage {
+            Some(v) => MotorParams::at_voltage(v),
+            None => MotorParams::default(),
+        };
         a.drive.get_or_insert(Drive::Prescribed);
         a.motor_no_load_speed.get_or_insert(md.no_load_speed);
         a.motor_stall_torque.get_or_insert(md.stall_torque);
@@ -288,7 +305,7 @@ impl Case {
             ring: self.ring_params(),
             rod: RodParams {
                 length: a.rod_length,
-                angular_velocity: a.angular_velocity,
+                angular_velocity: a.angular_velocity(),
                 spin_up_time: sv.rod_spin_up_time.expect("a resolved case"),
                 ..RodParams::default()
             },
@@ -352,7 +369,7 @@ impl Case {
             volume_coefficient: l.volume_coefficient,
             travel: l.attachment_travel.factor(),
             rod_length: self.actuation.rod_length,
-            angular_velocity: self.actuation.angular_velocity,
+            angular_velocity: self.actuation.angular_velocity(),
             time_step: self.time.step,
             recovery: recovery::RecoveryLaw {
                 shape: match l.recovery_shape {

@@ -390,7 +390,7 @@ pub(super) fn run_dynamic_wall(
         .map_err(|e| RunError::Setup(e.to_string()))?;
     let width = case.wall.effective_width;
     let rod_length = case.actuation.rod_length;
-    let w = case.actuation.angular_velocity;
+    let w = case.actuation.angular_velocity();
     let (c_max, t_pull, t_hold, t_release) = (
         d.contraction.unwrap_or(2.0 * rod_length),
         d.pull_time.unwrap_or(0.5),

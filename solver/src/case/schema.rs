@@ -420,28 +420,92 @@ pub struct Actuation {
     /// is c = 2 l sin(α/2) (eq. 7), at most 2 l. > 0.
     #[serde(default = "d_rod_length")]
     pub rod_length: f64,
-    /// Rod angular velocity w, rad/s. Default 3.76 (the paper's model value for the test
-    /// labelled 1.88 Hz). > 0.
-    #[serde(default = "d_angular_velocity")]
-    pub angular_velocity: f64,
-    /// The pulsation rate the paper labels the test with, Hz. Informative only (the paper's
-    /// labels are w/2; see docs/physics.md). Default: none. > 0 if given.
+    /// Rod angular velocity w, rad/s. Default: `rate_reading` applied to `pulsation_label_hz`;
+    /// without a label, 3.76 (the paper's model value for the test labelled 1.88 Hz). Given
+    /// together with `rate_reading` it must equal what the reading gives (the resolved case
+    /// carries both); otherwise give one of them. > 0.
+    #[serde(default)]
+    pub angular_velocity: Option<f64>,
+    /// The pulsation rate the paper labels the test with, Hz (Table II: 1.88 and 2.66).
+    /// Default: none. > 0 if given.
     #[serde(default)]
     pub pulsation_label_hz: Option<f64>,
+    /// How `pulsation_label_hz` becomes the rod speed when `angular_velocity` is not given:
+    /// `"pulse-frequency"` (w = 2π f: f pulses per second, one rod revolution each, as the
+    /// experiments ran) or `"paper-model"` (w = 2 f, the paper's Sec. VI values as published).
+    /// Default: `"paper-model"` for the lumped model (it reproduces the paper's model),
+    /// `"pulse-frequency"` for the ring model. Needs `pulsation_label_hz`. See
+    /// docs/physics.md, "Which rod speed".
+    #[serde(default)]
+    pub rate_reading: Option<RateReading>,
     /// Ring model: `"prescribed"` (default: α = w t with a short spin-up) or `"motor"` (the DC
     /// gearmotor's torque-speed line, loaded by the cables; `angular_velocity` is then unused
     /// except for the cycle length of the metrics).
     #[serde(default)]
     pub drive: Option<Drive>,
-    /// Motor: unloaded speed, rad/s. Default 8.90 (85 rpm at 3 V, Table I). > 0.
+    /// Motor: voltage across the gearmotor, V. Sets `motor_no_load_speed` and
+    /// `motor_stall_torque` from the line through Table I's 3 V and 6 V points (extrapolated
+    /// above 6 V). Default: none (the two keys' own defaults, i.e. 3 V). Given together with
+    /// either key, that key must equal the line's value. 0 < V <= 8.4 (two LiPo cells).
+    #[serde(default)]
+    pub motor_voltage: Option<f64>,
+    /// Motor: unloaded speed, rad/s. Default 8.90 (85 rpm at 3 V, Table I), or the line at
+    /// `motor_voltage`. > 0.
     #[serde(default)]
     pub motor_no_load_speed: Option<f64>,
-    /// Motor: stall torque, N m. Default 0.110 (3 V, Table I). > 0.
+    /// Motor: stall torque, N m. Default 0.110 (3 V, Table I), or the line at `motor_voltage`.
+    /// > 0.
     #[serde(default)]
     pub motor_stall_torque: Option<f64>,
     /// Motor: inertia on the rod shaft, kg m². Default 1e-3 (assumed). >= 0.
     #[serde(default)]
     pub motor_inertia: Option<f64>,
+}
+
+/// How a pulsation rate f (Hz, the paper's test labels) becomes a rod speed w.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RateReading {
+    /// w = 2π f: f pulses per second, one rod revolution per pulse (Fig. 3(d) plots "pps"
+    /// against "Frequency [Hz]"); the rates the experiments ran at.
+    PulseFrequency,
+    /// w = 2 f: the values the paper's model section uses (3.76 and 5.32 rad/s).
+    PaperModel,
+}
+
+impl RateReading {
+    /// The name used in case files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RateReading::PulseFrequency => "pulse-frequency",
+            RateReading::PaperModel => "paper-model",
+        }
+    }
+
+    /// The short label of tables and legends: "2πf" or "paper rate".
+    pub fn label(self) -> &'static str {
+        match self {
+            RateReading::PulseFrequency => "2πf",
+            RateReading::PaperModel => "paper rate",
+        }
+    }
+
+    /// w / f, rad per pulse: 2π or 2.
+    pub fn factor(self) -> f64 {
+        match self {
+            RateReading::PulseFrequency => std::f64::consts::TAU,
+            RateReading::PaperModel => 2.0,
+        }
+    }
+
+    /// The reading a model uses when the case does not say: the lumped model reproduces the
+    /// paper's model as published; every higher-fidelity model drives the rod at 2π f.
+    pub fn default_for(model: ModelKind) -> Self {
+        match model {
+            ModelKind::Lumped => RateReading::PaperModel,
+            ModelKind::Ring => RateReading::PulseFrequency,
+        }
+    }
 }
 
 /// How the rod is driven (ring model).
@@ -455,26 +519,35 @@ pub enum Drive {
 }
 
 impl Actuation {
-    /// One rod revolution (one pulse) 2π/w, s.
+    /// The rod speed w of a resolved case, rad/s.
+    pub fn angular_velocity(&self) -> f64 {
+        self.angular_velocity.expect("a resolved case")
+    }
+
+    /// One rod revolution (one pulse) 2π/w, s (a resolved case).
     pub fn revolution_period(&self) -> f64 {
-        std::f64::consts::TAU / self.angular_velocity
+        std::f64::consts::TAU / self.angular_velocity()
+    }
+
+    /// The rod speed `reading` gives the pulsation label, rad/s; `None` without a label.
+    pub fn read_rate(&self, reading: RateReading) -> Option<f64> {
+        self.pulsation_label_hz.map(|f| reading.factor() * f)
     }
 }
 
 fn d_rod_length() -> f64 {
     robot::ROD_LENGTH
 }
-fn d_angular_velocity() -> f64 {
-    robot::ROD_ANGULAR_VELOCITY
-}
 
 impl Default for Actuation {
     fn default() -> Self {
         Actuation {
             rod_length: d_rod_length(),
-            angular_velocity: d_angular_velocity(),
+            angular_velocity: None,
             pulsation_label_hz: None,
+            rate_reading: None,
             drive: None,
+            motor_voltage: None,
             motor_no_load_speed: None,
             motor_stall_torque: None,
             motor_inertia: None,

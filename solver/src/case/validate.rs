@@ -1,6 +1,7 @@
 //! Physical validation of a parsed case: every problem is collected with its TOML path.
 
 use super::schema::*;
+use crate::common::robot;
 use std::f64::consts::PI;
 
 /// Problems as (TOML path, message); empty when the case is valid.
@@ -141,9 +142,43 @@ impl Validator {
 
     fn actuation(&mut self, a: &Actuation) {
         self.positive("actuation.rod_length", a.rod_length, "m");
-        self.positive("actuation.angular_velocity", a.angular_velocity, "rad/s");
+        let label_ok = a
+            .pulsation_label_hz
+            .is_none_or(|f| f.is_finite() && f > 0.0);
         if let Some(f) = a.pulsation_label_hz {
             self.positive("actuation.pulsation_label_hz", f, "Hz");
+        }
+        // A w read from a bad label would repeat the label's problem.
+        if label_ok || a.rate_reading.is_none() {
+            let w = a.angular_velocity.unwrap_or(f64::NAN);
+            self.positive("actuation.angular_velocity", w, "rad/s");
+        }
+        let Some(reading) = a.rate_reading else {
+            return;
+        };
+        match (a.read_rate(reading), a.angular_velocity) {
+            (None, _) => self.push(
+                "actuation.rate_reading",
+                format!(
+                    "\"{}\" reads actuation.pulsation_label_hz, which the case does not give",
+                    reading.as_str()
+                ),
+            ),
+            // Equal to rounding: the resolved case (`softjet check`) carries both and must
+            // read back; a hand-written pair that disagrees is an error, not a silent choice.
+            (Some(read), Some(w)) if label_ok && (w - read).abs() > 1e-12 * read.abs() => self
+                .push(
+                    "actuation.angular_velocity",
+                    format!(
+                        "{w} rad/s is given together with rate_reading = \"{}\", which reads \
+                         pulsation_label_hz = {} Hz as {:.6} rad/s; give angular_velocity or \
+                         rate_reading, not both",
+                        reading.as_str(),
+                        a.pulsation_label_hz.unwrap_or(f64::NAN),
+                        read
+                    ),
+                ),
+            _ => {}
         }
     }
 
@@ -252,8 +287,9 @@ impl Validator {
                 format!("{} s over {} s is more than 1e9 steps", t.step, t.end),
             );
         }
-        if a.angular_velocity > 0.0 && a.angular_velocity.is_finite() {
-            let period = 2.0 * PI / a.angular_velocity;
+        let w = a.angular_velocity.unwrap_or(f64::NAN);
+        if w > 0.0 && w.is_finite() {
+            let period = 2.0 * PI / w;
             if t.step > period / 50.0 {
                 self.push(
                     "time.step",
@@ -485,6 +521,33 @@ impl Validator {
         }
         if let Some(j) = a.motor_inertia {
             self.non_negative("actuation.motor_inertia", j, "kg m²");
+        }
+        if let Some(v) = a.motor_voltage {
+            let max = robot::GEARMOTOR_MAX_VOLTAGE;
+            if !(v.is_finite() && v > 0.0 && v <= max) {
+                self.push(
+                    "actuation.motor_voltage",
+                    format!("must be in (0, {max}] V (got {v} V)"),
+                );
+            } else {
+                // As for rate_reading: equal to rounding (the resolved case carries all three).
+                let (speed, torque) = robot::gearmotor_at_voltage(v);
+                for (key, value, line, unit) in [
+                    ("motor_no_load_speed", a.motor_no_load_speed, speed, "rad/s"),
+                    ("motor_stall_torque", a.motor_stall_torque, torque, "N m"),
+                ] {
+                    if let Some(x) = value.filter(|x| (x - line).abs() > 1e-12 * line) {
+                        self.push(
+                            &format!("actuation.{key}"),
+                            format!(
+                                "{x} {unit} is given together with motor_voltage = {v} V, whose \
+                                 Table I line gives {line:.6} {unit}; give the voltage or the \
+                                 motor's numbers, not both"
+                            ),
+                        );
+                    }
+                }
+            }
         }
     }
 }

@@ -135,9 +135,22 @@ pub struct MotorParams {
 impl Default for MotorParams {
     fn default() -> Self {
         Self {
-            no_load_speed: 85.0 * std::f64::consts::TAU / 60.0,
-            stall_torque: 0.110,
+            no_load_speed: robot::GEARMOTOR_TABLE_I[0].1,
+            stall_torque: robot::GEARMOTOR_TABLE_I[0].2,
             inertia: 1e-3,
+        }
+    }
+}
+
+impl MotorParams {
+    /// The Table I gearmotor at `voltage` V ([`robot::gearmotor_at_voltage`]: the line through
+    /// 3 V and 6 V, extrapolated above 6 V), with the default inertia.
+    pub fn at_voltage(voltage: f64) -> Self {
+        let (no_load_speed, stall_torque) = robot::gearmotor_at_voltage(voltage);
+        Self {
+            no_load_speed,
+            stall_torque,
+            ..Self::default()
         }
     }
 }
