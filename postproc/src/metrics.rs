@@ -8,7 +8,8 @@
 //! the last digit; the rest (and everything, for a result without a summary) is [`swim_metrics`]
 //! on the stored samples. Recomputing on the samples would not agree: they are every
 //! `output.interval` (10 ms) where the steps are 2 ms, and sampling misses the short thrust pulses
-//! (test1-ring: mean thrust 13.97 mN on the samples, 14.09 mN on every step).
+//! (test1-ring at the paper rate, now `paper-rate/test1-ring`: mean thrust 13.97 mN on the
+//! samples, 14.09 mN on every step).
 //!
 //! What the summary does not hold is computed here from the samples, over the same cycles and
 //! window: per-cycle values, the impulse of every force under `/body`, slack fraction, jet

@@ -76,11 +76,11 @@ fn lumped_report_agrees_with_its_summary() {
 
 #[test]
 fn ring_report_agrees_with_its_summary() {
-    // 6 s: two whole cycles in the window; the spin-up and the 10 ms sampling are what used
-    // to make the two disagree.
+    // 3 s at the case's 2π f (0.53 s cycles): two whole cycles in the window; the spin-up and
+    // the 10 ms sampling are what used to make the two disagree.
     assert_agree(
         "test1-ring",
-        6.0,
+        3.0,
         &[
             ("mean speed (mm/s)", "mean_speed_m_per_s", 1e3),
             ("V_e per cycle (ml)", "expelled_volume_per_cycle_m3", 1e6),

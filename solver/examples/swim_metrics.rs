@@ -5,8 +5,9 @@
 //! cargo run --release -p softjet-solver --example swim_metrics -- [CASE] [END_TIME_S]
 //! ```
 //! CASE: a case file (default: the bundled `cases/serchi2013/test1-ring.toml`).
-//! END_TIME_S: overrides `time.end` (default: the case's, 40 s for the bundled case), e.g. `6`
-//! for a quick check (three cycles; at least two are needed for a whole cycle in the last half).
+//! END_TIME_S: overrides `time.end` (default: the case's, 40 s for the bundled case), e.g. `3`
+//! for a quick check (5.6 cycles of the bundled case's 0.53 s; at least two are needed for a
+//! whole cycle in the last half).
 
 use softjet_solver::prelude::*;
 use std::path::PathBuf;
