@@ -344,8 +344,11 @@ pub struct ComparisonOptions<'a> {
     /// Set from outside (Ctrl-C) to stop the running model cleanly.
     pub interrupt: &'a AtomicBool,
     /// Called before each run with its label ("ring, 2πf").
-    pub on_run: Option<Box<dyn FnMut(&str) + 'a>>,
+    pub on_run: Option<OnRun<'a>>,
 }
+
+/// The callback of [`ComparisonOptions::on_run`].
+pub type OnRun<'a> = Box<dyn FnMut(&str) + 'a>;
 
 /// One run of a comparison: a model at a rod speed.
 #[derive(Debug, Clone, PartialEq)]
