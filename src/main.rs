@@ -40,15 +40,19 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Run a swim case with the lumped model and with the ring model; compare side by side.
+    /// Run a swim case with the lumped and the ring model, each at both readings of the
+    /// paper's rate (w = 2 f as its model section, w = 2π f as the experiments); side by side.
     Compare {
-        /// The case file (its `model` key is overridden: both models run).
+        /// The case file (its `model` key and rod speed are overridden; with an explicit
+        /// `angular_velocity` both models run at it instead).
         case: PathBuf,
-        /// Output folder (default: runs/<case name>-compare/); the runs go to DIR/lumped and
-        /// DIR/ring, the comparison (table, velocity plot) to DIR.
+        /// Output folder (default: runs/<case name>-compare/); the runs go to
+        /// DIR/lumped-paper-rate, DIR/ring-2pif, DIR/ring-paper-rate and DIR/lumped-2pif (or
+        /// DIR/lumped and DIR/ring), the comparison (table, figures) to DIR.
         #[arg(short, long, value_name = "DIR")]
         output: Option<PathBuf>,
-        /// Print exactly one JSON object ({"lumped": summary, "ring": summary}) on stdout.
+        /// Print exactly one JSON object ({"lumped": summary, "ring": summary, "runs": [{label,
+        /// model, rate_reading, angular_velocity_rad_per_s, folder, summary}, ...]}) on stdout.
         #[arg(long)]
         json: bool,
     },

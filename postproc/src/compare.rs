@@ -719,6 +719,38 @@ mod tests {
     }
 
     #[test]
+    fn planned_runs_are_labelled_by_model_and_reading() {
+        let case = |actuation: &str| {
+            case::parse_str(&format!(
+                "[case]\nname = \"c\"\nmodel = \"ring\"\n[actuation]\n{actuation}\n\
+                 [nozzle]\nlength = 0.02\ndiameter = 0.03\n"
+            ))
+            .unwrap()
+        };
+        let runs = planned_runs(&case("pulsation_label_hz = 2.66"));
+        let got: Vec<(String, String, f64)> = runs
+            .iter()
+            .map(|r| (r.label(), r.folder(), r.angular_velocity))
+            .collect();
+        let want = [
+            ("lumped, paper rate", "lumped-paper-rate", 5.32),
+            ("ring, 2πf", "ring-2pif", TAU * 2.66),
+            ("ring, paper rate", "ring-paper-rate", 5.32),
+            ("lumped, 2πf", "lumped-2pif", TAU * 2.66),
+        ];
+        assert_eq!(got.len(), want.len());
+        for ((label, folder, w), (l, f, x)) in got.iter().zip(want) {
+            assert_eq!((label.as_str(), folder.as_str()), (l, f));
+            assert!((w - x).abs() < 1e-12, "{label}: {w}");
+        }
+        // An explicit w: both models at it, named by it.
+        let runs = planned_runs(&case("pulsation_label_hz = 2.66\nangular_velocity = 4.0"));
+        let labels: Vec<String> = runs.iter().map(PlannedRun::label).collect();
+        assert_eq!(labels, ["lumped, w = 4 rad/s", "ring, w = 4 rad/s"]);
+        assert_eq!(runs[1].folder(), "ring");
+    }
+
+    #[test]
     fn nozzles_sort_as_the_paper_numbers_them() {
         let key = |l: f64, d: f64| {
             nozzle_key(&result(&format!(

@@ -242,4 +242,23 @@ mod tests {
         assert_eq!(problems[0].0, "density");
         assert_eq!(problems[1].0, "viscosity");
     }
+
+    #[test]
+    fn the_gearmotor_line_passes_through_table_i_and_extrapolates_linearly() {
+        let rpm = |w: f64| w * 60.0 / std::f64::consts::TAU;
+        let at = |v: f64| {
+            let (w, t) = robot::gearmotor_at_voltage(v);
+            (rpm(w), t)
+        };
+        for (v, speed, torque) in [
+            (3.0, 85.0, 0.110),
+            (6.0, 169.0, 0.192),
+            (6.5, 183.0, 0.110 + 3.5 * 0.082 / 3.0),
+            (8.0, 225.0, 0.110 + 5.0 * 0.082 / 3.0),
+        ] {
+            let (s, t) = at(v);
+            assert!((s - speed).abs() < 1e-9, "{v} V: {s} rpm");
+            assert!((t - torque).abs() < 1e-12, "{v} V: {t} N m");
+        }
+    }
 }
