@@ -132,10 +132,10 @@ impl Case {
         d.chamber_pressure.get_or_insert(0.0);
 
         let w = &mut self.wall;
-        w.added_mass.get_or_insert(matches!(
-            self.case.analysis,
-            AnalysisKind::Swim | AnalysisKind::FreeInflation
-        ));
+        // Off by default until its interaction with wall contact is fixed: with both, all six
+        // Table II ring cases at 2π f end in penetration or a stalled Newton (docs/physics.md
+        // §4.9); on request it works for swims and free inflation.
+        w.added_mass.get_or_insert(false);
         w.added_mass_modes.get_or_insert(
             AddedMassParams::default()
                 .modes

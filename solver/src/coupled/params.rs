@@ -259,7 +259,8 @@ impl Default for CoupledParams {
             body: BodyParams::default(),
             integrator: IntegratorParams::default(),
             motor: None,
-            added_mass: Some(AddedMassParams::default()),
+            // Off until its interaction with wall contact is fixed (docs/physics.md §4.9).
+            added_mass: None,
             contact: ContactParams::default(),
         }
     }

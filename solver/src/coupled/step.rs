@@ -579,19 +579,28 @@ impl CoupledModel {
             self.events.push((attempt.context.time, kind));
         }
         let impact = self.impact_loss(&attempt.unknowns, &attempt.context);
+        let closed = (self.state.contact.active.iter())
+            .zip(&attempt.context.contact_active)
+            .any(|(&before, &after)| !before && after);
         self.accept(
             attempt.unknowns,
             attempt.context,
             attempt.iterations,
             impact,
         )?;
-        // A located cable engagement or contact touch stops its nodes (a velocity jump): BDF2
-        // restarts after it. (Restarting also after engagements the active set makes inside a
-        // step broke the ring with the water's added mass: test1 at 1 ms failed at 1.71 s.)
-        if matches!(
-            event,
-            Some(EventKind::CableTaut(_) | EventKind::ContactTouch(_))
-        ) {
+        // A located cable engagement, and any contact that closes, stops its nodes (a velocity
+        // jump): BDF2 restarts after it. Contacts mostly close inside a step (the active set,
+        // not a located event); without the restart the history carried their nodes' old
+        // velocities on and test 1-6 at 2π f ended in penetration. Restarting after the cable
+        // engagements the active set makes inside a step, in turn, broke test1 with the water's
+        // added mass at 1 ms (t = 1.71 s); those keep the history.
+        if closed
+            || (impact > 0.0 && self.added_mass.is_none())
+            || matches!(
+                event,
+                Some(EventKind::CableTaut(_) | EventKind::ContactTouch(_))
+            )
+        {
             self.state.previous = None;
         }
         if event.is_some() {
