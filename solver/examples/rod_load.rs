@@ -13,9 +13,9 @@
 //! load torque over the same window (work on the cables over rod angle, channels
 //! `energy/motor_work` and `rod/angle`) and the peak of the sampled load torque Σ T_i dc/dα
 //! (channel `rod/torque`, every `output.interval`); the mean body
-//! speed; and the steps after which the inner or outer wall surface crosses itself, a
-//! self-contact the model reports but does not prevent yet (`CoupledInfo::self_contact_steps`,
-//! from a second, bare run of the coupled model at the case's fixed step).
+//! speed; and the contact the wall makes (`CoupledInfo::contact_touches` and the first time the
+//! inner surface crosses itself, from a second, bare run of the coupled model at the case's
+//! fixed step).
 
 use softjet_solver::case::Drive;
 use softjet_solver::coupled::CoupledModel;
@@ -46,7 +46,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
 
     println!(
-        "| case | drive | status (t s) | 2π f (rad/s) | mean rod speed (rad/s, rpm) | mean / peak load torque (mN m) | motor stall torque (mN m) | mean speed (mm/s) | self-contact (steps) | wall time (s) |"
+        "| case | drive | status (t s) | 2π f (rad/s) | mean rod speed (rad/s, rpm) | mean / peak load torque (mN m) | motor stall torque (mN m) | mean speed (mm/s) | contact touches | wall time (s) |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|");
     for path in &paths {
@@ -89,7 +89,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .swim
             .as_ref()
             .map_or(f64::NAN, |s| s.mean_speed_m_per_s);
-        let contact = match self_contact(&loaded.case, summary.simulated_time_s) {
+        let contact = match contact_touches(&loaded.case, summary.simulated_time_s) {
             Ok((0, _)) => "none".to_string(),
             Ok((n, first)) => format!("{n} steps, first at {:.2} s", first.unwrap_or(f64::NAN)),
             Err(e) => format!("bare run failed: {e}"),
@@ -110,7 +110,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
 /// Self-contact steps of the coupled model of `case` run bare (fixed steps, no output) to
 /// `end`: (count, time of the first).
-fn self_contact(case: &Case, end: f64) -> Result<(usize, Option<f64>), Box<dyn std::error::Error>> {
+fn contact_touches(
+    case: &Case,
+    end: f64,
+) -> Result<(usize, Option<f64>), Box<dyn std::error::Error>> {
     let mut model = CoupledModel::try_new(case.coupled_params())?;
     let h = case.time.step;
     for k in 1..=(end / h).round() as usize {
@@ -120,5 +123,5 @@ fn self_contact(case: &Case, end: f64) -> Result<(usize, Option<f64>), Box<dyn s
         }
     }
     let info = model.info();
-    Ok((info.self_contact_steps, info.first_self_contact_time))
+    Ok((info.contact_touches, info.first_inner_crossing_time))
 }

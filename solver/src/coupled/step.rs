@@ -591,11 +591,11 @@ impl CoupledModel {
         // A located cable engagement, and any contact that closes, stops its nodes (a velocity
         // jump): BDF2 restarts after it. Contacts mostly close inside a step (the active set,
         // not a located event); without the restart the history carried their nodes' old
-        // velocities on and test 1-6 at 2π f ended in penetration. Restarting after the cable
-        // engagements the active set makes inside a step, in turn, broke test1 with the water's
-        // added mass at 1 ms (t = 1.71 s); those keep the history.
+        // velocities on. Restarting after the cable engagements the active set makes inside a
+        // step, in turn, broke test1 with the water's added mass at 1 ms (t = 1.71 s) and raised
+        // the energy residue of test6 at the paper rate from 6.6e-4 to 9.2e-3; those keep the
+        // history.
         if closed
-            || (impact > 0.0 && self.added_mass.is_none())
             || matches!(
                 event,
                 Some(EventKind::CableTaut(_) | EventKind::ContactTouch(_))
