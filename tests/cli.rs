@@ -947,3 +947,28 @@ fn post_draws_every_figure_for_a_coupled_ring_result() {
     let valve = std::fs::read_to_string(run.join("figures/valve.svg")).unwrap();
     assert!(valve.contains("opening"), "valve.svg lacks its axis label");
 }
+
+#[test]
+fn a_core_outside_the_wall_is_named() {
+    assert_rejected(
+        "core-too-large",
+        |t| {
+            t.replace("model = \"lumped\"", "model = \"ring\"")
+                + "\n[contact]\ncore_radius = 0.036\n"
+        },
+        &["contact.core_radius", "inside the wall's inner radius"],
+    );
+}
+
+#[test]
+fn a_core_that_makes_the_full_stroke_impossible_is_named() {
+    // The full stroke 2 l = 28 mm leaves the attachment's inner surface 7 mm from the fairlead.
+    assert_rejected(
+        "core-blocks-stroke",
+        |t| {
+            t.replace("model = \"lumped\"", "model = \"ring\"")
+                + "\n[contact]\ncore_radius = 0.0075\n"
+        },
+        &["actuation.rod_length", "impossible with the core", "0.0070"],
+    );
+}

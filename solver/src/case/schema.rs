@@ -328,8 +328,9 @@ pub struct Wall {
     pub shear_correction: f64,
     /// Ring model: the water's added mass on the wall for its shape changes (potential flow
     /// outside and inside the ring, Fourier modes 1..=`added_mass_modes`; docs/physics.md
-    /// §4.9). Default true for "swim" and "free-inflation", false for "dynamic-wall" (the wall
-    /// in vacuum, which does not support it); not used by the other analyses.
+    /// §4.9). Default false: it does not yet work with wall contact (docs/physics.md §4.10);
+    /// true is accepted by "swim" and "free-inflation", refused by "dynamic-wall" (the wall in
+    /// vacuum); not used by the other analyses.
     #[serde(default)]
     pub added_mass: Option<bool>,
     /// Highest Fourier mode N of the added mass. Default 4, or (elements − 1)/2 on a coarser
