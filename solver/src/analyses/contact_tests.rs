@@ -1,19 +1,11 @@
-//! Verification of wall contact in the static solver (docs/validation.md §2.8): opposed
-//! cables squeezing the ring until its inner surfaces touch, a ring pulled onto the rigid core,
-//! and the mesh convergence of the contact force.
+//! Verification of wall contact in the static solver (docs/validation.md §2.10): opposed
+//! cables squeezing the ring onto the rigid core, and the small-load limit.
 
 use super::wall_tests::{ring, robot_cables};
 use super::*;
 use crate::structure::contact::ContactParams;
 use crate::structure::*;
 use std::f64::consts::PI;
-
-fn self_contact_only(h: f64) -> ContactParams {
-    ContactParams {
-        core_radius: None,
-        ..ContactParams::for_thickness(h)
-    }
-}
 
 /// The core of the squeeze tests (m): the tips reach it after 25 mm of travel.
 const CORE: f64 = 0.010;

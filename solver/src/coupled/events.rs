@@ -124,14 +124,12 @@ impl CoupledModel {
             return (x, ctx, 0, None);
         };
         let (kind, g_start, tol) = start[k];
-        // An engagement (cable taut, contact touch) in the first 5 % of the step is left to the
-        // active set of the full step: a located sliver step (1e-5 s) makes the node stop
-        // within it, and the impulsive tension and chamber pressure that follow defeated Newton
-        // at every step cut (test3-ring at 2π f, t = 3.77 s), since each cut located the same
-        // sliver again. Other events are located down to 1e-3 of the step.
-        let engagement = matches!(kind, EventKind::CableTaut(_) | EventKind::ContactTouch(_));
-        let fraction = if engagement { 0.05 } else { 1e-3 };
-        let shortest = self.params.integrator.min_time_step.max(fraction * h);
+        // An event in the first 5 % of the step is left to the active set of the full step: a
+        // located sliver step before a re-engaging cable makes the node stop within
+        // microseconds, and the impulsive tension and chamber pressure that follow defeat
+        // Newton (measured at 2π f: test3-ring at 3.77 s with 1e-3 here; the dynamic-contact
+        // test at 1 ms with 5 % for engagements only).
+        let shortest = self.params.integrator.min_time_step.max(0.05 * h);
         if theta * h < shortest {
             return (x, ctx, 0, None);
         }

@@ -84,6 +84,8 @@ pub struct CoupledModel {
     pub(super) info: CoupledInfo,
     /// Every located event: the time its step ends (s) and what switched.
     pub(super) events: Vec<(f64, EventKind)>,
+    /// Scratch: whether the last step attempt was shortened to a located event.
+    pub(super) last_attempt_located: bool,
 }
 
 impl CoupledModel {
@@ -223,6 +225,7 @@ impl CoupledModel {
             last: StepDiagnostics::default(),
             info: CoupledInfo::default(),
             events: Vec::new(),
+            last_attempt_located: false,
         };
         model.next_step = model.params.integrator.time_step;
         model.assembler = model.build_assembler()?;

@@ -227,7 +227,7 @@ impl Default for AddedMassParams {
 }
 
 /// Everything the coupled model needs, SI, no TOML.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct CoupledParams {
     pub ring: RingParams,
     pub rod: RodParams,
@@ -240,30 +240,12 @@ pub struct CoupledParams {
     /// DC gearmotor; `None` (default): the rod angle is prescribed by `rod`.
     pub motor: Option<MotorParams>,
     /// The water's added mass on the wall; `None`: the wall moves as in vacuum (apart from
-    /// the chamber's volume change, which the nozzle carries). Default on.
+    /// the chamber's volume change, which the nozzle carries). Default `None` until it works
+    /// together with wall contact (docs/physics.md §4.10).
     pub added_mass: Option<AddedMassParams>,
     /// Contact of the wall with the rigid core and with itself. Default on
     /// ([`ContactParams::default`]).
     pub contact: ContactParams,
-}
-
-impl Default for CoupledParams {
-    fn default() -> Self {
-        Self {
-            ring: RingParams::default(),
-            rod: RodParams::default(),
-            water: WaterParams::default(),
-            nozzle: NozzleParams::default(),
-            valve: ValveParams::default(),
-            vortex: VortexParams::default(),
-            body: BodyParams::default(),
-            integrator: IntegratorParams::default(),
-            motor: None,
-            // Off until its interaction with wall contact is fixed (docs/physics.md §4.9).
-            added_mass: None,
-            contact: ContactParams::default(),
-        }
-    }
 }
 
 impl CoupledParams {

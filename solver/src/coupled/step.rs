@@ -478,12 +478,27 @@ impl CoupledModel {
     /// location is on, then the cable active set settled. On success the new unknowns,
     /// context, Newton iterations, active-set changes and the located event.
     fn attempt(&mut self, h: f64) -> Result<Attempt, StepFailure> {
+        let locate = self.params.integrator.event_location;
+        match self.attempt_with(h, locate) {
+            // A located step that then fails (the active set's re-solve on a sliver step, where
+            // an engaging cable must stop its node within microseconds) is taken whole, the
+            // event left to the active set, before the step is cut: cutting would locate the
+            // same sliver again (test3-ring at 2π f, t = 3.77 s, failed so at every cut).
+            Err(_) if locate && self.last_attempt_located => self.attempt_with(h, false),
+            result => result,
+        }
+    }
+
+    /// [`Self::attempt`] with or without event location.
+    fn attempt_with(&mut self, h: f64, locate: bool) -> Result<Attempt, StepFailure> {
+        self.last_attempt_located = false;
         let (x, ctx, iterations) = self.solve_fixed_set(h)?;
-        let (mut x, mut ctx, spent, event) = if self.params.integrator.event_location {
+        let (mut x, mut ctx, spent, event) = if locate {
             self.locate_event(h, x, ctx)
         } else {
             (x, ctx, 0, None)
         };
+        self.last_attempt_located = event.is_some();
         let mut iterations = iterations + spent;
         for changes in 0..=self.params.integrator.max_active_set_changes {
             if changes > 0 {

@@ -419,7 +419,7 @@ impl<'a> ContactKernel<'a> {
             PieceLaw::Core { centre, radius } => {
                 let d = [p[0] - centre[0], p[1] - centre[1]];
                 let rho = d[0].hypot(d[1]);
-                if !(rho > 1e-12) {
+                if rho.is_nan() || rho <= 1e-12 {
                     return Err(KernelError::NonFinite { element: e });
                 }
                 let u = [d[0] / rho, d[1] / rho];
