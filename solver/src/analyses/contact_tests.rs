@@ -1,5 +1,6 @@
 //! Verification of wall contact in the static solver (docs/validation.md §2.10): opposed
-//! cables squeezing the ring onto the rigid core, and the small-load limit.
+//! cables squeezing the ring onto the rigid core, the small-load limit, and the mesh
+//! convergence of the contact force.
 
 use super::wall_tests::{ring, robot_cables};
 use super::*;
@@ -109,4 +110,28 @@ fn below_the_touch_contact_changes_nothing() {
     let without = squeezed(32, 1.0, None);
     assert!(with.contacts.is_empty());
     assert_eq!(with.state, without.state);
+}
+
+/// Mesh convergence of the contact force on the core: Σλ at T = 4 N for 32 to 256 elements,
+/// with the observed order of the successive differences.
+#[test]
+fn the_contact_force_on_the_core_converges_with_the_mesh() {
+    let sums: Vec<f64> = [32, 64, 128, 256]
+        .iter()
+        .map(|&n| {
+            let s = squeezed(n, 4.0, Some(with_core(0.005)));
+            assert!(!s.contacts.is_empty(), "{n} elements: no contact");
+            s.contacts.iter().map(|c| c.1).sum()
+        })
+        .collect();
+    let d: Vec<f64> = sums.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
+    let orders: Vec<f64> = d.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+    let extrapolated = sums[3] + d[2] / 3.0;
+    println!(
+        "Σλ {sums:?}, differences {d:?}, observed orders {orders:?}, Richardson {extrapolated}"
+    );
+    // Second order, as the element's strains (measured 2.02 and 2.01).
+    assert!(orders.iter().all(|o| (1.8..2.2).contains(o)), "{orders:?}");
+    // The 256-element force within 0.1 % of the extrapolated one (measured 0.066 %).
+    assert!((sums[3] / extrapolated - 1.0).abs() < 1e-3);
 }
