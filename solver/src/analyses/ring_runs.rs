@@ -141,11 +141,13 @@ pub(super) fn run_static(
         .ring_model()
         .map_err(|e| RunError::Setup(e.to_string()))?;
     let reference = mid_surface(&ring, &ring.reference_state());
+    let contact = case.contact_params();
     let loads = StaticLoads {
         cables: cables.clone(),
         contraction: s.contraction.unwrap_or(0.0),
         cable_tensions: s.cable_tensions.clone(),
         chamber_pressure: s.chamber_pressure.unwrap_or(0.0),
+        contact: contact.enabled().then_some(contact),
         ..Default::default()
     };
     let params = StaticParams::default();
@@ -165,7 +167,8 @@ pub(super) fn run_static(
         let contractions = (0..=points)
             .map(|k| c_end * k as f64 / points as f64)
             .collect();
-        let mut sweep = ContractionSweep::new(&ring, &cables, contractions, params);
+        let mut sweep =
+            ContractionSweep::new(&ring, &cables, contractions, params).with_contact(loads.contact);
         match sweep.solve_next() {
             Ok(first) => Some((sweep, first)),
             Err(e) => {

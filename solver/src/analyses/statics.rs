@@ -674,6 +674,8 @@ pub struct ContractionSweep<'a> {
     /// The last solved point: its full unknown vector and its contraction.
     previous: Option<(Vec<f64>, f64)>,
     solved: usize,
+    /// Contact of the wall with the core and itself at every point (`None`: none).
+    contact: Option<ContactParams>,
 }
 
 impl<'a> ContractionSweep<'a> {
@@ -691,7 +693,14 @@ impl<'a> ContractionSweep<'a> {
             params,
             previous: None,
             solved: 0,
+            contact: None,
         }
+    }
+
+    /// The same sweep with wall contact (`structure::contact`) at every point.
+    pub fn with_contact(mut self, contact: Option<ContactParams>) -> Self {
+        self.contact = contact;
+        self
     }
 
     /// Points of the sweep.
@@ -719,6 +728,7 @@ impl<'a> ContractionSweep<'a> {
         let loads = StaticLoads {
             cables: self.cables.to_vec(),
             contraction: c,
+            contact: self.contact,
             ..Default::default()
         };
         let mut solver = StaticSolver::try_new(self.ring, &loads, self.params)?;
