@@ -296,11 +296,13 @@ impl<'a> StaticSolver<'a> {
             return;
         };
         let (set, old) = self.contact.rescan(self.ring, params, &x[..self.n_ring]);
-        if set.same_pairs(&self.contact) && set.pairs == self.contact.pairs {
+        let n = self.ring.n_nodes();
+        if set.pattern(n) == self.contact.pattern(n) {
+            self.contact = set;
             return;
         }
         let base = self.contact_offset();
-        let forces: Vec<f64> = old.iter().map(|k| k.map_or(0.0, |k| x[base + k])).collect();
+        let forces = ContactSet::carried_forces(&old, &x[base..]);
         x.truncate(base);
         x.extend(forces);
         self.n_total = x.len();

@@ -263,26 +263,15 @@ impl CoupledModel {
             .state
             .contact
             .rescan(&self.ring, &self.params.contact, q);
-        let nodes = |set: &ContactSet| -> Vec<[usize; 3]> {
-            let n = self.ring.n_nodes();
-            set.pairs
-                .iter()
-                .map(|p| match p.target {
-                    crate::structure::contact::Target::Core => [p.node, p.node, p.node],
-                    crate::structure::contact::Target::Surface { start, .. } => {
-                        [p.node, start, (start + 1) % n]
-                    }
-                })
-                .collect()
-        };
-        if nodes(&set) == nodes(&self.state.contact) {
+        let n = self.ring.n_nodes();
+        if set.pattern(n) == self.state.contact.pattern(n) {
             self.state.contact = set;
             return Ok(());
         }
         let base = self.dofs.contacts.start;
         let remap = |x: &[f64]| -> Vec<f64> {
             let mut y = x[..base].to_vec();
-            y.extend(old.iter().map(|k| k.map_or(0.0, |k| x[base + k])));
+            y.extend(ContactSet::carried_forces(&old, &x[base..]));
             y
         };
         self.state.unknowns = remap(&self.state.unknowns);

@@ -128,6 +128,8 @@ struct Attempt {
     pub(super) iterations: usize,
     pub(super) active_set_changes: usize,
     pub(super) event: Option<EventKind>,
+    /// Penetration of the wall at `unknowns` (m; 0 without contact).
+    pub(super) penetration: f64,
 }
 
 /// Everything fixed during one step attempt.
@@ -505,11 +507,13 @@ impl CoupledModel {
                 iterations += self.newton(&ctx, &mut x)?;
             }
             if !self.update_active_set(&mut ctx, &x) {
+                let mut penetration = 0.0;
                 if self.params.contact.enabled() {
                     let (depth, node) = self.penetration(&x);
                     if depth > self.params.contact.penetration_tolerance {
                         return Err(StepFailure::Penetration { node, depth });
                     }
+                    penetration = depth;
                 }
                 return Ok(Attempt {
                     unknowns: x,
@@ -517,6 +521,7 @@ impl CoupledModel {
                     iterations,
                     active_set_changes: changes,
                     event,
+                    penetration,
                 });
             }
         }
@@ -594,6 +599,7 @@ impl CoupledModel {
             self.events.push((attempt.context.time, kind));
         }
         let impact = self.impact_loss(&attempt.unknowns, &attempt.context);
+        self.info.max_penetration = self.info.max_penetration.max(attempt.penetration);
         let closed = (self.state.contact.active.iter())
             .zip(&attempt.context.contact_active)
             .any(|(&before, &after)| !before && after);
@@ -676,10 +682,6 @@ impl CoupledModel {
         }
         self.info.peak_contact_force = self.info.peak_contact_force.max(peak);
         self.info.peak_total_contact_force = self.info.peak_total_contact_force.max(total);
-        if self.params.contact.enabled() {
-            let (depth, _) = self.penetration(&self.state.unknowns);
-            self.info.max_penetration = self.info.max_penetration.max(depth);
-        }
     }
 
     /// Makes `x` the new level: rates, history, cable set, pulse, the ledger (with the

@@ -301,14 +301,22 @@ impl ContactSet {
         (ContactSet { pairs, active }, old)
     }
 
-    /// Whether `other` tracks the same pairs (by key, in order).
-    pub fn same_pairs(&self, other: &ContactSet) -> bool {
-        self.pairs.len() == other.pairs.len()
-            && self
-                .pairs
-                .iter()
-                .zip(&other.pairs)
-                .all(|(a, b)| a.key() == b.key())
+    /// The nodes each pair's gap involves (the node, and the segment's two ends or the node
+    /// again for the core): what the assembler's pattern depends on.
+    pub fn pattern(&self, n_nodes: usize) -> Vec<[usize; 3]> {
+        self.pairs
+            .iter()
+            .map(|p| match p.target {
+                Target::Core => [p.node; 3],
+                Target::Surface { start, .. } => [p.node, start, (start + 1) % n_nodes],
+            })
+            .collect()
+    }
+
+    /// The forces of a rescanned set (`old` from [`Self::rescan`]) from the previous set's
+    /// `forces`: carried over by pair, zero for a new pair.
+    pub fn carried_forces(old: &[Option<usize>], forces: &[f64]) -> Vec<f64> {
+        old.iter().map(|k| k.map_or(0.0, |k| forces[k])).collect()
     }
 
     pub fn len(&self) -> usize {
