@@ -201,6 +201,9 @@ pub struct StepDiagnostics {
 pub struct CoupledInfo {
     pub steps: usize,
     pub cut_steps: usize,
+    /// Newton solves retried with a fresh Jacobian every iteration after simplified Newton
+    /// stalled.
+    pub full_newton_retries: usize,
     /// Steps rejected by the local error control.
     pub rejected_steps: usize,
     pub newton_iterations: usize,

@@ -399,8 +399,25 @@ impl CoupledModel {
             min_step_fraction: 1.0,
         };
         let time = ctx.time;
-        let info = newton::solve(&mut StepProblem { model: self, ctx }, x, &params, time)?;
-        Ok(info.iterations)
+        let start = ip.simplified_newton.then(|| x.to_vec());
+        match newton::solve(&mut StepProblem { model: self, ctx }, x, &params, time) {
+            Ok(info) => Ok(info.iterations),
+            // Simplified Newton converges only linearly and stalls where the Jacobian changes
+            // fast (a node slammed onto the core by a collapsing wall, test4-ring at 2π f):
+            // the same step is tried once with a fresh Jacobian every iteration before it is
+            // cut, since a shorter step only makes the problem stiffer.
+            Err(_) if start.is_some() => {
+                x.copy_from_slice(start.as_deref().unwrap_or_default());
+                self.info.full_newton_retries += 1;
+                let full = NewtonParams {
+                    jacobian: Jacobian::Full,
+                    ..params
+                };
+                let info = newton::solve(&mut StepProblem { model: self, ctx }, x, &full, time)?;
+                Ok(info.iterations)
+            }
+            Err(e) => Err(e.into()),
+        }
     }
 
     /// Cable set after a solve: release taut cables in compression, engage slack ones that

@@ -168,8 +168,9 @@ pub fn neighbour_skip(ring: &RingModel) -> usize {
 }
 
 /// Every pair at state `q` whose gap is below `max_gap` (m), freshly projected: for each node
-/// its core pair and its nearest admissible surface pair (gap in `(−h/2, max_gap)`), in node
-/// order, core first; surface pairs from both sides (module docs).
+/// its core pair, and its nearest admissible surface segment (gap above −h/2; a clamped
+/// projection only in a corner's dead zone) when that segment's gap is below `max_gap`; in
+/// node order, core first; surface pairs from both sides (module docs).
 pub fn scan(ring: &RingModel, params: &ContactParams, q: &[f64], max_gap: f64) -> Vec<ContactPair> {
     let n = ring.n_nodes();
     let points: Vec<([f64; 2], [f64; 2])> = (0..n).map(|i| surface_point(ring, q, i)).collect();
@@ -205,7 +206,7 @@ pub fn scan(ring: &RingModel, params: &ContactParams, q: &[f64], max_gap: f64) -
         if !params.self_contact {
             continue;
         }
-        let mut best: Option<(f64, ContactPair)> = None;
+        let mut best: Option<(f64, f64, ContactPair)> = None;
         for &(x0, x1, y0, y1, j) in &boxes {
             if x0 > p[0] {
                 break;
@@ -226,7 +227,20 @@ pub fn scan(ring: &RingModel, params: &ContactParams, q: &[f64], max_gap: f64) -
             }
             // Clamped to the segment: a node facing a convex corner of the other surface (in
             // the dead zone between its two segments' normals) meets the corner node itself.
-            let s = (((p[0] - a[0]) * t[0] + (p[1] - a[1]) * t[1]) / length2).clamp(0.0, 1.0);
+            // Only there: a node beyond the segment's end that projects onto the adjacent
+            // segment faces that one (or, when it is the node's own neighbourhood, nothing),
+            // and the clamped `g` would measure it against the extension of this segment
+            // behind a fold, a penetration that is not there.
+            let raw = ((p[0] - a[0]) * t[0] + (p[1] - a[1]) * t[1]) / length2;
+            let beyond = |from: usize| {
+                let (c, d) = (points[from % n].0, points[(from + 1) % n].0);
+                let u = [d[0] - c[0], d[1] - c[1]];
+                ((p[0] - c[0]) * u[0] + (p[1] - c[1]) * u[1]) / (u[0] * u[0] + u[1] * u[1])
+            };
+            if (raw > 1.0 && beyond(j + 1) > 0.0) || (raw < 0.0 && beyond(j + n - 1) < 1.0) {
+                continue;
+            }
+            let s = raw.clamp(0.0, 1.0);
             let nu = [(1.0 - s) * na[0] + s * nb[0], (1.0 - s) * na[1] + s * nb[1]];
             let norm = nu[0].hypot(nu[1]);
             if norm < 1e-6 {
@@ -235,11 +249,15 @@ pub fn scan(ring: &RingModel, params: &ContactParams, q: &[f64], max_gap: f64) -
             let normal = [nu[0] / norm, nu[1] / norm];
             let m = [a[0] + s * t[0], a[1] + s * t[1]];
             let g = normal[0] * (p[0] - m[0]) + normal[1] * (p[1] - m[1]);
-            // The nearest segment (Euclidean) is the one the node faces.
+            // The nearest segment (Euclidean) is the one the node faces. Its gap decides
+            // whether the pair is tracked, not the other way round: a segment whose end the
+            // node lies beyond (clamped projection) can give a negative `g` while the adjacent
+            // segment, which the node does face and which is nearer, gives a positive one.
             let distance = (p[0] - m[0]).hypot(p[1] - m[1]);
-            if g > -0.5 * h && g < max_gap && best.is_none_or(|(bd, _)| distance < bd) {
+            if g > -0.5 * h && best.is_none_or(|(bd, _, _)| distance < bd) {
                 best = Some((
                     distance,
+                    g,
                     ContactPair {
                         node: i,
                         target: Target::Surface {
@@ -251,8 +269,10 @@ pub fn scan(ring: &RingModel, params: &ContactParams, q: &[f64], max_gap: f64) -
                 ));
             }
         }
-        if let Some((_, pair)) = best {
-            pairs.push(pair);
+        if let Some((_, g, pair)) = best {
+            if g < max_gap {
+                pairs.push(pair);
+            }
         }
     }
     pairs
@@ -708,6 +728,99 @@ mod tests {
         assert!((gap(&ring, &params, &q, bottom) - g).abs() < 1e-9);
         let (smallest, _) = smallest_gap(&ring, &params, &q, 2.0 * h).expect("pairs");
         assert!(smallest <= g, "{smallest} vs {g}");
+    }
+
+    /// Whether segments (a, b) and (c, d) cross (proper intersection).
+    fn crosses(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
+        let side = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
+            (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+        };
+        side(a, b, c) * side(a, b, d) < 0.0 && side(c, d, a) * side(c, d, b) < 0.0
+    }
+
+    /// A notch (the bottom surface pushed up into the chamber at one node, as a cable pulls an
+    /// attachment in) with a node of the top surface hovering over the notch's flank: the node
+    /// lies beyond the end of the flank's neighbour, whose clamped projection gives a negative
+    /// `g`, but it faces the flank at a positive gap. The inner surface is a simple polygon
+    /// (checked independently), so nothing penetrates and nothing may be reported.
+    #[test]
+    fn a_node_over_the_flank_of_a_notch_is_not_taken_for_a_penetration() {
+        let ring = ring(64);
+        let h = ring.section.thickness;
+        let params = ContactParams {
+            core_radius: None,
+            ..ContactParams::for_thickness(h)
+        };
+        let mut q = ellipse(&ring, 0.04, 0.004, |_| 0.0);
+        let (top, notch) = (16, 48);
+        q[3 * notch + 1] += 0.0015;
+        let inner = |q: &[f64], i: usize| surface_point(&ring, q, i).0;
+        // The flank from the notch to the next node, and its chamber-side normal.
+        let (a, b) = (inner(&q, notch), inner(&q, notch + 1));
+        let t = [b[0] - a[0], b[1] - a[1]];
+        let l = t[0].hypot(t[1]);
+        let normal = [-t[1] / l, t[0] / l];
+        assert!(normal[1] > 0.0, "the flank's chamber side is up");
+        let d = 0.0008;
+        let target = [
+            0.5 * (a[0] + b[0]) + d * normal[0],
+            0.5 * (a[1] + b[1]) + d * normal[1],
+        ];
+        // Move the top node so that its inner point (h/2 below it: θ = 0 there) is the target.
+        let (p, n) = surface_point(&ring, &q, top);
+        q[3 * top] += target[0] - p[0];
+        q[3 * top + 1] += target[1] - p[1];
+        assert!((surface_point(&ring, &q, top).1[1] + 1.0).abs() < 1e-12 && n[1] < 0.0);
+        let points: Vec<[f64; 2]> = (0..ring.n_nodes()).map(|i| inner(&q, i)).collect();
+        let m = points.len();
+        for i in 0..m {
+            for j in i + 2..m {
+                if (j + 1) % m == i {
+                    continue;
+                }
+                let (p0, p1, p2, p3) = (
+                    points[i],
+                    points[(i + 1) % m],
+                    points[j],
+                    points[(j + 1) % m],
+                );
+                assert!(!crosses(p0, p1, p2, p3), "segments {i} and {j} cross");
+            }
+        }
+        // The trap: the notch's other flank, clamped at the notch, sees the node behind it.
+        let behind = ContactPair {
+            node: top,
+            target: Target::Surface {
+                start: notch - 1,
+                s: 1.0,
+                normal: surface_point(&ring, &q, notch).1,
+            },
+        };
+        let g_behind = gap(&ring, &params, &q, &behind);
+        assert!(g_behind < 0.0 && g_behind > -0.5 * h, "{g_behind}");
+        // What the scan finds: the flank it faces, at the constructed gap; and no penetration.
+        let pairs = scan(&ring, &params, &q, params.detection_distance);
+        let facing = pairs
+            .iter()
+            .find(|p| p.node == top && matches!(p.target, Target::Surface { .. }))
+            .expect("the top node sees the flank");
+        assert!(
+            matches!(facing.target, Target::Surface { start, .. } if start == notch),
+            "{facing:?}"
+        );
+        // Measured along the interpolated nodal normal ν at the foot (s = 1/2): d ν·n_flank.
+        let (na, nb) = (
+            surface_point(&ring, &q, notch).1,
+            surface_point(&ring, &q, notch + 1).1,
+        );
+        let nu = [na[0] + nb[0], na[1] + nb[1]];
+        let expected = d * (nu[0] * normal[0] + nu[1] * normal[1]) / nu[0].hypot(nu[1]);
+        let g = gap(&ring, &params, &q, facing);
+        assert!(
+            (g - expected).abs() < 1e-9 * d && g > 0.9 * d,
+            "{g} vs {expected}"
+        );
+        assert_eq!(smallest_gap(&ring, &params, &q, 0.0), None);
     }
 
     #[test]
