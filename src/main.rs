@@ -139,10 +139,30 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(Failure { code, error }) => {
-            eprintln!("error: {error:#}");
+            match error.downcast_ref::<CaseError>() {
+                Some(case_error) => eprint!("{}", case_error.render()),
+                None => eprintln!("error: {}", chain_once(&error)),
+            }
             ExitCode::from(code)
         }
     }
+}
+
+/// The error and its causes, `: `-separated, each said once: a library error that already
+/// quotes its source (many format the OS error into their message) is not followed by it again.
+fn chain_once(error: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in error.chain() {
+        let text = cause.to_string();
+        if out.contains(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
 }
 
 fn load(path: &Path) -> Result<LoadedCase, Failure> {
@@ -153,6 +173,7 @@ fn load(path: &Path) -> Result<LoadedCase, Failure> {
 
 fn check(path: &Path, json: bool) -> Result<ExitCode, Failure> {
     let loaded = load(path)?;
+    eprint!("{}", loaded.render_warnings());
     let derived = derived_quantities(&loaded)?;
     if json {
         let resolved: serde_json::Value = serde_json::to_value(&loaded.case)?;
@@ -261,6 +282,7 @@ fn run(
     timings: bool,
 ) -> Result<ExitCode, Failure> {
     let loaded = load(path)?;
+    eprint!("{}", loaded.render_warnings());
     let dir = output
         .unwrap_or_else(|| analyses::default_output_dir(Path::new("."), &loaded.case.case.name));
     ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::Relaxed))

@@ -70,7 +70,7 @@ fn unknown_key_is_named() {
     assert_rejected(
         "unknown",
         |t| t.replace("[nozzle]\n", "[nozzle]\ndiametre = 0.03\n"),
-        &["case.toml:29:1: nozzle.diametre:", "unknown field"],
+        &["--> case.toml:29:1", "nozzle.diametre: unknown key"],
     );
 }
 
@@ -79,7 +79,7 @@ fn wrong_type_is_named() {
     assert_rejected(
         "wrong-type",
         |t| t.replace("diameter = 0.03\n", "diameter = \"thirty\"\n"),
-        &["case.toml:30:12: nozzle.diameter:", "expected a number"],
+        &["--> case.toml:30:12", "nozzle.diameter: expected a number"],
     );
 }
 
@@ -88,7 +88,7 @@ fn negative_diameter_is_named() {
     assert_rejected(
         "negative",
         |t| t.replace("diameter = 0.03\n", "diameter = -0.03\n"),
-        &["case.toml:30:12: nozzle.diameter: must be positive"],
+        &["nozzle.diameter: must be positive", "--> case.toml:30:12"],
     );
 }
 
@@ -97,7 +97,7 @@ fn nozzle_wider_than_the_body_is_named() {
     assert_rejected(
         "wide",
         |t| t.replace("diameter = 0.03\n", "diameter = 0.09\n"),
-        &["case.toml:30:12: nozzle.diameter:", "wider than the body"],
+        &["--> case.toml:30:12", "nozzle.diameter:", "wider than the body"],
     );
 }
 

@@ -1,41 +1,47 @@
 //! Case files: parsing, validation with source positions, and the resolved case.
 //!
-//! A case is read in two passes over the same text. serde (with `deny_unknown_fields`) turns
-//! it into a [`Case`], reporting syntax errors, unknown keys, wrong types and missing keys;
-//! then [`validate`] checks the physics (positive sizes, a nozzle narrower than the body, a rod
-//! contraction the geometry can take, a sane time step, distinct cable angles) and collects
-//! every problem, not just the first. Each problem is mapped back to its place in the file
-//! through a spanned parse tree, so the user reads `test1.toml:14:12: nozzle.diameter: ...`.
+//! Every problem of a file is reported in one pass ([`diagnose`]):
+//! 1. the TOML parse, recovering past errors, so that every syntax error and every duplicate key
+//!    is reported (a duplicate names its key and shows where it was first defined);
+//! 2. a structural pass over the spanned tree against the schema read from the serde derives
+//!    (`introspect.rs`, `check.rs`): unknown keys with "did you mean", wrong types, missing
+//!    keys and tables; bad keys are then removed or given placeholders so that
+//! 3. serde builds the [`Case`] and [`validate`] checks the physics (positive sizes, a nozzle
+//!    narrower than the body, a contraction the geometry can take, a sane time step, distinct
+//!    cable angles) and the keys that must agree; problems that only echo a repaired key are
+//!    dropped;
+//! 4. without errors, keys that the chosen model or analysis ignores become warnings
+//!    (`ignored.rs`).
+//!
+//! Each problem is placed in the file through the spanned parse tree (`spans.rs`) and rendered
+//! as cargo does ([`Problem::render`]): `error: nozzle.diameter: ...`, then
+//! `--> test1.toml:30:12`, the line and a caret run under the value. A problem can also come
+//! from a command-line override ([`Origin::Override`]); a case read from standard input is
+//! named `<stdin>` ([`source_name`]).
 
+mod check;
+mod diagnostic;
+mod ignored;
+mod introspect;
 mod schema;
 mod spans;
 mod validate;
 
+pub use diagnostic::{source_name, Origin, Problem, Severity};
 pub use schema::*;
 pub use validate::validate;
 
-use std::fmt;
+use serde::Deserialize;
 use std::path::{Path, PathBuf};
-
-/// One thing wrong with a case file, placed in the file.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Problem {
-    /// 1-based line of the offending key or value (of its table, or the file start, when the
-    /// key is absent and its default is at fault).
-    pub line: usize,
-    /// 1-based column.
-    pub column: usize,
-    /// TOML path of the key, e.g. `nozzle.diameter`; empty for a syntax error.
-    pub key: String,
-    /// What is wrong, with the offending value where there is one.
-    pub message: String,
-}
+use std::sync::OnceLock;
+use toml::de::DeTable;
 
 /// Why a case could not be loaded.
 #[derive(Debug, thiserror::Error)]
 pub enum CaseError {
-    /// The file could not be read.
-    #[error("cannot read case file {}: {source}", path.display())]
+    /// The file could not be read. The operating system's reason is the error's source, not
+    /// part of its message, so that a printed chain says it once.
+    #[error("cannot read case file {}", source_name(path))]
     Read {
         /// The path as given.
         path: PathBuf,
@@ -45,40 +51,54 @@ pub enum CaseError {
     /// The file was read but is not a valid case.
     #[error("{}", format_problems(path, problems))]
     Invalid {
-        /// The path as given.
+        /// The path as given (`-` for standard input).
         path: PathBuf,
+        /// The text the problems' spans refer to.
+        text: String,
         /// Every problem found, in file order.
         problems: Vec<Problem>,
     },
 }
 
+impl CaseError {
+    /// The error as cargo would print it: every problem with its snippet, then a summary line;
+    /// ends in a newline. A read error is one line with its reason.
+    pub fn render(&self) -> String {
+        match self {
+            CaseError::Read { source, .. } => format!("error: {self}: {source}\n"),
+            CaseError::Invalid {
+                path,
+                text,
+                problems,
+            } => {
+                let name = source_name(path);
+                let mut out = String::new();
+                for p in problems {
+                    out.push_str(&p.render(&name, text));
+                    out.push('\n');
+                }
+                out.push_str(&format!("error: {}\n", summary_line(path, problems.len())));
+                out
+            }
+        }
+    }
+}
+
+fn summary_line(path: &Path, n: usize) -> String {
+    format!(
+        "invalid case file {} ({n} problem{})",
+        source_name(path),
+        if n == 1 { "" } else { "s" }
+    )
+}
+
 fn format_problems(path: &Path, problems: &[Problem]) -> String {
-    let mut out = format!(
-        "invalid case file {} ({} problem{}):",
-        path.display(),
-        problems.len(),
-        if problems.len() == 1 { "" } else { "s" }
-    );
+    let name = source_name(path);
+    let mut out = format!("{}:", summary_line(path, problems.len()));
     for p in problems {
-        out.push_str(&format!("\n  {}", ProblemAt { path, problem: p }));
+        out.push_str(&format!("\n  {}", p.one_line(&name)));
     }
     out
-}
-
-struct ProblemAt<'a> {
-    path: &'a Path,
-    problem: &'a Problem,
-}
-
-impl fmt::Display for ProblemAt<'_> {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let p = self.problem;
-        write!(f, "{}:{}:{}: ", self.path.display(), p.line, p.column)?;
-        if !p.key.is_empty() {
-            write!(f, "{}: ", p.key)?;
-        }
-        write!(f, "{}", p.message)
-    }
 }
 
 /// A case read from a file: the verbatim text beside the validated case.
@@ -90,12 +110,23 @@ pub struct LoadedCase {
     pub text: String,
     /// The validated case with every default filled in.
     pub case: Case,
+    /// Keys the file gives that the chosen model or analysis ignores.
+    pub warnings: Vec<Problem>,
 }
 
 impl LoadedCase {
     /// The resolved case as TOML: every parameter, defaults included.
     pub fn resolved_toml(&self) -> String {
         self.case.resolved_toml()
+    }
+
+    /// The warnings, cargo style (empty when there are none).
+    pub fn render_warnings(&self) -> String {
+        let name = source_name(&self.path);
+        self.warnings
+            .iter()
+            .map(|w| w.render(&name, &self.text) + "\n")
+            .collect()
     }
 }
 
@@ -112,36 +143,119 @@ pub fn load(path: &Path) -> Result<LoadedCase, CaseError> {
         path: path.to_path_buf(),
         source,
     })?;
-    let case = parse_str(&text).map_err(|problems| CaseError::Invalid {
-        path: path.to_path_buf(),
-        problems,
-    })?;
-    Ok(LoadedCase {
-        path: path.to_path_buf(),
-        text,
-        case,
-    })
+    from_text(path, text)
+}
+
+/// Parses and validates case text read from `path` (which names it in messages; `-` is
+/// standard input, named `<stdin>`).
+pub fn from_text(path: &Path, text: String) -> Result<LoadedCase, CaseError> {
+    match diagnose(&text) {
+        Ok((case, warnings)) => Ok(LoadedCase {
+            path: path.to_path_buf(),
+            text,
+            case,
+            warnings,
+        }),
+        Err(problems) => Err(CaseError::Invalid {
+            path: path.to_path_buf(),
+            text,
+            problems,
+        }),
+    }
 }
 
 /// Parses and validates case text; the problems are in file order.
 pub fn parse_str(text: &str) -> Result<Case, Vec<Problem>> {
-    let tree = match spans::SpanTree::parse(text) {
-        Ok(tree) => tree,
-        Err(problem) => return Err(vec![problem]),
-    };
-    let mut case: Case = match toml::from_str(text) {
+    diagnose(text).map(|(case, _)| case)
+}
+
+/// The schema of a case file, read once from the serde derives.
+fn schema() -> &'static introspect::Schema {
+    static SCHEMA: OnceLock<introspect::Schema> = OnceLock::new();
+    SCHEMA.get_or_init(introspect::Schema::of::<Case>)
+}
+
+/// Every problem of the text in one pass: syntax errors (all that the parser recovers from;
+/// duplicate keys named), then unknown keys, wrong types and missing keys, then the physical
+/// and cross-key validation of what could be read. Without errors, the case and its warnings
+/// (ignored keys).
+pub fn diagnose(text: &str) -> Result<(Case, Vec<Problem>), Vec<Problem>> {
+    let (root, errors) = DeTable::parse_recoverable(text);
+    let mut problems = Vec::new();
+    let mut syntax = false;
+    for err in &errors {
+        match spans::duplicate_key(text, &root, err) {
+            Some(p) => problems.push(p),
+            None => {
+                syntax = true;
+                problems.push(spans::syntax_problem(text, err));
+            }
+        }
+    }
+    if syntax {
+        return Err(sorted(problems));
+    }
+    let checked = check::check(text, &root, schema());
+    problems.extend(checked.problems);
+    let tree = spans::SpanTree::new(text, root);
+    let mut case = match Case::deserialize(toml::de::Deserializer::from(checked.tree)) {
         Ok(case) => case,
-        Err(err) => return Err(vec![tree.problem_from_toml_error(&err)]),
+        Err(err) => {
+            // With the structural problems reported, serde's first error is one of them.
+            if problems.is_empty() {
+                problems.push(tree.problem_from_toml_error(&err));
+            }
+            return Err(sorted(problems));
+        }
     };
     case.resolve();
-    let mut problems: Vec<Problem> = validate(&case)
-        .into_iter()
-        .map(|(key, message)| tree.problem_at_key(&key, message))
-        .collect();
-    if problems.is_empty() {
-        Ok(case)
-    } else {
-        problems.sort_by_key(|p| (p.line, p.column));
-        Err(problems)
+    // A placeholder model or analysis would make every other check a guess.
+    if !checked
+        .repaired
+        .iter()
+        .any(|k| k == "case" || k.starts_with("case."))
+    {
+        for (key, message) in validate(&case) {
+            if !echoes_repair(&key, &message, &checked.repaired) {
+                problems.push(tree.problem_at_key(&key, message));
+            }
+        }
     }
+    if !problems.is_empty() {
+        return Err(sorted(problems));
+    }
+    let warnings = ignored::ignored(&case, &tree.present_keys())
+        .into_iter()
+        .map(|(key, why)| tree.warning_at_key(&key, why))
+        .collect();
+    Ok((case, sorted(warnings)))
+}
+
+/// Whether a validation problem is about a key that was removed or replaced by a placeholder
+/// (its default or placeholder is at fault, not the file), or mentions one.
+fn echoes_repair(key: &str, message: &str, repaired: &[String]) -> bool {
+    repaired.iter().any(|r| {
+        let leaf = r.rsplit('.').next().unwrap_or(r);
+        let table = r.split('.').next().unwrap_or("");
+        key == r
+            || key.starts_with(&format!("{r}["))
+            || key.starts_with(&format!("{r}."))
+            || message.contains(r.as_str())
+            || (key.split('.').next() == Some(table) && mentions_word(message, leaf))
+    })
+}
+
+fn mentions_word(text: &str, word: &str) -> bool {
+    text.match_indices(word).any(|(i, _)| {
+        let before = text[..i].chars().next_back();
+        let after = text[i + word.len()..].chars().next();
+        let boundary = |c: Option<char>| c.is_none_or(|c| !(c.is_alphanumeric() || c == '_'));
+        boundary(before) && boundary(after)
+    })
+}
+
+fn sorted(mut problems: Vec<Problem>) -> Vec<Problem> {
+    // Placed problems in file order; those at no line (missing tables) first.
+    problems.sort_by_key(|p| (p.line, p.column));
+    problems
 }

@@ -40,14 +40,17 @@ impl Validator {
         if !(value.is_finite() && value > 0.0) {
             self.push(
                 key,
-                format!("must be positive and finite (got {value} {unit})"),
+                format!("must be positive and finite (got {})", with_unit(value, unit)),
             );
         }
     }
 
     fn non_negative(&mut self, key: &str, value: f64, unit: &str) {
         if !(value.is_finite() && value >= 0.0) {
-            self.push(key, format!("must be >= 0 and finite (got {value} {unit})"));
+            self.push(
+                key,
+                format!("must be >= 0 and finite (got {})", with_unit(value, unit)),
+            );
         }
     }
 
@@ -220,43 +223,53 @@ impl Validator {
         }
     }
 
-    /// The attachments must be able to travel the full stroke towards the fairlead: the
-    /// lumped model moves each point (travel factor) x 2 l, and the arcs through the moved
-    /// points exist only while the points stay short of the fairlead.
+    /// The attachments must be able to travel the largest contraction the case asks towards
+    /// the fairlead: the lumped model moves each point (travel factor) x 2 l, and the arcs
+    /// through the moved points exist only while the points stay short of the fairlead; the
+    /// ring's inner surface at an attachment, pulled along its cable, must stay short of it
+    /// too (the static and dynamic-wall analyses ask their own contraction, which the solver
+    /// could otherwise only fail on).
     fn geometry_takes_contraction(&mut self, case: &Case) {
         let (b, w, a) = (&case.body, &case.wall, &case.actuation);
         if !(a.rod_length.is_finite() && a.rod_length > 0.0 && b.outer_radius > 0.0) {
             return;
         }
         let max_contraction = 2.0 * a.rod_length;
-        let (radius, travel, what) = match case.case.model {
+        let (radius, travel, key, what) = match case.case.model {
             ModelKind::Lumped => (
                 b.outer_radius,
                 case.lumped.attachment_travel.factor() * max_contraction,
+                "actuation.rod_length",
                 "the lumped model's attachment travel",
             ),
-            ModelKind::Ring => (
-                b.outer_radius - w.thickness,
-                max_contraction,
-                "the cable contraction",
-            ),
+            ModelKind::Ring => {
+                let Some((c, key)) = ring_contraction(case) else {
+                    return;
+                };
+                (b.outer_radius - w.thickness, c, key, "the cable contraction")
+            }
         };
-        let [oy, oz] = w.fairlead;
-        let closest = w
-            .attachment_angles_rad()
-            .iter()
-            .map(|t| (radius * t.cos() - oy).hypot(radius * t.sin() - oz))
-            .fold(f64::INFINITY, f64::min);
+        if !travel.is_finite() || travel <= 0.0 {
+            return;
+        }
+        let closest = nearest_attachment(w, radius);
         // Keep 2 % of the distance: points that meet at the fairlead leave no lobe to compute.
         if travel >= 0.98 * closest {
-            self.push(
-                "actuation.rod_length",
+            let message = if key == "actuation.rod_length" {
                 format!(
                     "the full stroke 2 l = {max_contraction} m needs {what} {travel} m, but the \
-                     nearest cable attachment is only {closest:.4} m from the fairlead \
-                     (at most 98 % of it can be travelled)"
-                ),
-            );
+                     nearest cable attachment is only {closest:.4} m from the fairlead (at most \
+                     98 % of it can be travelled)"
+                )
+            } else {
+                format!(
+                    "the contraction {travel} m is more than the geometry allows: the nearest \
+                     cable attachment's inner surface is only {closest:.4} m from the fairlead \
+                     (at most 98 % of it, {:.4} m, can be travelled)",
+                    0.98 * closest
+                )
+            };
+            self.push(key, message);
         }
     }
 
@@ -288,23 +301,10 @@ impl Validator {
             );
             return;
         }
-        let (contraction, key) = match case.case.analysis {
-            AnalysisKind::Static => (
-                case.static_analysis.contraction.unwrap_or(0.0),
-                "static.contraction",
-            ),
-            AnalysisKind::DynamicWall => (
-                case.dynamic_wall.contraction.unwrap_or(0.0),
-                "dynamic_wall.contraction",
-            ),
-            _ => (2.0 * case.actuation.rod_length, "actuation.rod_length"),
+        let Some((contraction, key)) = ring_contraction(case) else {
+            return;
         };
-        let r_m = b.outer_radius - 0.5 * w.thickness;
-        let closest = w
-            .attachment_angles_rad()
-            .iter()
-            .map(|t| (r_m * t.cos() - oy).hypot(r_m * t.sin() - oz))
-            .fold(f64::INFINITY, f64::min);
+        let closest = nearest_attachment(w, b.outer_radius - 0.5 * w.thickness);
         let reach = closest - contraction - 0.5 * w.thickness;
         if contraction.is_finite() && reach < r {
             self.push(
@@ -639,4 +639,42 @@ impl Validator {
 pub(crate) fn is_whole_multiple(a: f64, b: f64) -> bool {
     let k = a / b;
     k >= 1.0 - 1e-9 && (k - k.round()).abs() <= 1e-9 * k.max(1.0)
+}
+
+/// The largest cable contraction a ring analysis asks, and the key that sets it: the static
+/// contraction, the dynamic wall's pull (or the rod's full stroke under `programme = "rod"`),
+/// else the rod's full stroke 2 l. `None` for a static analysis under prescribed tensions.
+fn ring_contraction(case: &Case) -> Option<(f64, &'static str)> {
+    let full = (2.0 * case.actuation.rod_length, "actuation.rod_length");
+    match case.case.analysis {
+        AnalysisKind::Static => match (case.static_analysis.contraction, &case.static_analysis.cable_tensions) {
+            (_, Some(_)) => None,
+            (Some(c), None) => Some((c, "static.contraction")),
+            (None, None) => Some(full),
+        },
+        AnalysisKind::DynamicWall => match (case.dynamic_wall.programme, case.dynamic_wall.contraction) {
+            (Some(WallProgramme::Rod), _) | (_, None) => Some(full),
+            (_, Some(c)) => Some((c, "dynamic_wall.contraction")),
+        },
+        _ => Some(full),
+    }
+}
+
+/// Distance from the fairlead to the nearest cable attachment on the circle of `radius`
+/// about the body axis, m.
+fn nearest_attachment(w: &Wall, radius: f64) -> f64 {
+    let [oy, oz] = w.fairlead;
+    w.attachment_angles_rad()
+        .iter()
+        .map(|t| (radius * t.cos() - oy).hypot(radius * t.sin() - oz))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// `0.03 m`, or `3` for a dimensionless value.
+fn with_unit(value: f64, unit: &str) -> String {
+    if unit.is_empty() {
+        format!("{value}")
+    } else {
+        format!("{value} {unit}")
+    }
 }
