@@ -324,7 +324,8 @@ fn an_os_error_is_said_once() {
 #[test]
 fn keys_the_model_ignores_are_warned_about_and_the_case_runs() {
     let (_dir, path) = edited("ignored", "cases/serchi2013/test1.toml", |t| {
-        t.replace("[wall]\n", "[wall]\nshear_modulus = 2.0e4\n") + "\n[static]\ncontraction = 0.01\n"
+        t.replace("[wall]\n", "[wall]\nshear_modulus = 2.0e4\n")
+            + "\n[static]\ncontraction = 0.01\n"
     });
     let (code, err) = on("check", &path);
     assert_eq!(code, Some(0), "{err}");
@@ -354,7 +355,10 @@ fn a_static_contraction_the_geometry_cannot_take_is_refused_by_check() {
     refused_from(
         "static-contraction",
         "cases/verification/ring-static-sweep.toml",
-        |t| t.replace("contraction = 0.028", "contraction = 0.036") + "\n[contact]\nenabled = false\n",
+        |t| {
+            t.replace("contraction = 0.028", "contraction = 0.036")
+                + "\n[contact]\nenabled = false\n"
+        },
         &[&[
             "error: static.contraction: the contraction 0.036 m is more than the geometry allows: \
              the nearest cable attachment's inner surface is only 0.0350 m from the fairlead (at \

@@ -70,7 +70,7 @@ fn unknown_key_is_named() {
     assert_rejected(
         "unknown",
         |t| t.replace("[nozzle]\n", "[nozzle]\ndiametre = 0.03\n"),
-        &["--> case.toml:29:1", "nozzle.diametre: unknown key"],
+        &["case.toml:29:1", "nozzle.diametre: unknown key"],
     );
 }
 
@@ -79,7 +79,7 @@ fn wrong_type_is_named() {
     assert_rejected(
         "wrong-type",
         |t| t.replace("diameter = 0.03\n", "diameter = \"thirty\"\n"),
-        &["--> case.toml:30:12", "nozzle.diameter: expected a number"],
+        &["case.toml:30:12", "nozzle.diameter: expected a number"],
     );
 }
 
@@ -88,7 +88,7 @@ fn negative_diameter_is_named() {
     assert_rejected(
         "negative",
         |t| t.replace("diameter = 0.03\n", "diameter = -0.03\n"),
-        &["nozzle.diameter: must be positive", "--> case.toml:30:12"],
+        &["nozzle.diameter: must be positive", "case.toml:30:12"],
     );
 }
 
@@ -97,7 +97,11 @@ fn nozzle_wider_than_the_body_is_named() {
     assert_rejected(
         "wide",
         |t| t.replace("diameter = 0.03\n", "diameter = 0.09\n"),
-        &["--> case.toml:30:12", "nozzle.diameter:", "wider than the body"],
+        &[
+            "case.toml:30:12",
+            "nozzle.diameter:",
+            "wider than the body",
+        ],
     );
 }
 
@@ -253,7 +257,8 @@ fn a_bad_rate_reading_or_a_disagreeing_pair_is_rejected() {
         "reading-value",
         |t| t.replace("\"paper-model\"", "\"paper\""),
         &[
-            "case.toml:26:16: actuation.rate_reading",
+            "case.toml:26:16",
+            "error: actuation.rate_reading: unknown value \"paper\"",
             "pulse-frequency",
             "paper-model",
         ],
@@ -262,7 +267,8 @@ fn a_bad_rate_reading_or_a_disagreeing_pair_is_rejected() {
         "reading-both",
         |t| t.replace("rate_reading", "angular_velocity = 11.81\nrate_reading"),
         &[
-            "case.toml:26:20: actuation.angular_velocity",
+            "case.toml:26:20",
+            "error: actuation.angular_velocity:",
             "11.81 rad/s is given together with rate_reading = \"paper-model\"",
             "3.760000 rad/s",
             "not both",

@@ -75,9 +75,7 @@ fn table<'a>(
     for (key, key_span) in keys {
         let full = join(path, &key);
         let Some(field) = fields.iter().find(|f| f.name == key) else {
-            let is_table = t
-                .get(key.as_str())
-                .is_some_and(|v| v.get_ref().is_table());
+            let is_table = t.get(key.as_str()).is_some_and(|v| v.get_ref().is_table());
             let what = if is_table && path.is_empty() {
                 format!("unknown table [{key}]")
             } else {
@@ -88,7 +86,11 @@ fn table<'a>(
                 Some(near) => p.help(format!("did you mean `{near}`?")),
                 None => match home_of(&key, schema, path) {
                     Some(home) => p.help(format!("`{key}` belongs in [{home}]")),
-                    None => p.help(format!("the keys of {} are {}", table_name(path), list(&names))),
+                    None => p.help(format!(
+                        "the keys of {} are {}",
+                        table_name(path),
+                        list(&names)
+                    )),
                 },
             };
             out.problems.push(p);
@@ -157,7 +159,10 @@ fn table<'a>(
         if let (Some(inner), DeValue::Table(fresh)) = (schema.table(&full), value.get_mut()) {
             // A missing table gets its own required keys, so that the rest can be read.
             for f in inner.iter().filter(|f| f.required) {
-                fresh.insert(Spanned::new(0..0, Cow::Borrowed(f.name)), placeholder(&f.kind));
+                fresh.insert(
+                    Spanned::new(0..0, Cow::Borrowed(f.name)),
+                    placeholder(&f.kind),
+                );
                 out.repaired.push(join(&full, f.name));
             }
         }
@@ -187,8 +192,8 @@ fn value_problems(text: &str, value: &Spanned<DeValue>, kind: &Kind, key: &str) 
         (Kind::Bool, DeValue::Boolean(_)) => vec![],
         (Kind::String, DeValue::String(_)) => vec![],
         (Kind::Enum(names), DeValue::String(s)) => {
-            let s: &str = s;
-            if names.iter().any(|n| *n == s) {
+            let (s, names): (&str, &[&str]) = (s, names);
+            if names.contains(&s) {
                 return vec![];
             }
             let mut p = Problem::at(
@@ -214,7 +219,11 @@ fn value_problems(text: &str, value: &Spanned<DeValue>, kind: &Kind, key: &str) 
                     text,
                     span.clone(),
                     key,
-                    format!("expected {}, found {} element(s)", kind.describe(), items.len()),
+                    format!(
+                        "expected {}, found {} element(s)",
+                        kind.describe(),
+                        items.len()
+                    ),
                 )
                 .labelled(format!("expected {n} elements"))];
             }

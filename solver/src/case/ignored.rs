@@ -87,7 +87,9 @@ pub(crate) fn ignored(case: &Case, present: &[String]) -> Vec<(String, String)> 
         );
         let material = case.wall.material;
         let unused: &[&str] = match material {
-            WallMaterialKind::NeoHookean => &["youngs_modulus", "poisson_ratio", "yeoh_c10", "yeoh_c20"],
+            WallMaterialKind::NeoHookean => {
+                &["youngs_modulus", "poisson_ratio", "yeoh_c10", "yeoh_c20"]
+            }
             WallMaterialKind::Linear => &["shear_modulus", "yeoh_c10", "yeoh_c20"],
             WallMaterialKind::Yeoh => &["shear_modulus", "youngs_modulus", "poisson_ratio"],
         };
@@ -110,10 +112,7 @@ pub(crate) fn ignored(case: &Case, present: &[String]) -> Vec<(String, String)> 
             );
         }
         if analysis == AnalysisKind::Static {
-            key(
-                "wall.added_mass",
-                "a static analysis has no inertia".into(),
-            );
+            key("wall.added_mass", "a static analysis has no inertia".into());
         }
     }
     if !fluid {
@@ -125,14 +124,20 @@ pub(crate) fn ignored(case: &Case, present: &[String]) -> Vec<(String, String)> 
             "exit_loss",
             "friction",
         ] {
-            key(&format!("nozzle.{k}"), format!("{by} has no nozzle flow model"));
+            key(
+                &format!("nozzle.{k}"),
+                format!("{by} has no nozzle flow model"),
+            );
         }
         for k in [
             "added_mass_variation",
             "column_reaction",
             "backflow_momentum_recovery",
         ] {
-            key(&format!("body.{k}"), format!("{by} has no fluid body model"));
+            key(
+                &format!("body.{k}"),
+                format!("{by} has no fluid body model"),
+            );
         }
     }
     if !coupled {
@@ -172,7 +177,13 @@ pub(crate) fn ignored(case: &Case, present: &[String]) -> Vec<(String, String)> 
     if analysis == AnalysisKind::DynamicWall
         && case.dynamic_wall.programme == Some(WallProgramme::Rod)
     {
-        for k in ["contraction", "pull_time", "hold_time", "release_time", "period"] {
+        for k in [
+            "contraction",
+            "pull_time",
+            "hold_time",
+            "release_time",
+            "period",
+        ] {
             key(
                 &format!("dynamic_wall.{k}"),
                 "programme = \"rod\" follows the rod, not a pull-release programme".into(),

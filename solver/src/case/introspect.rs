@@ -166,7 +166,11 @@ enum Question<'q> {
     /// The kind of the value at the path (and, for a table, its keys).
     Kind,
     /// Deserialize the table at the path with these keys (placeholders): which key is missing?
-    Missing(&'q [&'static str], &'q BTreeMap<String, Vec<Field>>, &'q str),
+    Missing(
+        &'q [&'static str],
+        &'q BTreeMap<String, Vec<Field>>,
+        &'q str,
+    ),
 }
 
 /// What the probe learnt; it travels as the deserializer's error.
@@ -333,23 +337,32 @@ impl<'de> de::MapAccess<'de> for OneEntry<'_> {
     }
 
     fn next_value_seed<S: DeserializeSeed<'de>>(&mut self, seed: S) -> Result<S::Value, Answer> {
-        let probe = self.value.take().expect("serde asks for a value after its key");
+        let probe = self
+            .value
+            .take()
+            .expect("serde asks for a value after its key");
         seed.deserialize(probe)
     }
 }
 
 /// The keys `present` of the table at `path`, each with a placeholder value.
 struct Placeholders<'q> {
-    keys: std::vec::IntoIter<&'static str>,
+    keys: Vec<&'static str>,
+    next: usize,
     current: Option<&'static str>,
     tables: &'q BTreeMap<String, Vec<Field>>,
     path: String,
 }
 
 impl<'q> Placeholders<'q> {
-    fn new(present: &[&'static str], tables: &'q BTreeMap<String, Vec<Field>>, path: String) -> Self {
+    fn new(
+        present: &[&'static str],
+        tables: &'q BTreeMap<String, Vec<Field>>,
+        path: String,
+    ) -> Self {
         Placeholders {
-            keys: present.to_vec().into_iter(),
+            keys: present.to_vec(),
+            next: 0,
             current: None,
             tables,
             path,
@@ -372,7 +385,8 @@ impl<'de> de::MapAccess<'de> for Placeholders<'_> {
         &mut self,
         seed: S,
     ) -> Result<Option<S::Value>, Answer> {
-        self.current = self.keys.next();
+        self.current = self.keys.get(self.next).copied();
+        self.next += 1;
         match self.current {
             Some(k) => seed.deserialize(k.into_deserializer()).map(Some),
             None => Ok(None),
@@ -382,9 +396,10 @@ impl<'de> de::MapAccess<'de> for Placeholders<'_> {
     fn next_value_seed<S: DeserializeSeed<'de>>(&mut self, seed: S) -> Result<S::Value, Answer> {
         let key = self.current.expect("serde asks for a value after its key");
         let path = self.child(key);
-        let kind = self.tables.get(&self.path).and_then(|fs| {
-            fs.iter().find(|f| f.name == key).map(|f| f.kind.clone())
-        });
+        let kind = self
+            .tables
+            .get(&self.path)
+            .and_then(|fs| fs.iter().find(|f| f.name == key).map(|f| f.kind.clone()));
         match kind {
             // A required table: its own required keys, with placeholders.
             Some(Kind::Table) => {
@@ -419,13 +434,18 @@ impl<'de> de::Deserializer<'de> for Table<'_> {
 }
 
 /// Deserializes a placeholder of `kind` (serde's own value deserializers).
-fn placeholder_into<'de, S: DeserializeSeed<'de>>(kind: &Kind, seed: S) -> Result<S::Value, Answer> {
+fn placeholder_into<'de, S: DeserializeSeed<'de>>(
+    kind: &Kind,
+    seed: S,
+) -> Result<S::Value, Answer> {
     match kind {
         Kind::Float => seed.deserialize(1.0f64.into_deserializer()),
         Kind::Unsigned => seed.deserialize(1u64.into_deserializer()),
         Kind::Bool => seed.deserialize(false.into_deserializer()),
         Kind::String => seed.deserialize("x".into_deserializer()),
-        Kind::Enum(names) => seed.deserialize(names.first().copied().unwrap_or("x").into_deserializer()),
+        Kind::Enum(names) => {
+            seed.deserialize(names.first().copied().unwrap_or("x").into_deserializer())
+        }
         Kind::Array(_) => seed.deserialize(Vec::<u8>::new().into_deserializer()),
         Kind::Tuple(n, inner) if **inner == Kind::Float => {
             seed.deserialize(vec![1.0f64; *n].into_deserializer())
@@ -433,7 +453,9 @@ fn placeholder_into<'de, S: DeserializeSeed<'de>>(kind: &Kind, seed: S) -> Resul
         Kind::Tuple(n, inner) if **inner == Kind::Unsigned => {
             seed.deserialize(vec![1u64; *n].into_deserializer())
         }
-        other => Err(Answer::Other(format!("no placeholder for a required {other:?}"))),
+        other => Err(Answer::Other(format!(
+            "no placeholder for a required {other:?}"
+        ))),
     }
 }
 
@@ -449,17 +471,30 @@ mod tests {
         let required: Vec<&str> = root.iter().filter(|f| f.required).map(|f| f.name).collect();
         assert_eq!(required, ["case", "nozzle"]);
         let nozzle = s.table("nozzle").unwrap();
-        let req: Vec<&str> = nozzle.iter().filter(|f| f.required).map(|f| f.name).collect();
+        let req: Vec<&str> = nozzle
+            .iter()
+            .filter(|f| f.required)
+            .map(|f| f.name)
+            .collect();
         assert_eq!(req, ["length", "diameter"]);
         let case = s.table("case").unwrap();
         let req: Vec<&str> = case.iter().filter(|f| f.required).map(|f| f.name).collect();
         assert_eq!(req, ["name", "model"]);
         let kind = |t: &str, k: &str| {
-            s.table(t).unwrap().iter().find(|f| f.name == k).unwrap().kind.clone()
+            s.table(t)
+                .unwrap()
+                .iter()
+                .find(|f| f.name == k)
+                .unwrap()
+                .kind
+                .clone()
         };
         assert_eq!(kind("nozzle", "diameter"), Kind::Float);
         assert_eq!(kind("wall", "elements"), Kind::Unsigned);
-        assert_eq!(kind("wall", "fairlead"), Kind::Tuple(2, Box::new(Kind::Float)));
+        assert_eq!(
+            kind("wall", "fairlead"),
+            Kind::Tuple(2, Box::new(Kind::Float))
+        );
         assert_eq!(
             kind("wall", "attachment_angles_deg"),
             Kind::Array(Box::new(Kind::Float))

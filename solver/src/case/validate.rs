@@ -40,7 +40,10 @@ impl Validator {
         if !(value.is_finite() && value > 0.0) {
             self.push(
                 key,
-                format!("must be positive and finite (got {})", with_unit(value, unit)),
+                format!(
+                    "must be positive and finite (got {})",
+                    with_unit(value, unit)
+                ),
             );
         }
     }
@@ -246,7 +249,12 @@ impl Validator {
                 let Some((c, key)) = ring_contraction(case) else {
                     return;
                 };
-                (b.outer_radius - w.thickness, c, key, "the cable contraction")
+                (
+                    b.outer_radius - w.thickness,
+                    c,
+                    key,
+                    "the cable contraction",
+                )
             }
         };
         if !travel.is_finite() || travel <= 0.0 {
@@ -647,15 +655,20 @@ pub(crate) fn is_whole_multiple(a: f64, b: f64) -> bool {
 fn ring_contraction(case: &Case) -> Option<(f64, &'static str)> {
     let full = (2.0 * case.actuation.rod_length, "actuation.rod_length");
     match case.case.analysis {
-        AnalysisKind::Static => match (case.static_analysis.contraction, &case.static_analysis.cable_tensions) {
+        AnalysisKind::Static => match (
+            case.static_analysis.contraction,
+            &case.static_analysis.cable_tensions,
+        ) {
             (_, Some(_)) => None,
             (Some(c), None) => Some((c, "static.contraction")),
             (None, None) => Some(full),
         },
-        AnalysisKind::DynamicWall => match (case.dynamic_wall.programme, case.dynamic_wall.contraction) {
-            (Some(WallProgramme::Rod), _) | (_, None) => Some(full),
-            (_, Some(c)) => Some((c, "dynamic_wall.contraction")),
-        },
+        AnalysisKind::DynamicWall => {
+            match (case.dynamic_wall.programme, case.dynamic_wall.contraction) {
+                (Some(WallProgramme::Rod), _) | (_, None) => Some(full),
+                (_, Some(c)) => Some((c, "dynamic_wall.contraction")),
+            }
+        }
         _ => Some(full),
     }
 }
