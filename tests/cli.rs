@@ -97,11 +97,7 @@ fn nozzle_wider_than_the_body_is_named() {
     assert_rejected(
         "wide",
         |t| t.replace("diameter = 0.03\n", "diameter = 0.09\n"),
-        &[
-            "case.toml:30:12",
-            "nozzle.diameter:",
-            "wider than the body",
-        ],
+        &["case.toml:30:12", "nozzle.diameter:", "wider than the body"],
     );
 }
 

@@ -259,3 +259,33 @@ fn sorted(mut problems: Vec<Problem>) -> Vec<Problem> {
     problems.sort_by_key(|p| (p.line, p.column));
     problems
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const BASE: &str = "[case]\nname = \"x\"\nmodel = \"lumped\"\n[nozzle]\nlength = 0.02\n";
+
+    #[test]
+    fn a_placeholder_does_not_echo_as_a_validation_problem() {
+        // A placeholder diameter (1 m) would be "wider than the body"; only the type is wrong.
+        let p = parse_str(&format!("{BASE}diameter = \"wide\"\n")).unwrap_err();
+        assert_eq!(p.len(), 1, "{p:?}");
+        assert!(p[0].message.starts_with("expected a number"), "{p:?}");
+        // The same for a missing table: one problem, placed nowhere.
+        let p = parse_str("[case]\nname = \"x\"\nmodel = \"ring\"\n").unwrap_err();
+        assert_eq!(p.len(), 1, "{p:?}");
+        assert_eq!(
+            (p[0].key.as_str(), &p[0].origin),
+            ("nozzle", &Origin::Source)
+        );
+    }
+
+    #[test]
+    fn structural_and_validation_problems_come_together_in_file_order() {
+        let text = format!("{BASE}diameter = -0.03\n[time]\nstep = \"fast\"\nend = -1.0\n");
+        let p = parse_str(&text).unwrap_err();
+        let keys: Vec<&str> = p.iter().map(|p| p.key.as_str()).collect();
+        assert_eq!(keys, ["nozzle.diameter", "time.step", "time.end"], "{p:?}");
+    }
+}
