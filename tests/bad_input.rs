@@ -323,8 +323,9 @@ fn an_os_error_is_said_once() {
 
 #[test]
 fn keys_the_model_ignores_are_warned_about_and_the_case_runs() {
-    let (_dir, path) = edited("ignored", "cases/serchi2013/test1.toml", |t| {
-        t.replace("[wall]\n", "[wall]\nshear_modulus = 2.0e4\n")
+    // (A swim case's keys of the other model are not reported: `softjet compare` reads them.)
+    let (_dir, path) = edited("ignored", "cases/serchi2013/test1-ring.toml", |t| {
+        t.replace("[wall]\n", "[wall]\nyoungs_modulus = 5.0e4\n")
             + "\n[static]\ncontraction = 0.01\n"
     });
     let (code, err) = on("check", &path);
@@ -332,11 +333,11 @@ fn keys_the_model_ignores_are_warned_about_and_the_case_runs() {
     assert_block(
         &err,
         &[
-            "warning: wall.shear_modulus: ignored: the lumped model has no elastic wall (ring model only)",
-            "  --> case.toml:20:1",
+            "warning: wall.youngs_modulus: ignored: the wall material is \"neo-hookean\", which does not read it",
+            "  --> case.toml:27:1",
             "   |",
-            "20 | shear_modulus = 2.0e4",
-            "   | ^^^^^^^^^^^^^ ignored",
+            "27 | youngs_modulus = 5.0e4",
+            "   | ^^^^^^^^^^^^^^ ignored",
         ],
     );
     assert_block(
@@ -369,4 +370,36 @@ fn a_static_contraction_the_geometry_cannot_take_is_refused_by_check() {
             "   |               ^^^^^",
         ]],
     );
+}
+
+/// Every bundled case checks clean: no warnings (a user running a bundled case should never be
+/// told that part of it is ignored).
+#[test]
+fn every_bundled_case_checks_without_warnings() {
+    fn cases(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
+        for entry in std::fs::read_dir(dir).expect("cases/ is readable") {
+            let path = entry.expect("an entry").path();
+            if path.is_dir() {
+                cases(&path, out);
+            } else if path.extension().is_some_and(|e| e == "toml") {
+                out.push(path);
+            }
+        }
+    }
+    let mut all = Vec::new();
+    cases(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("cases"),
+        &mut all,
+    );
+    assert!(all.len() > 20, "{} cases", all.len());
+    for path in all {
+        let text = std::fs::read_to_string(&path).expect("a case file");
+        // Study files and measured data are not cases.
+        if !text.contains("[case]") {
+            continue;
+        }
+        let (code, err) = on("check", &path);
+        assert_eq!(code, Some(0), "{}: {err}", path.display());
+        assert!(!err.contains("warning:"), "{}: {err}", path.display());
+    }
 }

@@ -22,11 +22,17 @@ pub(crate) fn ignored(case: &Case, present: &[String]) -> Vec<(String, String)> 
     let wall_only = matches!(analysis, AnalysisKind::Static | AnalysisKind::DynamicWall);
     let fluid = coupled || analysis == AnalysisKind::PrescribedVolume;
 
+    // `softjet compare` runs a swim case with both models, so a swim case carries the other
+    // model's keys on purpose (every bundled ring swim has its [lumped] table): those are not
+    // reported for swims.
+    let other_model_read = analysis == AnalysisKind::Swim;
     let mut tables: Vec<(&str, String)> = Vec::new();
-    if ring {
-        tables.push(("lumped", "the ring model does not read [lumped]".into()));
-    } else {
-        tables.push(("contact", "the lumped model has no wall to touch".into()));
+    if !other_model_read {
+        if ring {
+            tables.push(("lumped", "the ring model does not read [lumped]".into()));
+        } else {
+            tables.push(("contact", "the lumped model has no wall to touch".into()));
+        }
     }
     if !coupled {
         tables.push((
@@ -58,7 +64,7 @@ pub(crate) fn ignored(case: &Case, present: &[String]) -> Vec<(String, String)> 
 
     let mut keys: Vec<(String, String)> = Vec::new();
     let mut key = |k: &str, why: String| keys.push((k.to_string(), why));
-    if !ring {
+    if !ring && !other_model_read {
         for k in [
             "material",
             "shear_modulus",
@@ -79,12 +85,14 @@ pub(crate) fn ignored(case: &Case, present: &[String]) -> Vec<(String, String)> 
                 "the lumped model has no elastic wall (ring model only)".into(),
             );
         }
-    } else {
-        key(
-            "nozzle.flow_coefficient",
+    } else if ring {
+        if !other_model_read {
+            key(
+                "nozzle.flow_coefficient",
             "Cf is the lumped model's loss coefficient; the ring model's nozzle has its own losses"
                 .into(),
-        );
+            );
+        }
         let material = case.wall.material;
         let unused: &[&str] = match material {
             WallMaterialKind::NeoHookean => {
