@@ -13,6 +13,12 @@
 //! leftover elements in order of decreasing remainder (ties broken by gap order, so the result is
 //! deterministic). Node 0 sits at the smallest attachment angle (or at angle 0 without
 //! attachments), so rotating all attachments rotates the mesh and keeps the numbering.
+//!
+//! [`capsule`]: the quadrilateral mesh of the whole capsule mid-surface for the shell model.
+
+pub mod capsule;
+
+pub use capsule::{capsule_mesh, CapsuleError, CapsuleMesh, CapsuleParams, Sector};
 
 use std::f64::consts::TAU;
 
