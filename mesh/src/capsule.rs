@@ -66,7 +66,8 @@ impl Sector {
 pub struct CapsuleParams {
     /// Mid-surface radius `R` of cylinder and caps, > 0 (Table I: 40 mm − 5 mm / 2 = 37.5 mm).
     pub mid_radius: f64,
-    /// Length `L_c` of the cylindrical part, > 0 (Table I: 210 mm − 2 × 40 mm = 130 mm).
+    /// Length `L_c` of the cylindrical part, ≥ 0 (Table I: 210 mm − 2 × 40 mm = 130 mm; 0 gives
+    /// a sphere).
     pub cylinder_length: f64,
     /// Radius `r_n` of the nozzle opening about the rear pole, on the mid-surface, in
     /// `[0, R)`; 0 closes the rear cap.
@@ -158,7 +159,7 @@ pub struct CapsuleMesh {
 pub enum CapsuleError {
     #[error("capsule: mid-surface radius must be positive and finite, got {0} m")]
     BadRadius(f64),
-    #[error("capsule: cylinder length must be positive and finite, got {0} m")]
+    #[error("capsule: cylinder length must be non-negative and finite, got {0} m")]
     BadCylinderLength(f64),
     #[error("capsule: nozzle radius {nozzle_radius} m must lie in [0, {mid_radius}) m")]
     BadNozzle { nozzle_radius: f64, mid_radius: f64 },
@@ -505,7 +506,7 @@ pub fn capsule_mesh(params: &CapsuleParams) -> Result<CapsuleMesh, CapsuleError>
     if !(r.is_finite() && r > 0.0) {
         return Err(CapsuleError::BadRadius(r));
     }
-    if !(lc.is_finite() && lc > 0.0) {
+    if !(lc.is_finite() && lc >= 0.0) {
         return Err(CapsuleError::BadCylinderLength(lc));
     }
     if !(params.nozzle_radius >= 0.0 && params.nozzle_radius < r) {

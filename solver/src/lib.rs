@@ -7,7 +7,7 @@
 //! analyses   statics, modal, dynamic wall, prescribed volume, free inflation, swim; run_case
 //! setup      the one path from a case to every model's parameters
 //! coupled    ring + cables + fluid + body in one implicit Newton per step
-//! lumped · structure · cables · fluid · body      the physics
+//! lumped · structure · shell · cables · fluid · body   the physics
 //! time       the driver (Simulation, Model), Newton, BDF2
 //! assembly   element-kernel trait, sparse assembler, DofMap
 //! output     recorders (HDF5 file, memory), summary, metrics
@@ -43,6 +43,7 @@ pub mod linalg;
 pub mod lumped;
 pub mod output;
 pub mod setup;
+pub mod shell;
 pub mod structure;
 pub mod time;
 

@@ -21,6 +21,7 @@ const LAYERS: &[(&str, u32)] = &[
     ("output", 3),
     ("time", 4),
     ("structure", 5),
+    ("shell", 5),
     ("cables", 5),
     ("body", 5),
     ("fluid", 6),

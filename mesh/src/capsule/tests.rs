@@ -81,6 +81,16 @@ fn full_capsule_is_a_closed_surface_but_for_the_nozzle() {
     let m = mesh(&p);
     assert_eq!(topology(&m), (2, 0));
     assert!(m.nozzle_nodes.is_empty());
+    // No cylinder: a sphere.
+    p.cylinder_length = 0.0;
+    let m = mesh(&p);
+    assert_eq!(topology(&m), (2, 0));
+    assert!((m.exact_area() - 4.0 * PI * 0.0375 * 0.0375).abs() < 1e-15);
+    let error = m.area() / m.exact_area() - 1.0;
+    println!("sphere n = 2: relative area error {error:e}");
+    // Measured −2.07e-2: the nose-cap elements near the pole are twice the size of those at
+    // the equator (the stereographic scale factor), which the capsule's cylinder hides.
+    assert!(error < 0.0 && error > -2.2e-2, "{error}");
 }
 
 #[test]

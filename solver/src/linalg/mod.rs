@@ -5,6 +5,8 @@
 //!   one, since the pattern of an assembled tangent never changes during a run.
 //! - [`BorderedBandLu`]: a banded interior plus a dense border eliminated last, linear in the
 //!   ring size ([`bordered`]).
+//! - [`SparseCholesky`]: faer's sparse `L Lᵀ` of a symmetric positive definite matrix (the
+//!   shell's stiffness), its symbolic analysis likewise done once.
 //! - [`LinearSolver`]: either of them behind one `factorise` / `solve_in_place` pair, which
 //!   is what `crate::assembly::SparseAssembler` holds.
 //!
@@ -12,9 +14,11 @@
 //! (docs/architecture.md).
 
 pub mod bordered;
+mod sparse_cholesky;
 mod sparse_lu;
 
 pub use bordered::{ring_border, BorderedBandLu};
+pub use sparse_cholesky::SparseCholesky;
 pub use sparse_lu::{LinearSolver, SparseLu};
 
 /// Why a factorisation or a solve failed.

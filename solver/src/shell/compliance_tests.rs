@@ -1,0 +1,72 @@
+//! Linear compliance of a closed thin sphere under internal pressure against the membrane
+//! closed form `dV/dp = 2π R⁴ (1 − ν) / (E h)` (uniform expansion `w = p R² (1 − ν)/(2 E h)`,
+//! no bending), on the capsule mesh with no cylinder and no opening, a quarter with its
+//! symmetry planes and the equator plane. The pressure load is `f = p ∂V/∂x` of the enclosed
+//! volume (`volume.rs`) and the volume change `ΔV = ∂V/∂x · u`.
+
+use super::volume::{enclosed_volume, enclosed_volume_gradient};
+use super::*;
+use crate::linalg::SparseCholesky;
+use softjet_mesh::capsule::{capsule_mesh, CapsuleParams, Sector};
+
+fn sphere_compliance(refinement: usize) -> (f64, f64) {
+    let (r, h, e, nu) = (1.0, 0.01, 1.0e6, 0.3);
+    let mesh = capsule_mesh(&CapsuleParams {
+        mid_radius: r,
+        cylinder_length: 0.0,
+        nozzle_radius: 0.0,
+        cable_section_x: 0.0,
+        n_cables: 4,
+        refinement,
+        sector: Sector::Quarter,
+    })
+    .unwrap();
+    let material = ShellMaterial {
+        young_modulus: e,
+        poisson_ratio: nu,
+        shear_correction: 5.0 / 6.0,
+    };
+    let mut s = ShellStructure::try_new(
+        &mesh.nodes,
+        &mesh.normals,
+        &mesh.quads,
+        h,
+        material,
+        [1.0, 0.0, 0.0],
+    )
+    .unwrap();
+    for plane in &mesh.symmetry_planes {
+        for &node in &plane.nodes {
+            s.fix_symmetry(node, plane.normal()).unwrap();
+        }
+    }
+    for node in 0..mesh.n_nodes() {
+        if mesh.nodes[node][0].abs() < 1e-12 {
+            s.fix_symmetry(node, [1.0, 0.0, 0.0]).unwrap();
+        }
+    }
+    // The quarter's volume: the symmetry planes pass through the origin, so its cone volume is
+    // a quarter of the sphere's.
+    let volume = enclosed_volume(&mesh.nodes, &mesh.quads);
+    let grad = enclosed_volume_gradient(&mesh.nodes, &mesh.quads);
+    let u = s
+        .solve_linear(&grad, &mut SparseCholesky::default())
+        .unwrap();
+    let dv: f64 = (0..mesh.n_nodes())
+        .map(|n| (0..3).map(|k| grad[n][k] * u[n][k]).sum::<f64>())
+        .sum();
+    let exact = 2.0 * std::f64::consts::PI * r.powi(4) * (1.0 - nu) / (e * h);
+    (
+        4.0 * dv / exact,
+        4.0 * volume / (4.0 / 3.0 * std::f64::consts::PI * r.powi(3)),
+    )
+}
+
+#[test]
+fn closed_sphere_compliance_matches_membrane_theory() {
+    let results: Vec<(f64, f64)> = [2, 4, 8].iter().map(|&n| sphere_compliance(n)).collect();
+    println!("sphere (compliance / membrane, volume / exact) for n = 2, 4, 8: {results:?}");
+    let (compliance, volume) = results[2];
+    assert!((compliance - 1.0).abs() < 0.01, "{results:?}");
+    assert!((volume - 1.0).abs() < 0.01, "{results:?}");
+}
