@@ -51,7 +51,7 @@ pub struct ShellMaterial {
 
 impl ShellMaterial {
     /// The plane-stress constitutive matrix on `(ε11, ε22, γ12, γ13, γ23)`.
-    fn d_matrix(&self) -> SMatrix<f64, 5, 5> {
+    pub(crate) fn d_matrix(&self) -> SMatrix<f64, 5, 5> {
         let (e, nu) = (self.young_modulus, self.poisson_ratio);
         let c = e / (1.0 - nu * nu);
         let g = 0.5 * e / (1.0 + nu);
@@ -161,6 +161,18 @@ impl Mitc4Geometry {
         e[3] = 0.5 * (1.0 + s) * ea + 0.5 * (1.0 - s) * ec;
         e[4] = 0.5 * (1.0 + r) * ed + 0.5 * (1.0 - r) * eb;
 
+        let (transform, det) = self.strain_transform(r, s, t);
+        let mut cov = SMatrix::<f64, 5, ELEMENT_DOFS>::zeros();
+        for (k, row) in e.iter().enumerate() {
+            cov.set_row(k, row);
+        }
+        (transform * cov, det)
+    }
+
+    /// The map `T` from the covariant strains `[ε̃_rr, ε̃_ss, ε̃_rs, ε̃_rt, ε̃_st]` (tensor
+    /// components) to `(ε11, ε22, γ12, γ13, γ23)` in the local Cartesian frame at `(r, s, t)`
+    /// of the reference geometry, and `det J`.
+    pub fn strain_transform(&self, r: f64, s: f64, t: f64) -> (SMatrix<f64, 5, 5>, f64) {
         let g = self.base(r, s, t);
         let j = Matrix3::from_columns(&g);
         let det = j.determinant();
@@ -179,20 +191,29 @@ impl Mitc4Geometry {
             }
         }
         // ε_ab = Σ ε̃_ij c_ia c_jb over the symmetric covariant tensor (ε̃_tt = 0).
-        let cart = |a: usize, b: usize| -> Row {
-            e[0] * (c[0][a] * c[0][b])
-                + e[1] * (c[1][a] * c[1][b])
-                + e[2] * (c[0][a] * c[1][b] + c[1][a] * c[0][b])
-                + e[3] * (c[0][a] * c[2][b] + c[2][a] * c[0][b])
-                + e[4] * (c[1][a] * c[2][b] + c[2][a] * c[1][b])
+        let cart = |a: usize, b: usize| -> [f64; 5] {
+            [
+                c[0][a] * c[0][b],
+                c[1][a] * c[1][b],
+                c[0][a] * c[1][b] + c[1][a] * c[0][b],
+                c[0][a] * c[2][b] + c[2][a] * c[0][b],
+                c[1][a] * c[2][b] + c[2][a] * c[1][b],
+            ]
         };
-        let mut b = SMatrix::<f64, 5, ELEMENT_DOFS>::zeros();
-        b.set_row(0, &cart(0, 0));
-        b.set_row(1, &cart(1, 1));
-        b.set_row(2, &(2.0 * cart(0, 1)));
-        b.set_row(3, &(2.0 * cart(0, 2)));
-        b.set_row(4, &(2.0 * cart(1, 2)));
-        (b, det)
+        let rows = [
+            (cart(0, 0), 1.0),
+            (cart(1, 1), 1.0),
+            (cart(0, 1), 2.0),
+            (cart(0, 2), 2.0),
+            (cart(1, 2), 2.0),
+        ];
+        let mut transform = SMatrix::<f64, 5, 5>::zeros();
+        for (k, (row, factor)) in rows.iter().enumerate() {
+            for m in 0..5 {
+                transform[(k, m)] = factor * row[m];
+            }
+        }
+        (transform, det)
     }
 
     /// The element stiffness `K = ∫ Bᵀ D B det J` (2 × 2 × 2 Gauss).

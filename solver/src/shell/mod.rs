@@ -12,15 +12,18 @@
 //! - [`model`]: [`ShellStructure`], nodal triads, constraints (fixed translations, rotations
 //!   about global axes, mirror symmetry), assembly over the free unknowns and the linear static
 //!   solve by [`crate::linalg::SparseCholesky`] (symbolic analysis once).
+//! - [`nonlinear`]: the total-Lagrangian element (large rotations of the director), energy,
+//!   force and exact tangent, as an `assembly::ElementKernel`.
 //! - [`volume`]: the volume enclosed by a closed quadrilateral surface with its exact gradient
 //!   and Hessian (the chamber pressure's work-conjugate).
 //!
 //! Units SI. Verification: the linear obstacle course of MacNeal & Harder (1985) and
 //! Belytschko et al. (1985) with its convergence curves (`obstacle_tests.rs`,
-//! docs/validation.md). Layer: imports `linalg` only (docs/architecture.md).
+//! docs/validation.md). Layer: imports `linalg` and `assembly` (docs/architecture.md).
 
 pub mod mitc4;
 pub mod model;
+pub mod nonlinear;
 pub mod volume;
 
 pub use mitc4::{Mitc4Geometry, ShellMaterial, ELEMENT_DOFS, NODE_DOFS};

@@ -149,6 +149,26 @@ impl ShellStructure {
         self.elements.len()
     }
 
+    /// Position of `node` (m).
+    pub fn node(&self, node: usize) -> [f64; 3] {
+        self.nodes[node].into()
+    }
+
+    /// The nodes of `element`.
+    pub fn element_nodes(&self, element: usize) -> [usize; 4] {
+        self.elements[element]
+    }
+
+    /// The material.
+    pub fn material(&self) -> &ShellMaterial {
+        &self.material
+    }
+
+    /// Whether each nodal unknown (node-major, `NODE_DOFS` per node) is fixed.
+    pub fn fixed(&self) -> &[bool] {
+        &self.fixed
+    }
+
     /// The nodal triad `(V_1, V_2, V_n)` of `node`.
     pub fn triad(&self, node: usize) -> [Vector3<f64>; 3] {
         [self.v1[node], self.v2[node], self.vn[node]]

@@ -1,0 +1,354 @@
+//! The geometrically nonlinear MITC4 element (total Lagrangian), its energy, internal force and
+//! exact tangent, and an [`ElementKernel`] face so that the assembler's finite-difference
+//! checker (`assembly::testing`) and later the sparse assembler can use it.
+//!
+//! Unknowns per node as in the linear element, `[u_x, u_y, u_z, α, β]`, now *total*: the
+//! director is the reference director turned by the rotation vector `θ = α V_1 + β V_2`
+//! (Rodrigues, with `θ ⟂ V_n`):
+//!
+//! ```text
+//! d(α, β) = C(z) V_n + S(z) w,     w = −α V_2 + β V_1,   z = α² + β² = ψ²,
+//! C = cos ψ,  S = sin ψ / ψ,  C' = −S/2,  S' = (C − S)/(2z),  S'' = (−S/2 − 3S')/(2z)
+//! ```
+//!
+//! (series in z near 0), valid for `ψ < π`, where `∂d/∂(α, β)` has full rank; the whole load
+//! path of a roll-up needs the reference triad updated before that (not done yet).
+//! Position `x(r, s, t) = Σ h_a (X_a + u_a + ½ t h d_a)`; Green-Lagrange covariant strains
+//! `E_ij = ½ (g_i · g_j − G_i · G_j)` (`ε̃_tt` dropped), the transverse shear components tied at
+//! A, B, C, D as in the linear element; Cartesian strains `ε = T Ẽ` with the *reference*
+//! contravariant transformation `T` (constant per point); energy `Π = ½ ∫ εᵀ D ε dV₀`
+//! (St. Venant-Kirchhoff, small strains, large rotations). Then
+//!
+//! ```text
+//! f = ∫ Bᵀ σ dV₀,  B = T ∂Ẽ/∂q,  σ = D ε;    K = ∫ (Bᵀ D B + Σ_k S̃_k ∂²Ẽ_k/∂q²) dV₀,  S̃ = Tᵀ σ
+//! ∂Ẽ_ij/∂q = ½ (g_iᵀ ∂g_j + g_jᵀ ∂g_i),  ∂²Ẽ_ij/∂q² = ½ (∂g_iᵀ ∂g_j + ∂g_jᵀ ∂g_i) + ½ (g_i · ∂²g_j + g_j · ∂²g_i)
+//! ```
+//!
+//! At zero displacement the tangent is the linear element's stiffness.
+
+use super::mitc4::{Mitc4Geometry, ShellMaterial, ELEMENT_DOFS, NODE_DOFS};
+use super::model::ShellStructure;
+use crate::assembly::{ElementKernel, KernelError};
+use nalgebra::{SMatrix, Vector3};
+
+type Row = SMatrix<f64, 1, ELEMENT_DOFS>;
+type Square = SMatrix<f64, ELEMENT_DOFS, ELEMENT_DOFS>;
+type Jac3 = SMatrix<f64, 3, ELEMENT_DOFS>;
+
+const NODE_RS: [(f64, f64); 4] = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)];
+
+/// `C(z)`, `S(z)` and their first two derivatives in `z = ψ²`.
+fn rotation_functions(z: f64) -> [f64; 6] {
+    if z < 0.1 {
+        // Σ (−1)^k z^k / (2k)! and Σ (−1)^k z^k / (2k + 1)!, differentiated termwise.
+        let (mut c, mut c1, mut c2, mut s, mut s1, mut s2) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let mut fact_even = 1.0; // (2k)!
+        let mut fact_odd = 1.0; // (2k + 1)!
+        for k in 0..10 {
+            if k > 0 {
+                fact_even *= (2 * k - 1) as f64 * (2 * k) as f64;
+                fact_odd *= (2 * k) as f64 * (2 * k + 1) as f64;
+            }
+            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+            let kf = k as f64;
+            c += sign * z.powi(k) / fact_even;
+            s += sign * z.powi(k) / fact_odd;
+            if k >= 1 {
+                c1 += sign * kf * z.powi(k - 1) / fact_even;
+                s1 += sign * kf * z.powi(k - 1) / fact_odd;
+            }
+            if k >= 2 {
+                c2 += sign * kf * (kf - 1.0) * z.powi(k - 2) / fact_even;
+                s2 += sign * kf * (kf - 1.0) * z.powi(k - 2) / fact_odd;
+            }
+        }
+        [c, c1, c2, s, s1, s2]
+    } else {
+        let psi = z.sqrt();
+        let c = psi.cos();
+        let s = psi.sin() / psi;
+        let c1 = -0.5 * s;
+        let s1 = (c - s) / (2.0 * z);
+        let c2 = -0.5 * s1;
+        let s2 = (-0.5 * s - 3.0 * s1) / (2.0 * z);
+        [c, c1, c2, s, s1, s2]
+    }
+}
+
+/// The director of a node, its derivatives in `(α, β)` and second derivatives.
+struct Director {
+    d: Vector3<f64>,
+    dd: [Vector3<f64>; 2],
+    ddd: [[Vector3<f64>; 2]; 2],
+}
+
+fn director(
+    v1: Vector3<f64>,
+    v2: Vector3<f64>,
+    vn: Vector3<f64>,
+    alpha: f64,
+    beta: f64,
+) -> Director {
+    let z = alpha * alpha + beta * beta;
+    let [c, c1, c2, s, s1, s2] = rotation_functions(z);
+    let w = -alpha * v2 + beta * v1;
+    let wp = [-v2, v1];
+    let zp = [2.0 * alpha, 2.0 * beta];
+    let d = c * vn + s * w;
+    let dd = [0, 1].map(|p| c1 * zp[p] * vn + s1 * zp[p] * w + s * wp[p]);
+    let ddd = [0, 1].map(|p| {
+        [0, 1].map(|q| {
+            let zpq = if p == q { 2.0 } else { 0.0 };
+            (c2 * zp[p] * zp[q] + c1 * zpq) * vn
+                + (s2 * zp[p] * zp[q] + s1 * zpq) * w
+                + s1 * (zp[p] * wp[q] + zp[q] * wp[p])
+        })
+    });
+    Director { d, dd, ddd }
+}
+
+/// Covariant strains at a point with their first and second derivatives in the unknowns.
+struct PointStrains {
+    e: [f64; 5],
+    de: [Row; 5],
+    dde: [Square; 5],
+}
+
+/// The element in a deformed state: reference geometry and current nodal data.
+struct Deformed<'a> {
+    geometry: &'a Mitc4Geometry,
+    u: [Vector3<f64>; 4],
+    directors: [Director; 4],
+}
+
+fn shape(r: f64, s: f64) -> ([f64; 4], [f64; 4], [f64; 4]) {
+    let mut h = [0.0; 4];
+    let mut hr = [0.0; 4];
+    let mut hs = [0.0; 4];
+    for (a, &(ra, sa)) in NODE_RS.iter().enumerate() {
+        h[a] = 0.25 * (1.0 + ra * r) * (1.0 + sa * s);
+        hr[a] = 0.25 * ra * (1.0 + sa * s);
+        hs[a] = 0.25 * sa * (1.0 + ra * r);
+    }
+    (h, hr, hs)
+}
+
+impl<'a> Deformed<'a> {
+    fn new(geometry: &'a Mitc4Geometry, q: &[f64]) -> Self {
+        let u = std::array::from_fn(|a| {
+            Vector3::new(q[NODE_DOFS * a], q[NODE_DOFS * a + 1], q[NODE_DOFS * a + 2])
+        });
+        let directors = std::array::from_fn(|a| {
+            director(
+                geometry.v1[a],
+                geometry.v2[a],
+                geometry.vn[a],
+                q[NODE_DOFS * a + 3],
+                q[NODE_DOFS * a + 4],
+            )
+        });
+        Self {
+            geometry,
+            u,
+            directors,
+        }
+    }
+
+    /// Covariant strains `[E_rr, E_ss, E_rs, E_rt, E_st]` from the interpolation.
+    fn strains(&self, r: f64, s: f64, t: f64) -> PointStrains {
+        let g0 = self.geometry;
+        let (h, hr, hs) = shape(r, s);
+        let half = 0.5 * g0.thickness;
+        // Weights of node a in g_r, g_s, g_t for the position part and the director part.
+        let wpos = |a: usize| [hr[a], hs[a], 0.0];
+        let wdir = |a: usize| [hr[a] * t * half, hs[a] * t * half, h[a] * half];
+        let mut g = [Vector3::zeros(); 3];
+        let mut big_g = [Vector3::zeros(); 3];
+        let mut dg = [Jac3::zeros(); 3];
+        for a in 0..4 {
+            let (wp, wd) = (wpos(a), wdir(a));
+            let c = NODE_DOFS * a;
+            for i in 0..3 {
+                g[i] += wp[i] * (g0.x[a] + self.u[a]) + wd[i] * self.directors[a].d;
+                big_g[i] += wp[i] * g0.x[a] + wd[i] * g0.vn[a];
+                for k in 0..3 {
+                    dg[i][(k, c + k)] = wp[i];
+                    dg[i][(k, c + 3)] = wd[i] * self.directors[a].dd[0][k];
+                    dg[i][(k, c + 4)] = wd[i] * self.directors[a].dd[1][k];
+                }
+            }
+        }
+        let pairs = [(0, 0), (1, 1), (0, 1), (0, 2), (1, 2)];
+        let mut e = [0.0; 5];
+        let mut de = [Row::zeros(); 5];
+        let mut dde = [Square::zeros(); 5];
+        for (k, &(i, j)) in pairs.iter().enumerate() {
+            e[k] = 0.5 * (g[i].dot(&g[j]) - big_g[i].dot(&big_g[j]));
+            de[k] = 0.5 * (g[i].transpose() * dg[j] + g[j].transpose() * dg[i]);
+            dde[k] = 0.5 * (dg[i].transpose() * dg[j] + dg[j].transpose() * dg[i]);
+            // Second derivatives of g: the directors' rotation blocks.
+            for a in 0..4 {
+                let wd = wdir(a);
+                let c = NODE_DOFS * a + 3;
+                for p in 0..2 {
+                    for q in 0..2 {
+                        let d2 = self.directors[a].ddd[p][q];
+                        dde[k][(c + p, c + q)] +=
+                            0.5 * (g[i].dot(&(wd[j] * d2)) + g[j].dot(&(wd[i] * d2)));
+                    }
+                }
+            }
+        }
+        PointStrains { e, de, dde }
+    }
+
+    /// Strains with the MITC4 transverse shear at `(r, s, t)`.
+    fn mitc_strains(&self, r: f64, s: f64, t: f64) -> PointStrains {
+        let mut p = self.strains(r, s, t);
+        let a = self.strains(0.0, 1.0, t);
+        let c = self.strains(0.0, -1.0, t);
+        let b = self.strains(-1.0, 0.0, t);
+        let d = self.strains(1.0, 0.0, t);
+        let (wa, wc) = (0.5 * (1.0 + s), 0.5 * (1.0 - s));
+        let (wd, wb) = (0.5 * (1.0 + r), 0.5 * (1.0 - r));
+        p.e[3] = wa * a.e[3] + wc * c.e[3];
+        p.de[3] = wa * a.de[3] + wc * c.de[3];
+        p.dde[3] = wa * a.dde[3] + wc * c.dde[3];
+        p.e[4] = wd * d.e[4] + wb * b.e[4];
+        p.de[4] = wd * d.de[4] + wb * b.de[4];
+        p.dde[4] = wd * d.dde[4] + wb * b.dde[4];
+        p
+    }
+}
+
+/// Energy, internal force and tangent of one element at local unknowns `q` (20).
+pub fn element_response(
+    geometry: &Mitc4Geometry,
+    material: &ShellMaterial,
+    q: &[f64],
+    want_tangent: bool,
+) -> (f64, SMatrix<f64, ELEMENT_DOFS, 1>, Square) {
+    let deformed = Deformed::new(geometry, q);
+    let d = material.d_matrix();
+    let g = 1.0 / 3.0_f64.sqrt();
+    let mut energy = 0.0;
+    let mut force = SMatrix::<f64, ELEMENT_DOFS, 1>::zeros();
+    let mut tangent = Square::zeros();
+    for &r in &[-g, g] {
+        for &s in &[-g, g] {
+            for &t in &[-g, g] {
+                let (transform, det) = geometry.strain_transform(r, s, t);
+                let p = deformed.mitc_strains(r, s, t);
+                let e_cov = SMatrix::<f64, 5, 1>::from_column_slice(&p.e);
+                let eps = transform * e_cov;
+                let sigma = d * eps;
+                energy += 0.5 * eps.dot(&sigma) * det;
+                let mut de = SMatrix::<f64, 5, ELEMENT_DOFS>::zeros();
+                for k in 0..5 {
+                    de.set_row(k, &p.de[k]);
+                }
+                let b = transform * de;
+                force += b.transpose() * sigma * det;
+                if want_tangent {
+                    tangent += b.transpose() * (d * b) * det;
+                    let s_cov = transform.transpose() * sigma;
+                    for k in 0..5 {
+                        tangent += p.dde[k] * (s_cov[k] * det);
+                    }
+                }
+            }
+        }
+    }
+    (energy, force, tangent)
+}
+
+/// The nonlinear shell as an [`ElementKernel`] on the full nodal unknowns
+/// (`NODE_DOFS × n_nodes`, node-major; constraints are the caller's).
+pub struct NonlinearShellKernel<'a> {
+    pub structure: &'a ShellStructure,
+}
+
+impl NonlinearShellKernel<'_> {
+    fn check(&self, element: usize, q: &[f64]) -> Result<(), KernelError> {
+        if q.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(KernelError::NonFinite { element })
+        }
+    }
+}
+
+impl ElementKernel for NonlinearShellKernel<'_> {
+    fn n_elements(&self) -> usize {
+        self.structure.n_elements()
+    }
+
+    fn n_local_dofs(&self) -> usize {
+        ELEMENT_DOFS
+    }
+
+    fn local_dofs_into(&self, element: usize, dofs: &mut [usize]) {
+        let quad = self.structure.element_nodes(element);
+        for (l, dof) in dofs.iter_mut().enumerate() {
+            *dof = NODE_DOFS * quad[l / NODE_DOFS] + l % NODE_DOFS;
+        }
+    }
+
+    fn energy(&self, element: usize, q: &[f64]) -> Result<f64, KernelError> {
+        self.check(element, q)?;
+        let g = self.structure.geometry(element);
+        Ok(element_response(&g, self.structure.material(), q, false).0)
+    }
+
+    fn internal_force_into(
+        &self,
+        element: usize,
+        q: &[f64],
+        force: &mut [f64],
+    ) -> Result<(), KernelError> {
+        self.check(element, q)?;
+        let g = self.structure.geometry(element);
+        let (_, f, _) = element_response(&g, self.structure.material(), q, false);
+        force.copy_from_slice(f.as_slice());
+        Ok(())
+    }
+
+    fn stiffness_into(
+        &self,
+        element: usize,
+        q: &[f64],
+        stiffness: &mut [f64],
+    ) -> Result<(), KernelError> {
+        self.check(element, q)?;
+        let g = self.structure.geometry(element);
+        let (_, _, k) = element_response(&g, self.structure.material(), q, true);
+        for a in 0..ELEMENT_DOFS {
+            for b in 0..ELEMENT_DOFS {
+                stiffness[a * ELEMENT_DOFS + b] = k[(a, b)];
+            }
+        }
+        Ok(())
+    }
+
+    fn force_and_stiffness_into(
+        &self,
+        element: usize,
+        q: &[f64],
+        force: &mut [f64],
+        stiffness: &mut [f64],
+    ) -> Result<(), KernelError> {
+        self.check(element, q)?;
+        let g = self.structure.geometry(element);
+        let (_, f, k) = element_response(&g, self.structure.material(), q, true);
+        force.copy_from_slice(f.as_slice());
+        for a in 0..ELEMENT_DOFS {
+            for b in 0..ELEMENT_DOFS {
+                stiffness[a * ELEMENT_DOFS + b] = k[(a, b)];
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests;
