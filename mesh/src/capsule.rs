@@ -406,7 +406,8 @@ impl CapsuleMesh {
                     "Jacobian ratio",
                     q.min_jacobian_ratio,
                     bounds.min_jacobian_ratio,
-                    !(q.min_jacobian_ratio >= bounds.min_jacobian_ratio),
+                    q.min_jacobian_ratio.is_nan()
+                        || q.min_jacobian_ratio < bounds.min_jacobian_ratio,
                 ),
             ];
             if let Some(&(what, value, bound, _)) = checks.iter().find(|c| c.3) {

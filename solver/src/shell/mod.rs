@@ -14,6 +14,8 @@
 //!   solve by [`crate::linalg::SparseCholesky`] (symbolic analysis once).
 //! - [`nonlinear`]: the total-Lagrangian element (large rotations of the director), energy,
 //!   force and exact tangent, as an `assembly::ElementKernel`.
+//! - [`pressure`]: the chamber pressure as a follower load on the deformed inner surface
+//!   (work-conjugate to its enclosed volume), exact tangent, as an `assembly::ElementKernel`.
 //! - [`volume`]: the volume enclosed by a closed quadrilateral surface with its exact gradient
 //!   and Hessian (the chamber pressure's work-conjugate).
 //!
@@ -24,6 +26,7 @@
 pub mod mitc4;
 pub mod model;
 pub mod nonlinear;
+pub mod pressure;
 pub mod volume;
 
 pub use mitc4::{Mitc4Geometry, ShellMaterial, ELEMENT_DOFS, NODE_DOFS};

@@ -131,7 +131,7 @@ impl ShellStructure {
             let g = structure.geometry(element);
             for &(r, s) in &[(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
                 let (_, det) = g.b_matrix(r, s, 0.0);
-                if !(det > 0.0) {
+                if det.is_nan() || det <= 0.0 {
                     return Err(ShellError::InvertedElement { element, det });
                 }
             }

@@ -76,13 +76,13 @@ fn rotation_functions(z: f64) -> [f64; 6] {
 }
 
 /// The director of a node, its derivatives in `(α, β)` and second derivatives.
-struct Director {
-    d: Vector3<f64>,
-    dd: [Vector3<f64>; 2],
-    ddd: [[Vector3<f64>; 2]; 2],
+pub(crate) struct Director {
+    pub d: Vector3<f64>,
+    pub dd: [Vector3<f64>; 2],
+    pub ddd: [[Vector3<f64>; 2]; 2],
 }
 
-fn director(
+pub(crate) fn director(
     v1: Vector3<f64>,
     v2: Vector3<f64>,
     vn: Vector3<f64>,

@@ -66,16 +66,15 @@ fn rigid_body_motions_cost_no_energy() {
 
 #[test]
 fn exactly_six_zero_energy_modes() {
-    for s in [curved_element()] {
-        let k = s.geometry(0).stiffness(&material(0.3));
-        let eig = DMatrix::from_iterator(20, 20, k.iter().cloned())
-            .symmetric_eigen()
-            .eigenvalues;
-        let max = eig.abs().max();
-        let zeros = eig.iter().filter(|l| l.abs() < 1e-9 * max).count();
-        assert_eq!(zeros, 6, "eigenvalues {eig:?}");
-        assert!(eig.min() > -1e-9 * max);
-    }
+    let s = curved_element();
+    let k = s.geometry(0).stiffness(&material(0.3));
+    let eig = DMatrix::from_iterator(20, 20, k.iter().cloned())
+        .symmetric_eigen()
+        .eigenvalues;
+    let max = eig.abs().max();
+    let zeros = eig.iter().filter(|l| l.abs() < 1e-9 * max).count();
+    assert_eq!(zeros, 6, "eigenvalues {eig:?}");
+    assert!(eig.min() > -1e-9 * max);
 }
 
 #[test]
