@@ -69,6 +69,11 @@ enum Command {
         /// Print where the wall time went (model stages, output), on stderr.
         #[arg(long)]
         timings: bool,
+        /// Continue the run in folder RUN from its last checkpoint (RUN/checkpoint.bin,
+        /// written every output.checkpoint_interval and at an interruption); the case must be
+        /// the one the checkpoint was written for.
+        #[arg(long, value_name = "RUN", conflicts_with = "output")]
+        resume: Option<PathBuf>,
     },
     /// Figures, report.md and wall.xdmf from a result (or, with --compare, several overlaid).
     Post {
@@ -127,7 +132,8 @@ fn main() -> ExitCode {
             output,
             json,
             timings,
-        } => run(&case, output, json, timings),
+            resume,
+        } => run(&case, output, resume, json, timings),
         Command::Compare { case, output, json } => compare(&case, output, json),
         Command::Post {
             results,
@@ -257,11 +263,14 @@ fn round_sig(x: f64, digits: i32) -> f64 {
 fn run(
     path: &Path,
     output: Option<PathBuf>,
+    resume: Option<PathBuf>,
     json: bool,
     timings: bool,
 ) -> Result<ExitCode, Failure> {
     let loaded = load(path)?;
-    let dir = output
+    let resuming = resume.is_some();
+    let dir = resume
+        .or(output)
         .unwrap_or_else(|| analyses::default_output_dir(Path::new("."), &loaded.case.case.name));
     ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::Relaxed))
         .context("cannot install the Ctrl-C handler")?;
@@ -288,17 +297,20 @@ fn run(
         interrupt: &INTERRUPTED,
         progress: Some(progress),
     };
-    let report = analyses::run_case(&loaded, options).map_err(|e| match e {
-        analyses::RunError::Setup(_) => bad_input(e),
+    let report = if resuming {
+        analyses::resume_case(&loaded, options)
+    } else {
+        analyses::run_case(&loaded, options)
+    }
+    .map_err(|e| match e {
+        analyses::RunError::Setup(_) | analyses::RunError::Resume(_) => bad_input(e),
         other => Failure::from(other),
     })?;
     bar.finish_and_clear();
     let _ = end;
 
     let summary_json = report.summary.to_json();
-    let summary_path = dir.join("summary.json");
-    std::fs::write(&summary_path, format!("{summary_json:#}\n"))
-        .with_context(|| format!("cannot write {}", summary_path.display()))?;
+    write_summary(&dir, &report.summary)?;
     if timings {
         eprintln!("wall time by stage (s):");
         for (stage, seconds) in &report.summary.timings_s {
@@ -334,6 +346,28 @@ fn run(
             Ok(ExitCode::from(1))
         }
     }
+}
+
+/// Writes the summary beside the result: `summary.json` for a completed run (an earlier
+/// failure's `summary.failed.json` then no longer describes the folder and goes), else
+/// `summary.failed.json`, so that a failed or interrupted run never replaces the summary of an
+/// earlier completed one. Written to a temporary file and renamed: never half a summary.
+fn write_summary(dir: &Path, summary: &Summary) -> Result<PathBuf, Failure> {
+    let completed = summary.status == Status::Completed;
+    let name = if completed {
+        "summary.json"
+    } else {
+        "summary.failed.json"
+    };
+    let path = dir.join(name);
+    let tmp = dir.join(format!("{name}.tmp"));
+    std::fs::write(&tmp, format!("{:#}\n", summary.to_json()))
+        .and_then(|()| std::fs::rename(&tmp, &path))
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    if completed {
+        let _ = std::fs::remove_file(dir.join("summary.failed.json"));
+    }
+    Ok(path)
 }
 
 fn post_failure(e: postproc::PostError) -> Failure {

@@ -454,11 +454,12 @@ fn a_failed_run_keeps_its_data_and_an_earlier_result() {
     assert!(v["message"].as_str().unwrap().contains("non-finite"), "{v}");
     assert_eq!(std::fs::read(out_dir.join("result.h5")).unwrap(), before);
     assert!(out_dir.join("result.failed.h5").is_file());
-    // The failed file can be post-processed like any other; its report tells the truth.
+    // The failed file can be post-processed like any other; its report tells the truth (and,
+    // beside the completed result, goes under the `.failed` name).
     let failed = out_dir.join("result.failed.h5");
     let out = softjet(&["post", failed.to_str().unwrap()]);
     assert!(out.status.success(), "{}", stderr(&out));
-    let report = std::fs::read_to_string(out_dir.join("report.md")).unwrap();
+    let report = std::fs::read_to_string(out_dir.join("report.failed.md")).unwrap();
     assert!(report.contains("| status | failed |"), "{report}");
     assert!(report.contains("non-finite"), "{report}");
 }

@@ -103,10 +103,23 @@ pub fn post(path: &std::path::Path, options: PostOptions) -> Result<PostInfo, Po
     }
     let m = metrics.as_ref().ok();
     let planned = figures::plan(&r, m);
-    let fig_dir = r.run_dir.join(FIGURES_DIR);
+    // A failed or interrupted result beside a completed one never replaces the completed
+    // run's figures, report or sidecar: its own go under `.failed` names.
+    let beside_completed = r.attrs.get("status").map(String::as_str) != Some("completed")
+        && r.run_dir
+            .join(softjet_solver::output::RESULT_FILE)
+            .is_file();
+    let name = |stem: &str, ext: &str| {
+        if beside_completed {
+            format!("{stem}.failed{ext}")
+        } else {
+            format!("{stem}{ext}")
+        }
+    };
+    let fig_dir = r.run_dir.join(name(FIGURES_DIR, ""));
     let (files, skipped) = draw_planned(&planned, &fig_dir)?;
     notes.extend(skipped);
-    let xdmf = xdmf::write(&r)?;
+    let xdmf = xdmf::write_named(&r, &name("wall", ".xdmf"), &name("wall-fields", ".h5"))?;
     let csv = if options.csv {
         Some(export::write_csv(&r).map_err(|source| PostError::Write {
             path: r.run_dir.join(export::CSV_FILE),
@@ -115,8 +128,15 @@ pub fn post(path: &std::path::Path, options: PostOptions) -> Result<PostInfo, Po
     } else {
         None
     };
-    let report_path = r.run_dir.join(REPORT_FILE);
-    let text = report::run_report(&r, m, &planned, &notes);
+    let report_path = r.run_dir.join(name("report", ".md"));
+    let mut text = report::run_report(&r, m, &planned, &notes);
+    if beside_completed {
+        // Its figures are the ones under the `.failed` name.
+        text = text.replace(
+            &format!("]({FIGURES_DIR}/"),
+            &format!("]({FIGURES_DIR}.failed/"),
+        );
+    }
     std::fs::write(&report_path, text).map_err(|source| PostError::Write {
         path: report_path.clone(),
         source,

@@ -127,7 +127,8 @@ impl RunResult {
             path: file_path.clone(),
             what,
         };
-        let file = hdf5::File::open(&file_path)
+        // Also the file of a run killed while it wrote (SWMR mode, docs/case-format.md).
+        let file = softjet_solver::output::open_result(&file_path)
             .map_err(|e| unreadable(format!("not an HDF5 file ({e})")))?;
         let mut attrs = BTreeMap::new();
         for name in file.attr_names().map_err(|e| unreadable(e.to_string()))? {

@@ -1,10 +1,18 @@
-//! XDMF sidecar for ParaView: the wall snapshots as a temporal collection of closed polylines.
+//! XDMF sidecar for ParaView and meshio: the wall snapshots as a temporal collection of closed
+//! polylines.
 //!
-//! Geometry is read straight from the result file by an HDF5 hyperslab of `/wall/nodes`
-//! (`[m x n_nodes x 2]`, one slab per snapshot); the nodal fields that the result file does not
-//! store (displacement from `/wall/reference_nodes`, its radial part, the polyline's curvature)
-//! go into `wall-fields.h5` beside it and are referenced the same way. The plane (y, z) of the
-//! cross-section appears as ParaView's (X, Y).
+//! Every data item references a whole HDF5 dataset of `wall-fields.h5` beside it (no
+//! hyperslabs, which meshio's reader does not take): the connectivity once
+//! (`/connectivity`, `[n_nodes x 2]`, the closing segments of the outline), and per snapshot k
+//! `/snapshots/<k>/nodes` (`[n_nodes x 2]`, copied from the result's `/wall/nodes`) with the
+//! nodal fields the result file does not store: `displacement` from `/wall/reference_nodes`, its
+//! radial part, and the polyline's curvature. Every grid's topology references the one
+//! connectivity dataset; its geometry is the snapshot's own, so ParaView shows the wall moving,
+//! while meshio's `TimeSeriesReader` takes the mesh from the first grid and the fields of every
+//! step (CI reads the file so, `postproc/python/read_xdmf.py`). The stacked fields
+//! (`/displacement` `[m x n x 3]`, `/radial_displacement`, `/curvature` `[m x n]`) stay in
+//! `wall-fields.h5` for Python users. The plane (y, z) of the cross-section appears as
+//! ParaView's (X, Y).
 //!
 //! Curvature at a node is the signed Menger curvature of the node and its two neighbours,
 //! κ = 2 (a × b) / (|a| |b| |a + b|) with a, b the edges before and after; positive where the
@@ -53,11 +61,20 @@ pub fn curvature(nodes: &[[f64; 2]]) -> Vec<f64> {
 
 /// Writes `wall-fields.h5` and `wall.xdmf` into the run folder; returns the sidecar's path.
 pub fn write(r: &RunResult) -> Result<Option<PathBuf>, XdmfError> {
+    write_named(r, XDMF_FILE, FIELDS_FILE)
+}
+
+/// [`write`] under other file names (e.g. those of a failed run beside a completed one).
+pub fn write_named(
+    r: &RunResult,
+    xdmf_name: &str,
+    fields_name: &str,
+) -> Result<Option<PathBuf>, XdmfError> {
     let Some(wall) = &r.wall else {
         return Ok(None);
     };
     let dir = &r.run_dir;
-    let fields = dir.join(FIELDS_FILE);
+    let fields = dir.join(fields_name);
     write_fields(wall, &fields).map_err(|e| XdmfError {
         path: fields.clone(),
         message: e.to_string(),
@@ -67,8 +84,8 @@ pub fn write(r: &RunResult) -> Result<Option<PathBuf>, XdmfError> {
         .file_name()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let xml = xdmf_text(wall, &result_name, FIELDS_FILE);
-    let path = dir.join(XDMF_FILE);
+    let xml = xdmf_text(wall, &result_name, fields_name);
+    let path = dir.join(xdmf_name);
     std::fs::write(&path, xml).map_err(|e| XdmfError {
         path: path.clone(),
         message: e.to_string(),
@@ -91,12 +108,7 @@ fn write_fields(wall: &WallSnapshots, path: &Path) -> hdf5::Result<()> {
         kappa.extend(curvature(nodes));
     }
     let file = hdf5::File::create(path)?;
-    let put = |name: &str, shape: &[usize], data: &[f64], units: &str, what: &str| {
-        let ds = file
-            .new_dataset::<f64>()
-            .shape(shape.to_vec())
-            .create(name)?;
-        ds.write_raw(data)?;
+    let describe = |ds: &hdf5::Dataset, units: &str, what: &str| {
         for (k, v) in [("units", units), ("description", what)] {
             let v: hdf5::types::VarLenUnicode = v.parse().expect("plain text");
             ds.new_attr::<hdf5::types::VarLenUnicode>()
@@ -106,109 +118,91 @@ fn write_fields(wall: &WallSnapshots, path: &Path) -> hdf5::Result<()> {
         }
         Ok::<_, hdf5::Error>(())
     };
-    put(
-        "displacement",
-        &[m, n, 3],
-        &disp,
-        "m",
-        "wall node displacement from /wall/reference_nodes (y, z, 0)",
-    )?;
-    put(
-        "radial_displacement",
-        &[m, n],
-        &radial,
-        "m",
-        "displacement along the outward radius of the reference node",
-    )?;
-    put(
-        "curvature",
-        &[m, n],
-        &kappa,
-        "1/m",
-        "signed Menger curvature of the outline at each node (positive convex)",
-    )?;
+    let put = |name: &str, shape: &[usize], data: &[f64], units: &str, what: &str| {
+        let ds = file
+            .new_dataset::<f64>()
+            .shape(shape.to_vec())
+            .create(name)?;
+        ds.write_raw(data)?;
+        describe(&ds, units, what)
+    };
+    let segments: Vec<i64> = (0..n)
+        .flat_map(|i| [i as i64, ((i + 1) % n) as i64])
+        .collect();
+    let ds = file
+        .new_dataset::<i64>()
+        .shape([n, 2])
+        .create("connectivity")?;
+    ds.write_raw(&segments)?;
+    describe(&ds, "1", "node indices of the outline's segments (closed)")?;
+    const DISPLACEMENT: &str = "wall node displacement from /wall/reference_nodes (y, z, 0)";
+    const RADIAL: &str = "displacement along the outward radius of the reference node";
+    const CURVATURE: &str = "signed Menger curvature of the outline at each node (positive convex)";
+    put("displacement", &[m, n, 3], &disp, "m", DISPLACEMENT)?;
+    put("radial_displacement", &[m, n], &radial, "m", RADIAL)?;
+    put("curvature", &[m, n], &kappa, "1/m", CURVATURE)?;
+    for (k, nodes) in wall.nodes.iter().enumerate() {
+        let g = snapshot_group(k);
+        let flat: Vec<f64> = nodes.iter().flatten().copied().collect();
+        let what = "wall outline (y, z) at this snapshot";
+        put(&format!("{g}/nodes"), &[n, 2], &flat, "m", what)?;
+        let d = &disp[k * n * 3..(k + 1) * n * 3];
+        put(&format!("{g}/displacement"), &[n, 3], d, "m", DISPLACEMENT)?;
+        let r = &radial[k * n..(k + 1) * n];
+        put(&format!("{g}/radial_displacement"), &[n], r, "m", RADIAL)?;
+        let c = &kappa[k * n..(k + 1) * n];
+        put(&format!("{g}/curvature"), &[n], c, "1/m", CURVATURE)?;
+    }
     Ok(())
 }
 
-/// The XDMF text for `wall`, referencing `result_file:/wall/nodes` and `fields_file`.
+/// The group of snapshot `k` in `wall-fields.h5`.
+pub fn snapshot_group(k: usize) -> String {
+    format!("snapshots/{k:05}")
+}
+
+/// The XDMF text for `wall`, referencing the datasets of `fields_file` (see the module docs);
+/// `result_file` is named in a comment, as the source of the geometry.
 pub fn xdmf_text(wall: &WallSnapshots, result_file: &str, fields_file: &str) -> String {
-    let (m, n) = (wall.times.len(), wall.n_nodes());
-    let mut connectivity = String::new();
-    for i in 0..n {
-        let _ = write!(connectivity, "{i} ");
-    }
-    connectivity.push('0');
+    let n = wall.n_nodes();
     let mut x = String::new();
     x.push_str("<?xml version=\"1.0\" encoding=\"utf-8\"?>\n");
-    x.push_str("<Xdmf Version=\"3.0\" xmlns:xi=\"http://www.w3.org/2001/XInclude\">\n");
+    x.push_str("<Xdmf Version=\"3.0\">\n");
     x.push_str("  <Domain>\n");
+    let _ = writeln!(
+        x,
+        "    <!-- wall snapshots of {result_file} (/wall/nodes), one grid per snapshot -->"
+    );
     x.push_str("    <Grid Name=\"wall\" GridType=\"Collection\" CollectionType=\"Temporal\">\n");
-    let slab = |i: usize, file: &str, dataset: &str, dims: &[usize], per: &str| -> String {
-        let full: Vec<String> = dims.iter().map(usize::to_string).collect();
-        let zeros = vec!["0"; dims.len() - 1].join(" ");
-        let ones = vec!["1"; dims.len()].join(" ");
-        let rest: Vec<String> = dims[1..].iter().map(usize::to_string).collect();
+    let item = |dims: &str, number: &str, dataset: &str| -> String {
         format!(
-            "          <DataItem ItemType=\"HyperSlab\" Dimensions=\"{per}\" Type=\"HyperSlab\">\n\
-             \x20           <DataItem Dimensions=\"3 {rank}\" Format=\"XML\">{i} {zeros} {ones} 1 {rest}</DataItem>\n\
-             \x20           <DataItem Dimensions=\"{full}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{file}:{dataset}</DataItem>\n\
-             \x20         </DataItem>\n",
-            rank = dims.len(),
-            rest = rest.join(" "),
-            full = full.join(" "),
+            "          <DataItem Dimensions=\"{dims}\" NumberType=\"{number}\" Precision=\"8\" \
+             Format=\"HDF\">{fields_file}:/{dataset}</DataItem>\n"
         )
     };
-    for (i, t) in wall.times.iter().enumerate() {
-        let _ = writeln!(x, "      <Grid Name=\"wall-{i}\" GridType=\"Uniform\">");
+    for (k, t) in wall.times.iter().enumerate() {
+        let g = snapshot_group(k);
+        let _ = writeln!(x, "      <Grid Name=\"wall-{k}\" GridType=\"Uniform\">");
         let _ = writeln!(x, "        <Time Value=\"{t:.9}\"/>");
         let _ = writeln!(
             x,
-            "        <Topology TopologyType=\"Polyline\" NodesPerElement=\"{}\" NumberOfElements=\"1\">",
-            n + 1
+            "        <Topology TopologyType=\"Polyline\" NodesPerElement=\"2\" NumberOfElements=\"{n}\">"
         );
-        let _ = writeln!(
-            x,
-            "          <DataItem Dimensions=\"1 {}\" NumberType=\"Int\" Format=\"XML\">{connectivity}</DataItem>",
-            n + 1
-        );
+        x.push_str(&item(&format!("{n} 2"), "Int", "connectivity"));
         x.push_str("        </Topology>\n");
         x.push_str("        <Geometry GeometryType=\"XY\">\n");
-        x.push_str(&slab(
-            i,
-            result_file,
-            "/wall/nodes",
-            &[m, n, 2],
-            &format!("1 {n} 2"),
-        ));
+        x.push_str(&item(&format!("{n} 2"), "Float", &format!("{g}/nodes")));
         x.push_str("        </Geometry>\n");
-        for (name, kind, dataset, dims, per) in [
-            (
-                "displacement",
-                "Vector",
-                "/displacement",
-                vec![m, n, 3],
-                format!("1 {n} 3"),
-            ),
-            (
-                "radial_displacement",
-                "Scalar",
-                "/radial_displacement",
-                vec![m, n],
-                format!("1 {n}"),
-            ),
-            (
-                "curvature",
-                "Scalar",
-                "/curvature",
-                vec![m, n],
-                format!("1 {n}"),
-            ),
+        for (name, kind, dims) in [
+            ("displacement", "Vector", format!("{n} 3")),
+            ("radial_displacement", "Scalar", format!("{n}")),
+            ("curvature", "Scalar", format!("{n}")),
         ] {
             let _ = writeln!(
                 x,
                 "        <Attribute Name=\"{name}\" AttributeType=\"{kind}\" Center=\"Node\">"
             );
-            x.push_str(&slab(i, fields_file, dataset, &dims, &per));
+            x.push_str(&item(&dims, "Float", &format!("{g}/{name}")));
             x.push_str("        </Attribute>\n");
         }
         x.push_str("      </Grid>\n");

@@ -379,56 +379,48 @@ fn xdmf_sidecar_is_well_formed_and_matches_the_file() {
     let nodes_shape = file.dataset("wall/nodes").unwrap().shape();
     assert_eq!(grids.len(), times.len());
     let fields = hdf5::File::open(dir.join("wall-fields.h5")).unwrap();
+    let all_nodes: Vec<f64> = file.dataset("wall/nodes").unwrap().read_raw().unwrap();
     for (i, g) in grids.iter().enumerate() {
         let time = g.children().find(|n| n.has_tag_name("Time")).unwrap();
         let tv: f64 = time.attribute("Value").unwrap().parse().unwrap();
         assert!((tv - times[i]).abs() < 1e-9);
         let topo = g.children().find(|n| n.has_tag_name("Topology")).unwrap();
+        assert_eq!(topo.attribute("NodesPerElement"), Some("2"), "segments");
         assert_eq!(
-            topo.attribute("NodesPerElement"),
-            Some(format!("{}", N_NODES + 1).as_str()),
-            "closed polyline"
+            topo.attribute("NumberOfElements"),
+            Some(format!("{N_NODES}").as_str()),
+            "a closed outline: as many segments as nodes"
         );
-        // Every HDF reference names a dataset whose shape is the Dimensions given, and every
-        // hyperslab selects snapshot i.
-        for slab in g
+        // Every data item references a whole dataset of wall-fields.h5 (meshio takes no
+        // hyperslabs) whose shape is the Dimensions given; the connectivity is the one dataset.
+        let items: Vec<_> = g
             .descendants()
-            .filter(|n| n.attribute("ItemType") == Some("HyperSlab"))
-        {
-            let items: Vec<_> = slab.children().filter(|n| n.is_element()).collect();
-            let selection: Vec<usize> = items[0]
-                .text()
-                .unwrap()
-                .split_whitespace()
-                .map(|x| x.parse().unwrap())
-                .collect();
-            let (file_name, dataset) = items[1].text().unwrap().split_once(':').unwrap();
-            let shape = match file_name {
-                "result.h5" => file.dataset(dataset).unwrap().shape(),
-                "wall-fields.h5" => fields.dataset(dataset).unwrap().shape(),
-                other => panic!("unexpected file {other}"),
-            };
-            let dims: Vec<usize> = items[1]
+            .filter(|n| n.has_tag_name("DataItem"))
+            .collect();
+        assert_eq!(items.len(), 5, "topology, geometry and three fields");
+        for item in &items {
+            assert_eq!(item.attribute("Format"), Some("HDF"));
+            assert!(item.attribute("ItemType").is_none(), "no hyperslab");
+            let (file_name, dataset) = item.text().unwrap().split_once(':').unwrap();
+            assert_eq!(file_name, "wall-fields.h5");
+            let shape = fields.dataset(dataset).unwrap().shape();
+            let dims: Vec<usize> = item
                 .attribute("Dimensions")
                 .unwrap()
                 .split_whitespace()
                 .map(|x| x.parse().unwrap())
                 .collect();
             assert_eq!(dims, shape, "{dataset}");
-            let rank = shape.len();
-            assert_eq!(selection[0], i, "start at snapshot {i}");
-            let count = &selection[2 * rank..];
-            assert_eq!(count[0], 1);
-            assert_eq!(&count[1..], &shape[1..]);
-            let out: Vec<usize> = slab
-                .attribute("Dimensions")
-                .unwrap()
-                .split_whitespace()
-                .map(|x| x.parse().unwrap())
-                .collect();
-            assert_eq!(out, count, "{dataset}");
         }
+        assert_eq!(items[0].text(), Some("wall-fields.h5:/connectivity"));
+        let geometry = items[1].text().unwrap().split_once(':').unwrap().1;
+        let nodes: Vec<f64> = fields.dataset(geometry).unwrap().read_raw().unwrap();
+        let k = 2 * N_NODES;
+        assert_eq!(nodes, all_nodes[i * k..(i + 1) * k], "snapshot {i}");
     }
+    let segments: Vec<i64> = fields.dataset("connectivity").unwrap().read_raw().unwrap();
+    assert_eq!(segments[..4], [0, 1, 1, 2]);
+    assert_eq!(segments[2 * N_NODES - 1], 0, "closed");
     assert_eq!(nodes_shape, vec![times.len(), N_NODES, 2]);
     // Displacement of the undeformed snapshot is zero; the deepest lobe moves inwards.
     let radial: Vec<f64> = fields

@@ -21,6 +21,7 @@ pub mod statics;
 
 #[cfg(test)]
 mod bordered_ring_tests;
+pub mod checkpointing;
 #[cfg(test)]
 mod contact_tests;
 pub mod prescribed_runs;
@@ -28,6 +29,7 @@ mod ring_runs;
 #[cfg(test)]
 mod wall_tests;
 
+pub use checkpointing::{resume_case, CheckpointPlan};
 pub use dynamic_wall::{
     run_dynamic_wall, DynamicError, DynamicInfo, DynamicLoads, DynamicParams, DynamicResult,
     DynamicRun, DynamicSample, DynamicWallSolver, Snapshot, WallState,
@@ -72,6 +74,12 @@ pub struct RunControl<'a> {
     pub interrupt: Option<&'a AtomicBool>,
     /// Called every step with (simulated time, end time).
     pub progress: Option<Box<dyn FnMut(f64, f64) + 'a>>,
+    /// Where and how often to write checkpoints (`None`: never; models that cannot be
+    /// checkpointed never write one).
+    pub checkpoints: Option<CheckpointPlan>,
+    /// The payload of a checkpoint to continue from ([`checkpointing`]): the recorder is
+    /// resumed instead of begun, the model restored.
+    pub resume: Option<Vec<u8>>,
 }
 
 /// What a run produced.
@@ -100,6 +108,13 @@ pub enum RunError {
     /// The model could not be set up.
     #[error("cannot set up the model: {0}")]
     Setup(String),
+    /// A run cannot be resumed from its folder's checkpoint (missing, damaged, written for
+    /// another case, or an analysis that has no checkpoints).
+    #[error("cannot resume: {0}")]
+    Resume(String),
+    /// A checkpoint could not be written.
+    #[error(transparent)]
+    Checkpoint(#[from] crate::output::CheckpointError),
 }
 
 /// Runs a validated case and writes `output_dir/result.h5` (or `result.failed.h5`).
@@ -111,7 +126,14 @@ pub fn run_case(loaded: &LoadedCase, options: RunOptions<'_>) -> Result<RunRepor
     let control = RunControl {
         interrupt: Some(options.interrupt),
         progress: options.progress,
+        checkpoints: Some(CheckpointPlan {
+            dir: dir.clone(),
+            interval: loaded.case.output.checkpoint_interval,
+        }),
+        resume: None,
     };
+    // A checkpoint left by an earlier run in this folder is not this run's.
+    checkpointing::remove_checkpoint(dir)?;
     let summary = run_case_with(loaded, &mut recorder, control)?;
     let result_path = recorder
         .result_path()
@@ -182,11 +204,13 @@ pub fn run_case_with(
                 |m, h| {
                     let metrics = swim_metrics(h, period, ad);
                     let mut swim = SwimSummary::from_metrics(&metrics).with_refill_split(&metrics);
-                    // The coupled model's own balances, their largest over the run: the volume
-                    // constraint and flow counters (mass) and the energy ledger in both frames
+                    // The coupled model's own balances, their largest over the run: the flow
+                    // counters against the chamber volume (mass, round-off), the volume
+                    // constraint (Newton's tolerance) and the energy ledger in both frames
                     // (docs/physics.md §6.5).
                     let info = m.info();
                     swim.mass_balance_error = info.max_relative_mass_balance_error;
+                    swim.volume_constraint_error = Some(info.max_relative_volume_constraint_error);
                     swim.energy_balance_error = Some(info.max_relative_energy_balance_error);
                     swim.energy_balance_error_ground =
                         Some(info.max_relative_energy_balance_error_ground);
@@ -298,12 +322,47 @@ pub fn drive<M: Model>(
     finish: impl FnOnce(&M, &[StepRecord], &mut Summary),
 ) -> Result<Summary, RunError> {
     let case = &loaded.case;
+    let mut model = model;
     let channels = model.channels();
-    recorder.begin(&channels, reference_outline)?;
+    let mut history =
+        Vec::<StepRecord>::with_capacity((case.time.end / case.time.step) as usize + 2);
+    // Rows (samples, wall snapshots) recorded so far and steps taken: a resumed run starts
+    // from its checkpoint's.
+    let (mut rows0, mut snapshot_rows0, mut steps0) = (0, 0, None);
+    let mut log = None;
+    match &control.resume {
+        Some(payload) => {
+            let dir = control
+                .checkpoints
+                .as_ref()
+                .map(|p| p.dir.clone())
+                .ok_or_else(|| {
+                    RunError::Resume("a resumed run needs its folder (a checkpoint plan)".into())
+                })?;
+            let point = checkpointing::restore(loaded, &dir, payload, &mut model)?;
+            recorder.resume(
+                &channels,
+                reference_outline,
+                point.rows,
+                point.snapshot_rows,
+            )?;
+            (rows0, snapshot_rows0, steps0) = (point.rows, point.snapshot_rows, Some(point.steps));
+            history = point.history;
+            log = Some(point.log);
+        }
+        None => {
+            recorder.begin(&channels, reference_outline)?;
+            if let Some(plan) = &control.checkpoints {
+                log = Some(checkpointing::StepLog::fresh(&plan.dir)?);
+            }
+        }
+    }
+    let log = RefCell::new(log);
+    let rows = std::cell::Cell::new(rows0);
+    let snapshot_rows = std::cell::Cell::new(snapshot_rows0);
+    let checkpoints = control.checkpoints.filter(|_| model.checkpoint().is_some());
     let writer = RefCell::new(recorder);
-    let history = RefCell::new(Vec::<StepRecord>::with_capacity(
-        (case.time.end / case.time.step) as usize + 2,
-    ));
+    let history = RefCell::new(history);
     let (stop_time, end) = match sampling {
         Sampling::Landed { end, .. } => (end, end),
         Sampling::OwnLevels { end, .. } => (f64::INFINITY, end),
@@ -314,6 +373,9 @@ pub fn drive<M: Model>(
     let write_error = |e: OutputError| SimulationError::Callback(e.to_string());
 
     let mut sim = Simulation::new(model, stop_time);
+    if let Some(steps) = steps0 {
+        sim.resume_after(steps);
+    }
     sim.add_callback("nan_check", Schedule::EveryStep, nan_check());
     sim.add_callback("record_and_progress", Schedule::EveryStep, |m: &M, _| {
         history.borrow_mut().push(m.step_record());
@@ -330,6 +392,8 @@ pub fn drive<M: Model>(
     // The driver step after which the last sample was stored.
     let last_row = std::cell::Cell::new(None::<usize>);
     let last_row_ref = &last_row;
+    let (rows_ref, snapshot_rows_ref, history_ref, log_ref) =
+        (&rows, &snapshot_rows, &history, &log);
     let mut sample = Vec::new();
     let has_channels = !channels.is_empty();
     let mut append = move |m: &M, steps: usize| {
@@ -340,6 +404,7 @@ pub fn drive<M: Model>(
         sample.clear();
         m.record_into(&mut sample);
         last_row_ref.set(Some(steps));
+        rows_ref.set(rows_ref.get() + 1);
         writer_ref
             .borrow_mut()
             .append(m.time(), &sample)
@@ -349,6 +414,7 @@ pub fn drive<M: Model>(
     let mut snapshot = move |m: &M| {
         nodes.clear();
         m.outline_into(&mut nodes);
+        snapshot_rows_ref.set(snapshot_rows_ref.get() + 1);
         writer_ref
             .borrow_mut()
             .append_snapshot(m.time(), &nodes)
@@ -401,6 +467,28 @@ pub fn drive<M: Model>(
                 })
             });
         }
+    }
+    if let Some(plan) = &checkpoints {
+        // Last among the callbacks, so that it sees the rows of this time already recorded.
+        let interval = plan.interval;
+        let mut next = checkpointing::next_checkpoint_time(sim.model.time(), interval);
+        sim.add_callback("checkpoint", Schedule::EveryStep, move |m: &M, steps| {
+            if m.time() < next - 1e-9 * interval {
+                return Ok(Flow::Continue);
+            }
+            next = checkpointing::next_checkpoint_time(m.time(), interval);
+            writer_ref.borrow_mut().flush().map_err(write_error)?;
+            let point = checkpointing::RunPoint {
+                steps,
+                rows: rows_ref.get(),
+                snapshot_rows: snapshot_rows_ref.get(),
+            };
+            let mut log = log_ref.borrow_mut();
+            let log = log.as_mut().expect("a checkpointed run has its step log");
+            checkpointing::write(plan, loaded, point, &history_ref.borrow(), log, m)
+                .map_err(|e| SimulationError::Callback(e.to_string()))?;
+            Ok(Flow::Continue)
+        });
     }
     let mut result = sim.run();
     if let (Ok(info), Sampling::OwnLevels { .. }) = (&result, sampling) {
@@ -455,6 +543,25 @@ pub fn drive<M: Model>(
     writer
         .into_inner()
         .finish(summary.status, &message, &summary)?;
+    if let Some(plan) = &checkpoints {
+        match summary.status {
+            // The state at the interruption, to continue from exactly there.
+            Status::Interrupted => {
+                let point = checkpointing::RunPoint {
+                    steps,
+                    rows: rows.get(),
+                    snapshot_rows: snapshot_rows.get(),
+                };
+                let mut log = log.into_inner();
+                let log = log.as_mut().expect("a checkpointed run has its step log");
+                checkpointing::write(plan, loaded, point, &history, log, &model)?;
+            }
+            // Nothing is left to continue.
+            Status::Completed => checkpointing::remove_checkpoint(&plan.dir)?,
+            // The last periodic checkpoint stays: the state before the failure.
+            Status::Failed | Status::Running => {}
+        }
+    }
     Ok(summary)
 }
 
@@ -739,6 +846,7 @@ mod run_tests {
                     flag.store(true, Ordering::Relaxed);
                 }
             })),
+            ..RunControl::default()
         };
         let summary = run_case_with(loaded, &mut rec, control).unwrap();
         (summary, rec)

@@ -543,6 +543,14 @@ pub(super) fn run_free_inflation(
                 "energy_balance_error_ground".into(),
                 json!(info.max_relative_energy_balance_error_ground),
             );
+            extra.insert(
+                "mass_balance_error".into(),
+                json!(info.max_relative_mass_balance_error),
+            );
+            extra.insert(
+                "volume_constraint_error".into(),
+                json!(info.max_relative_volume_constraint_error),
+            );
         },
     )
 }

@@ -257,6 +257,20 @@ impl SparseAssembler {
         self.matrix.as_ref()
     }
 
+    /// The values of the last assembled tangent (in the pattern's order), e.g. for a
+    /// checkpoint of the matrix that the held factors came from.
+    pub fn values(&self) -> &[f64] {
+        self.matrix.val()
+    }
+
+    /// Replaces the tangent's values (as [`Self::values`] gave them), e.g. to refactorise a
+    /// checkpointed matrix; the factors are not touched.
+    pub fn set_values(&mut self, values: &[f64]) {
+        let v = self.matrix.val_mut();
+        assert_eq!(v.len(), values.len(), "values for the whole pattern");
+        v.copy_from_slice(values);
+    }
+
     /// Solves `K x = rhs` with the last assembled tangent, `rhs` overwritten by `x`.
     pub fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolveError> {
         self.factorise()?;

@@ -816,6 +816,11 @@ pub struct Output {
     /// `output.interval`.
     #[serde(default = "d_snapshot_interval")]
     pub snapshot_interval: f64,
+    /// Simulated time between checkpoints of a swim (`RUN/checkpoint.bin`, for `softjet run
+    /// --resume`), s. Default 1.0. Positive. A checkpoint is taken at the first step at or
+    /// after each multiple; it does not shorten any step.
+    #[serde(default = "d_checkpoint_interval")]
+    pub checkpoint_interval: f64,
 }
 
 fn d_interval() -> f64 {
@@ -824,12 +829,16 @@ fn d_interval() -> f64 {
 fn d_snapshot_interval() -> f64 {
     0.05
 }
+fn d_checkpoint_interval() -> f64 {
+    1.0
+}
 
 impl Default for Output {
     fn default() -> Self {
         Output {
             interval: d_interval(),
             snapshot_interval: d_snapshot_interval(),
+            checkpoint_interval: d_checkpoint_interval(),
         }
     }
 }

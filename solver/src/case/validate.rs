@@ -367,6 +367,7 @@ impl Validator {
     fn output(&mut self, o: &Output, t: &Time) {
         self.positive("output.interval", o.interval, "s");
         self.positive("output.snapshot_interval", o.snapshot_interval, "s");
+        self.positive("output.checkpoint_interval", o.checkpoint_interval, "s");
         if !(o.interval > 0.0 && o.snapshot_interval > 0.0 && t.step > 0.0) {
             return;
         }

@@ -339,6 +339,14 @@ impl Model for CoupledModel {
         ]
     }
 
+    fn checkpoint(&self) -> Option<&dyn crate::output::Checkpoint> {
+        Some(self)
+    }
+
+    fn checkpoint_mut(&mut self) -> Option<&mut dyn crate::output::Checkpoint> {
+        Some(self)
+    }
+
     fn solver_counts(&self) -> Vec<(&'static str, u64)> {
         let i = &self.info;
         let located = |of: fn(&EventKind) -> bool| {

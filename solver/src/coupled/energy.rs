@@ -275,8 +275,8 @@ impl CoupledModel {
         let v = self.fluid(fi::VOLUME);
         let mass_balance_residual = ((v - self.reference_volume)
             - (self.fluid(fi::VALVE_VOLUME) - self.fluid(fi::NOZZLE_VOLUME)))
-        .abs()
-            + (v - area_volume).abs();
+        .abs();
+        let volume_constraint_residual = (v - area_volume).abs();
         Ok(StepDiagnostics {
             rod_angle: alpha,
             contraction: self.contraction_at(&s.unknowns, s.time).0,
@@ -293,6 +293,7 @@ impl CoupledModel {
             energy_balance_ground,
             relative_energy_balance_error_ground: relative(energy_balance_ground, scale_ground),
             mass_balance_residual,
+            volume_constraint_residual,
             formation_time: self.vortex.formation_time(self.fluid(fi::STROKE), &s.pulse),
             newton_iterations,
         })

@@ -64,6 +64,7 @@
 //! valve's cracking and full-open pressures, nozzle flow reversal and rod turns.
 
 mod channels;
+mod checkpoint;
 mod energy;
 mod events;
 mod kernels;

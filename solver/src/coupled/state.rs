@@ -190,8 +190,11 @@ pub struct StepDiagnostics {
     /// |energy_balance_ground| / max(|motor| + |over-pressure| + |backflow work|, |ΔE_ground|)
     /// (−).
     pub relative_energy_balance_error_ground: f64,
-    /// |(V_c − V_c0) − (W_v − W_n)| + |V_c − w A(q)| (m³).
+    /// |(V_c − V_c0) − (W_v − W_n)| (m³): the volume ledger, both sides integrated by the one
+    /// BDF formula, so round-off.
     pub mass_balance_residual: f64,
+    /// |V_c − w A(q)| (m³): the volume constraint, met to Newton's tolerance.
+    pub volume_constraint_residual: f64,
     pub formation_time: f64,
     pub newton_iterations: usize,
 }
@@ -212,6 +215,8 @@ pub struct CoupledInfo {
     pub max_relative_energy_balance_error_ground: f64,
     /// Largest mass balance residual / max expelled volume seen (−).
     pub max_relative_mass_balance_error: f64,
+    /// Largest volume constraint residual / max expelled volume seen (−).
+    pub max_relative_volume_constraint_error: f64,
     pub max_expelled_volume: f64,
     /// Accepted steps after which the inner-surface polygon crosses itself (with contact on,
     /// only by less than the penetration tolerance; without contact, a wall passing through

@@ -757,6 +757,10 @@ impl CoupledModel {
                 .info
                 .max_relative_mass_balance_error
                 .max(self.last.mass_balance_residual / self.info.max_expelled_volume);
+            self.info.max_relative_volume_constraint_error = self
+                .info
+                .max_relative_volume_constraint_error
+                .max(self.last.volume_constraint_residual / self.info.max_expelled_volume);
         }
         Ok(())
     }

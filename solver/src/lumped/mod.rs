@@ -22,7 +22,7 @@ pub mod lobes;
 pub mod recovery;
 
 use crate::cables::rod;
-use crate::output::{Channel, StepRecord};
+use crate::output::{Channel, Checkpoint, CheckpointError, StateReader, StateWriter, StepRecord};
 use crate::time::{Model, StepError};
 use lobes::{LobeGeometry, LobeShape};
 use recovery::{RecoveryClock, RecoveryLaw};
@@ -314,6 +314,67 @@ impl Model for LumpedModel {
     fn outline_into(&self, out: &mut Vec<[f64; 2]>) {
         self.geometry
             .outline_into(&self.shape, self.params.outline_points_per_lobe, out);
+    }
+
+    fn checkpoint(&self) -> Option<&dyn Checkpoint> {
+        Some(self)
+    }
+
+    fn checkpoint_mut(&mut self) -> Option<&mut dyn Checkpoint> {
+        Some(self)
+    }
+}
+
+/// The state and the last step's diagnostics, exactly; the lobe shape is solved again from the
+/// contraction (the same solve from the same input: the same shape).
+impl Checkpoint for LumpedModel {
+    fn save(&self, w: &mut StateWriter) {
+        w.section("lumped");
+        let s = &self.state;
+        for x in [
+            s.time,
+            s.contraction,
+            s.expelled_volume,
+            s.position,
+            s.velocity,
+        ] {
+            w.f64(x);
+        }
+        let d = &self.last;
+        for x in [
+            d.rod_contraction,
+            d.flow_rate,
+            d.thrust,
+            d.drag,
+            d.acceleration,
+        ] {
+            w.f64(x);
+        }
+        w.bool(d.taut);
+    }
+
+    fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), CheckpointError> {
+        r.section("lumped")?;
+        self.state = LumpedState {
+            time: r.f64()?,
+            contraction: r.f64()?,
+            expelled_volume: r.f64()?,
+            position: r.f64()?,
+            velocity: r.f64()?,
+        };
+        self.last = StepDiagnostics {
+            rod_contraction: r.f64()?,
+            flow_rate: r.f64()?,
+            thrust: r.f64()?,
+            drag: r.f64()?,
+            acceleration: r.f64()?,
+            taut: r.bool()?,
+        };
+        let (_, shape) = self
+            .expelled_volume(self.state.contraction)
+            .map_err(|e| CheckpointError::Layout(format!("lobe shape: {}", e.message)))?;
+        self.shape = shape;
+        Ok(())
     }
 }
 

@@ -1,9 +1,20 @@
 //! The HDF5 result file (layout in docs/case-format.md, "Result file").
 //!
 //! Time series go into chunked, extensible datasets that grow as samples arrive; samples are
-//! buffered and written, and the file flushed, every few seconds of wall time, so a run that is
-//! killed keeps everything up to its last flush. The root `status` attribute says `running`
-//! until the writer is finished with `completed`, `failed` or `interrupted`.
+//! buffered and written, and the file flushed, at the first sample and then at least every
+//! [`FLUSH_EVERY`] of wall time, so a run that is killed (even by `kill -9`) keeps everything up
+//! to its last flush: at most a second or so of computation is lost. The root `status`
+//! attribute says `running` until the writer is finished with `completed`, `failed` or
+//! `interrupted`; a killed run's file keeps `running`.
+//!
+//! Readers can watch a running result: once the datasets exist the file is switched to HDF5
+//! single-writer/multiple-reader mode (SWMR, file format of HDF5 1.10), so
+//! `h5py.File(path, "r", libver="latest", swmr=True)` opens it while the run writes it (call
+//! `dataset.refresh()` to see new rows), and after a `kill -9` too. Within a flush every
+//! series is extended before `/time`, so the first `len(/time)` rows of every series are always
+//! complete. SWMR forbids new objects and attributes while it is on, so the summary, the final
+//! status and any whole dataset ([`ResultWriter::write_dataset`]) are written when the run
+//! ends, after the file has been closed and reopened normally.
 //!
 //! A run writes `result.h5.partial` and renames it when it ends: to `result.h5` when it
 //! completed (replacing an earlier result), to `result.failed.h5` when it failed or was
@@ -18,6 +29,17 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 const PARTIAL_RESULT_FILE: &str = "result.h5.partial";
+/// An earlier result being continued (`resume`) is moved here while its rows are copied.
+const RESUME_SOURCE_FILE: &str = "result.h5.resume-source";
+/// Longest wall time between flushes of a running result.
+pub const FLUSH_EVERY: Duration = Duration::from_secs(1);
+
+/// Opens a result file for reading, also one left by a run that was killed while it wrote in
+/// SWMR mode (its superblock still marks a writer, which only SWMR readers accept).
+pub fn open_result(path: &Path) -> hdf5::Result<hdf5::File> {
+    hdf5::File::open(path)
+        .or_else(|e| hdf5::File::open_as(path, hdf5::file::OpenMode::ReadSWMR).map_err(|_| e))
+}
 
 struct Series {
     dataset: hdf5::Dataset,
@@ -47,6 +69,8 @@ pub struct ResultWriter {
     snapshots: Option<Snapshots>,
     last_flush: Instant,
     flush_every: Duration,
+    /// Whole datasets, written when the run ends (SWMR allows no new objects before).
+    pending_datasets: Vec<(String, String, String, Vec<f64>, Vec<usize>)>,
 }
 
 const CHUNK_ROWS: usize = 1024;
@@ -70,7 +94,10 @@ impl ResultWriter {
                 source: source.into(),
             }
         };
-        let file = hdf5::File::create(&partial).map_err(err("create"))?;
+        let file = hdf5::File::with_options()
+            .with_fapl(|p| p.libver_latest())
+            .create(&partial)
+            .map_err(err("create"))?;
         for (name, value) in [
             ("softjet_version", meta.softjet_version.as_str()),
             ("git_commit", meta.git_commit.as_str()),
@@ -116,6 +143,8 @@ impl ResultWriter {
             Some(nodes) => Some(create_wall(&file, nodes).map_err(err("create /wall"))?),
         };
         file.flush().map_err(err("flush"))?;
+        // Every object exists: readers may watch from now on.
+        file.start_swmr().map_err(err("start SWMR mode"))?;
         Ok(ResultWriter {
             file,
             dir: dir.to_path_buf(),
@@ -126,8 +155,90 @@ impl ResultWriter {
             rows: 0,
             snapshots,
             last_flush: Instant::now(),
-            flush_every: Duration::from_secs(2),
+            flush_every: FLUSH_EVERY,
+            pending_datasets: Vec::new(),
         })
+    }
+
+    /// Creates the result file of a resumed run in `dir`: as [`ResultWriter::create`], then
+    /// the earlier result's (`result.h5.partial` of a killed run, else `result.failed.h5`)
+    /// first `rows` samples and `snapshot_rows` wall snapshots copied over exactly.
+    pub fn resume(
+        dir: &Path,
+        meta: &RunMeta,
+        channels: &[Channel],
+        reference_outline: Option<&[[f64; 2]]>,
+        rows: usize,
+        snapshot_rows: usize,
+    ) -> Result<Self, OutputError> {
+        let source = dir.join(RESUME_SOURCE_FILE);
+        // A resume that was itself killed while copying left its source here.
+        if !source.exists() {
+            let earlier = [PARTIAL_RESULT_FILE, FAILED_RESULT_FILE]
+                .map(|f| dir.join(f))
+                .into_iter()
+                .find(|p| p.exists())
+                .ok_or_else(|| OutputError {
+                    path: dir.join(PARTIAL_RESULT_FILE),
+                    what: "resume".into(),
+                    source: format!(
+                        "no earlier result to continue in {} (neither {PARTIAL_RESULT_FILE} \
+                         nor {FAILED_RESULT_FILE})",
+                        dir.display()
+                    )
+                    .into(),
+                })?;
+            std::fs::rename(&earlier, &source).map_err(|e| OutputError {
+                path: earlier.clone(),
+                what: format!("move to {}", source.display()),
+                source: e.into(),
+            })?;
+        }
+        let fail = |what: &str| {
+            let (path, what) = (source.clone(), what.to_string());
+            move |e: hdf5::Error| OutputError {
+                path,
+                what,
+                source: e.into(),
+            }
+        };
+        let old = open_result(&source).map_err(fail("open"))?;
+        let mut writer = ResultWriter::create(dir, meta, channels, reference_outline)?;
+        let read_rows =
+            |path: &str, n: usize, width: usize, flag: bool| -> hdf5::Result<Vec<f64>> {
+                let ds = old.dataset(path)?;
+                let have = ds.shape().first().copied().unwrap_or(0);
+                if have < n {
+                    return Err(
+                        format!("{path} holds {have} rows, the checkpoint counts {n}").into(),
+                    );
+                }
+                let all: Vec<f64> = if flag {
+                    ds.read_raw::<u8>()?.into_iter().map(f64::from).collect()
+                } else {
+                    ds.read_raw::<f64>()?
+                };
+                Ok(all[..n * width].to_vec())
+            };
+        writer.pending_time = read_rows("time", rows, 1, false).map_err(fail("read /time"))?;
+        for s in &mut writer.series {
+            let path = s.dataset.name();
+            s.pending = read_rows(&path, rows, s.width, s.flag).map_err(fail(&path))?;
+        }
+        if let Some(s) = &mut writer.snapshots {
+            s.pending_times = read_rows("wall/snapshot_time", snapshot_rows, 1, false)
+                .map_err(fail("read /wall/snapshot_time"))?;
+            s.pending_nodes = read_rows("wall/nodes", snapshot_rows, 2 * s.n_nodes, false)
+                .map_err(fail("read /wall/nodes"))?;
+        }
+        drop(old);
+        writer.flush()?;
+        std::fs::remove_file(&source).map_err(|e| OutputError {
+            path: source.clone(),
+            what: "remove".into(),
+            source: e.into(),
+        })?;
+        Ok(writer)
     }
 
     fn err(&self, what: &str) -> impl FnOnce(hdf5::Error) -> OutputError {
@@ -151,7 +262,9 @@ impl ResultWriter {
                 .extend_from_slice(&values[offset..offset + s.width]);
             offset += s.width;
         }
-        if self.last_flush.elapsed() >= self.flush_every {
+        // The first sample at once (a run killed in its first second keeps it), then on the
+        // wall-clock schedule.
+        if self.rows == 0 || self.last_flush.elapsed() >= self.flush_every {
             self.flush()?;
         }
         Ok(())
@@ -184,21 +297,14 @@ impl ResultWriter {
             shape.iter().product::<usize>(),
             "dataset {path}: values must fill the shape"
         );
-        let file = &self.file;
-        let result = (|| -> hdf5::Result<()> {
-            let (group, name) = path.rsplit_once('/').unwrap_or(("", path));
-            let g = if group.is_empty() {
-                file.group("/")?
-            } else {
-                file.group(group).or_else(|_| file.create_group(group))?
-            };
-            let view = ndarray::ArrayViewD::from_shape(shape, values)
-                .map_err(|e| hdf5::Error::from(e.to_string()))?;
-            let ds = g.new_dataset_builder().with_data(view).create(name)?;
-            set_str_attr(&ds, "units", units)?;
-            set_str_attr(&ds, "description", description)
-        })();
-        result.map_err(self.err(&format!("write {path}")))
+        self.pending_datasets.push((
+            path.to_string(),
+            units.to_string(),
+            description.to_string(),
+            values.to_vec(),
+            shape.to_vec(),
+        ));
+        Ok(())
     }
 
     /// Writes what is buffered and flushes the file.
@@ -206,10 +312,8 @@ impl ResultWriter {
         let k = self.pending_time.len();
         if k > 0 {
             let (r0, r1) = (self.rows, self.rows + k);
-            self.time.resize(r1).map_err(self.err("resize /time"))?;
-            self.time
-                .write_slice(&self.pending_time[..], r0..r1)
-                .map_err(self.err("write /time"))?;
+            // Every series before /time: a reader that trusts len(/time) never sees a row that
+            // is not there yet.
             for s in &mut self.series {
                 let path = s.dataset.name();
                 let wrap = |what: &str| {
@@ -230,6 +334,10 @@ impl ResultWriter {
                     .map_err(wrap("write"))?;
                 s.pending.clear();
             }
+            self.time.resize(r1).map_err(self.err("resize /time"))?;
+            self.time
+                .write_slice(&self.pending_time[..], r0..r1)
+                .map_err(self.err("write /time"))?;
             self.rows = r1;
             self.pending_time.clear();
         }
@@ -277,37 +385,56 @@ impl ResultWriter {
         summary: &serde_json::Value,
     ) -> Result<PathBuf, OutputError> {
         self.flush()?;
-        let group = self
-            .file
+        let ResultWriter {
+            file,
+            dir,
+            partial,
+            time,
+            series,
+            snapshots,
+            pending_datasets,
+            ..
+        } = self;
+        let err = |what: &str| {
+            let (path, what) = (partial.clone(), what.to_string());
+            move |source: hdf5::Error| OutputError {
+                path,
+                what,
+                source: source.into(),
+            }
+        };
+        // Out of SWMR mode: every handle closed, the file reopened normally, so that objects
+        // and attributes may be added.
+        drop((time, series, snapshots));
+        file.close().map_err(err("close"))?;
+        let file = hdf5::File::open_rw(&partial).map_err(err("reopen"))?;
+        for (path, units, description, values, shape) in &pending_datasets {
+            write_whole_dataset(&file, path, units, description, values, shape)
+                .map_err(err(&format!("write {path}")))?;
+        }
+        let group = file
             .create_group("summary")
-            .map_err(self.err("create /summary"))?;
+            .map_err(err("create /summary"))?;
         if let Some(map) = summary.as_object() {
             for (key, value) in map {
-                write_json_attr(&group, key, value).map_err(self.err(&format!("summary {key}")))?;
+                write_json_attr(&group, key, value).map_err(err(&format!("summary {key}")))?;
             }
         }
         if let Some(stages) = summary.get("timings_s").and_then(|t| t.as_object()) {
-            let group = self
-                .file
+            let group = file
                 .create_group("timings")
-                .map_err(self.err("create /timings"))?;
-            set_str_attr(&group, "units", "s").map_err(self.err("write /timings"))?;
+                .map_err(err("create /timings"))?;
+            set_str_attr(&group, "units", "s").map_err(err("write /timings"))?;
             for (stage, seconds) in stages {
                 write_json_attr(&group, stage, seconds)
-                    .map_err(self.err(&format!("timings {stage}")))?;
+                    .map_err(err(&format!("timings {stage}")))?;
             }
         }
-        set_str_attr(&self.file, "status", status.as_str()).map_err(self.err("write status"))?;
-        set_str_attr(&self.file, "message", message).map_err(self.err("write message"))?;
-        self.file.flush().map_err(self.err("flush"))?;
-        let ResultWriter {
-            file, dir, partial, ..
-        } = self;
-        file.close().map_err(|source| OutputError {
-            path: partial.clone(),
-            what: "close".into(),
-            source: source.into(),
-        })?;
+        set_str_attr(&file, "status", status.as_str()).map_err(err("write status"))?;
+        set_str_attr(&file, "message", message).map_err(err("write message"))?;
+        file.flush().map_err(err("flush"))?;
+        drop(group);
+        file.close().map_err(err("close"))?;
         let target = match status {
             Status::Completed => dir.join(RESULT_FILE),
             _ => dir.join(FAILED_RESULT_FILE),
@@ -326,6 +453,28 @@ impl ResultWriter {
         }
         Ok(target)
     }
+}
+
+/// Writes a whole dataset (not a time series) at `path`, row-major `values` with `shape`.
+fn write_whole_dataset(
+    file: &hdf5::File,
+    path: &str,
+    units: &str,
+    description: &str,
+    values: &[f64],
+    shape: &[usize],
+) -> hdf5::Result<()> {
+    let (group, name) = path.rsplit_once('/').unwrap_or(("", path));
+    let g = if group.is_empty() {
+        file.group("/")?
+    } else {
+        file.group(group).or_else(|_| file.create_group(group))?
+    };
+    let view = ndarray::ArrayViewD::from_shape(shape, values)
+        .map_err(|e| hdf5::Error::from(e.to_string()))?;
+    let ds = g.new_dataset_builder().with_data(view).create(name)?;
+    set_str_attr(&ds, "units", units)?;
+    set_str_attr(&ds, "description", description)
 }
 
 fn new_series(
@@ -589,6 +738,32 @@ impl Recorder for Hdf5Recorder {
             .take()
             .expect("a recorder is begun before it finishes, and finishes once");
         self.result_path = Some(writer.finish(status, message, &summary.to_json())?);
+        Ok(())
+    }
+
+    fn flush(&mut self) -> Result<(), OutputError> {
+        self.writer().flush()
+    }
+
+    fn resume(
+        &mut self,
+        channels: &[Channel],
+        reference_outline: Option<&[[f64; 2]]>,
+        rows: usize,
+        snapshot_rows: usize,
+    ) -> Result<(), OutputError> {
+        assert!(
+            self.writer.is_none(),
+            "a recorder is begun (or resumed) once"
+        );
+        self.writer = Some(ResultWriter::resume(
+            &self.dir,
+            &self.meta,
+            channels,
+            reference_outline,
+            rows,
+            snapshot_rows,
+        )?);
         Ok(())
     }
 }

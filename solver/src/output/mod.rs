@@ -2,6 +2,7 @@
 //! feature, or memory), the run summary and the swim metrics.
 
 pub mod channels;
+pub mod checkpoint;
 #[cfg(feature = "hdf5")]
 mod hdf5_writer;
 pub mod metrics;
@@ -9,8 +10,9 @@ mod recorder;
 mod summary;
 
 pub use channels::{Channel, StepRecord};
+pub use checkpoint::{Checkpoint, CheckpointError, StateReader, StateWriter};
 #[cfg(feature = "hdf5")]
-pub use hdf5_writer::{Hdf5Recorder, ResultWriter};
+pub use hdf5_writer::{open_result, Hdf5Recorder, ResultWriter, FLUSH_EVERY};
 pub use recorder::{MemoryDataset, MemoryRecorder, MemorySeries, OutputError, Recorder};
 pub use summary::{ContactSummary, StaticSummary, Status, Summary, SwimSummary};
 

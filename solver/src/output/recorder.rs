@@ -56,6 +56,28 @@ pub trait Recorder {
         message: &str,
         summary: &Summary,
     ) -> Result<(), OutputError>;
+
+    /// Makes everything appended so far durable (before a checkpoint refers to it).
+    fn flush(&mut self) -> Result<(), OutputError> {
+        Ok(())
+    }
+
+    /// Starts a resumed run instead of [`Recorder::begin`]: the earlier run's first `rows`
+    /// samples and `snapshot_rows` wall snapshots are kept (what its checkpoint refers to),
+    /// anything it recorded after them is dropped, and appends continue from there.
+    fn resume(
+        &mut self,
+        _channels: &[Channel],
+        _reference_outline: Option<&[[f64; 2]]>,
+        _rows: usize,
+        _snapshot_rows: usize,
+    ) -> Result<(), OutputError> {
+        Err(OutputError {
+            path: PathBuf::new(),
+            what: "resume".into(),
+            source: "this recorder cannot continue an earlier run".into(),
+        })
+    }
 }
 
 /// One time series in memory.
@@ -199,6 +221,44 @@ impl Recorder for MemoryRecorder {
     ) -> Result<(), OutputError> {
         self.status = Some(status);
         self.summary = Some(summary.clone());
+        Ok(())
+    }
+
+    /// Continues the run this recorder holds (the same recorder, as a test does in memory).
+    fn resume(
+        &mut self,
+        channels: &[Channel],
+        reference_outline: Option<&[[f64; 2]]>,
+        rows: usize,
+        snapshot_rows: usize,
+    ) -> Result<(), OutputError> {
+        let same = self.series.len() == channels.len()
+            && self
+                .series
+                .iter()
+                .zip(channels)
+                .all(|(s, c)| s.channel == *c)
+            && self.reference_outline.as_deref() == reference_outline;
+        if !same || self.time.len() < rows || self.snapshots.len() < snapshot_rows {
+            return Err(OutputError {
+                path: PathBuf::new(),
+                what: "resume".into(),
+                source: format!(
+                    "the recorder holds another run or fewer rows ({} samples, {} snapshots) \
+                     than the checkpoint ({rows}, {snapshot_rows})",
+                    self.time.len(),
+                    self.snapshots.len()
+                )
+                .into(),
+            });
+        }
+        self.time.truncate(rows);
+        for s in &mut self.series {
+            s.values.truncate(rows * s.channel.width);
+        }
+        self.snapshots.truncate(snapshot_rows);
+        self.status = None;
+        self.summary = None;
         Ok(())
     }
 }

@@ -81,8 +81,14 @@ pub struct SwimSummary {
     pub peak_thrust_n: f64,
     /// Mean thrust over the last half, N.
     pub mean_thrust_n: f64,
-    /// Relative mass (volume) balance error.
+    /// Relative mass (volume) balance error: the chamber's volume change against the
+    /// integrated flows, as the time stepper integrates them (round-off).
     pub mass_balance_error: f64,
+    /// Coupled model: the largest relative residual of the chamber-volume constraint
+    /// V_c = w A(q) (the volume unknown against the wall's enclosed area), which Newton meets to
+    /// its tolerance, not to round-off; relative to the largest expelled volume.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub volume_constraint_error: Option<f64>,
     /// Relative energy balance error, the largest after the first 0.1 s of the run (coupled
     /// model: the body-frame ledger; prescribed volume: the fluid balance).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -148,6 +154,7 @@ impl SwimSummary {
             refill_valve_per_cycle_m3: None,
             refill_nozzle_per_cycle_m3: None,
             refill_valve_fraction: None,
+            volume_constraint_error: None,
             contact: None,
         }
     }

@@ -6,7 +6,7 @@
 //! and interruption are all callbacks (after Oceananigans.jl's `Simulation`), so the loop itself
 //! knows nothing of them.
 
-use crate::output::{Channel, StepRecord};
+use crate::output::{Channel, Checkpoint, StepRecord};
 use std::time::Instant;
 
 /// A model that the driver can advance.
@@ -35,6 +35,14 @@ pub trait Model {
     /// for the summary's `solver` object.
     fn solver_counts(&self) -> Vec<(&'static str, u64)> {
         Vec::new()
+    }
+    /// The model's complete state for a checkpoint (`None`: the model cannot be resumed).
+    fn checkpoint(&self) -> Option<&dyn Checkpoint> {
+        None
+    }
+    /// The same, to restore a checkpoint into.
+    fn checkpoint_mut(&mut self) -> Option<&mut dyn Checkpoint> {
+        None
     }
 }
 
@@ -140,6 +148,8 @@ pub struct Simulation<'a, M: Model> {
     pub stop_time: f64,
     callbacks: Vec<Entry<'a, M>>,
     step_seconds: f64,
+    /// Steps already taken by the run this one continues ([`Simulation::resume_after`]).
+    resumed_after: Option<usize>,
 }
 
 /// Relative slack for landing on a scheduled time instead of taking a sliver step after it.
@@ -153,6 +163,7 @@ impl<'a, M: Model> Simulation<'a, M> {
             stop_time,
             callbacks: Vec::new(),
             step_seconds: 0.0,
+            resumed_after: None,
         }
     }
 
@@ -179,11 +190,28 @@ impl<'a, M: Model> Simulation<'a, M> {
         });
     }
 
+    /// Makes [`Simulation::run`] continue a run that took `steps` steps and was checkpointed
+    /// at the model's current (restored) time: the callbacks due at that time were called
+    /// before the checkpoint, so none is called at the start, and each time-interval schedule
+    /// resumes at its next multiple after that time, as it would have in the run continued.
+    pub fn resume_after(&mut self, steps: usize) {
+        self.resumed_after = Some(steps);
+    }
+
     /// Runs to the stop time (or until a callback interrupts or stops it, or the model fails).
     pub fn run(&mut self) -> Result<RunInfo, SimulationError> {
         let start = Instant::now();
         let mut steps = 0;
-        if let Some(outcome) = self.call_due(steps, true)? {
+        if let Some(taken) = self.resumed_after.take() {
+            steps = taken;
+            let t = self.model.time();
+            for e in &mut self.callbacks {
+                if let Schedule::TimeInterval(dt) = e.schedule {
+                    // The formula of `call_due`, so that the times are the same to the bit.
+                    e.next_time = ((t / dt + LANDING_SLACK).floor() + 1.0) * dt;
+                }
+            }
+        } else if let Some(outcome) = self.call_due(steps, true)? {
             return Ok(self.info(outcome, steps, start));
         }
         while self.model.time() < self.stop_time * (1.0 - LANDING_SLACK) {
