@@ -804,6 +804,60 @@ mod run_tests {
         }
     }
 
+    /// Every bundled case with a mass balance (the swims, the prescribed volume, free
+    /// inflation), shortened to 3 s (free inflation as it is): the volume ledger closes to
+    /// round-off, ≤ 1e-12 of the largest expelled volume.
+    #[test]
+    fn every_bundled_case_balances_its_mass_to_round_off() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases");
+        let mut paths = Vec::new();
+        let mut stack = vec![root];
+        while let Some(dir) = stack.pop() {
+            for entry in std::fs::read_dir(dir).unwrap() {
+                let path = entry.unwrap().path();
+                if path.is_dir() {
+                    stack.push(path);
+                } else if path.extension().is_some_and(|e| e == "toml") {
+                    paths.push(path);
+                }
+            }
+        }
+        paths.sort();
+        let mut checked = 0;
+        for path in paths {
+            let mut loaded = crate::case::load(&path).unwrap();
+            let analysis = loaded.case.case.analysis;
+            if !matches!(
+                analysis,
+                AnalysisKind::Swim | AnalysisKind::PrescribedVolume | AnalysisKind::FreeInflation
+            ) {
+                continue;
+            }
+            if analysis != AnalysisKind::FreeInflation {
+                loaded.case.time.end = loaded.case.time.end.min(3.0);
+            }
+            let (summary, _) = run_case_in_memory(&loaded).unwrap();
+            let name = path.display();
+            assert_eq!(
+                summary.status,
+                Status::Completed,
+                "{name}: {}",
+                summary.message
+            );
+            let (mass, constraint) = match &summary.swim {
+                Some(s) => (s.mass_balance_error, s.volume_constraint_error),
+                None => (
+                    summary.extra["mass_balance_error"].as_f64().unwrap(),
+                    summary.extra["volume_constraint_error"].as_f64(),
+                ),
+            };
+            println!("{name}: mass balance {mass:.2e}, volume constraint {constraint:?}");
+            assert!(mass <= 1e-12, "{name}: mass balance error {mass:.3e}");
+            checked += 1;
+        }
+        assert!(checked >= 20, "{checked} cases");
+    }
+
     /// The bundled cases of the four analyses that keep their own time levels, shortened.
     fn own_level_cases() -> Vec<(&'static str, LoadedCase)> {
         let dynamic = shortened("cases/verification/ring-dynamic-release.toml", 0.3);

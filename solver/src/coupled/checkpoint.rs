@@ -197,6 +197,8 @@ macro_rules! info_fields {
                 &mut i.max_relative_energy_balance_error_ground,
                 &mut i.max_relative_mass_balance_error,
                 &mut i.max_relative_volume_constraint_error,
+                &mut i.max_mass_balance_residual,
+                &mut i.max_volume_constraint_residual,
                 &mut i.max_expelled_volume,
                 &mut i.contact_time,
                 &mut i.peak_contact_force,

@@ -213,10 +213,14 @@ pub struct CoupledInfo {
     pub max_relative_energy_balance_error: f64,
     /// The same for the ground-frame balance (−).
     pub max_relative_energy_balance_error_ground: f64,
-    /// Largest mass balance residual / max expelled volume seen (−).
+    /// Largest mass balance residual seen / largest expelled volume (−).
     pub max_relative_mass_balance_error: f64,
-    /// Largest volume constraint residual / max expelled volume seen (−).
+    /// Largest volume constraint residual seen / largest expelled volume (−).
     pub max_relative_volume_constraint_error: f64,
+    /// Largest mass balance residual seen (m³).
+    pub max_mass_balance_residual: f64,
+    /// Largest volume constraint residual seen (m³).
+    pub max_volume_constraint_residual: f64,
     pub max_expelled_volume: f64,
     /// Accepted steps after which the inner-surface polygon crosses itself (with contact on,
     /// only by less than the penetration tolerance; without contact, a wall passing through

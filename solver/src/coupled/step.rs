@@ -752,15 +752,20 @@ impl CoupledModel {
         self.contact_statistics(&ctx, &old_active);
         let expelled = self.reference_volume - self.fluid(fi::VOLUME);
         self.info.max_expelled_volume = self.info.max_expelled_volume.max(expelled);
-        if self.info.max_expelled_volume > 0.0 {
-            self.info.max_relative_mass_balance_error = self
-                .info
-                .max_relative_mass_balance_error
-                .max(self.last.mass_balance_residual / self.info.max_expelled_volume);
-            self.info.max_relative_volume_constraint_error = self
-                .info
-                .max_relative_volume_constraint_error
-                .max(self.last.volume_constraint_residual / self.info.max_expelled_volume);
+        // The largest residuals over the run relative to the largest expelled volume so far
+        // (a ratio of maxima: a running maximum of ratios would divide the first steps'
+        // round-off by their nearly zero expelled volume).
+        let i = &mut self.info;
+        i.max_mass_balance_residual = i
+            .max_mass_balance_residual
+            .max(self.last.mass_balance_residual);
+        i.max_volume_constraint_residual = i
+            .max_volume_constraint_residual
+            .max(self.last.volume_constraint_residual);
+        if i.max_expelled_volume > 0.0 {
+            i.max_relative_mass_balance_error = i.max_mass_balance_residual / i.max_expelled_volume;
+            i.max_relative_volume_constraint_error =
+                i.max_volume_constraint_residual / i.max_expelled_volume;
         }
         Ok(())
     }

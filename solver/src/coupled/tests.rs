@@ -193,21 +193,26 @@ fn run(params: CoupledParams, end_time: f64) -> CoupledModel {
     model
 }
 
-/// (V_c − V_c0) − (W_v − W_n) and V_c − w A(q) vanish to round-off: every linear row of the
-/// system holds after each Newton iteration and one BDF formula serves all unknowns.
+/// (V_c − V_c0) − (W_v − W_n) vanishes to round-off: every linear row of the system holds
+/// after each Newton iteration and one BDF formula serves all unknowns; V_c − w A(q), a
+/// nonlinear row, holds to Newton's tolerance.
 #[test]
 fn mass_balance_holds_to_round_off() {
     let model = run(coarse_params(32), 0.3);
     let info = model.info();
     println!(
-        "max expelled {:.3e} m^3, mass balance error {:.3e}",
-        info.max_expelled_volume, info.max_relative_mass_balance_error
+        "max expelled {:.3e} m^3, mass balance error {:.3e}, volume constraint {:.3e}",
+        info.max_expelled_volume,
+        info.max_relative_mass_balance_error,
+        info.max_relative_volume_constraint_error
     );
     assert!(
         info.max_expelled_volume > 3e-5,
         "the contraction expels water"
     );
-    assert!(info.max_relative_mass_balance_error < 1e-9);
+    assert!(info.max_relative_mass_balance_error < 1e-12);
+    // The constraint is Newton's: its tolerance, not round-off.
+    assert!(info.max_relative_volume_constraint_error < 1e-9);
 }
 
 /// Motor work = wall kinetic + elastic + column kinetic + wall and fluid dissipation + jet
