@@ -1,9 +1,9 @@
 //! The HDF5 result file (layout in docs/case-format.md, "Result file").
 //!
 //! Time series go into chunked, extensible datasets that grow as samples arrive; samples are
-//! buffered and written, and the file flushed, at the first sample and then at least every
-//! [`FLUSH_EVERY`] of wall time, so a run that is killed (even by `kill -9`) keeps everything up
-//! to its last flush: at most a second or so of computation is lost. The root `status`
+//! buffered and written, and the file flushed, at the first sample and then with the first
+//! sample after each [`FLUSH_EVERY`] of wall time, so a run that is killed (even by `kill -9`)
+//! keeps everything up to its last flush: about a second of computation is lost. The root `status`
 //! attribute says `running` until the writer is finished with `completed`, `failed` or
 //! `interrupted`; a killed run's file keeps `running`.
 //!
@@ -70,7 +70,16 @@ pub struct ResultWriter {
     last_flush: Instant,
     flush_every: Duration,
     /// Whole datasets, written when the run ends (SWMR allows no new objects before).
-    pending_datasets: Vec<(String, String, String, Vec<f64>, Vec<usize>)>,
+    pending_datasets: Vec<PendingDataset>,
+}
+
+/// A dataset that is not a time series, kept until the run ends.
+struct PendingDataset {
+    path: String,
+    units: String,
+    description: String,
+    values: Vec<f64>,
+    shape: Vec<usize>,
 }
 
 const CHUNK_ROWS: usize = 1024;
@@ -297,13 +306,13 @@ impl ResultWriter {
             shape.iter().product::<usize>(),
             "dataset {path}: values must fill the shape"
         );
-        self.pending_datasets.push((
-            path.to_string(),
-            units.to_string(),
-            description.to_string(),
-            values.to_vec(),
-            shape.to_vec(),
-        ));
+        self.pending_datasets.push(PendingDataset {
+            path: path.to_string(),
+            units: units.to_string(),
+            description: description.to_string(),
+            values: values.to_vec(),
+            shape: shape.to_vec(),
+        });
         Ok(())
     }
 
@@ -408,9 +417,8 @@ impl ResultWriter {
         drop((time, series, snapshots));
         file.close().map_err(err("close"))?;
         let file = hdf5::File::open_rw(&partial).map_err(err("reopen"))?;
-        for (path, units, description, values, shape) in &pending_datasets {
-            write_whole_dataset(&file, path, units, description, values, shape)
-                .map_err(err(&format!("write {path}")))?;
+        for d in &pending_datasets {
+            write_whole_dataset(&file, d).map_err(err(&format!("write {}", d.path)))?;
         }
         let group = file
             .create_group("summary")
@@ -456,14 +464,8 @@ impl ResultWriter {
 }
 
 /// Writes a whole dataset (not a time series) at `path`, row-major `values` with `shape`.
-fn write_whole_dataset(
-    file: &hdf5::File,
-    path: &str,
-    units: &str,
-    description: &str,
-    values: &[f64],
-    shape: &[usize],
-) -> hdf5::Result<()> {
+fn write_whole_dataset(file: &hdf5::File, d: &PendingDataset) -> hdf5::Result<()> {
+    let (path, shape, values) = (d.path.as_str(), &d.shape[..], &d.values[..]);
     let (group, name) = path.rsplit_once('/').unwrap_or(("", path));
     let g = if group.is_empty() {
         file.group("/")?
@@ -473,8 +475,8 @@ fn write_whole_dataset(
     let view = ndarray::ArrayViewD::from_shape(shape, values)
         .map_err(|e| hdf5::Error::from(e.to_string()))?;
     let ds = g.new_dataset_builder().with_data(view).create(name)?;
-    set_str_attr(&ds, "units", units)?;
-    set_str_attr(&ds, "description", description)
+    set_str_attr(&ds, "units", &d.units)?;
+    set_str_attr(&ds, "description", &d.description)
 }
 
 fn new_series(
