@@ -135,7 +135,8 @@ fn assert_h5py_reads(partial: &Path) {
 
 /// A ring swim killed by SIGKILL at several moments, the first within its first second:
 /// whatever survives opens, is marked incomplete, has consistent series, and (once the run
-/// has been going a while) was flushed within the last two seconds before the kill.
+/// has been going a while) was flushed within the last two seconds before the kill; the later
+/// ones are read (by this crate and by h5py) while the run is still writing.
 #[test]
 fn kill_9_at_any_moment_leaves_a_readable_result_marked_incomplete() {
     for (k, delay_ms) in [300_u64, 900, 2600, 4200].into_iter().enumerate() {
@@ -152,11 +153,17 @@ fn kill_9_at_any_moment_leaves_a_readable_result_marked_incomplete() {
             out_dir.to_str().unwrap(),
         ]);
         std::thread::sleep(Duration::from_millis(delay_ms));
+        let partial = out_dir.join("result.h5.partial");
+        if delay_ms >= 2000 {
+            // A reader watching the running result (SWMR): this crate's reader and h5py.
+            let (rows, _) = assert_readable_and_incomplete(&partial);
+            assert!(rows > 1, "{rows} rows while running");
+            assert_h5py_reads(&partial);
+        }
         let killed_at = SystemTime::now();
         signal(&child, libc::SIGKILL);
         let out = child.wait_with_output().unwrap();
         assert_eq!(out.status.code(), None, "killed by a signal");
-        let partial = out_dir.join("result.h5.partial");
         if !partial.exists() {
             // Killed before the model was built: nothing was computed yet.
             assert!(delay_ms < 1000, "no result file {delay_ms} ms into the run");
