@@ -29,7 +29,9 @@ mod ring_runs;
 #[cfg(test)]
 mod wall_tests;
 
-pub use checkpointing::{resume_case, CheckpointPlan};
+#[cfg(feature = "hdf5")]
+pub use checkpointing::resume_case;
+pub use checkpointing::CheckpointPlan;
 pub use dynamic_wall::{
     run_dynamic_wall, DynamicError, DynamicInfo, DynamicLoads, DynamicParams, DynamicResult,
     DynamicRun, DynamicSample, DynamicWallSolver, Snapshot, WallState,
