@@ -4,15 +4,16 @@
 //! (including a run interrupted by Ctrl-C). With `--json` exactly one JSON object goes to stdout
 //! and everything else to stderr.
 
+mod progress;
+mod sweep;
+
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use softjet_postproc as postproc;
 use softjet_solver::analyses::{self, RunOptions};
-use softjet_solver::case::{self, CaseError, LoadedCase, ModelKind, RateReading};
+use softjet_solver::case::{self, LoadError, LoadedCase, ModelKind, Override, RateReading};
 use softjet_solver::lumped::LumpedModel;
 use softjet_solver::output::{Status, Summary};
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -34,8 +35,12 @@ struct Cli {
 enum Command {
     /// Parse and validate a case; print the resolved case and derived quantities.
     Check {
-        /// The case file.
+        /// The case file (`-`: standard input).
         case: PathBuf,
+        /// Override a value of the case, typed and checked like the file (repeatable):
+        /// `--set nozzle.diameter=0.012`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
         /// Print one JSON object (derived quantities and the resolved case) instead.
         #[arg(long)]
         json: bool,
@@ -44,8 +49,11 @@ enum Command {
     /// paper's rate (w = 2 f as its model section, w = 2π f as the experiments); side by side.
     Compare {
         /// The case file (its `model` key and rod speed are overridden; with an explicit
-        /// `angular_velocity` both models run at it instead).
+        /// `angular_velocity` both models run at it instead; `-`: standard input).
         case: PathBuf,
+        /// Override a value of the case (repeatable): `--set nozzle.diameter=0.012`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
         /// Output folder (default: runs/<case name>-compare/); the runs go to
         /// DIR/lumped-paper-rate, DIR/ring-2pif, DIR/ring-paper-rate and DIR/lumped-2pif (or
         /// DIR/lumped and DIR/ring), the comparison (table, figures) to DIR.
@@ -58,8 +66,12 @@ enum Command {
     },
     /// Run a case; write DIR/result.h5 and DIR/summary.json, print the summary.
     Run {
-        /// The case file.
+        /// The case file (`-`: standard input).
         case: PathBuf,
+        /// Override a value of the case, typed and checked like the file, recorded in the
+        /// result (repeatable): `--set nozzle.diameter=0.012 --set time.end=4`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
         /// Output folder (default: runs/<case name>/).
         #[arg(short, long, value_name = "DIR")]
         output: Option<PathBuf>,
@@ -70,9 +82,36 @@ enum Command {
         #[arg(long)]
         timings: bool,
     },
-    /// Figures, report.md and wall.xdmf from a result (or, with --compare, several overlaid).
+    /// Run the cases of a study (docs/studies.md) in parallel, each in its own folder, and
+    /// write the table (study.csv, study.json, study.h5). `softjet sweep merge STUDY` builds
+    /// the table from the folders of sharded runs.
+    #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+    Sweep {
+        #[command(subcommand)]
+        action: Option<SweepAction>,
+        /// The study file.
+        #[arg(required = true)]
+        study: Option<PathBuf>,
+        /// Study folder (default: runs/<study name>/); the runs go to DIR/runs/<folder>/.
+        #[arg(short, long, value_name = "DIR")]
+        output: Option<PathBuf>,
+        /// Runs at a time (default: the cores).
+        #[arg(short, long, value_name = "N")]
+        jobs: Option<usize>,
+        /// Run only the K-th of N disjoint parts (1 <= K <= N), e.g. one Slurm array task.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// Print the table as one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+        /// Check the study and every run's case and list the runs; run nothing.
+        #[arg(long)]
+        dry_run: bool,
+    },
+    /// Figures, report.md and wall.xdmf from a result (or, with --compare, several overlaid;
+    /// on a study folder, every collected key against every axis).
     Post {
-        /// Run folders or result files (result.h5 / result.failed.h5).
+        /// Run folders, result files (result.h5 / result.failed.h5) or study folders.
         #[arg(required = true, value_name = "RESULT")]
         results: Vec<PathBuf>,
         /// Overlay the results; write figures, summary.md/.csv and report.md into DIR.
@@ -84,6 +123,21 @@ enum Command {
         /// Output folder of --compare (default: runs/compare/).
         #[arg(short, long, value_name = "DIR", requires = "compare")]
         output: Option<PathBuf>,
+    },
+}
+
+#[derive(Subcommand)]
+enum SweepAction {
+    /// Build the study's table from its run folders (after `--shard K/N` runs).
+    Merge {
+        /// The study file.
+        study: PathBuf,
+        /// Study folder (default: runs/<study name>/).
+        #[arg(short, long, value_name = "DIR")]
+        output: Option<PathBuf>,
+        /// Print the table as one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -121,14 +175,29 @@ fn main() -> ExitCode {
     }
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Check { case, json } => check(&case, json),
+        Command::Check { case, set, json } => check(&case, &set, json),
         Command::Run {
             case,
+            set,
             output,
             json,
             timings,
-        } => run(&case, output, json, timings),
-        Command::Compare { case, output, json } => compare(&case, output, json),
+        } => run(&case, &set, output, json, timings),
+        Command::Compare {
+            case,
+            set,
+            output,
+            json,
+        } => compare(&case, &set, output, json),
+        Command::Sweep {
+            action,
+            study,
+            output,
+            jobs,
+            shard,
+            json,
+            dry_run,
+        } => run_sweep(action, study, output, jobs, shard, json, dry_run),
         Command::Post {
             results,
             compare,
@@ -145,14 +214,55 @@ fn main() -> ExitCode {
     }
 }
 
-fn load(path: &Path) -> Result<LoadedCase, Failure> {
-    case::load(path).map_err(|e| match e {
-        CaseError::Read { .. } | CaseError::Invalid { .. } => bad_input(e),
+/// Reads (`-`: standard input) and validates a case with its `--set` overrides.
+fn load(path: &Path, set: &[String]) -> Result<LoadedCase, Failure> {
+    let overrides = set
+        .iter()
+        .map(|s| Override::parse_arg(s))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(bad_input)?;
+    case::load_with_overrides(path, &overrides).map_err(|e| match e {
+        LoadError::Case(_) | LoadError::Invalid { .. } | LoadError::Stdin(_) => bad_input(e),
     })
 }
 
-fn check(path: &Path, json: bool) -> Result<ExitCode, Failure> {
-    let loaded = load(path)?;
+fn run_sweep(
+    action: Option<SweepAction>,
+    study: Option<PathBuf>,
+    output: Option<PathBuf>,
+    jobs: Option<usize>,
+    shard: Option<String>,
+    json: bool,
+    dry_run: bool,
+) -> Result<ExitCode, Failure> {
+    let result = match action {
+        Some(SweepAction::Merge {
+            study,
+            output,
+            json,
+        }) => sweep::merge(&study, output, json),
+        None => {
+            ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::Relaxed))
+                .context("cannot install the Ctrl-C handler")?;
+            let args = sweep::SweepArgs {
+                study: study.expect("clap requires the study file"),
+                output,
+                jobs,
+                shard,
+                json,
+                dry_run,
+            };
+            sweep::sweep(args, &INTERRUPTED, env!("SOFTJET_GIT_COMMIT"))
+        }
+    };
+    match result {
+        Ok(code) => Ok(ExitCode::from(code)),
+        Err(sweep::SweepFailure { code, error }) => Err(Failure { code, error }),
+    }
+}
+
+fn check(path: &Path, set: &[String], json: bool) -> Result<ExitCode, Failure> {
+    let loaded = load(path, set)?;
     let derived = derived_quantities(&loaded)?;
     if json {
         let resolved: serde_json::Value = serde_json::to_value(&loaded.case)?;
@@ -256,44 +366,30 @@ fn round_sig(x: f64, digits: i32) -> f64 {
 
 fn run(
     path: &Path,
+    set: &[String],
     output: Option<PathBuf>,
     json: bool,
     timings: bool,
 ) -> Result<ExitCode, Failure> {
-    let loaded = load(path)?;
+    let loaded = load(path, set)?;
     let dir = output
         .unwrap_or_else(|| analyses::default_output_dir(Path::new("."), &loaded.case.case.name));
     ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::Relaxed))
         .context("cannot install the Ctrl-C handler")?;
 
-    let end = loaded.case.time.end;
-    let bar = ProgressBar::with_draw_target(Some(1000), ProgressDrawTarget::stderr());
-    if !std::io::stderr().is_terminal() {
-        bar.set_draw_target(ProgressDrawTarget::hidden());
-    }
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} t = {msg} [{elapsed_precise}, ETA {eta}]")
-            .expect("a valid progress template"),
-    );
-    let wall = std::time::Instant::now();
-    let progress_bar = bar.clone();
-    let progress = Box::new(move |t: f64, end: f64| {
-        progress_bar.set_position((1000.0 * t / end) as u64);
-        let rate = t / wall.elapsed().as_secs_f64().max(1e-9);
-        progress_bar.set_message(format!("{t:.2} / {end:.2} s ({rate:.1} sim s per s)"));
-    });
+    // A bar on a terminal; off one (a batch job's log) a plain line every 10 s or 10 %.
+    let bar = std::cell::RefCell::new(progress::Display::detect().run(""));
     let options = RunOptions {
         output_dir: dir.clone(),
         git_commit: env!("SOFTJET_GIT_COMMIT").to_string(),
         interrupt: &INTERRUPTED,
-        progress: Some(progress),
+        progress: Some(Box::new(|t: f64, end: f64| bar.borrow_mut().update(t, end))),
     };
     let report = analyses::run_case(&loaded, options).map_err(|e| match e {
         analyses::RunError::Setup(_) => bad_input(e),
         other => Failure::from(other),
     })?;
-    bar.finish_and_clear();
-    let _ = end;
+    bar.into_inner().finish(report.summary.status.as_str());
 
     let summary_json = report.summary.to_json();
     let summary_path = dir.join("summary.json");
@@ -370,6 +466,19 @@ fn post(
         return Ok(ExitCode::SUCCESS);
     }
     for path in results {
+        if postproc::study::is_study_dir(path) {
+            let info = postproc::study::post_study(path).map_err(post_failure)?;
+            for n in &info.notes {
+                eprintln!("note: {n}");
+            }
+            println!(
+                "{}: {} figure files in {}",
+                path.display(),
+                info.figures.len(),
+                path.join(postproc::FIGURES_DIR).display()
+            );
+            continue;
+        }
         let info = postproc::post(path, postproc::PostOptions { csv }).map_err(post_failure)?;
         for n in &info.notes {
             eprintln!("note: {n}");
@@ -392,9 +501,14 @@ fn post(
 
 /// Both models on one case (`postproc::compare::run_comparison`): prints the side-by-side table
 /// or one JSON object.
-fn compare(path: &Path, output: Option<PathBuf>, json: bool) -> Result<ExitCode, Failure> {
+fn compare(
+    path: &Path,
+    set: &[String],
+    output: Option<PathBuf>,
+    json: bool,
+) -> Result<ExitCode, Failure> {
     use postproc::compare::{self, ComparisonError};
-    let loaded = load(path)?;
+    let loaded = load(path, set)?;
     let dir = output.unwrap_or_else(|| {
         analyses::default_output_dir(
             Path::new("."),

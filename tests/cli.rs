@@ -358,9 +358,10 @@ fn every_bundled_case_validates() {
     while let Some(dir) = stack.pop() {
         for entry in std::fs::read_dir(dir).unwrap() {
             let path = entry.unwrap().path();
-            if path.is_dir() {
+            // cases/studies/ holds study files, checked by tests/sweep.rs.
+            if path.is_dir() && !path.ends_with("cases/studies") {
                 stack.push(path);
-            } else if path.extension().is_some_and(|e| e == "toml") {
+            } else if path.is_file() && path.extension().is_some_and(|e| e == "toml") {
                 let out = softjet(&["check", "--json", path.to_str().unwrap()]);
                 assert!(out.status.success(), "{}: {}", path.display(), stderr(&out));
                 let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
@@ -586,9 +587,10 @@ fn bundled_cases() -> Vec<PathBuf> {
     while let Some(dir) = stack.pop() {
         for entry in std::fs::read_dir(dir).unwrap() {
             let path = entry.unwrap().path();
-            if path.is_dir() {
+            // cases/studies/ holds study files, checked by tests/sweep.rs.
+            if path.is_dir() && !path.ends_with("cases/studies") {
                 stack.push(path);
-            } else if path.extension().is_some_and(|e| e == "toml") {
+            } else if path.is_file() && path.extension().is_some_and(|e| e == "toml") {
                 out.push(path);
             }
         }

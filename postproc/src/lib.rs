@@ -6,7 +6,7 @@
 //! definitions in docs/physics.md §3), [`plot`] (figure model and rendering with the bundled
 //! font), [`figures`] (the figures of one run), [`compare`] (several runs overlaid, the
 //! speed-versus-rate picture, summary tables), [`export`] (CSV, summary rows), [`xdmf`]
-//! (ParaView sidecar), [`report`] (report.md).
+//! (ParaView sidecar), [`report`] (report.md), [`study`] (a sweep's table and figures).
 //!
 //! The solver is used only through its public items: the output module's file names and the
 //! swim metrics.
@@ -18,6 +18,7 @@ pub mod metrics;
 pub mod plot;
 pub mod report;
 pub mod result;
+pub mod study;
 pub mod xdmf;
 
 pub use result::{ReadError, RunResult};

@@ -513,6 +513,7 @@ fn run_meta(loaded: &LoadedCase, git_commit: &str) -> crate::output::RunMeta {
         git_commit: git_commit.to_string(),
         case_toml: loaded.text.clone(),
         resolved_toml: loaded.resolved_toml(),
+        overrides: loaded.overrides.clone(),
     }
 }
 
@@ -534,6 +535,11 @@ fn base_summary(
     steps: usize,
 ) -> Summary {
     let case = &loaded.case;
+    let mut extra = std::collections::BTreeMap::new();
+    if !loaded.overrides.is_empty() {
+        // Provenance: the `--set` overrides (or a study's axis values) this run was made with.
+        extra.insert("overrides".to_string(), serde_json::json!(loaded.overrides));
+    }
     Summary {
         case: case.case.name.clone(),
         model: case.case.model.as_str().into(),
@@ -545,7 +551,7 @@ fn base_summary(
         steps,
         swim: None,
         statics: None,
-        extra: Default::default(),
+        extra,
         timings_s: Default::default(),
     }
 }

@@ -7,10 +7,12 @@
 //! every problem, not just the first. Each problem is mapped back to its place in the file
 //! through a spanned parse tree, so the user reads `test1.toml:14:12: nozzle.diameter: ...`.
 
+pub mod overrides;
 mod schema;
 mod spans;
 mod validate;
 
+pub use overrides::{load_with_overrides, LoadError, Override};
 pub use schema::*;
 pub use validate::validate;
 
@@ -90,6 +92,8 @@ pub struct LoadedCase {
     pub text: String,
     /// The validated case with every default filled in.
     pub case: Case,
+    /// The overrides applied to the text (`key=value`, in order; [`overrides`]).
+    pub overrides: Vec<String>,
 }
 
 impl LoadedCase {
@@ -120,6 +124,7 @@ pub fn load(path: &Path) -> Result<LoadedCase, CaseError> {
         path: path.to_path_buf(),
         text,
         case,
+        overrides: Vec::new(),
     })
 }
 

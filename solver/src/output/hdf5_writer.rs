@@ -86,6 +86,8 @@ impl ResultWriter {
         let case = file.create_group("case").map_err(err("create /case"))?;
         set_str_attr(&case, "toml", &meta.case_toml).map_err(err("write /case"))?;
         set_str_attr(&case, "resolved_toml", &meta.resolved_toml).map_err(err("write /case"))?;
+        set_str_attr(&case, "overrides", &meta.overrides.join("\n"))
+            .map_err(err("write /case"))?;
 
         let time = new_series(&file, "time", 1, false).map_err(err("create /time"))?;
         set_str_attr(&time, "units", "s").map_err(err("write /time"))?;
@@ -471,6 +473,11 @@ fn write_json_attr(loc: &hdf5::Location, key: &str, value: &serde_json::Value) -
             }
         }
         Value::String(s) => set_str_attr(loc, key, s),
+        // A list of strings (the overrides) as one string, one item a line.
+        Value::Array(items) if !items.is_empty() && items.iter().all(Value::is_string) => {
+            let lines: Vec<&str> = items.iter().filter_map(Value::as_str).collect();
+            set_str_attr(loc, key, &lines.join("\n"))
+        }
         Value::Array(items) => {
             let xs: Vec<f64> = items
                 .iter()

@@ -36,4 +36,6 @@ pub struct RunMeta {
     pub case_toml: String,
     /// The case with every default filled in.
     pub resolved_toml: String,
+    /// The overrides applied to the case text (`key=value`, in order; empty: none).
+    pub overrides: Vec<String>,
 }
