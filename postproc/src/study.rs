@@ -293,6 +293,13 @@ pub fn post_study(dir: &Path) -> Result<StudyPostInfo, PostError> {
                 ));
                 continue;
             }
+            // The legend in the upper corner the lines leave free: the left one when they rise.
+            let rising = lines
+                .iter()
+                .filter(|l| l.y.len() > 1)
+                .map(|l| l.y[l.y.len() - 1] - l.y[0])
+                .sum::<f64>()
+                > 0.0;
             let fig = StackedFigure {
                 x_label: label(axis.rsplit('.').next().unwrap_or(axis)),
                 panels: vec![Panel {
@@ -301,7 +308,11 @@ pub fn post_study(dir: &Path) -> Result<StudyPostInfo, PostError> {
                     ..Panel::default()
                 }],
                 pad_x: true,
-                ..StackedFigure::default()
+                legend: if rising {
+                    plot::Corner::UpperLeft
+                } else {
+                    plot::Corner::UpperRight
+                },
             };
             let name = format!("{key}-vs-{}", axis.replace('.', "_"));
             info.figures.extend(plot::save(&fig, &out, &name).map_err(PostError::from)?);

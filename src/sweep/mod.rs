@@ -129,16 +129,20 @@ fn prepare(study: &Study) -> Result<Vec<Prepared>, SweepFailure> {
         }
     }
     if problems.is_empty() {
-        Ok(prepared)
-    } else {
-        Err(bad_input(anyhow!(
-            "study {}: {} problem{}:\n{}",
-            study.path.display(),
-            problems.len(),
-            if problems.len() == 1 { "" } else { "s" },
-            problems.join("\n")
-        )))
+        return Ok(prepared);
     }
+    // A bad axis value fails every run that has it: the first few say it all.
+    const SHOWN: usize = 4;
+    let n = problems.len();
+    let mut text = problems[..n.min(SHOWN)].join("\n");
+    if n > SHOWN {
+        text.push_str(&format!("\n... and {} more runs", n - SHOWN));
+    }
+    Err(bad_input(anyhow!(
+        "study {}: {n} run{} cannot be set up:\n{text}",
+        study.path.display(),
+        if n == 1 { "" } else { "s" },
+    )))
 }
 
 /// The record of a finished run.
