@@ -73,19 +73,37 @@ fn set_overrides_are_typed_and_recorded_and_a_case_may_come_on_stdin() {
         v["overrides"],
         serde_json::json!(["time.end=1.5", "nozzle.diameter=0.02"])
     );
-    assert_eq!(read_json(&dir.join("a/summary.json"))["overrides"], v["overrides"]);
+    assert_eq!(
+        read_json(&dir.join("a/summary.json"))["overrides"],
+        v["overrides"]
+    );
     let file = hdf5::File::open(dir.join("a/result.h5")).unwrap();
     let attr = |g: &str, name: &str| -> String {
         let a = file.group(g).unwrap().attr(name).unwrap();
-        a.read_scalar::<hdf5::types::VarLenUnicode>().unwrap().to_string()
+        a.read_scalar::<hdf5::types::VarLenUnicode>()
+            .unwrap()
+            .to_string()
     };
-    assert_eq!(attr("case", "overrides"), "time.end=1.5\nnozzle.diameter=0.02");
-    assert_eq!(attr("summary", "overrides"), "time.end=1.5\nnozzle.diameter=0.02");
+    assert_eq!(
+        attr("case", "overrides"),
+        "time.end=1.5\nnozzle.diameter=0.02"
+    );
+    assert_eq!(
+        attr("summary", "overrides"),
+        "time.end=1.5\nnozzle.diameter=0.02"
+    );
     assert!(attr("case", "resolved_toml").contains("diameter = 0.02"));
 
     // The same case on standard input gives the same numbers.
     let mut child = Command::new(env!("CARGO_BIN_EXE_softjet"))
-        .args(["run", "-", "--set", "time.end=1.5", "--set", "nozzle.diameter=0.02"])
+        .args([
+            "run",
+            "-",
+            "--set",
+            "time.end=1.5",
+            "--set",
+            "nozzle.diameter=0.02",
+        ])
         .args(["-o", s(&dir.join("b")), "--json"])
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
@@ -104,10 +122,22 @@ fn set_overrides_are_typed_and_recorded_and_a_case_may_come_on_stdin() {
 #[test]
 fn a_bad_override_names_itself_and_the_key() {
     for (set, needles) in [
-        ("nozzle.diamter=0.03", &["--set nozzle.diamter=0.03", "unknown field"][..]),
-        ("nozzle.diameter=wide", &["--set nozzle.diameter=wide", "nozzle.diameter"][..]),
-        ("nozzle.diameter=-1", &["--set nozzle.diameter=-1", "nozzle.diameter"][..]),
-        ("nozzle.diameter", &["--set nozzle.diameter", "KEY.PATH=VALUE"][..]),
+        (
+            "nozzle.diamter=0.03",
+            &["--set nozzle.diamter=0.03", "unknown field"][..],
+        ),
+        (
+            "nozzle.diameter=wide",
+            &["--set nozzle.diameter=wide", "nozzle.diameter"][..],
+        ),
+        (
+            "nozzle.diameter=-1",
+            &["--set nozzle.diameter=-1", "nozzle.diameter"][..],
+        ),
+        (
+            "nozzle.diameter",
+            &["--set nozzle.diameter", "KEY.PATH=VALUE"][..],
+        ),
     ] {
         for command in ["check", "run", "compare"] {
             let out = softjet(&[command, s(&test1()), "--set", set]);
@@ -131,7 +161,10 @@ fn a_sweep_matches_single_runs_resumes_and_reruns_only_what_changed() {
     let rows = table["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 4);
     assert!(out_dir.join("study.csv").is_file() && out_dir.join("study.h5").is_file());
-    assert_eq!(rows[3]["run"], "diameter-0.03__rate_reading-pulse-frequency");
+    assert_eq!(
+        rows[3]["run"],
+        "diameter-0.03__rate_reading-pulse-frequency"
+    );
     // Each row is the single run with the same overrides, to the last bit.
     let single = softjet(&[
         "run",
@@ -152,22 +185,36 @@ fn a_sweep_matches_single_runs_resumes_and_reruns_only_what_changed() {
 
     // A rerun runs nothing; a run whose record is gone (interrupted) runs again, alone.
     let again = softjet(&["sweep", s(&study), "-o", s(&out_dir)]);
-    assert!(stderr(&again).contains("4 runs, 0 to do, 4 already completed"), "{}", stderr(&again));
+    assert!(
+        stderr(&again).contains("4 runs, 0 to do, 4 already completed"),
+        "{}",
+        stderr(&again)
+    );
     let record = out_dir.join("runs/diameter-0.02__rate_reading-paper-model/run.json");
     std::fs::remove_file(&record).unwrap();
     let again = softjet(&["sweep", s(&study), "-o", s(&out_dir)]);
-    assert!(stderr(&again).contains("4 runs, 1 to do, 3 already completed"), "{}", stderr(&again));
+    assert!(
+        stderr(&again).contains("4 runs, 1 to do, 3 already completed"),
+        "{}",
+        stderr(&again)
+    );
     assert_eq!(read_json(&out_dir.join("study.json")), table);
 
     // An edited study reruns only the runs whose resolved case changed.
     let study = write_study(&dir, "[0.02, 0.025]");
     let again = softjet(&["sweep", s(&study), "-o", s(&out_dir)]);
-    assert!(stderr(&again).contains("4 runs, 2 to do, 2 already completed"), "{}", stderr(&again));
+    assert!(
+        stderr(&again).contains("4 runs, 2 to do, 2 already completed"),
+        "{}",
+        stderr(&again)
+    );
 
     // The figures: each key against the numeric axis.
     let post = softjet(&["post", s(&out_dir)]);
     assert!(post.status.success(), "{}", stderr(&post));
-    assert!(out_dir.join("figures/mean_speed_m_per_s-vs-nozzle_diameter.svg").is_file());
+    assert!(out_dir
+        .join("figures/mean_speed_m_per_s-vs-nozzle_diameter.svg")
+        .is_file());
 }
 
 #[test]
@@ -175,12 +222,28 @@ fn shards_merge_into_the_local_table() {
     let dir = scratch("shards");
     let study = write_study(&dir, "[0.02, 0.03]");
     let local = dir.join("local");
-    assert!(softjet(&["sweep", s(&study), "-o", s(&local)]).status.success());
+    assert!(softjet(&["sweep", s(&study), "-o", s(&local)])
+        .status
+        .success());
     let sharded = dir.join("sharded");
     // Merging before any shard ran is bad input; after one shard, runs are missing.
-    assert_eq!(softjet(&["sweep", "merge", s(&study), "-o", s(&sharded)]).status.code(), Some(2));
+    assert_eq!(
+        softjet(&["sweep", "merge", s(&study), "-o", s(&sharded)])
+            .status
+            .code(),
+        Some(2)
+    );
     for k in ["1/2", "2/2"] {
-        let out = softjet(&["sweep", s(&study), "--shard", k, "-o", s(&sharded), "--jobs", "1"]);
+        let out = softjet(&[
+            "sweep",
+            s(&study),
+            "--shard",
+            k,
+            "-o",
+            s(&sharded),
+            "--jobs",
+            "1",
+        ]);
         assert!(out.status.success(), "{}", stderr(&out));
         assert!(stderr(&out).contains("2 runs, 2 to do"), "{}", stderr(&out));
     }
@@ -190,7 +253,10 @@ fn shards_merge_into_the_local_table() {
         std::fs::read(local.join("study.csv")).unwrap(),
         std::fs::read(sharded.join("study.csv")).unwrap()
     );
-    assert_eq!(read_json(&local.join("study.json")), read_json(&sharded.join("study.json")));
+    assert_eq!(
+        read_json(&local.join("study.json")),
+        read_json(&sharded.join("study.json"))
+    );
 }
 
 #[test]
@@ -199,8 +265,16 @@ fn bad_studies_exit_2_with_the_location() {
     let study = write_study(&dir, "[0.02, 0.03]");
     let text = std::fs::read_to_string(&study).unwrap();
     let cases = [
-        ("unknown-key", text.replace("\"nozzle.diameter\"", "\"nozzle.diamter\""), "nozzle.diamter"),
-        ("wrong-type", text.replace("[0.02, 0.03]", "[0.02, \"wide\"]"), "nozzle.diameter"),
+        (
+            "unknown-key",
+            text.replace("\"nozzle.diameter\"", "\"nozzle.diamter\""),
+            "nozzle.diamter",
+        ),
+        (
+            "wrong-type",
+            text.replace("[0.02, 0.03]", "[0.02, \"wide\"]"),
+            "nozzle.diameter",
+        ),
         ("empty", text.replace("[0.02, 0.03]", "[]"), "has no values"),
     ];
     for (name, edited, needle) in cases {
@@ -213,11 +287,18 @@ fn bad_studies_exit_2_with_the_location() {
         // The study file's line and column of the axis.
         let at = format!("{}:1", s(&path));
         assert!(err.contains(&at), "{name}: {at:?} not in {err}");
-        assert!(!dir.join(name).exists(), "{name}: nothing runs on bad input");
+        assert!(
+            !dir.join(name).exists(),
+            "{name}: nothing runs on bad input"
+        );
     }
     let out = softjet(&["sweep", s(&study), "--shard", "3/2"]);
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
-    assert!(stderr(&out).contains("--shard 3/2: K must be between 1 and N"), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("--shard 3/2: K must be between 1 and N"),
+        "{}",
+        stderr(&out)
+    );
 }
 
 #[test]
@@ -244,6 +325,11 @@ fn off_a_terminal_a_run_prints_plain_progress_lines() {
     // The first sample, then every 10 % of the simulated time (a 2 s lumped run is quicker
     // than 10 s of wall time).
     assert!(lines.len() >= 10, "{err}");
-    assert!(lines.iter().all(|l| l.len() <= 80 && l.contains("sim s per s")), "{err}");
+    assert!(
+        lines
+            .iter()
+            .all(|l| l.len() <= 80 && l.contains("sim s per s")),
+        "{err}"
+    );
     assert!(err.contains("completed after"), "{err}");
 }

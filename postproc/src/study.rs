@@ -229,11 +229,7 @@ pub fn post_study(dir: &Path) -> Result<StudyPostInfo, PostError> {
         notes: Vec::new(),
     };
     for (a, axis) in table.axis_keys.iter().enumerate() {
-        let xs: Vec<Option<f64>> = table
-            .rows
-            .iter()
-            .map(|r| r.axes[a].as_f64())
-            .collect();
+        let xs: Vec<Option<f64>> = table.rows.iter().map(|r| r.axes[a].as_f64()).collect();
         if xs.iter().any(Option::is_none) {
             info.notes.push(format!(
                 "axis `{axis}` is not numeric: no figures against it (see {STUDY_CSV})"
@@ -315,7 +311,8 @@ pub fn post_study(dir: &Path) -> Result<StudyPostInfo, PostError> {
                 },
             };
             let name = format!("{key}-vs-{}", axis.replace('.', "_"));
-            info.figures.extend(plot::save(&fig, &out, &name).map_err(PostError::from)?);
+            info.figures
+                .extend(plot::save(&fig, &out, &name).map_err(PostError::from)?);
         }
     }
     Ok(info)
@@ -359,7 +356,10 @@ mod tests {
             lines[0],
             "run,nozzle.diameter,actuation.rate_reading,status,exit_code,message,mean_speed_m_per_s"
         );
-        assert_eq!(lines[3], "c,0.02,pulse-frequency,failed,3,\"Newton failed, at t = 1.2 s\",");
+        assert_eq!(
+            lines[3],
+            "c,0.02,pulse-frequency,failed,3,\"Newton failed, at t = 1.2 s\","
+        );
     }
 
     #[test]
@@ -370,9 +370,17 @@ mod tests {
         assert_eq!(files.len(), 3);
         assert_eq!(StudyTable::read(&dir).unwrap(), t);
         let f = hdf5::File::open(dir.join(STUDY_H5)).unwrap();
-        let d: Vec<f64> = f.dataset("table/nozzle.diameter").unwrap().read_raw().unwrap();
+        let d: Vec<f64> = f
+            .dataset("table/nozzle.diameter")
+            .unwrap()
+            .read_raw()
+            .unwrap();
         assert_eq!(d, [0.02, 0.03, 0.02, 0.03]);
-        let v: Vec<f64> = f.dataset("table/mean_speed_m_per_s").unwrap().read_raw().unwrap();
+        let v: Vec<f64> = f
+            .dataset("table/mean_speed_m_per_s")
+            .unwrap()
+            .read_raw()
+            .unwrap();
         assert!(v[2].is_nan());
         let info = post_study(&dir).unwrap();
         // One numeric axis, one key: PNG and SVG; the text axis is noted.

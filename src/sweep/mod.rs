@@ -224,13 +224,22 @@ fn run_one(
                 .map(|s| s.to_string())
                 .or_else(|| panic.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown".into());
-            record(p, 101, "failed", &format!("internal error (panic): {what}"), None)
+            record(
+                p,
+                101,
+                "failed",
+                &format!("internal error (panic): {what}"),
+                None,
+            )
         }
     };
     let status = rec["status"].as_str().unwrap_or("failed").to_string();
     progress.into_inner().finish(&status);
     if let Err(e) = write_atomic(&dir.join(RUN_RECORD), &format!("{rec:#}\n")) {
-        display.println(&format!("warning: cannot write {}: {e}", dir.join(RUN_RECORD).display()));
+        display.println(&format!(
+            "warning: cannot write {}: {e}",
+            dir.join(RUN_RECORD).display()
+        ));
     }
     rec
 }
@@ -251,7 +260,9 @@ pub fn sweep(
         None => None,
     };
     if args.jobs == Some(0) {
-        return Err(bad_input(anyhow!("--jobs 0: at least one thread is needed")));
+        return Err(bad_input(anyhow!(
+            "--jobs 0: at least one thread is needed"
+        )));
     }
     let prepared = prepare(&study)?;
     let dir = study_dir(&study, args.output);
@@ -313,12 +324,20 @@ pub fn sweep(
             if interrupt.load(Ordering::Relaxed) {
                 return;
             }
-            let rec = run_one(p, &runs_dir.join(&p.folder), &display, interrupt, git_commit);
+            let rec = run_one(
+                p,
+                &runs_dir.join(&p.folder),
+                &display,
+                interrupt,
+                git_commit,
+            );
             if rec["exit_code"] != 0 {
                 failed.fetch_add(1, Ordering::Relaxed);
                 display.println(&format!(
                     "run {} {} (exit {}): {}",
-                    p.folder, rec["status"].as_str().unwrap_or(""), rec["exit_code"],
+                    p.folder,
+                    rec["status"].as_str().unwrap_or(""),
+                    rec["exit_code"],
                     rec["message"].as_str().unwrap_or("")
                 ));
             }
@@ -410,8 +429,9 @@ fn build_table(study: &Study, prepared: &[Prepared], runs_dir: &Path) -> StudyTa
                     axes,
                     status: "missing".into(),
                     exit_code: None,
-                    message: "no record of this run for this case (not run yet, or the study changed)"
-                        .into(),
+                    message:
+                        "no record of this run for this case (not run yet, or the study changed)"
+                            .into(),
                     values: vec![serde_json::Value::Null; study.collect.len()],
                 },
             }

@@ -206,14 +206,25 @@ impl Study {
         };
         let file: StudyFile = toml::from_str(text).map_err(|e| {
             let offset = e.span().map(|s| s.start).unwrap_or(0);
-            fail(offset, "", e.message().trim().replace("expected f64", "expected a number"))
+            fail(
+                offset,
+                "",
+                e.message()
+                    .trim()
+                    .replace("expected f64", "expected a number"),
+            )
         })?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let s = file.study;
         if s.name.get_ref().trim().is_empty() {
             return Err(fail(s.name.span().start, "study.name", "is empty".into()));
         }
-        let collect: Vec<String> = s.collect.get_ref().iter().map(|k| k.get_ref().clone()).collect();
+        let collect: Vec<String> = s
+            .collect
+            .get_ref()
+            .iter()
+            .map(|k| k.get_ref().clone())
+            .collect();
         if collect.is_empty() {
             return Err(fail(
                 s.collect.span().start,
@@ -243,7 +254,11 @@ impl Study {
                 check_key(&key).map_err(|m| fail(key_at, &format!("{name}.key"), m))?;
             }
             if axes.iter().any(|b| b.key == key) {
-                return Err(fail(key_at, &format!("{name}.key"), format!("`{key}` is swept twice")));
+                return Err(fail(
+                    key_at,
+                    &format!("{name}.key"),
+                    format!("`{key}` is swept twice"),
+                ));
             }
             let given = [a.values.is_some(), a.linear.is_some(), a.log.is_some()];
             if given.iter().filter(|g| **g).count() != 1 {
@@ -268,11 +283,18 @@ impl Study {
                     return Err(fail(
                         range_at,
                         &format!("{name}.{what}"),
-                        format!("a logarithmic range needs from, to > 0 (got {} and {})", r.from, r.to),
+                        format!(
+                            "a logarithmic range needs from, to > 0 (got {} and {})",
+                            r.from, r.to
+                        ),
                     ));
                 }
                 if !(r.from.is_finite() && r.to.is_finite()) {
-                    return Err(fail(range_at, &format!("{name}.{what}"), "from and to must be finite".into()));
+                    return Err(fail(
+                        range_at,
+                        &format!("{name}.{what}"),
+                        "from and to must be finite".into(),
+                    ));
                 }
                 if r.count == 1 && r.from != r.to {
                     return Err(fail(
@@ -294,7 +316,11 @@ impl Study {
                 .or(a.log.as_ref().map(|r| r.span().start))
                 .unwrap_or(key_at);
             if values.is_empty() {
-                return Err(fail(values_at, &name, format!("the axis `{key}` has no values")));
+                return Err(fail(
+                    values_at,
+                    &name,
+                    format!("the axis `{key}` has no values"),
+                ));
             }
             let values = if key == BASE_AXIS {
                 let mut paths = Vec::new();
@@ -306,7 +332,9 @@ impl Study {
                             format!("the base axis lists case files (strings), got {v}"),
                         )
                     })?;
-                    paths.push(toml::Value::String(dir.join(p).to_string_lossy().into_owned()));
+                    paths.push(toml::Value::String(
+                        dir.join(p).to_string_lossy().into_owned(),
+                    ));
                 }
                 paths
             } else {
@@ -332,7 +360,11 @@ impl Study {
                 ))
             }
             (None, false) => {
-                return Err(fail(0, "study.base", "missing: name the base case file".into()))
+                return Err(fail(
+                    0,
+                    "study.base",
+                    "missing: name the base case file".into(),
+                ))
             }
         };
         let combine = s.combine;
@@ -394,7 +426,10 @@ impl Study {
                 overrides.push(Override::new(origin, axis.key.clone(), value.clone()));
             }
         }
-        (base.expect("a study has a base case or a base axis"), overrides)
+        (
+            base.expect("a study has a base case or a base axis"),
+            overrides,
+        )
     }
 
     /// The runs of shard `k` of `n` (1-based): every n-th run from the k-th.
@@ -452,7 +487,11 @@ fn short_names(axes: &mut [Axis]) {
     let lasts: Vec<String> = axes.iter().map(|a| last(&a.key)).collect();
     for (i, a) in axes.iter_mut().enumerate() {
         let unique = lasts.iter().filter(|l| **l == lasts[i]).count() == 1;
-        a.short = if unique { lasts[i].clone() } else { a.key.clone() };
+        a.short = if unique {
+            lasts[i].clone()
+        } else {
+            a.key.clone()
+        };
     }
 }
 
@@ -568,18 +607,24 @@ linear = { from = 1.0, to = 2.0, count = 3 }
         assert_eq!(s.base, Some(PathBuf::from("dir/case.toml")));
         assert_eq!(s.set[0].key, "time.end");
         let (_, o) = s.case_of(&s.runs[4]);
-        assert_eq!(o.iter().map(|o| o.assignment()).collect::<Vec<_>>(), [
-            "time.end=2.0",
-            "nozzle.diameter=0.03",
-            "actuation.pulsation_label_hz=1.5"
-        ]);
+        assert_eq!(
+            o.iter().map(|o| o.assignment()).collect::<Vec<_>>(),
+            [
+                "time.end=2.0",
+                "nozzle.diameter=0.03",
+                "actuation.pulsation_label_hz=1.5"
+            ]
+        );
     }
 
     #[test]
     fn zip_pairs_values_and_needs_equal_lengths() {
         let text = STUDY.replace("name = \"s\"", "name = \"s\"\ncombine = \"zip\"");
         let e = parse(&text).unwrap_err().to_string();
-        assert!(e.contains("dir/study.toml:15:7") && e.contains("equal length"), "{e}");
+        assert!(
+            e.contains("dir/study.toml:15:7") && e.contains("equal length"),
+            "{e}"
+        );
         let text = text.replace("count = 3", "count = 2");
         assert_eq!(parse(&text).unwrap().runs.len(), 2);
     }
@@ -593,7 +638,10 @@ linear = { from = 1.0, to = 2.0, count = 3 }
     #[test]
     fn shards_are_disjoint_and_cover_the_study() {
         let s = parse(STUDY).unwrap();
-        let mut all: Vec<usize> = (1..=4).flat_map(|k| s.shard(k, 4)).map(|r| r.index).collect();
+        let mut all: Vec<usize> = (1..=4)
+            .flat_map(|k| s.shard(k, 4))
+            .map(|r| r.index)
+            .collect();
         all.sort();
         assert_eq!(all, (0..6).collect::<Vec<_>>());
     }
@@ -602,13 +650,22 @@ linear = { from = 1.0, to = 2.0, count = 3 }
     fn bad_studies_are_placed_in_the_file() {
         let empty = STUDY.replace("values = [0.02, 0.03]", "values = []");
         let e = parse(&empty).unwrap_err().to_string();
-        assert!(e.contains("dir/study.toml:12:10") && e.contains("no values"), "{e}");
+        assert!(
+            e.contains("dir/study.toml:12:10") && e.contains("no values"),
+            "{e}"
+        );
         let typo = STUDY.replace("linear = {", "linaer = {");
         let e = parse(&typo).unwrap_err().to_string();
-        assert!(e.contains("dir/study.toml:16:1") && e.contains("unknown field"), "{e}");
+        assert!(
+            e.contains("dir/study.toml:16:1") && e.contains("unknown field"),
+            "{e}"
+        );
         let bad_key = STUDY.replace("\"nozzle.diameter\"", "\"nozzle..diameter\"");
         let e = parse(&bad_key).unwrap_err().to_string();
-        assert!(e.contains("dir/study.toml:11:7") && e.contains("not a key path"), "{e}");
+        assert!(
+            e.contains("dir/study.toml:11:7") && e.contains("not a key path"),
+            "{e}"
+        );
         let wrong = STUDY.replace("count = 3", "count = \"three\"");
         let e = parse(&wrong).unwrap_err().to_string();
         assert!(e.contains("dir/study.toml:16:"), "{e}");

@@ -84,7 +84,9 @@ pub fn inline_value(value: &toml::Value) -> String {
 /// A TOML value, or the text as a string when it is not one.
 pub fn parse_value(text: &str) -> toml::Value {
     match toml::from_str::<toml::Table>(&format!("v = {text}\n")) {
-        Ok(mut t) => t.remove("v").unwrap_or_else(|| toml::Value::String(text.into())),
+        Ok(mut t) => t
+            .remove("v")
+            .unwrap_or_else(|| toml::Value::String(text.into())),
         Err(_) => toml::Value::String(text.to_string()),
     }
 }
@@ -101,7 +103,9 @@ pub fn check_key(key: &str) -> Result<(), String> {
                 .chars()
                 .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
         if !bare {
-            return Err(format!("`{key}` is not a key path (`table.key` or `table.key[i]`)"));
+            return Err(format!(
+                "`{key}` is not a key path (`table.key` or `table.key[i]`)"
+            ));
         }
         if let Some(Err(())) = index {
             return Err(format!("`{part}` has a bad index (expected `name[i]`)"));
@@ -268,9 +272,8 @@ pub fn parse_with_overrides(
         });
     }
     let tree = SpanTree::parse(&text).map_err(|p| invalid(vec![p]))?;
-    let mut doc: toml::Table = toml::from_str(&text).map_err(|e| {
-        invalid(vec![tree.problem_from_toml_error(&e)])
-    })?;
+    let mut doc: toml::Table =
+        toml::from_str(&text).map_err(|e| invalid(vec![tree.problem_from_toml_error(&e)]))?;
     let mut at_overrides = Vec::new();
     for o in overrides {
         if let Err(reason) = apply(&mut doc, &o.key, o.value.clone()) {
@@ -346,7 +349,10 @@ mod tests {
 
     fn with(args: &[&str]) -> Result<LoadedCase, LoadError> {
         let (path, text) = base();
-        let o: Vec<Override> = args.iter().map(|a| Override::parse_arg(a).unwrap()).collect();
+        let o: Vec<Override> = args
+            .iter()
+            .map(|a| Override::parse_arg(a).unwrap())
+            .collect();
         parse_with_overrides(&path, text, &o)
     }
 
@@ -369,26 +375,38 @@ mod tests {
     #[test]
     fn an_unknown_key_names_the_override() {
         let e = with(&["nozzle.diamter=0.03"]).unwrap_err().to_string();
-        assert!(e.contains("--set nozzle.diamter=0.03: nozzle.diamter: unknown field"), "{e}");
+        assert!(
+            e.contains("--set nozzle.diamter=0.03: nozzle.diamter: unknown field"),
+            "{e}"
+        );
     }
 
     #[test]
     fn a_wrong_type_names_the_override() {
         let e = with(&["nozzle.diameter=wide"]).unwrap_err().to_string();
-        assert!(e.contains("--set nozzle.diameter=wide: nozzle.diameter:"), "{e}");
+        assert!(
+            e.contains("--set nozzle.diameter=wide: nozzle.diameter:"),
+            "{e}"
+        );
         assert!(e.contains("expected a number"), "{e}");
     }
 
     #[test]
     fn a_value_out_of_range_names_the_override() {
         let e = with(&["nozzle.diameter=-0.01"]).unwrap_err().to_string();
-        assert!(e.contains("--set nozzle.diameter=-0.01: nozzle.diameter:"), "{e}");
+        assert!(
+            e.contains("--set nozzle.diameter=-0.01: nozzle.diameter:"),
+            "{e}"
+        );
     }
 
     #[test]
     fn a_value_cannot_be_a_table() {
         let e = with(&["nozzle.diameter.x=1"]).unwrap_err().to_string();
-        assert!(e.contains("`nozzle.diameter` is a value, not a table"), "{e}");
+        assert!(
+            e.contains("`nozzle.diameter` is a value, not a table"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -419,7 +437,10 @@ mod tests {
         let line = 1 + text.lines().position(|l| l == "length = -0.02").unwrap();
         let o = [Override::parse_arg("nozzle.diameter=0.02").unwrap()];
         let e = parse_with_overrides(&path, text, &o).unwrap_err();
-        let LoadError::Invalid { file, overrides, .. } = &e else {
+        let LoadError::Invalid {
+            file, overrides, ..
+        } = &e
+        else {
             panic!("{e}")
         };
         assert!(overrides.is_empty(), "{e}");

@@ -86,8 +86,7 @@ impl ResultWriter {
         let case = file.create_group("case").map_err(err("create /case"))?;
         set_str_attr(&case, "toml", &meta.case_toml).map_err(err("write /case"))?;
         set_str_attr(&case, "resolved_toml", &meta.resolved_toml).map_err(err("write /case"))?;
-        set_str_attr(&case, "overrides", &meta.overrides.join("\n"))
-            .map_err(err("write /case"))?;
+        set_str_attr(&case, "overrides", &meta.overrides.join("\n")).map_err(err("write /case"))?;
 
         let time = new_series(&file, "time", 1, false).map_err(err("create /time"))?;
         set_str_attr(&time, "units", "s").map_err(err("write /time"))?;
