@@ -183,7 +183,7 @@ impl Overall {
     /// `done` runs finished, `failed` of them failed.
     pub fn set(&self, done: usize, failed: usize) {
         let msg = if failed > 0 {
-            format!("({failed} failed)")
+            format!(" ({failed} failed)")
         } else {
             String::new()
         };
@@ -203,7 +203,7 @@ impl Overall {
                     String::new()
                 };
                 eprintln!(
-                    "sweep: {done}/{} runs done {msg}after {elapsed:.1} s{eta}",
+                    "sweep: {done}/{} runs done{msg} after {elapsed:.1} s{eta}",
                     self.total
                 );
             }
