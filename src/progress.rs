@@ -4,7 +4,7 @@
 //! one multi-progress display); every line fits 80 columns. Off a terminal (a Slurm job's log,
 //! a pipe) a run prints one plain line on stderr each time 10 s of wall time or 10 % of its
 //! simulated time has passed, and when it ends, so that a cluster job log is never silent:
-//! `[label] t = 4.00 / 40.00 s (10 %), 12.3 sim s per s, ETA 29 s`.
+//! `[label] t = 4.00/40.00 s (10 %), 12.3 sim s/s, ETA 29 s`.
 
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
@@ -126,7 +126,7 @@ impl RunProgress {
             format!("[{}] ", self.label)
         };
         format!(
-            "{label}t = {t:.2} / {end:.2} s ({:.0} %), {rate:.1} sim s per s, ETA {eta}",
+            "{label}t = {t:.2}/{end:.2} s ({:.0} %), {rate:.1} sim s/s, ETA {eta}",
             100.0 * fraction
         )
     }

@@ -336,9 +336,7 @@ fn off_a_terminal_a_run_prints_plain_progress_lines() {
     // than 10 s of wall time).
     assert!(lines.len() >= 10, "{err}");
     assert!(
-        lines
-            .iter()
-            .all(|l| l.len() <= 80 && l.contains("sim s per s")),
+        lines.iter().all(|l| l.len() <= 80 && l.contains("sim s/s")),
         "{err}"
     );
     assert!(err.contains("completed after"), "{err}");

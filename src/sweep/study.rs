@@ -622,7 +622,7 @@ linear = { from = 1.0, to = 2.0, count = 3 }
         let text = STUDY.replace("name = \"s\"", "name = \"s\"\ncombine = \"zip\"");
         let e = parse(&text).unwrap_err().to_string();
         assert!(
-            e.contains("dir/study.toml:15:7") && e.contains("equal length"),
+            e.contains("dir/study.toml:16:7") && e.contains("equal length"),
             "{e}"
         );
         let text = text.replace("count = 3", "count = 2");
