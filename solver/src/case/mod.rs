@@ -23,11 +23,13 @@ mod check;
 mod diagnostic;
 mod ignored;
 mod introspect;
+pub mod overrides;
 mod schema;
 mod spans;
 mod validate;
 
 pub use diagnostic::{source_name, Origin, Problem, Severity};
+pub use overrides::{load_with_overrides, LoadError, Override};
 pub use schema::*;
 pub use validate::validate;
 
@@ -112,6 +114,8 @@ pub struct LoadedCase {
     pub case: Case,
     /// Keys the file gives that the chosen model or analysis ignores.
     pub warnings: Vec<Problem>,
+    /// The overrides applied to the text (`key=value`, in order; [`overrides`]).
+    pub overrides: Vec<String>,
 }
 
 impl LoadedCase {
@@ -155,6 +159,7 @@ pub fn from_text(path: &Path, text: String) -> Result<LoadedCase, CaseError> {
             text,
             case,
             warnings,
+            overrides: Vec::new(),
         }),
         Err(problems) => Err(CaseError::Invalid {
             path: path.to_path_buf(),
