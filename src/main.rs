@@ -84,6 +84,11 @@ enum Command {
         /// Output folder of --compare (default: runs/compare/).
         #[arg(short, long, value_name = "DIR", requires = "compare")]
         output: Option<PathBuf>,
+        /// Overlay measurements (CSV with `quantity (unit)` headers: `time (s),speed (mm/s)`
+        /// or `rate (Hz),speed (mm/s)`; format in postproc/src/measured.rs) on every figure
+        /// they fit. Repeatable.
+        #[arg(long, value_name = "FILE.csv")]
+        measured: Vec<PathBuf>,
     },
 }
 
@@ -134,7 +139,8 @@ fn main() -> ExitCode {
             compare,
             csv,
             output,
-        } => post(&results, compare, csv, output),
+            measured,
+        } => post(&results, compare, csv, output, &measured),
     };
     match result {
         Ok(code) => code,
@@ -348,10 +354,18 @@ fn post(
     compare: bool,
     csv: bool,
     output: Option<PathBuf>,
+    measured: &[PathBuf],
 ) -> Result<ExitCode, Failure> {
+    // Every measured file is read before anything is drawn: a bad one is bad input.
+    let measured = measured
+        .iter()
+        .map(|p| postproc::measured::read(p))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(bad_input)?;
     if compare {
         let out = output.unwrap_or_else(|| PathBuf::from("runs").join("compare"));
-        let info = postproc::compare::compare(results, &out).map_err(post_failure)?;
+        let info =
+            postproc::compare::compare_measured(results, &out, &measured).map_err(post_failure)?;
         for n in &info.notes {
             eprintln!("note: {n}");
         }
@@ -370,7 +384,8 @@ fn post(
         return Ok(ExitCode::SUCCESS);
     }
     for path in results {
-        let info = postproc::post(path, postproc::PostOptions { csv }).map_err(post_failure)?;
+        let info = postproc::post_measured(path, postproc::PostOptions { csv }, &measured)
+            .map_err(post_failure)?;
         for n in &info.notes {
             eprintln!("note: {n}");
         }

@@ -972,3 +972,64 @@ fn a_core_that_makes_the_full_stroke_impossible_is_named() {
         &["actuation.rod_length", "impossible with the core", "0.0070"],
     );
 }
+
+#[test]
+fn post_measured_overlays_a_csv_and_names_the_line_and_column_of_a_bad_one() {
+    let dir = scratch("measured");
+    let run = short_run(&dir, "test1", 1, "4.0");
+    let good = dir.join("speed.csv");
+    std::fs::write(
+        &good,
+        "# label: tank test\ntime (s),speed (mm/s)\n0.5,1.0\n1.5,5.0\n3.0,10\n",
+    )
+    .unwrap();
+    let out = softjet(&[
+        "post",
+        run.to_str().unwrap(),
+        "--measured",
+        good.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let svg = std::fs::read_to_string(run.join("figures/motion.svg")).unwrap();
+    assert!(
+        svg.contains("tank test"),
+        "motion.svg lacks the measured legend"
+    );
+    // Without units, and with a column that is no quantity: bad input, placed.
+    for (name, text, needles) in [
+        (
+            "no-units.csv",
+            "time,speed (mm/s)\n0,1\n",
+            &["no-units.csv:1:1: ", "has no units"][..],
+        ),
+        (
+            "wrong-column.csv",
+            "time (s),speed (mm/s),colour (1)\n0,1,2\n",
+            &[
+                "wrong-column.csv:1:23: ",
+                "column 3 (`colour (1)`)",
+                "unknown quantity `colour`",
+            ],
+        ),
+        (
+            "short-row.csv",
+            "time (s),speed (mm/s)\n0,1\n0.5\n",
+            &["short-row.csv:3:4: ", "the row has 1 fields"],
+        ),
+    ] {
+        let bad = dir.join(name);
+        std::fs::write(&bad, text).unwrap();
+        let out = softjet(&[
+            "post",
+            run.to_str().unwrap(),
+            "--measured",
+            bad.to_str().unwrap(),
+        ]);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{name}: {n:?} not in {err}");
+        }
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}

@@ -12,7 +12,7 @@
 use crate::export::{csv_table, markdown_table, summary_row};
 use crate::figures::DETAIL_CYCLES;
 use crate::metrics::{run_metrics, RunMetrics};
-use crate::plot::{Line, Panel, StackedFigure};
+use crate::plot::{Band, Line, Panel, StackedFigure};
 use crate::result::RunResult;
 use crate::{draw_planned, figures::Planned, PostError, FIGURES_DIR, REPORT_FILE};
 use softjet_solver::analyses::{self, RunError, RunOptions};
@@ -86,9 +86,10 @@ fn speed_versus_rod_rate(results: &[RunResult], metrics: &[Option<RunMetrics>]) 
         .map(|(i, (model, mut pts))| {
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
             let (x, y) = pts.into_iter().unzip();
-            let mut line = Line::new(format!("{model} model"), x, y, i);
+            let mut line = Line::new(format!("{model}, every reading run"), x, y, i + 1);
             line.markers = true;
             line.marker_size = 8;
+            line.dashed = model == "lumped";
             line
         })
         .collect();
@@ -97,11 +98,100 @@ fn speed_versus_rod_rate(results: &[RunResult], metrics: &[Option<RunMetrics>]) 
         panels: vec![Panel {
             y_label: "mean speed (mm/s)".into(),
             lines,
+            bands: measured_band(results),
             ..Panel::default()
         }],
         pad_x: true,
         legend: crate::plot::Corner::UpperLeft,
     }
+}
+
+/// The paper's measured speeds (DESIGN §3: roughly 10-35 mm/s, read from its Fig. 3), as a
+/// band, when every result is one of its tests (has a pulsation label).
+pub fn measured_band(results: &[RunResult]) -> Vec<Band> {
+    let paper = !results.is_empty()
+        && results
+            .iter()
+            .all(|r| r.case_f64("actuation.pulsation_label_hz").is_some());
+    if paper {
+        vec![Band {
+            y: PAPER_MEASURED_SPEED_MM_PER_S,
+            label: "robot, measured (≈ 10-35 mm/s, read from the paper's Fig. 3)".into(),
+        }]
+    } else {
+        Vec::new()
+    }
+}
+
+/// The range of the paper's measured speeds, mm/s (approximate: read from Fig. 3's axes).
+pub const PAPER_MEASURED_SPEED_MM_PER_S: (f64, f64) = (10.0, 35.0);
+
+/// A run's model and rate reading in words: "lumped, paper rate", "ring, 2πf", or
+/// "ring, w = 3.76 rad/s" for a case that gives w itself.
+pub fn model_and_reading(r: &RunResult) -> String {
+    let model = match r.attr("model") {
+        "" => "model?",
+        m => m,
+    };
+    let reading = r
+        .case
+        .get("actuation")
+        .and_then(|a| a.get("rate_reading"))
+        .and_then(|v| v.as_str())
+        .and_then(|s| {
+            [RateReading::PaperModel, RateReading::PulseFrequency]
+                .into_iter()
+                .find(|x| x.as_str() == s)
+        });
+    match reading {
+        Some(x) => format!("{model}, {}", x.label()),
+        None => format!(
+            "{model}, w = {} rad/s",
+            r.case_f64("actuation.angular_velocity").unwrap_or(f64::NAN)
+        ),
+    }
+}
+
+fn nozzle_words(r: &RunResult) -> String {
+    let (l, d) = nozzle_key(r);
+    format!("nozzle {:.0} x {:.0} mm", l as f64 / 10.0, -d as f64 / 10.0)
+}
+
+fn rate_words(r: &RunResult) -> String {
+    match r.case_f64("actuation.pulsation_label_hz") {
+        Some(f) => format!("{f} Hz"),
+        None => format!(
+            "w = {} rad/s",
+            r.case_f64("actuation.angular_velocity").unwrap_or(f64::NAN)
+        ),
+    }
+}
+
+/// Legend names of several runs: model and reading, then the nozzle and the rate where the
+/// runs differ in them, then the case name if two are still alike.
+pub fn run_labels(results: &[RunResult]) -> Vec<String> {
+    let differ = |f: &dyn Fn(&RunResult) -> String| results.iter().any(|r| f(r) != f(&results[0]));
+    let (nozzle, rate) = (differ(&nozzle_words), differ(&rate_words));
+    let mut labels: Vec<String> = results
+        .iter()
+        .map(|r| {
+            let mut l = model_and_reading(r);
+            if rate {
+                l += &format!(", {}", rate_words(r));
+            }
+            if nozzle {
+                l += &format!(", {}", nozzle_words(r));
+            }
+            l
+        })
+        .collect();
+    let copy = labels.clone();
+    for (i, l) in labels.iter_mut().enumerate() {
+        if copy.iter().filter(|c| *c == l).count() > 1 {
+            *l += &format!(" ({})", results[i].label());
+        }
+    }
+    labels
 }
 
 /// Nozzle key in tenths of a mm: (length, −diameter), so that the groups sort as the paper
@@ -114,32 +204,43 @@ fn nozzle_key(r: &RunResult) -> (i64, i64) {
 /// Mean speed versus rate, one line per nozzle (points sorted by rate).
 pub fn speed_versus_rate(results: &[RunResult], metrics: &[Option<RunMetrics>]) -> StackedFigure {
     let (x_label, rates) = rate_axis(results);
-    let mut groups: BTreeMap<(i64, i64), Vec<(f64, f64)>> = BTreeMap::new();
+    // One line per model (and reading) and nozzle: colour by nozzle, solid for the ring and
+    // dashed for the lumped model, so that no line joins two models at one rate.
+    let mut groups: BTreeMap<((i64, i64), String), Vec<(f64, f64)>> = BTreeMap::new();
     for ((r, m), rate) in results.iter().zip(metrics).zip(&rates) {
         if let Some(m) = m {
             groups
-                .entry(nozzle_key(r))
+                .entry((nozzle_key(r), model_and_reading(r)))
                 .or_default()
                 .push((*rate, 1e3 * m.swim.mean_speed));
         }
     }
+    let nozzles: Vec<(i64, i64)> = {
+        let mut n: Vec<(i64, i64)> = groups.keys().map(|k| k.0).collect();
+        n.dedup();
+        n
+    };
     let lines = groups
         .into_iter()
-        .enumerate()
-        .map(|(i, ((l, d), mut pts))| {
+        .map(|(((l, d), model), mut pts)| {
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
             let (x, y) = pts.into_iter().unzip();
+            let i = nozzles.iter().position(|n| *n == (l, d)).unwrap_or(0);
             let mut line = Line::new(
-                format!("nozzle {:.0} x {:.0} mm", l as f64 / 10.0, -d as f64 / 10.0),
+                format!(
+                    "{model}, nozzle {:.0} x {:.0} mm",
+                    l as f64 / 10.0,
+                    -d as f64 / 10.0
+                ),
                 x,
                 y,
-                i,
+                i + 1,
             );
             // Decreasing markers, so that coinciding groups (the lumped model ignores the
             // nozzle length) stay visible as rings.
             line.markers = true;
-            line.marker_size = 16u32.saturating_sub(5 * i as u32).max(5);
-            line.dashed = i % 2 == 1;
+            line.marker_size = 14u32.saturating_sub(4 * i as u32).max(5);
+            line.dashed = model.starts_with("lumped");
             line
         })
         .collect();
@@ -148,6 +249,7 @@ pub fn speed_versus_rate(results: &[RunResult], metrics: &[Option<RunMetrics>]) 
         panels: vec![Panel {
             y_label: "mean speed (mm/s)".into(),
             lines,
+            bands: measured_band(results),
             ..Panel::default()
         }],
         pad_x: true,
@@ -167,6 +269,18 @@ fn overlay(
     detail: bool,
 ) -> Option<StackedFigure> {
     let mut lines = Vec::new();
+    // Colour by what differs besides the model, dashed for the lumped model.
+    let rest: Vec<String> = names
+        .iter()
+        .zip(results)
+        .map(|(n, r)| n.trim_start_matches(r.attr("model")).to_string())
+        .collect();
+    let mut distinct: Vec<&String> = Vec::new();
+    for r in &rest {
+        if !distinct.contains(&r) {
+            distinct.push(r);
+        }
+    }
     for (i, ((r, m), name)) in results.iter().zip(metrics).zip(names).enumerate() {
         let Some(v) = r.scalar(path).filter(|v| v.len() >= 2) else {
             continue;
@@ -184,8 +298,10 @@ fn overlay(
             .filter(|(t, _)| **t >= a - 1e-12 && **t <= b + 1e-12)
             .map(|(&t, &v)| (t - shift, scale * v))
             .unzip();
-        let mut l = Line::new(name.clone(), x, y, i);
-        l.dashed = i >= crate::plot::PALETTE.len();
+        let k = distinct.iter().position(|d| **d == rest[i]).unwrap_or(i);
+        let palette = crate::plot::PALETTE.len();
+        let mut l = Line::new(name.clone(), x, y, k % palette);
+        l.dashed = r.attr("model") == "lumped" || (k / palette) % 2 == 1;
         lines.push(l);
     }
     (!lines.is_empty()).then(|| StackedFigure {
@@ -209,6 +325,16 @@ pub fn compare(paths: &[PathBuf], out: &Path) -> Result<CompareInfo, PostError> 
     compare_labelled(paths, None, out)
 }
 
+/// [`compare`] with measurements overlaid (`post --compare --measured`): speed against rate
+/// on the speed-vs-rate figure; a measurement that fits no figure gets a note.
+pub fn compare_measured(
+    paths: &[PathBuf],
+    out: &Path,
+    measured: &[crate::measured::Measured],
+) -> Result<CompareInfo, PostError> {
+    compare_inner(paths, None, out, measured)
+}
+
 /// [`compare`], with `labels` (one per path) naming the results in tables and legends instead
 /// of their case names; the speed-versus-rate figure then plots against the rod's revolution
 /// frequency w/2π with one line per model (the runs of one case at several rates).
@@ -216,6 +342,15 @@ pub fn compare_labelled(
     paths: &[PathBuf],
     labels: Option<&[String]>,
     out: &Path,
+) -> Result<CompareInfo, PostError> {
+    compare_inner(paths, labels, out, &[])
+}
+
+fn compare_inner(
+    paths: &[PathBuf],
+    labels: Option<&[String]>,
+    out: &Path,
+    measured: &[crate::measured::Measured],
 ) -> Result<CompareInfo, PostError> {
     let results = paths
         .iter()
@@ -227,6 +362,12 @@ pub fn compare_labelled(
             l.to_vec()
         }
         None => results.iter().map(RunResult::label).collect(),
+    };
+    // Legends name the runs by model and reading (and what else differs); tables keep the
+    // case names unless labels were given.
+    let legend_names = match labels {
+        Some(l) => l.to_vec(),
+        None => run_labels(&results),
     };
     let metrics: Vec<Option<RunMetrics>> = results.iter().map(|r| run_metrics(r).ok()).collect();
     let rows: Vec<_> = results
@@ -284,12 +425,25 @@ pub fn compare_labelled(
             true,
         ),
     ] {
-        match overlay(&results, &names, &metrics, path, label, scale, detail) {
+        match overlay(
+            &results,
+            &legend_names,
+            &metrics,
+            path,
+            label,
+            scale,
+            detail,
+        ) {
             Some(f) => planned.push(Planned::Stacked(name, f)),
             None => planned.push(Planned::Skipped(name, format!("no result has /{path}"))),
         }
     }
-    let (figures, notes) = draw_planned(&planned, &out.join(FIGURES_DIR))?;
+    let mut measured_notes = Vec::new();
+    for m in measured {
+        measured_notes.extend(m.overlay(&mut planned));
+    }
+    let (figures, mut notes) = draw_planned(&planned, &out.join(FIGURES_DIR))?;
+    notes.extend(measured_notes);
 
     let mut report = String::from("# Comparison\n\n");
     for ((r, p), name) in results.iter().zip(paths).zip(&names) {
@@ -310,6 +464,12 @@ pub fn compare_labelled(
         "\nRate axis: {rate_label}. Tables: [{SUMMARY_MD}]({SUMMARY_MD}), [{SUMMARY_CSV}]({SUMMARY_CSV}).\n"
     );
     report.push_str(&table);
+    report.push_str(
+        "\nThe paper's findings, which the speed-vs-rate figure should show: the lower rate \
+         swims faster for all three nozzles; at the low rate nozzles 1 and 2 (30 mm wide) \
+         beat nozzle 3; the measured speeds span roughly 10-35 mm/s (the grey band, read from \
+         the paper's Fig. 3, approximate).\n",
+    );
     report.push_str("\n## Figures\n\n");
     for p in &planned {
         if let Planned::Stacked(name, _) = p {

@@ -7,8 +7,9 @@
 //! say which.
 
 use crate::metrics::RunMetrics;
-use crate::plot::{Filmstrip, Frame, Line, Panel, StackedFigure};
+use crate::plot::{Corner, Filmstrip, Frame, Line, Mark, Panel, StackedFigure};
 use crate::result::RunResult;
+use crate::sketch::{Row, Timeline};
 use std::f64::consts::TAU;
 
 /// Whole cycles shown by the cycle-resolved figures.
@@ -23,6 +24,8 @@ pub enum Planned {
     Stacked(&'static str, StackedFigure),
     /// Wall outlines.
     Filmstrip(&'static str, Filmstrip),
+    /// Events on a time axis.
+    Timeline(&'static str, Timeline),
     /// Skipped: (name, reason).
     Skipped(&'static str, String),
 }
@@ -87,8 +90,25 @@ pub fn slack_intervals(r: &RunResult, (a, b): (f64, f64)) -> Vec<(f64, f64)> {
     out
 }
 
-/// Plans every figure of one run.
+/// A force dataset's name under `/body` in words, for legends.
+pub fn force_label(name: &str) -> String {
+    match name {
+        "thrust" => "total thrust".into(),
+        "jet_thrust" => "thrust from the jet (momentum flux)".into(),
+        "overpressure_thrust" => "thrust from the exit over-pressure".into(),
+        "column_reaction" => "reaction of the nozzle column".into(),
+        "ram_drag" => "ram drag of the inflow".into(),
+        "drag" => "hull drag".into(),
+        other => other.replace('_', " "),
+    }
+}
+
+/// Plans every figure of one run: the static sweep's for a static analysis, else the time
+/// series (with the recovery figure of a free inflation).
 pub fn plan(r: &RunResult, m: Option<&RunMetrics>) -> Vec<Planned> {
+    if r.attr("analysis") == "static" {
+        return static_plan(r);
+    }
     if r.time.len() < 2 {
         return vec![Planned::Skipped(
             "all figures",
@@ -151,7 +171,7 @@ pub fn plan(r: &RunResult, m: Option<&RunMetrics>) -> Vec<Planned> {
             .enumerate()
             .filter_map(|(i, p)| {
                 let name = p.trim_start_matches("body/");
-                let mut l = line(r, p, name, detail, 1e3, i)?;
+                let mut l = line(r, p, &force_label(name), detail, 1e3, i)?;
                 l.dashed = name == "drag";
                 Some(l)
             })
@@ -250,6 +270,7 @@ pub fn plan(r: &RunResult, m: Option<&RunMetrics>) -> Vec<Planned> {
             lines,
             shaded: slack.clone(),
             shaded_label: "slack".into(),
+            ..Panel::default()
         });
     }
     let contraction: Vec<Line> = [
@@ -273,6 +294,7 @@ pub fn plan(r: &RunResult, m: Option<&RunMetrics>) -> Vec<Planned> {
             } else {
                 String::new()
             },
+            ..Panel::default()
         });
     }
     if cable_panels.is_empty() {
@@ -335,15 +357,21 @@ pub fn plan(r: &RunResult, m: Option<&RunMetrics>) -> Vec<Planned> {
     }
 
     // Energy budget.
-    let energy: Vec<Line> = ["kinetic", "elastic", "dissipated", "jet", "motor_work"]
-        .iter()
-        .enumerate()
-        .filter_map(|(i, name)| {
-            let mut l = line(r, &format!("energy/{name}"), name, whole, 1.0, i)?;
-            l.dashed = *name == "motor_work";
-            Some(l)
-        })
-        .collect();
+    let energy: Vec<Line> = [
+        ("kinetic", "kinetic energy"),
+        ("elastic", "elastic energy of the wall"),
+        ("dissipated", "dissipated"),
+        ("jet", "carried away by the jet"),
+        ("motor_work", "work of the motor"),
+    ]
+    .iter()
+    .enumerate()
+    .filter_map(|(i, (name, label))| {
+        let mut l = line(r, &format!("energy/{name}"), label, whole, 1.0, i)?;
+        l.dashed = *name == "motor_work";
+        Some(l)
+    })
+    .collect();
     if energy.is_empty() {
         out.push(Planned::Skipped(
             "energy",
@@ -360,9 +388,285 @@ pub fn plan(r: &RunResult, m: Option<&RunMetrics>) -> Vec<Planned> {
         ));
     }
 
-    match filmstrip(r, m) {
-        Ok(f) => out.push(Planned::Filmstrip("filmstrip", f)),
-        Err(why) => out.push(Planned::Skipped("filmstrip", why)),
+    match events(r, detail) {
+        Ok(t) => out.push(Planned::Timeline("events", t)),
+        Err(why) => out.push(Planned::Skipped("events", why)),
+    }
+    if r.attr("analysis") == "free-inflation" {
+        match inflation(r) {
+            Ok(f) => out.push(Planned::Stacked("inflation", f)),
+            Err(why) => out.push(Planned::Skipped("inflation", why)),
+        }
+    }
+    if r.attr("model") == "shell" {
+        match shell_filmstrip(r) {
+            Ok(f) => out.push(Planned::Filmstrip("shell-filmstrip", f)),
+            Err(why) => out.push(Planned::Skipped("shell-filmstrip", why)),
+        }
+    } else {
+        match filmstrip(r, m) {
+            Ok(f) => out.push(Planned::Filmstrip("filmstrip", f)),
+            Err(why) => out.push(Planned::Skipped("filmstrip", why)),
+        }
+    }
+    out
+}
+
+/// Intervals of [a, b] where `on(i)` holds for the sample interval [t_{i-1}, t_i].
+fn intervals(t: &[f64], (a, b): (f64, f64), on: impl Fn(usize) -> bool) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    for i in 1..t.len() {
+        let (s0, s1) = (t[i - 1].max(a), t[i].min(b));
+        if s1 <= s0 || !on(i) {
+            continue;
+        }
+        match out.last_mut() {
+            Some(last) if (last.1 - s0).abs() < 1e-12 => last.1 = s1,
+            _ => out.push((s0, s1)),
+        }
+    }
+    out
+}
+
+/// The events of docs/physics.md §6.8 over the cycle-resolved window: slack cables, valve
+/// open, jet and backflow through the nozzle, and the rod's turns (where dc/dt reverses).
+pub fn events(r: &RunResult, window: (f64, f64)) -> Result<Timeline, String> {
+    let t = &r.time;
+    let mut rows = Vec::new();
+    if r.series.contains_key("cables/taut") {
+        rows.push(Row {
+            label: "a cable is slack".into(),
+            intervals: slack_intervals(r, window),
+            color: 2,
+            instants: Vec::new(),
+        });
+    }
+    if let Some(y) = r.scalar("valve/opening") {
+        rows.push(Row {
+            label: "valve open (more than half)".into(),
+            intervals: intervals(t, window, |i| y[i] > 0.5),
+            color: 3,
+            instants: Vec::new(),
+        });
+    }
+    if let Some(q) = r.scalar("nozzle/flow_rate") {
+        rows.push(Row {
+            label: "jet: flow out of the nozzle".into(),
+            intervals: intervals(t, window, |i| q[i] > 0.0),
+            color: 1,
+            instants: Vec::new(),
+        });
+        rows.push(Row {
+            label: "backflow into the nozzle".into(),
+            intervals: intervals(t, window, |i| q[i] < 0.0),
+            color: 4,
+            instants: Vec::new(),
+        });
+    }
+    if let Some(c) = r.scalar("cables/contraction") {
+        // A turn of the rod: the contraction's rate changes sign from rising to falling.
+        let turns = (1..c.len().saturating_sub(1))
+            .filter(|&i| c[i] - c[i - 1] > 0.0 && c[i + 1] - c[i] <= 0.0)
+            .map(|i| t[i])
+            .filter(|&s| s >= window.0 && s <= window.1)
+            .collect();
+        rows.push(Row {
+            label: "full contraction (rod turn)".into(),
+            intervals: Vec::new(),
+            color: 0,
+            instants: turns,
+        });
+    }
+    if rows.len() < 3 {
+        return Err(
+            "the result lacks the event data (/cables/taut, /valve/opening, /nozzle/flow_rate)"
+                .into(),
+        );
+    }
+    Ok(Timeline {
+        x_label: "time (s)".into(),
+        range: window,
+        rows,
+    })
+}
+
+/// The paper's empirical inflation time (its Ve = 9), s (DESIGN §3).
+pub const PAPER_INFLATION_TIME_S: f64 = 0.67;
+
+/// Free inflation: the expelled volume against the time since the release, with the paper's
+/// 0.67 s and the model's 95 % recovery marked.
+pub fn inflation(r: &RunResult) -> Result<StackedFigure, String> {
+    let v = r
+        .scalar("chamber/expelled_volume")
+        .ok_or("the result has no /chamber/expelled_volume")?;
+    let release = r
+        .summary_f64("release_time_s")
+        .ok_or("the summary has no release_time_s (the run ended before the release?)")?;
+    let (x, y): (Vec<f64>, Vec<f64>) = r
+        .time
+        .iter()
+        .zip(v)
+        .filter(|(t, _)| **t >= release - 1e-12)
+        .map(|(&t, &v)| (t - release, 1e6 * v))
+        .unzip();
+    if x.len() < 2 {
+        return Err("the result has fewer than two samples after the release".into());
+    }
+    let mut marks = vec![Mark {
+        x: PAPER_INFLATION_TIME_S,
+        label: format!("paper: inflation time {PAPER_INFLATION_TIME_S} s (empirical)"),
+    }];
+    if let Some(t95) = r.summary_f64("inflation_time_s") {
+        marks.push(Mark {
+            x: t95,
+            label: format!("this run: 95 % recovered at {t95:.2} s"),
+        });
+    }
+    Ok(StackedFigure {
+        x_label: "time since the cables were let go (s)".into(),
+        panels: vec![Panel {
+            y_label: "volume still to refill (ml)".into(),
+            lines: vec![Line::new("", x, y, 1)],
+            marks,
+            ..Panel::default()
+        }],
+        ..StackedFigure::default()
+    })
+}
+
+/// The shell's filmstrip (side and axial views): a hook for the shell layer, which does not
+/// write its wall snapshots yet; until then the figure is skipped with this note.
+pub fn shell_filmstrip(_r: &RunResult) -> Result<Filmstrip, String> {
+    Err(
+        "the shell's side and axial views are not drawn yet (its snapshots are not in the \
+         result layout)"
+            .into(),
+    )
+}
+
+/// A static analysis: area and volume, cable tensions and attachment displacements against
+/// the contraction of the sweep, and the deformed wall over the undeformed one.
+pub fn static_plan(r: &RunResult) -> Vec<Planned> {
+    let mut out = Vec::new();
+    match r.scalar("static/contraction") {
+        Some(c) if c.len() >= 2 => {
+            let mm: Vec<f64> = c.iter().map(|c| 1e3 * c).collect();
+            let x_label = "cable contraction c (mm)".to_string();
+            let scaled = |path: &str, scale: f64| -> Option<Vec<f64>> {
+                r.scalar(path)
+                    .map(|v| v.iter().map(|v| scale * v).collect())
+            };
+            let mut panels = Vec::new();
+            if let Some(a) = scaled("static/enclosed_area", 1e4) {
+                panels.push(Panel {
+                    y_label: "chamber cross-section (cm²)".into(),
+                    lines: vec![Line::new("", mm.clone(), a, 1)],
+                    ..Panel::default()
+                });
+            }
+            if let Some(v) = scaled("static/expelled_volume", 1e6) {
+                panels.push(Panel {
+                    y_label: "expelled volume (ml)".into(),
+                    lines: vec![Line::new("", mm.clone(), v, 2)],
+                    ..Panel::default()
+                });
+            }
+            let with_markers = |mut panels: Vec<Panel>| {
+                for l in panels.iter_mut().flat_map(|p| p.lines.iter_mut()) {
+                    l.markers = true;
+                    l.marker_size = 5;
+                }
+                StackedFigure {
+                    x_label: x_label.clone(),
+                    panels,
+                    pad_x: true,
+                    legend: Corner::UpperRight,
+                }
+            };
+            out.push(Planned::Stacked("static-volume", with_markers(panels)));
+            let per_cable = |path: &str, scale: f64, y_label: &str| -> Option<Panel> {
+                let s = r.series.get(path)?;
+                let lines = (0..s.width)
+                    .map(|j| {
+                        let mut l = Line::new(
+                            format!("cable {}", j + 1),
+                            mm.clone(),
+                            s.column(j).iter().map(|v| scale * v).collect(),
+                            j,
+                        );
+                        l.dashed = j % 2 == 1;
+                        l
+                    })
+                    .collect();
+                Some(Panel {
+                    y_label: y_label.into(),
+                    lines,
+                    ..Panel::default()
+                })
+            };
+            let cable_panels: Vec<Panel> = [
+                per_cable("static/cable_tension", 1.0, "cable tension (N)"),
+                per_cable(
+                    "static/attachment_inward_displacement",
+                    1e3,
+                    "attachment moved inwards (mm)",
+                ),
+            ]
+            .into_iter()
+            .flatten()
+            .collect();
+            if cable_panels.is_empty() {
+                out.push(Planned::Skipped(
+                    "static-cables",
+                    "the result has no /static/cable_tension".into(),
+                ));
+            } else {
+                out.push(Planned::Stacked(
+                    "static-cables",
+                    with_markers(cable_panels),
+                ));
+            }
+        }
+        _ => out.push(Planned::Skipped(
+            "static-volume",
+            "the result has no /static sweep (a static case without sweep_points)".into(),
+        )),
+    }
+    match r.wall.as_ref().filter(|w| !w.times.is_empty()) {
+        Some(wall) => {
+            let mm = |o: &[[f64; 2]]| {
+                o.iter()
+                    .map(|p| [1e3 * p[0], 1e3 * p[1]])
+                    .collect::<Vec<_>>()
+            };
+            let reference = mm(&wall.reference);
+            let radius = reference
+                .iter()
+                .map(|p| p[0].hypot(p[1]))
+                .fold(0.0, f64::max);
+            let c = r
+                .case_f64("static.contraction")
+                .map(|c| format!("the case's load: cable contraction c = {:.1} mm", 1e3 * c))
+                .unwrap_or_else(|| "the case's load".into());
+            out.push(Planned::Filmstrip(
+                "static-shape",
+                Filmstrip {
+                    columns: 1,
+                    axis_labels: ("y (mm)".into(), "z (mm)".into()),
+                    half_width: 1.08 * radius.max(1e-9),
+                    frames: vec![Frame {
+                        caption: c,
+                        outlines: vec![mm(&wall.nodes[wall.nodes.len() - 1])],
+                        dashed: vec![reference],
+                    }],
+                    dashed_label: "undeformed wall; solid: deformed mid-surface".into(),
+                },
+            ));
+        }
+        None => out.push(Planned::Skipped(
+            "static-shape",
+            "the result has no /wall snapshot".into(),
+        )),
     }
     out
 }

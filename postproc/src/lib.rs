@@ -3,10 +3,10 @@
 //!
 //! Module map: [`result`] (reading the HDF5 layout of docs/case-format.md), [`metrics`] (cycles,
 //! averages, impulses, refill split, slack fraction, efficiency, cost of transport;
-//! definitions in docs/physics.md §3), [`plot`] (figure model and rendering with the bundled
-//! font), [`figures`] (the figures of one run), [`compare`] (several runs overlaid, the
+//! definitions in docs/physics.md §3), [`style`] (sizes, palette, bundled font, SVG to PNG),
+//! [`plot`] (figure model, layout and rendering), [`figures`] (the figures of one run), [`compare`] (several runs overlaid, the
 //! speed-versus-rate picture, summary tables), [`export`] (CSV, summary rows), [`xdmf`]
-//! (ParaView sidecar), [`report`] (report.md).
+//! (ParaView sidecar), [`report`] (report.md), [`measured`] (a user's CSV overlaid).
 //!
 //! The solver is used only through its public items: the output module's file names and the
 //! swim metrics.
@@ -14,10 +14,13 @@
 pub mod compare;
 pub mod export;
 pub mod figures;
+pub mod measured;
 pub mod metrics;
 pub mod plot;
 pub mod report;
 pub mod result;
+pub mod sketch;
+pub mod style;
 pub mod xdmf;
 
 pub use result::{ReadError, RunResult};
@@ -86,6 +89,7 @@ pub fn draw_planned(
         match p {
             figures::Planned::Stacked(name, f) => files.extend(plot::save(f, dir, name)?),
             figures::Planned::Filmstrip(name, f) => files.extend(plot::save(f, dir, name)?),
+            figures::Planned::Timeline(name, f) => files.extend(plot::save(f, dir, name)?),
             figures::Planned::Skipped(name, why) => notes.push(format!("{name} skipped: {why}")),
         }
     }
@@ -95,6 +99,16 @@ pub fn draw_planned(
 /// `softjet post RESULT`: figures into `RUN/figures/`, `RUN/wall.xdmf` (with wall snapshots),
 /// `RUN/report.md`, and with `options.csv` `RUN/timeseries.csv`.
 pub fn post(path: &std::path::Path, options: PostOptions) -> Result<PostInfo, PostError> {
+    post_measured(path, options, &[])
+}
+
+/// [`post`] with measurements overlaid on the figures they fit (`post --measured`); a
+/// measurement that fits none gets a note.
+pub fn post_measured(
+    path: &std::path::Path,
+    options: PostOptions,
+    measured: &[measured::Measured],
+) -> Result<PostInfo, PostError> {
     let r = RunResult::open(path)?;
     let metrics = metrics::run_metrics(&r);
     let mut notes = Vec::new();
@@ -102,7 +116,10 @@ pub fn post(path: &std::path::Path, options: PostOptions) -> Result<PostInfo, Po
         notes.push(format!("metrics skipped: {e}"));
     }
     let m = metrics.as_ref().ok();
-    let planned = figures::plan(&r, m);
+    let mut planned = figures::plan(&r, m);
+    for data in measured {
+        notes.extend(data.overlay(&mut planned));
+    }
     let fig_dir = r.run_dir.join(FIGURES_DIR);
     let (files, skipped) = draw_planned(&planned, &fig_dir)?;
     notes.extend(skipped);

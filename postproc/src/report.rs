@@ -95,7 +95,9 @@ pub fn run_report(
     );
     for p in planned {
         let name = match p {
-            Planned::Stacked(name, _) | Planned::Filmstrip(name, _) => name,
+            Planned::Stacked(name, _)
+            | Planned::Filmstrip(name, _)
+            | Planned::Timeline(name, _) => name,
             Planned::Skipped(..) => continue,
         };
         let _ = writeln!(s, "![{name}]({FIGURES_DIR}/{name}.png)\n");

@@ -305,7 +305,10 @@ fn every_figure_is_drawn_for_a_full_result() {
             "motion",
             &["position x (m)", "velocity U (mm/s)", "time (s)"][..],
         ),
-        ("thrust", &["force (mN)", "overpressure_thrust"]),
+        (
+            "thrust",
+            &["force (mN)", "thrust from the exit over-pressure"],
+        ),
         (
             "chamber",
             &["chamber volume (ml)", "chamber pressure (kPa)"],
@@ -323,7 +326,11 @@ fn every_figure_is_drawn_for_a_full_result() {
             "rod",
             &["rod angle", "rod speed (rad/s)", "rod torque (mN m)"],
         ),
-        ("energy", &["energy (J)", "motor_work"]),
+        ("energy", &["energy (J)", "work of the motor"]),
+        (
+            "events",
+            &["a cable is slack", "valve open", "backflow into the nozzle"],
+        ),
         ("filmstrip", &["y (mm)", "z (mm)", "undeformed"]),
     ] {
         let png = dir.join("figures").join(format!("{name}.png"));
@@ -334,6 +341,13 @@ fn every_figure_is_drawn_for_a_full_result() {
         assert!(text.len() > 5_000, "{name}.svg is {} bytes", text.len());
         for l in labels {
             assert!(text.contains(l), "{name}.svg lacks {l:?}");
+        }
+        // Legends in words, not dataset names.
+        for dataset in ["overpressure_thrust", "motor_work", "column_reaction"] {
+            assert!(
+                !text.contains(dataset),
+                "{name}.svg names the dataset {dataset}"
+            );
         }
     }
     let report = std::fs::read_to_string(&info.report).unwrap();
