@@ -6,7 +6,7 @@
 
 use softjet_postproc::plot::{self, Line, Mark, Panel, StackedFigure};
 use softjet_postproc::sketch::{Anchor, Item, Sketch};
-use softjet_solver::analyses::modal::{buckling_pressure, BucklingParams};
+use softjet_solver::analyses::modal::{buckling_pressure, is_stable, BucklingParams};
 use softjet_solver::analyses::{contraction_sweep, solve_static, StaticLoads, StaticParams};
 use softjet_solver::case;
 use softjet_solver::common::WaterParams;
@@ -335,12 +335,19 @@ fn compliance(root: &Path) -> StackedFigure {
     let width = ring.section.width;
     let ei = ring.section_law.small_strain_stiffness()[2];
     let r = loaded.case.body.outer_radius - 0.5 * h;
-    let guess = 3.0 * ei / r.powi(3);
+    // Bracket the critical pressure by doubling from the thin-ring estimate 3EI/R³.
+    let mut unstable = 3.0 * ei / r.powi(3);
+    for _ in 0..30 {
+        if !is_stable(&ring, unstable, 0.5 * h).unwrap_or(true) {
+            break;
+        }
+        unstable *= 2.0;
+    }
     let info = buckling_pressure(
         &ring,
         BucklingParams {
             stable_pressure: 0.0,
-            unstable_pressure: 3.0 * guess,
+            unstable_pressure: unstable,
             relative_tolerance: 1e-4,
             max_bisections: 40,
             surface_offset: 0.5 * h,

@@ -693,7 +693,9 @@ fn draw_legend<DB: DrawingBackend>(
                 let s = line_style(l);
                 if l.joined {
                     if l.dashed {
-                        for (a, c) in [(0.0, 0.4), (0.6, 1.0)] {
+                        // Short dashes at both ends, so that a marker in the middle leaves
+                        // the gaps visible.
+                        for (a, c) in [(0.0, 0.2), (0.8, 1.0)] {
                             root.draw(&PathElement::new(
                                 vec![
                                     (px(sx0 + a * SAMPLE_W), px(y)),
@@ -796,9 +798,15 @@ impl Draw for StackedFigure {
                 }
             };
             let y_fmt = |v: &f64| tick_label(*v, yd);
+            // The rotated y label is centred on the plotting rectangle: shrink it until it
+            // fits that height, so that it never leaves the canvas.
+            let mut label_font = LABEL_FONT;
+            while label_font > 20 && style::text_size(&panel.y_label, label_font).0 > r.y1 - r.y0 {
+                label_font -= 2;
+            }
             let mut mesh = chart.configure_mesh();
             mesh.y_desc(panel.y_label.as_str())
-                .axis_desc_style((style::FONT_FAMILY, upx(LABEL_FONT)))
+                .axis_desc_style((style::FONT_FAMILY, upx(label_font)))
                 .label_style((style::FONT_FAMILY, upx(TICK_FONT)))
                 .x_labels(6)
                 .y_labels(5)
