@@ -206,7 +206,9 @@ pub fn speed_versus_rate(results: &[RunResult], metrics: &[Option<RunMetrics>]) 
     let (x_label, rates) = rate_axis(results);
     // One line per model (and reading) and nozzle: colour by nozzle, solid for the ring and
     // dashed for the lumped model, so that no line joins two models at one rate.
-    let mut groups: BTreeMap<((i64, i64), String), Vec<(f64, f64)>> = BTreeMap::new();
+    // (nozzle, model and reading) -> (rate, speed) points.
+    type Groups = BTreeMap<((i64, i64), String), Vec<(f64, f64)>>;
+    let mut groups = Groups::new();
     for ((r, m), rate) in results.iter().zip(metrics).zip(&rates) {
         if let Some(m) = m {
             groups

@@ -194,7 +194,9 @@ pub fn parse(path: &Path, text: &str) -> Result<Measured, MeasuredError> {
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default()
     );
-    let mut header: Option<(usize, Vec<(usize, Quantity, f64, String)>)> = None;
+    // The header's line and its columns: (column, quantity, factor to SI, cell).
+    type Header = (usize, Vec<(usize, Quantity, f64, String)>);
+    let mut header: Option<Header> = None;
     let mut rows: Vec<Vec<f64>> = Vec::new();
     for (i, raw) in text.lines().enumerate() {
         let n = i + 1;

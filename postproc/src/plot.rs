@@ -695,7 +695,12 @@ fn draw_legend<DB: DrawingBackend>(
                     if l.dashed {
                         // Short dashes at both ends, so that a marker in the middle leaves
                         // the gaps visible.
-                        for (a, c) in [(0.0, 0.2), (0.8, 1.0)] {
+                        let dashes: &[(f64, f64)] = if l.markers {
+                            &[(0.0, 0.2), (0.8, 1.0)]
+                        } else {
+                            &[(0.0, 0.4), (0.6, 1.0)]
+                        };
+                        for &(a, c) in dashes {
                             root.draw(&PathElement::new(
                                 vec![
                                     (px(sx0 + a * SAMPLE_W), px(y)),
