@@ -897,7 +897,7 @@ fn compare_runs_both_models_at_both_rate_readings_and_prints_one_json_object() {
             "compare-velocity.svg lacks {label:?}"
         );
     }
-    assert!(rate.contains("rod revolution frequency") && rate.contains("ring model"));
+    assert!(rate.contains("rod revolution frequency") && rate.contains("ring, both rate readings"));
     let table = std::fs::read_to_string(out_dir.join("compare.md")).unwrap();
     assert!(
         table.starts_with(

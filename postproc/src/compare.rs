@@ -86,7 +86,7 @@ fn speed_versus_rod_rate(results: &[RunResult], metrics: &[Option<RunMetrics>]) 
         .map(|(i, (model, mut pts))| {
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
             let (x, y) = pts.into_iter().unzip();
-            let mut line = Line::new(format!("{model}, every reading run"), x, y, i + 1);
+            let mut line = Line::new(format!("{model}, both rate readings"), x, y, i + 1);
             line.markers = true;
             line.marker_size = 8;
             line.dashed = model == "lumped";
