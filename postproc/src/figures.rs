@@ -464,14 +464,16 @@ pub fn events(r: &RunResult, window: (f64, f64)) -> Result<Timeline, String> {
         });
     }
     if let Some(c) = r.scalar("cables/contraction") {
-        // A turn of the rod: the contraction's rate changes sign from rising to falling.
+        // Full contraction (the rod at α = π, 3π, ...): the contraction's rate changes sign from
+        // rising to falling. (The solver's "rod turn" events are the other extreme, α = 2πk,
+        // where the contraction is zero and the cables re-engage.)
         let turns = (1..c.len().saturating_sub(1))
             .filter(|&i| c[i] - c[i - 1] > 0.0 && c[i + 1] - c[i] <= 0.0)
             .map(|i| t[i])
             .filter(|&s| s >= window.0 && s <= window.1)
             .collect();
         rows.push(Row {
-            label: "full contraction (rod turn)".into(),
+            label: "full contraction (rod at α = π)".into(),
             intervals: Vec::new(),
             color: 0,
             instants: turns,
