@@ -4,15 +4,16 @@
 # node daemon here, state in a scratch folder), runs the 4-run lumped study
 # cases/studies/ci-slurm.toml locally and as a 2-task array with `sbatch --wait`, merges the
 # shards and checks that the merged table equals the local one, byte for byte.
-# Needs target/debug/softjet (cargo build). Cost: the apt install (seconds when cached, about
-# 30 s with downloads) plus about 10 s (daemons, 8 lumped 4 s runs in a debug build).
+# Needs target/release/softjet (cargo build --release, as .ci/run and the quick start). Cost:
+# the apt install (seconds when cached, about 30 s with downloads) plus about 10 s (daemons,
+# 8 lumped 4 s runs).
 # The daemons are stopped by the pids in their pid files, whatever happens.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-softjet=$PWD/target/debug/softjet
+softjet=$PWD/target/release/softjet
 study=cases/studies/ci-slurm.toml
 out=$PWD/target/ci-slurm
-[ -x "$softjet" ] || { echo "error: build first (cargo build)" >&2; exit 1; }
+[ -x "$softjet" ] || { echo "error: build first (cargo build --release)" >&2; exit 1; }
 
 sudo_cmd=""
 [ "$(id -u)" -ne 0 ] && sudo_cmd="sudo"
