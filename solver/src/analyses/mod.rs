@@ -824,7 +824,10 @@ mod run_tests {
             for entry in std::fs::read_dir(dir).unwrap() {
                 let path = entry.unwrap().path();
                 if path.is_dir() {
-                    stack.push(path);
+                    // Study files (`softjet sweep`) are not cases.
+                    if !path.ends_with("studies") {
+                        stack.push(path);
+                    }
                 } else if path.extension().is_some_and(|e| e == "toml") {
                     paths.push(path);
                 }
