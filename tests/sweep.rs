@@ -124,7 +124,7 @@ fn a_bad_override_names_itself_and_the_key() {
     for (set, needles) in [
         (
             "nozzle.diamter=0.03",
-            &["--set nozzle.diamter=0.03", "unknown field"][..],
+            &["--set nozzle.diamter=0.03", "unknown key `diamter`"][..],
         ),
         (
             "nozzle.diameter=wide",
