@@ -183,7 +183,10 @@ impl Model for LumpedModel {
         let c = c_rod.max(c_shell);
         let (v1, shape) = self.expelled_volume(c)?;
         let p = &self.params;
-        let q = (v1 - s.expelled_volume) / dt;
+        // The flow over the time the step actually advances, t1 − t0 in floating point (it
+        // differs from dt by the round-off of t, up to 1e-11 of a 1 ms step at t = 40 s): the
+        // ledger's Σ Q (t1 − t0) then closes to round-off of the volumes at any t.
+        let q = (v1 - s.expelled_volume) / (t1 - s.time);
         let u = s.velocity;
         let thrust = if q > 0.0 {
             p.density * q * (p.flow_coefficient * q / p.nozzle_area - u)
