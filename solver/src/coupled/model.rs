@@ -80,6 +80,8 @@ pub struct CoupledModel {
     /// Scratch: (BDF rate factor a0/h, cable modes, contact flags) of the LU factors held by
     /// the assembler.
     pub(super) factors_for: Option<(f64, Vec<CableMode>, Vec<bool>)>,
+    /// Scratch: the iterate a Newton solve starts from (for its full-Newton retry).
+    pub(super) newton_start: Vec<f64>,
     pub(super) last: StepDiagnostics,
     pub(super) info: CoupledInfo,
     /// Every located event: the time its step ends (s) and what switched.
@@ -221,6 +223,7 @@ impl CoupledModel {
             },
             rates: [0.0; fi::COUNT],
             factors_for: None,
+            newton_start: Vec::new(),
             next_step: 0.0,
             last: StepDiagnostics::default(),
             info: CoupledInfo::default(),

@@ -399,25 +399,33 @@ impl CoupledModel {
             min_step_fraction: 1.0,
         };
         let time = ctx.time;
-        let start = ip.simplified_newton.then(|| x.to_vec());
-        match newton::solve(&mut StepProblem { model: self, ctx }, x, &params, time) {
+        // The iterate the step starts from, kept for the full-Newton retry below (a buffer the
+        // model owns: no allocation per solve).
+        let mut start = std::mem::take(&mut self.newton_start);
+        start.clear();
+        start.extend_from_slice(x);
+        let result = newton::solve(&mut StepProblem { model: self, ctx }, x, &params, time);
+        let result = match result {
             Ok(info) => Ok(info.iterations),
             // Simplified Newton converges only linearly and stalls where the Jacobian changes
             // fast (a node slammed onto the core by a collapsing wall, test4-ring at 2π f):
             // the same step is tried once with a fresh Jacobian every iteration before it is
             // cut, since a shorter step only makes the problem stiffer.
-            Err(_) if start.is_some() => {
-                x.copy_from_slice(start.as_deref().unwrap_or_default());
+            Err(_) if ip.simplified_newton => {
+                x.copy_from_slice(&start);
                 self.info.full_newton_retries += 1;
                 let full = NewtonParams {
                     jacobian: Jacobian::Full,
                     ..params
                 };
-                let info = newton::solve(&mut StepProblem { model: self, ctx }, x, &full, time)?;
-                Ok(info.iterations)
+                newton::solve(&mut StepProblem { model: self, ctx }, x, &full, time)
+                    .map(|info| info.iterations)
+                    .map_err(Into::into)
             }
             Err(e) => Err(e.into()),
-        }
+        };
+        self.newton_start = start;
+        result
     }
 
     /// Cable set after a solve: release taut cables in compression, engage slack ones that
