@@ -1,25 +1,13 @@
 //! The command line as a user meets it: real case files, exit codes, messages, result files.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
-fn softjet(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_softjet"))
-        .args(args)
-        .output()
-        .expect("the softjet binary runs")
-}
+mod common;
+use common::{repo, softjet, stderr};
 
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// A scratch folder unique to one test.
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("softjet-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch_in("cli", name)
 }
 
 /// test1.toml with `edit` applied, written into `dir`.
@@ -28,10 +16,6 @@ fn edited_case(dir: &Path, edit: impl Fn(String) -> String) -> PathBuf {
     let path = dir.join("case.toml");
     std::fs::write(&path, edit(text)).unwrap();
     path
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 /// Runs `check` on an edited test1 and asserts exit code 2 with `needles` in the message.

@@ -2,28 +2,13 @@
 //! (parallel, resumable, sharded, merged), the table, the figures and the bad-input messages.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 
-fn softjet(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_softjet"))
-        .args(args)
-        .output()
-        .expect("the softjet binary runs")
-}
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+mod common;
+use common::{repo, softjet, stderr};
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("softjet-sweep-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
+    common::scratch_in("sweep", name)
 }
 
 fn s(p: &Path) -> &str {
