@@ -43,7 +43,7 @@ const NODE_RS: [(f64, f64); 4] = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 
 pub struct ShellMaterial {
     /// Young's modulus `E` (Pa), > 0.
     pub young_modulus: f64,
-    /// Poisson's ratio `ν`, in `(−1, 0.5)`.
+    /// Poisson's ratio `ν`, in `(−1, 0.5]` (plane stress: 0.5 is the incompressible limit).
     pub poisson_ratio: f64,
     /// Shear correction `k` of the transverse shear (5/6 for a homogeneous section).
     pub shear_correction: f64,

@@ -10,6 +10,7 @@
 //! a rotation about `V_n` (the drilling rotation) is no unknown at all.
 
 use super::mitc4::{Mitc4Geometry, ShellMaterial, ELEMENT_DOFS, NODE_DOFS};
+use super::nonlinear::ShellLaw;
 use crate::linalg::{LinearSolveError, SparseCholesky};
 use faer::sparse::{SparseColMat, Triplet};
 use nalgebra::Vector3;
@@ -55,6 +56,7 @@ pub struct ShellStructure {
     elements: Vec<[usize; 4]>,
     thickness: f64,
     material: ShellMaterial,
+    law: ShellLaw,
     fixed: Vec<bool>,
 }
 
@@ -75,9 +77,10 @@ impl ShellStructure {
         if !(material.young_modulus.is_finite() && material.young_modulus > 0.0) {
             return Err(ShellError::BadMaterial("Young's modulus must be positive"));
         }
-        if !(material.poisson_ratio > -1.0 && material.poisson_ratio < 0.5) {
+        // The plane-stress law (σ₃₃ = 0) stays finite at ν = 0.5: the incompressible rubber.
+        if !(material.poisson_ratio > -1.0 && material.poisson_ratio <= 0.5) {
             return Err(ShellError::BadMaterial(
-                "Poisson's ratio must lie in (−1, 0.5)",
+                "Poisson's ratio must lie in (−1, 0.5]",
             ));
         }
         if !(material.shear_correction > 0.0 && material.shear_correction <= 1.0) {
@@ -125,6 +128,7 @@ impl ShellStructure {
             elements: elements.to_vec(),
             thickness,
             material,
+            law: ShellLaw::SaintVenantKirchhoff,
             fixed: vec![false; NODE_DOFS * n_nodes],
         };
         for element in 0..structure.elements.len() {
@@ -159,6 +163,11 @@ impl ShellStructure {
         self.elements[element]
     }
 
+    /// The wall thickness (m).
+    pub fn thickness(&self) -> f64 {
+        self.thickness
+    }
+
     /// The material.
     pub fn material(&self) -> &ShellMaterial {
         &self.material
@@ -190,6 +199,31 @@ impl ShellStructure {
     pub fn fix_translation(&mut self, node: usize, component: usize) {
         assert!(component < 3, "a translation component is 0, 1 or 2");
         self.fixed[NODE_DOFS * node + component] = true;
+    }
+
+    /// The nonlinear element's material law (St. Venant-Kirchhoff unless set).
+    pub fn law(&self) -> ShellLaw {
+        self.law
+    }
+
+    /// The incompressible neo-Hookean law with shear modulus `shear_modulus` (Pa) for the
+    /// nonlinear element, and the linear material its small-strain limit (`E = 3μ`, `ν = 0.5`,
+    /// the shear correction kept).
+    pub fn set_neo_hookean(&mut self, shear_modulus: f64) -> Result<(), ShellError> {
+        if !(shear_modulus.is_finite() && shear_modulus > 0.0) {
+            return Err(ShellError::BadMaterial("shear modulus must be positive"));
+        }
+        self.law = ShellLaw::NeoHookean { shear_modulus };
+        self.material.young_modulus = 3.0 * shear_modulus;
+        self.material.poisson_ratio = 0.5;
+        Ok(())
+    }
+
+    /// Clamps `node`: its three translations and both rotation unknowns.
+    pub fn clamp(&mut self, node: usize) {
+        for d in 0..NODE_DOFS {
+            self.fixed[NODE_DOFS * node + d] = true;
+        }
     }
 
     /// Fixes the rotation of `node` about the global direction `axis` (module docs).

@@ -2,18 +2,19 @@
 //! exact tangent, and an [`ElementKernel`] face so that the assembler's finite-difference
 //! checker (`assembly::testing`) and later the sparse assembler can use it.
 //!
-//! Unknowns per node as in the linear element, `[u_x, u_y, u_z, α, β]`, now *total*: the
-//! director is the reference director turned by the rotation vector `θ = α V_1 + β V_2`
-//! (Rodrigues, with `θ ⟂ V_n`):
+//! Unknowns per node as in the linear element, `[u_x, u_y, u_z, α, β]`: total translations and
+//! a rotation vector `θ = α V_1 + β V_2` in the node's *current* triad `(V_1, V_2, V_n)`
+//! ([`super::rotations::NodalTriads`], the reference triad until the first update), which turns
+//! the current director (Rodrigues, with `θ ⟂ V_n`):
 //!
 //! ```text
 //! d(α, β) = C(z) V_n + S(z) w,     w = −α V_2 + β V_1,   z = α² + β² = ψ²,
 //! C = cos ψ,  S = sin ψ / ψ,  C' = −S/2,  S' = (C − S)/(2z),  S'' = (−S/2 − 3S')/(2z)
 //! ```
 //!
-//! (series in z near 0), valid for `ψ < π`, where `∂d/∂(α, β)` has full rank; the whole load
-//! path of a roll-up needs the reference triad updated before that (not done yet).
-//! Position `x(r, s, t) = Σ h_a (X_a + u_a + ½ t h d_a)`; Green-Lagrange covariant strains
+//! (series in z near 0), valid for `ψ < π`, where `∂d/∂(α, β)` has full rank; the driver folds
+//! `θ` into the triad after every iteration ([`super::rotations`]), so only one iteration's
+//! rotation is bounded by π. Position `x(r, s, t) = Σ h_a (X_a + u_a + ½ t h d_a)`; Green-Lagrange covariant strains
 //! `E_ij = ½ (g_i · g_j − G_i · G_j)` (`ε̃_tt` dropped), the transverse shear components tied at
 //! A, B, C, D as in the linear element; Cartesian strains `ε = T Ẽ` with the *reference*
 //! contravariant transformation `T` (constant per point); energy `Π = ½ ∫ εᵀ D ε dV₀`
@@ -28,6 +29,7 @@
 
 use super::mitc4::{Mitc4Geometry, ShellMaterial, ELEMENT_DOFS, NODE_DOFS};
 use super::model::ShellStructure;
+use super::rotations::NodalTriads;
 use crate::assembly::{ElementKernel, KernelError};
 use nalgebra::{SMatrix, Vector3};
 
@@ -117,6 +119,7 @@ struct PointStrains {
 /// The element in a deformed state: reference geometry and current nodal data.
 struct Deformed<'a> {
     geometry: &'a Mitc4Geometry,
+    /// Reference directors (the `G_i` of the undeformed configuration).
     u: [Vector3<f64>; 4],
     directors: [Director; 4],
 }
@@ -134,18 +137,13 @@ fn shape(r: f64, s: f64) -> ([f64; 4], [f64; 4], [f64; 4]) {
 }
 
 impl<'a> Deformed<'a> {
-    fn new(geometry: &'a Mitc4Geometry, q: &[f64]) -> Self {
+    fn new(geometry: &'a Mitc4Geometry, triads: &[[Vector3<f64>; 3]; 4], q: &[f64]) -> Self {
         let u = std::array::from_fn(|a| {
             Vector3::new(q[NODE_DOFS * a], q[NODE_DOFS * a + 1], q[NODE_DOFS * a + 2])
         });
         let directors = std::array::from_fn(|a| {
-            director(
-                geometry.v1[a],
-                geometry.v2[a],
-                geometry.vn[a],
-                q[NODE_DOFS * a + 3],
-                q[NODE_DOFS * a + 4],
-            )
+            let [v1, v2, vn] = triads[a];
+            director(v1, v2, vn, q[NODE_DOFS * a + 3], q[NODE_DOFS * a + 4])
         });
         Self {
             geometry,
@@ -221,15 +219,102 @@ impl<'a> Deformed<'a> {
     }
 }
 
-/// Energy, internal force and tangent of one element at local unknowns `q` (20).
+/// The material law of the nonlinear shell at a point, on the local Cartesian Green-Lagrange
+/// strains `ε = (E_11, E_22, 2E_12, 2E_13, 2E_23)`.
+///
+/// - `SaintVenantKirchhoff`: `W = ½ εᵀ D ε` with the plane-stress `D` of the structure's
+///   [`ShellMaterial`].
+/// - `NeoHookean`: the incompressible neo-Hookean solid in plane stress (σ₃₃ = 0 fixes the
+///   thickness stretch `λ₃² = 1/det C`, `C = I + 2E` the in-plane 2 × 2 Cauchy-Green tensor),
+///   `W = μ/2 (C_11 + C_22 + 1/det C − 2)`, plus the transverse shear `½ k μ (γ_13² + γ_23²)`
+///   (linear, with the material's shear correction `k`): the ring's section law (structure/
+///   section.rs) in two dimensions. With `J = det C`,
+///   `S_11 = μ (1 − C_22/J²)`, `S_22 = μ (1 − C_11/J²)`, `S_12 = μ C_12/J²`, and its exact
+///   tangent; at small strain it is the plane-stress law with `E = 3μ`, `ν = 0.5`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ShellLaw {
+    SaintVenantKirchhoff,
+    NeoHookean { shear_modulus: f64 },
+}
+
+impl ShellLaw {
+    /// Energy density, stress `∂W/∂ε` and tangent `∂²W/∂ε²`; a NaN energy where `det C ≤ 0`.
+    pub(crate) fn evaluate(
+        &self,
+        material: &ShellMaterial,
+        eps: &SMatrix<f64, 5, 1>,
+    ) -> (f64, SMatrix<f64, 5, 1>, SMatrix<f64, 5, 5>) {
+        match *self {
+            Self::SaintVenantKirchhoff => {
+                let d = material.d_matrix();
+                let sigma = d * eps;
+                (0.5 * eps.dot(&sigma), sigma, d)
+            }
+            Self::NeoHookean { shear_modulus: mu } => {
+                let (c11, c22, c12) = (1.0 + 2.0 * eps[0], 1.0 + 2.0 * eps[1], eps[2]);
+                let j = c11 * c22 - c12 * c12;
+                let ks = material.shear_correction * mu;
+                let mut sigma = SMatrix::<f64, 5, 1>::zeros();
+                let mut d = SMatrix::<f64, 5, 5>::zeros();
+                if j.is_nan() || j <= 0.0 {
+                    return (f64::NAN, sigma, d);
+                }
+                let (j2, j3) = (j * j, j * j * j);
+                let w = 0.5 * mu * (c11 + c22 + 1.0 / j - 2.0)
+                    + 0.5 * ks * (eps[3] * eps[3] + eps[4] * eps[4]);
+                sigma[0] = mu * (1.0 - c22 / j2);
+                sigma[1] = mu * (1.0 - c11 / j2);
+                sigma[2] = mu * c12 / j2;
+                sigma[3] = ks * eps[3];
+                sigma[4] = ks * eps[4];
+                d[(0, 0)] = 4.0 * mu * c22 * c22 / j3;
+                d[(1, 1)] = 4.0 * mu * c11 * c11 / j3;
+                d[(0, 1)] = -mu * (2.0 / j2 - 4.0 * c11 * c22 / j3);
+                d[(0, 2)] = -4.0 * mu * c22 * c12 / j3;
+                d[(1, 2)] = -4.0 * mu * c11 * c12 / j3;
+                d[(2, 2)] = mu * (1.0 / j2 + 4.0 * c12 * c12 / j3);
+                d[(1, 0)] = d[(0, 1)];
+                d[(2, 0)] = d[(0, 2)];
+                d[(2, 1)] = d[(1, 2)];
+                d[(3, 3)] = ks;
+                d[(4, 4)] = ks;
+                (w, sigma, d)
+            }
+        }
+    }
+}
+
+/// Energy, internal force and tangent of one element at local unknowns `q` (20), the rotation
+/// unknowns incremental from the nodes' current `triads` (`(V_1, V_2, V_n)` per node; the
+/// reference ones of `geometry` before any update, [`super::rotations`]), St.
+/// Venant-Kirchhoff.
 pub fn element_response(
     geometry: &Mitc4Geometry,
+    triads: &[[Vector3<f64>; 3]; 4],
     material: &ShellMaterial,
     q: &[f64],
     want_tangent: bool,
 ) -> (f64, SMatrix<f64, ELEMENT_DOFS, 1>, Square) {
-    let deformed = Deformed::new(geometry, q);
-    let d = material.d_matrix();
+    element_response_with_law(
+        geometry,
+        triads,
+        material,
+        &ShellLaw::SaintVenantKirchhoff,
+        q,
+        want_tangent,
+    )
+}
+
+/// [`element_response`] with the material law `law` (energy NaN where the law is undefined).
+pub fn element_response_with_law(
+    geometry: &Mitc4Geometry,
+    triads: &[[Vector3<f64>; 3]; 4],
+    material: &ShellMaterial,
+    law: &ShellLaw,
+    q: &[f64],
+    want_tangent: bool,
+) -> (f64, SMatrix<f64, ELEMENT_DOFS, 1>, Square) {
+    let deformed = Deformed::new(geometry, triads, q);
     let g = 1.0 / 3.0_f64.sqrt();
     let mut energy = 0.0;
     let mut force = SMatrix::<f64, ELEMENT_DOFS, 1>::zeros();
@@ -241,8 +326,8 @@ pub fn element_response(
                 let p = deformed.mitc_strains(r, s, t);
                 let e_cov = SMatrix::<f64, 5, 1>::from_column_slice(&p.e);
                 let eps = transform * e_cov;
-                let sigma = d * eps;
-                energy += 0.5 * eps.dot(&sigma) * det;
+                let (w, sigma, d) = law.evaluate(material, &eps);
+                energy += w * det;
                 let mut de = SMatrix::<f64, 5, ELEMENT_DOFS>::zeros();
                 for k in 0..5 {
                     de.set_row(k, &p.de[k]);
@@ -263,12 +348,41 @@ pub fn element_response(
 }
 
 /// The nonlinear shell as an [`ElementKernel`] on the full nodal unknowns
-/// (`NODE_DOFS × n_nodes`, node-major; constraints are the caller's).
+/// (`NODE_DOFS × n_nodes`, node-major; constraints are the caller's), the rotation unknowns
+/// incremental from `triads`.
 pub struct NonlinearShellKernel<'a> {
     pub structure: &'a ShellStructure,
+    pub triads: &'a NodalTriads,
 }
 
 impl NonlinearShellKernel<'_> {
+    fn response(
+        &self,
+        element: usize,
+        q: &[f64],
+        want_tangent: bool,
+    ) -> Result<(f64, SMatrix<f64, ELEMENT_DOFS, 1>, Square), KernelError> {
+        self.check(element, q)?;
+        let g = self.structure.geometry(element);
+        let triads = self
+            .structure
+            .element_nodes(element)
+            .map(|n| self.triads.triad(n));
+        let response = element_response_with_law(
+            &g,
+            &triads,
+            self.structure.material(),
+            &self.structure.law(),
+            q,
+            want_tangent,
+        );
+        if response.0.is_finite() {
+            Ok(response)
+        } else {
+            Err(KernelError::NonFinite { element })
+        }
+    }
+
     fn check(&self, element: usize, q: &[f64]) -> Result<(), KernelError> {
         if q.iter().all(|v| v.is_finite()) {
             Ok(())
@@ -295,9 +409,7 @@ impl ElementKernel for NonlinearShellKernel<'_> {
     }
 
     fn energy(&self, element: usize, q: &[f64]) -> Result<f64, KernelError> {
-        self.check(element, q)?;
-        let g = self.structure.geometry(element);
-        Ok(element_response(&g, self.structure.material(), q, false).0)
+        Ok(self.response(element, q, false)?.0)
     }
 
     fn internal_force_into(
@@ -306,9 +418,7 @@ impl ElementKernel for NonlinearShellKernel<'_> {
         q: &[f64],
         force: &mut [f64],
     ) -> Result<(), KernelError> {
-        self.check(element, q)?;
-        let g = self.structure.geometry(element);
-        let (_, f, _) = element_response(&g, self.structure.material(), q, false);
+        let (_, f, _) = self.response(element, q, false)?;
         force.copy_from_slice(f.as_slice());
         Ok(())
     }
@@ -319,9 +429,7 @@ impl ElementKernel for NonlinearShellKernel<'_> {
         q: &[f64],
         stiffness: &mut [f64],
     ) -> Result<(), KernelError> {
-        self.check(element, q)?;
-        let g = self.structure.geometry(element);
-        let (_, _, k) = element_response(&g, self.structure.material(), q, true);
+        let (_, _, k) = self.response(element, q, true)?;
         for a in 0..ELEMENT_DOFS {
             for b in 0..ELEMENT_DOFS {
                 stiffness[a * ELEMENT_DOFS + b] = k[(a, b)];
@@ -337,9 +445,7 @@ impl ElementKernel for NonlinearShellKernel<'_> {
         force: &mut [f64],
         stiffness: &mut [f64],
     ) -> Result<(), KernelError> {
-        self.check(element, q)?;
-        let g = self.structure.geometry(element);
-        let (_, f, k) = element_response(&g, self.structure.material(), q, true);
+        let (_, f, k) = self.response(element, q, true)?;
         force.copy_from_slice(f.as_slice());
         for a in 0..ELEMENT_DOFS {
             for b in 0..ELEMENT_DOFS {

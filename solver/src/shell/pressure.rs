@@ -17,13 +17,48 @@
 use super::mitc4::{ELEMENT_DOFS, NODE_DOFS};
 use super::model::ShellStructure;
 use super::nonlinear::director;
+use super::rotations::NodalTriads;
 use super::volume::{element_volume, element_volume_gradient, element_volume_hessian};
 use crate::assembly::{ElementKernel, KernelError};
 use nalgebra::{SMatrix, Vector3};
 
+/// The inner-surface point of one node, `y = X + u − ½ h d(α, β)`, its Jacobian in the node's
+/// unknowns `[u_x, u_y, u_z, α, β]` and its second derivatives `∂²y/∂(α, β)²`.
+pub(crate) struct InnerPoint {
+    pub y: Vector3<f64>,
+    pub jacobian: SMatrix<f64, 3, NODE_DOFS>,
+    pub second: [[Vector3<f64>; 2]; 2],
+}
+
+/// [`InnerPoint`] of `node` at its unknowns `q` (5), rotations incremental from `triads`.
+pub(crate) fn inner_point(
+    structure: &ShellStructure,
+    triads: &NodalTriads,
+    node: usize,
+    q: &[f64],
+) -> InnerPoint {
+    let half = 0.5 * structure.thickness();
+    let [v1, v2, vn] = triads.triad(node);
+    let d = director(v1, v2, vn, q[3], q[4]);
+    let x = Vector3::from(structure.node(node));
+    let mut jacobian = SMatrix::<f64, 3, NODE_DOFS>::zeros();
+    for k in 0..3 {
+        jacobian[(k, k)] = 1.0;
+        jacobian[(k, 3)] = -half * d.dd[0][k];
+        jacobian[(k, 4)] = -half * d.dd[1][k];
+    }
+    InnerPoint {
+        y: x + Vector3::new(q[0], q[1], q[2]) - half * d.d,
+        jacobian,
+        second: d.ddd.map(|row| row.map(|v| -half * v)),
+    }
+}
+
 /// Uniform pressure `pressure` (Pa) on the inner surface of `structure`.
 pub struct PressureKernel<'a> {
     pub structure: &'a ShellStructure,
+    /// The nodes' current triads (rotation unknowns incremental from them).
+    pub triads: &'a NodalTriads,
     pub pressure: f64,
 }
 
@@ -41,22 +76,19 @@ impl PressureKernel<'_> {
         if !q.iter().all(|v| v.is_finite()) {
             return Err(KernelError::NonFinite { element });
         }
-        let g = self.structure.geometry(element);
-        let half = 0.5 * g.thickness;
         let mut y = [Vector3::zeros(); 4];
         let mut jac = Jacobian::zeros();
         let mut second = [[[Vector3::zeros(); 2]; 2]; 4];
-        for a in 0..4 {
+        for (a, &node) in self.structure.element_nodes(element).iter().enumerate() {
             let c = NODE_DOFS * a;
-            let d = director(g.v1[a], g.v2[a], g.vn[a], q[c + 3], q[c + 4]);
-            let u = Vector3::new(q[c], q[c + 1], q[c + 2]);
-            y[a] = g.x[a] + u - half * d.d;
+            let point = inner_point(self.structure, self.triads, node, &q[c..c + NODE_DOFS]);
+            y[a] = point.y;
             for k in 0..3 {
-                jac[(3 * a + k, c + k)] = 1.0;
-                jac[(3 * a + k, c + 3)] = -half * d.dd[0][k];
-                jac[(3 * a + k, c + 4)] = -half * d.dd[1][k];
+                for l in 0..NODE_DOFS {
+                    jac[(3 * a + k, c + l)] = point.jacobian[(k, l)];
+                }
             }
-            second[a] = d.ddd.map(|row| row.map(|v| -half * v));
+            second[a] = point.second;
         }
         Ok((y, jac, second))
     }
@@ -163,8 +195,10 @@ mod tests {
         // The coarsest sphere: the energy differences of the force check lose digits to the
         // sum over all elements (2.5e-8 here, 1.0e-7 at n = 2), the tangent check does not.
         let s = closed_sphere(1);
+        let triads = NodalTriads::reference(&s);
         let kernel = PressureKernel {
             structure: &s,
+            triads: &triads,
             pressure: 1.0e3,
         };
         let n = NODE_DOFS * s.n_nodes();
@@ -195,8 +229,10 @@ mod tests {
     fn at_rest_the_load_potential_is_the_inner_volume() {
         // The closed sphere of radius 1 with h = 0.1: inner radius 0.95.
         let s = closed_sphere(2);
+        let triads = NodalTriads::reference(&s);
         let kernel = PressureKernel {
             structure: &s,
+            triads: &triads,
             pressure: 2.0,
         };
         let state = vec![0.0; NODE_DOFS * s.n_nodes()];

@@ -3,8 +3,9 @@
 
 use super::*;
 use crate::assembly::testing::check_kernels;
-use crate::assembly::{assemble_dense_tangent, assemble_residual_into, total_energy};
-use nalgebra::{DMatrix, DVector, Rotation3};
+use crate::assembly::{assemble_residual_into, total_energy};
+use crate::shell::newton::ShellNewton;
+use nalgebra::Rotation3;
 
 fn material(nu: f64) -> ShellMaterial {
     ShellMaterial {
@@ -59,7 +60,9 @@ fn at_rest_the_tangent_is_the_linear_stiffness() {
     let s = patch();
     for element in 0..s.n_elements() {
         let g = s.geometry(element);
-        let (energy, force, k) = element_response(&g, s.material(), &[0.0; ELEMENT_DOFS], true);
+        let triads = s.element_nodes(element).map(|n| s.triad(n));
+        let (energy, force, k) =
+            element_response(&g, &triads, s.material(), &[0.0; ELEMENT_DOFS], true);
         let linear = g.stiffness(s.material());
         let scale = linear.abs().max();
         assert!(energy.abs() < 1e-20 && force.abs().max() < 1e-12 * scale);
@@ -74,7 +77,11 @@ fn at_rest_the_tangent_is_the_linear_stiffness() {
 #[test]
 fn tangent_and_force_match_finite_differences() {
     let s = patch();
-    let kernel = NonlinearShellKernel { structure: &s };
+    let triads = NodalTriads::reference(&s);
+    let kernel = NonlinearShellKernel {
+        structure: &s,
+        triads: &triads,
+    };
     let n = NODE_DOFS * s.n_nodes();
     let classes: Vec<usize> = (0..n).map(|i| usize::from(i % NODE_DOFS >= 3)).collect();
     let steps = vec![1e-6; n];
@@ -99,10 +106,66 @@ fn tangent_and_force_match_finite_differences() {
     }
 }
 
+/// Folding the rotations into the triads changes the parametrisation, not the configuration:
+/// the energy and every director are unchanged, and on the updated triads the force and
+/// tangent are still the exact derivatives (finite differences), now about a rotated state.
+#[test]
+fn the_rotation_update_keeps_the_configuration_and_the_exact_tangent() {
+    let s = patch();
+    let n = NODE_DOFS * s.n_nodes();
+    let noise = pseudo_random(n, 5);
+    let mut state: Vec<f64> = (0..n)
+        .map(|i| if i % NODE_DOFS < 3 { 0.05 } else { 2.0 } * noise[i])
+        .collect();
+    let mut triads = NodalTriads::reference(&s);
+    let before = {
+        let kernel = NonlinearShellKernel {
+            structure: &s,
+            triads: &triads,
+        };
+        total_energy(&[&kernel], &state).unwrap()
+    };
+    let directors: Vec<Vector3<f64>> = (0..s.n_nodes())
+        .map(|a| triads.director(a, &state))
+        .collect();
+    let largest = triads.update(&mut state);
+    assert!(largest > 0.5, "{largest}");
+    assert!((0..n).all(|i| i % NODE_DOFS < 3 || state[i] == 0.0));
+    for (a, d) in directors.iter().enumerate() {
+        assert!((triads.director(a, &state) - d).norm() < 1e-14);
+        let [v1, v2, vn] = triads.triad(a);
+        let frame = nalgebra::Matrix3::from_columns(&[v1, v2, vn]);
+        assert!((frame.transpose() * frame - nalgebra::Matrix3::identity()).norm() < 1e-14);
+        assert!((frame.determinant() - 1.0).abs() < 1e-14);
+    }
+    let kernel = NonlinearShellKernel {
+        structure: &s,
+        triads: &triads,
+    };
+    let after = total_energy(&[&kernel], &state).unwrap();
+    assert!(
+        (after - before).abs() < 1e-12 * before,
+        "{after} vs {before}"
+    );
+    let noise = pseudo_random(n, 9);
+    let perturbed: Vec<f64> = (0..n).map(|i| state[i] + 0.3 * noise[i]).collect();
+    let classes: Vec<usize> = (0..n).map(|i| usize::from(i % NODE_DOFS >= 3)).collect();
+    let check = check_kernels(&[&kernel], &perturbed, &vec![1e-6; n], &classes, true);
+    println!("updated triads: {check:?}");
+    assert!(
+        check.force_error < 1e-7 && check.tangent_error < 1e-7,
+        "{check:?}"
+    );
+}
+
 #[test]
 fn a_finite_rigid_rotation_costs_no_energy() {
     let s = patch();
-    let kernel = NonlinearShellKernel { structure: &s };
+    let triads = NodalTriads::reference(&s);
+    let kernel = NonlinearShellKernel {
+        structure: &s,
+        triads: &triads,
+    };
     let rotation = Rotation3::from_scaled_axis(Vector3::new(0.7, -0.4, 0.9));
     let shift = Vector3::new(0.3, -0.2, 0.1);
     let mut state = vec![0.0; NODE_DOFS * s.n_nodes()];
@@ -137,40 +200,6 @@ fn a_finite_rigid_rotation_costs_no_energy() {
     assemble_residual_into(&[&kernel], &strained, &mut reference_force).unwrap();
     let fmax = reference_force.iter().fold(0.0_f64, |m, f| m.max(f.abs()));
     assert!(force.iter().all(|f| f.abs() < 1e-9 * fmax));
-}
-
-/// Newton on the free unknowns of `s` for `force(state) = load`, dense LU, from `state`;
-/// the number of iterations, `None` if 30 do not bring the residual below 1e-8 of the load.
-fn newton(
-    s: &ShellStructure,
-    kernel: &NonlinearShellKernel,
-    load: &[f64],
-    state: &mut [f64],
-) -> Option<usize> {
-    let free: Vec<usize> = (0..state.len()).filter(|&i| !s.fixed()[i]).collect();
-    let load_norm = load.iter().map(|f| f * f).sum::<f64>().sqrt();
-    for iteration in 0..30 {
-        let mut r = vec![0.0; state.len()];
-        assemble_residual_into(&[kernel], state, &mut r).unwrap();
-        let residual = DVector::from_iterator(free.len(), free.iter().map(|&i| r[i] - load[i]));
-        if std::env::var("SHELL_NEWTON_TRACE").is_ok() {
-            eprintln!(
-                "iteration {iteration}: residual {:e}",
-                residual.norm() / load_norm
-            );
-        }
-        // The round-off floor of the stiff membrane forces is about 2e-9 of the load here.
-        if residual.norm() < 1e-8 * load_norm {
-            return Some(iteration);
-        }
-        let k = assemble_dense_tangent(&[kernel], state).unwrap();
-        let kf = DMatrix::from_fn(free.len(), free.len(), |a, b| k[(free[a], free[b])]);
-        let delta = kf.lu().solve(&(-residual))?;
-        for (a, &i) in free.iter().enumerate() {
-            state[i] += delta[a];
-        }
-    }
-    None
 }
 
 /// A cantilever strip of `n` × 1 elements along x in the xy plane, clamped at x = 0.
@@ -243,7 +272,8 @@ fn cantilever_under_end_shear_follows_the_elastica() {
     let (length, width, t, e) = (10.0, 1.0, 0.1, 1.2e6);
     let s = strip(length, width, t, e, 16);
     let ei = e * width * t.powi(3) / 12.0;
-    let kernel = NonlinearShellKernel { structure: &s };
+    let mut newton = ShellNewton::default();
+    let mut triads = NodalTriads::reference(&s);
     let n_dofs = NODE_DOFS * s.n_nodes();
     let tip = [32, 33];
     let mut state = vec![0.0; n_dofs];
@@ -254,8 +284,9 @@ fn cantilever_under_end_shear_follows_the_elastica() {
         for &node in &tip {
             load[NODE_DOFS * node + 2] = -0.5 * p;
         }
-        newton(&s, &kernel, &load, &mut state)
-            .unwrap_or_else(|| panic!("P = {p}: Newton did not converge"));
+        newton
+            .solve(&s, &mut triads, &load, None, &mut state)
+            .unwrap_or_else(|e| panic!("P = {p}: {e}"));
         let (u_exact, w_exact) = elastica_end_load(p / ei, length);
         let (u_tip, w_tip) = (state[NODE_DOFS * tip[0]], -state[NODE_DOFS * tip[0] + 2]);
         let (eu, ew) = ((u_tip / u_exact - 1.0).abs(), (w_tip / w_exact - 1.0).abs());
@@ -268,53 +299,33 @@ fn cantilever_under_end_shear_follows_the_elastica() {
     assert!(worst.0 < 0.02 && worst.1 < 0.02, "{worst:?}");
 }
 
-/// Cantilever strip under end moment (Sze, Liu & Lo 2004 §3.2: L = 12, b = 1, t = 0.1,
-/// E = 1.2e6, ν = 0, 16 × 1 elements), Newton on the free unknowns with a dense solve; tip
-/// displacements against the elastica `u = L(sin φ/φ − 1)`, `w = L(1 − cos φ)/φ`,
-/// `φ = ML/EI`, for tip rotations up to 0.9π (below the parametrisation's limit π).
-#[test]
-fn cantilever_under_end_moment_follows_the_elastica() {
+/// The cantilever strip of Sze, Liu & Lo (2004) §3.2 (L = 12, b = 1, t = 0.1, E = 1.2e6,
+/// ν = 0) on `n` × 1 elements under end moment, 20 equal increments to `M_max = 2π EI/L`
+/// (the strip rolled into a full circle), by the sparse driver with the rotation update: the
+/// largest tip error over the path relative to L against the elastica `u = L(sin φ/φ − 1)`,
+/// `w = L(1 − cos φ)/φ`, `φ = ML/EI`, and the tip director at the end.
+fn end_moment_path(n: usize) -> (f64, Vector3<f64>) {
     let (length, width, t, e) = (12.0, 1.0, 0.1, 1.2e6);
-    let n = 16;
-    let mut nodes = Vec::new();
-    for i in 0..=n {
-        for j in 0..=1 {
-            nodes.push([length * i as f64 / n as f64, width * j as f64, 0.0]);
-        }
-    }
-    let normals = vec![[0.0, 0.0, 1.0]; nodes.len()];
-    let quads: Vec<[usize; 4]> = (0..n)
-        .map(|i| [2 * i, 2 * i + 2, 2 * i + 3, 2 * i + 1])
-        .collect();
-    let m = ShellMaterial {
-        young_modulus: e,
-        poisson_ratio: 0.0,
-        shear_correction: 5.0 / 6.0,
-    };
-    let mut s = ShellStructure::try_new(&nodes, &normals, &quads, t, m, [1.0, 0.0, 0.0]).unwrap();
-    for node in [0, 1] {
-        for c in 0..3 {
-            s.fix_translation(node, c);
-        }
-        s.fix_rotation_about(node, [1.0, 0.0, 0.0]).unwrap();
-        s.fix_rotation_about(node, [0.0, 1.0, 0.0]).unwrap();
-    }
+    let s = strip(length, width, t, e, n);
     let ei = e * width * t.powi(3) / 12.0;
     let m_max = 2.0 * std::f64::consts::PI * ei / length;
-    let kernel = NonlinearShellKernel { structure: &s };
+    let mut newton = ShellNewton::default();
+    let mut triads = NodalTriads::reference(&s);
     let n_dofs = NODE_DOFS * s.n_nodes();
-    // V_1 = e_x × e_z = −e_y: a rotation +ψ about e_y is α = −ψ, so the moment's load on α is −M.
+    // V_1 = e_x × e_z = −e_y, kept by every update (the rotation is about it): a rotation +ψ
+    // about e_y is α = −ψ, so the moment's load on α is −M.
     let tip = [2 * n, 2 * n + 1];
     let mut state = vec![0.0; n_dofs];
     let mut worst = 0.0_f64;
-    for step in 1..=9 {
+    for step in 1..=20 {
         let moment = 0.05 * step as f64 * m_max;
         let mut load = vec![0.0; n_dofs];
         for &node in &tip {
             load[NODE_DOFS * node + 3] = -0.5 * moment;
         }
-        newton(&s, &kernel, &load, &mut state)
-            .unwrap_or_else(|| panic!("step {step}: Newton did not converge"));
+        let report = newton
+            .solve(&s, &mut triads, &load, None, &mut state)
+            .unwrap_or_else(|e| panic!("step {step}: {e}"));
         let phi = moment * length / ei;
         let (u_exact, w_exact) = (
             length * (phi.sin() / phi - 1.0),
@@ -324,10 +335,177 @@ fn cantilever_under_end_moment_follows_the_elastica() {
         let w_tip = -state[NODE_DOFS * tip[0] + 2];
         let error = ((u_tip - u_exact).abs().max((w_tip - w_exact).abs())) / length;
         println!(
-            "M/Mmax = {:.2}: u = {u_tip:.5} ({u_exact:.5}), w = {w_tip:.5} ({w_exact:.5}), error/L {error:.2e}",
-            moment / m_max
+            "{n} elements, M/Mmax = {:.2}: u = {u_tip:.5} ({u_exact:.5}), w = {w_tip:.5} \
+             ({w_exact:.5}), error/L {error:.2e}, {} iterations",
+            moment / m_max,
+            report.iterations
         );
         worst = worst.max(error);
     }
-    assert!(worst < 0.02, "{worst}");
+    (worst, triads.director(tip[0], &state))
+}
+
+/// The end-moment cantilever along its whole path (the strip rolled into a full circle): on
+/// Sze et al.'s 16 × 1 mesh and on 32 × 1, the worst error over the path falling at second
+/// order, within 2 % of L on 32 × 1; the tip director back at the reference one after the
+/// whole turn.
+#[test]
+fn cantilever_under_end_moment_rolls_into_a_full_circle() {
+    let (coarse, _) = end_moment_path(16);
+    let (fine, director) = end_moment_path(32);
+    println!(
+        "worst tip error / L: {coarse:.3e} (16 × 1), {fine:.3e} (32 × 1), ratio {:.2}",
+        coarse / fine
+    );
+    assert!(fine < 0.02, "{fine}");
+    assert!(coarse / fine > 3.0, "{coarse} vs {fine}");
+    assert!(
+        (director - Vector3::z()).norm() < 0.05,
+        "tip director {director:?}"
+    );
+}
+
+/// The neo-Hookean law: stress and tangent are the exact derivatives of the energy density
+/// (central differences at a finite strain); at small strain it is the plane-stress law with
+/// E = 3μ, ν = 0.5.
+#[test]
+fn neo_hookean_law_is_exact_and_reduces_to_plane_stress() {
+    let mu = 16.0e3;
+    let law = ShellLaw::NeoHookean { shear_modulus: mu };
+    let m = ShellMaterial {
+        young_modulus: 3.0 * mu,
+        poisson_ratio: 0.5,
+        shear_correction: 5.0 / 6.0,
+    };
+    let eps = SMatrix::<f64, 5, 1>::from_column_slice(&[0.4, -0.15, 0.3, 0.05, -0.08]);
+    let (_, sigma, d) = law.evaluate(&m, &eps);
+    let h = 1e-6;
+    let (mut serr, mut derr) = (0.0_f64, 0.0_f64);
+    for k in 0..5 {
+        let (mut plus, mut minus) = (eps, eps);
+        plus[k] += h;
+        minus[k] -= h;
+        let (wp, sp, _) = law.evaluate(&m, &plus);
+        let (wm, sm, _) = law.evaluate(&m, &minus);
+        serr = serr.max(((wp - wm) / (2.0 * h) - sigma[k]).abs());
+        derr = derr.max(((sp - sm) / (2.0 * h) - d.column(k)).abs().max());
+    }
+    println!(
+        "neo-Hookean law: stress error {:.1e}, tangent error {:.1e}",
+        serr / mu,
+        derr / mu
+    );
+    assert!(serr < 1e-8 * mu && derr < 1e-8 * mu);
+    assert!((d - d.transpose()).abs().max() < 1e-12 * mu);
+    let (_, _, d0) = law.evaluate(&m, &SMatrix::<f64, 5, 1>::zeros());
+    assert!(
+        (d0 - m.d_matrix()).abs().max() < 1e-12 * mu,
+        "{d0} vs {}",
+        m.d_matrix()
+    );
+    // det C ≤ 0: undefined, NaN.
+    let folded = SMatrix::<f64, 5, 1>::from_column_slice(&[-0.6, 0.0, 0.0, 0.0, 0.0]);
+    assert!(law.evaluate(&m, &folded).0.is_nan());
+}
+
+/// The neo-Hookean element: force and tangent exact (finite differences) at a large random
+/// state; at rest its tangent is the linear element's with E = 3μ, ν = 0.5.
+#[test]
+fn neo_hookean_element_tangent_matches_finite_differences() {
+    let mut s = patch();
+    s.set_neo_hookean(1.0e5).unwrap();
+    for element in 0..s.n_elements() {
+        let g = s.geometry(element);
+        let triads = s.element_nodes(element).map(|n| s.triad(n));
+        let (_, _, k) = element_response_with_law(
+            &g,
+            &triads,
+            s.material(),
+            &s.law(),
+            &[0.0; ELEMENT_DOFS],
+            true,
+        );
+        let linear = g.stiffness(s.material());
+        assert!((k - linear).abs().max() < 1e-10 * linear.abs().max());
+    }
+    let triads = NodalTriads::reference(&s);
+    let kernel = NonlinearShellKernel {
+        structure: &s,
+        triads: &triads,
+    };
+    let n = NODE_DOFS * s.n_nodes();
+    let noise = pseudo_random(n, 13);
+    let state: Vec<f64> = (0..n)
+        .map(|i| if i % NODE_DOFS < 3 { 0.1 } else { 1.0 } * noise[i])
+        .collect();
+    let classes: Vec<usize> = (0..n).map(|i| usize::from(i % NODE_DOFS >= 3)).collect();
+    let check = check_kernels(&[&kernel], &state, &vec![1e-6; n], &classes, true);
+    println!("neo-Hookean element: {check:?}");
+    assert!(
+        check.force_error < 1e-7 && check.tangent_error < 1e-7,
+        "{check:?}"
+    );
+}
+
+/// A neo-Hookean strip (4 × 1 elements, L = 4, b = 1, h = 0.1, μ = 16 kPa) stretched by an end
+/// force to λ = 2 in ten increments of the nominal force `F = μ (λ − λ⁻²) b h` of uniaxial
+/// plane stress with free lateral edges: tip displacement `(λ − 1) L` and width `b λ^(−1/2)`
+/// at every increment (the state is uniform, so the element is exact).
+#[test]
+fn neo_hookean_strip_follows_uniaxial_tension() {
+    let (length, width, t, mu) = (4.0, 1.0, 0.1, 16.0e3);
+    // The strip's mesh without its clamp: only the axial translations (and one lateral) held
+    // at the root; a membrane problem: no deflection, no rotation anywhere.
+    let base = strip(length, width, t, 3.0 * mu, 4);
+    let nodes: Vec<[f64; 3]> = (0..base.n_nodes()).map(|a| base.node(a)).collect();
+    let quads: Vec<[usize; 4]> = (0..base.n_elements())
+        .map(|e| base.element_nodes(e))
+        .collect();
+    let normals = vec![[0.0, 0.0, 1.0]; nodes.len()];
+    let mut s = ShellStructure::try_new(
+        &nodes,
+        &normals,
+        &quads,
+        t,
+        *base.material(),
+        [1.0, 0.0, 0.0],
+    )
+    .unwrap();
+    s.set_neo_hookean(mu).unwrap();
+    for node in 0..s.n_nodes() {
+        s.fix_translation(node, 2);
+        s.fix_rotation_about(node, [1.0, 0.0, 0.0]).unwrap();
+        s.fix_rotation_about(node, [0.0, 1.0, 0.0]).unwrap();
+    }
+    s.fix_translation(0, 0);
+    s.fix_translation(1, 0);
+    s.fix_translation(0, 1);
+    let mut newton = ShellNewton::default();
+    let mut triads = NodalTriads::reference(&s);
+    let n_dofs = NODE_DOFS * s.n_nodes();
+    let mut state = vec![0.0; n_dofs];
+    let mut worst = 0.0_f64;
+    for step in 1..=10 {
+        let lambda = 1.0 + 0.1 * step as f64;
+        let force = mu * (lambda - lambda.powi(-2)) * width * t;
+        let mut load = vec![0.0; n_dofs];
+        for node in [8, 9] {
+            load[NODE_DOFS * node] = 0.5 * force;
+        }
+        newton
+            .solve(&s, &mut triads, &load, None, &mut state)
+            .unwrap_or_else(|e| panic!("λ = {lambda}: {e}"));
+        let stretch = 1.0 + state[NODE_DOFS * 8] / length;
+        let lateral = 1.0 + (state[NODE_DOFS * 9 + 1] - state[NODE_DOFS * 8 + 1]) / width;
+        let errors = (
+            (stretch / lambda - 1.0).abs(),
+            (lateral * lambda.sqrt() - 1.0).abs(),
+        );
+        println!(
+            "λ = {lambda:.1}: stretch {stretch:.6}, width ratio {lateral:.6}, errors {:.1e} {:.1e}",
+            errors.0, errors.1
+        );
+        worst = worst.max(errors.0).max(errors.1);
+    }
+    assert!(worst < 1e-6, "{worst}");
 }

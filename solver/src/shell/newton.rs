@@ -1,0 +1,261 @@
+//! The sparse Newton driver of the nonlinear shell: equilibrium `f_int(q) + f_p(q) = f_ext` on
+//! the free unknowns for dead nodal loads `f_ext` and the follower chamber pressure `p`
+//! ([`super::pressure`]), with the incremental rotations folded into the nodal triads after
+//! every iteration ([`super::rotations`]).
+//!
+//! Linear algebra: the tangent is assembled into the fixed pattern of
+//! [`crate::assembly::SparseAssembler`] over all nodal unknowns; a fixed unknown's row and
+//! column are replaced by the identity (its residual zeroed), which leaves the free block
+//! unchanged. The tangent of conservative loads is symmetric, so it is factorised by
+//! [`SparseCholesky`] (faer's supernodal `L Lᵀ`, AMD ordering, symbolic analysis once); where
+//! it is not positive definite (past a limit or bifurcation point, where the equilibrium is
+//! unstable) by the assembler's sparse LU (COLAMD, symbolic analysis once), and the report says
+//! so: the Cholesky's failure is the stability test.
+//!
+//! Convergence: `|r_free| ≤ tolerance · max(|f_ext,free|, |f_p,free|)` (Euclidean norms), with
+//! `f_p` the pressure's nodal force at the current state.
+
+use super::cap::{CapPressureKernel, OpeningCap};
+use super::mitc4::NODE_DOFS;
+use super::model::{ShellError, ShellStructure};
+use super::nonlinear::NonlinearShellKernel;
+use super::pressure::PressureKernel;
+use super::rotations::NodalTriads;
+use crate::assembly::{assemble_residual_into, ElementKernel, KernelError, SparseAssembler};
+use crate::linalg::{LinearSolveError, SparseCholesky};
+
+/// Why a Newton solve of the shell failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ShellNewtonError {
+    #[error("element evaluation failed: {0}")]
+    Kernel(#[from] KernelError),
+    #[error("tangent could not be factorised: {0}")]
+    Solve(#[from] LinearSolveError),
+    #[error(
+        "Newton did not converge in {iterations} iterations (residual {residual:e} of the load)"
+    )]
+    NotConverged { iterations: usize, residual: f64 },
+    #[error("{0}")]
+    Shell(#[from] ShellError),
+}
+
+/// The chamber's follower pressure: `pressure` (Pa) on the inner surface, and on the cap of
+/// the opening if there is one (so that it is work-conjugate to the enclosed volume).
+#[derive(Debug, Clone, Copy)]
+pub struct Chamber<'a> {
+    pub pressure: f64,
+    pub cap: Option<&'a OpeningCap>,
+}
+
+/// What one converged solve did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NewtonReport {
+    /// Newton iterations (tangent factorisations).
+    pub iterations: usize,
+    /// Final residual relative to the load.
+    pub residual: f64,
+    /// Whether the last factorised tangent (free block) was positive definite; with
+    /// [`ShellNewton::check_stability`], the tangent at the solution.
+    pub positive_definite: bool,
+}
+
+/// The sparse Newton solver of one shell structure (pattern, slots of the constraints and
+/// symbolic factorisations built on the first solve and reused).
+pub struct ShellNewton {
+    /// Relative residual tolerance.
+    pub tolerance: f64,
+    /// Largest number of iterations per solve.
+    pub max_iterations: usize,
+    /// Evaluate the elements on the rayon pool.
+    pub parallel: bool,
+    /// Factorise the tangent at the solution too, so that the report's `positive_definite`
+    /// is the stability of the equilibrium found (one more Cholesky per solve).
+    pub check_stability: bool,
+    /// The patterns of the kernel sets used so far: without a chamber, with it, with it and
+    /// a cap.
+    assemblers: [Option<Assembly>; 3],
+    cholesky: SparseCholesky,
+}
+
+struct Assembly {
+    assembler: SparseAssembler,
+    /// Slots of the matrix in a fixed unknown's row or column (zeroed).
+    constrained: Vec<usize>,
+    /// Slots of the fixed unknowns' diagonal entries (set to one).
+    diagonal: Vec<usize>,
+    values: Vec<f64>,
+}
+
+impl Default for ShellNewton {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-8,
+            max_iterations: 30,
+            parallel: false,
+            check_stability: false,
+            assemblers: [None, None, None],
+            cholesky: SparseCholesky::default(),
+        }
+    }
+}
+
+impl Assembly {
+    fn new(structure: &ShellStructure, kernels: &[&dyn ElementKernel]) -> Self {
+        let n = NODE_DOFS * structure.n_nodes();
+        let assembler = SparseAssembler::new(n, kernels);
+        let fixed = structure.fixed();
+        let matrix = assembler.matrix();
+        let symbolic = matrix.symbolic();
+        let (mut constrained, mut diagonal) = (Vec::new(), Vec::new());
+        for col in 0..n {
+            for k in symbolic.col_ptr()[col]..symbolic.col_ptr()[col + 1] {
+                let row = symbolic.row_idx()[k];
+                if fixed[row] || fixed[col] {
+                    constrained.push(k);
+                    if row == col {
+                        diagonal.push(k);
+                    }
+                }
+            }
+        }
+        let nnz = assembler.nnz();
+        Self {
+            assembler,
+            constrained,
+            diagonal,
+            values: vec![0.0; nnz],
+        }
+    }
+
+    fn constrain(&mut self) {
+        self.values.copy_from_slice(self.assembler.values());
+        for &k in &self.constrained {
+            self.values[k] = 0.0;
+        }
+        for &k in &self.diagonal {
+            self.values[k] = 1.0;
+        }
+        self.assembler.set_values(&self.values);
+    }
+}
+
+fn norm(v: &[f64], fixed: &[bool]) -> f64 {
+    v.iter()
+        .zip(fixed)
+        .filter(|(_, &f)| !f)
+        .map(|(x, _)| x * x)
+        .sum::<f64>()
+        .sqrt()
+}
+
+impl ShellNewton {
+    /// Solves for equilibrium under the dead nodal loads `load` (generalised forces on the
+    /// nodal unknowns, node-major; moments on `α`, `β` act about the current `V_1`, `V_2`) and
+    /// the chamber's follower pressure (`None` for none), from
+    /// `state` (fixed unknowns must be zero) with `triads` the current triads; both are
+    /// updated to the solution (rotation unknowns zero, folded into the triads).
+    pub fn solve(
+        &mut self,
+        structure: &ShellStructure,
+        triads: &mut NodalTriads,
+        load: &[f64],
+        chamber: Option<Chamber>,
+        state: &mut [f64],
+    ) -> Result<NewtonReport, ShellNewtonError> {
+        let n = NODE_DOFS * structure.n_nodes();
+        assert!(
+            load.len() == n && state.len() == n,
+            "one value per nodal unknown"
+        );
+        let fixed = structure.fixed();
+        let load_norm = norm(load, fixed);
+        let mut residual = vec![0.0; n];
+        let mut pressure_force = vec![0.0; n];
+        let mut positive_definite = true;
+        let slot = match chamber {
+            None => 0,
+            Some(Chamber { cap: None, .. }) => 1,
+            Some(Chamber { cap: Some(_), .. }) => 2,
+        };
+        for iteration in 0..=self.max_iterations {
+            let shell = NonlinearShellKernel { structure, triads };
+            let wall = chamber.map(|c| PressureKernel {
+                structure,
+                triads,
+                pressure: c.pressure,
+            });
+            let lid = chamber.and_then(|c| {
+                c.cap.map(|cap| CapPressureKernel {
+                    structure,
+                    triads,
+                    cap,
+                    pressure: c.pressure,
+                })
+            });
+            let mut kernels: Vec<&dyn ElementKernel> = vec![&shell];
+            let mut loads: Vec<&dyn ElementKernel> = Vec::new();
+            if let Some(w) = &wall {
+                kernels.push(w);
+                loads.push(w);
+            }
+            if let Some(l) = &lid {
+                kernels.push(l);
+                loads.push(l);
+            }
+            let assembly =
+                self.assemblers[slot].get_or_insert_with(|| Assembly::new(structure, &kernels));
+            if self.parallel {
+                assembly
+                    .assembler
+                    .assemble_parallel(&kernels, state, &mut residual)?;
+            } else {
+                assembly
+                    .assembler
+                    .assemble(&kernels, state, &mut residual)?;
+            }
+            let mut reference = load_norm;
+            if !loads.is_empty() {
+                assemble_residual_into(&loads, state, &mut pressure_force)?;
+                reference = reference.max(norm(&pressure_force, fixed));
+            }
+            for i in 0..n {
+                residual[i] = if fixed[i] { 0.0 } else { residual[i] - load[i] };
+            }
+            let relative = norm(&residual, fixed) / reference.max(f64::MIN_POSITIVE);
+            if std::env::var_os("SHELL_NEWTON_TRACE").is_some() {
+                eprintln!("shell Newton iteration {iteration}: residual {relative:.3e}");
+            }
+            if relative <= self.tolerance {
+                if self.check_stability {
+                    assembly.constrain();
+                    positive_definite =
+                        self.cholesky.factorise(assembly.assembler.matrix()).is_ok();
+                }
+                return Ok(NewtonReport {
+                    iterations: iteration,
+                    residual: relative,
+                    positive_definite,
+                });
+            }
+            if iteration == self.max_iterations {
+                return Err(ShellNewtonError::NotConverged {
+                    iterations: iteration,
+                    residual: relative,
+                });
+            }
+            assembly.constrain();
+            residual.iter_mut().for_each(|r| *r = -*r);
+            positive_definite = self.cholesky.factorise(assembly.assembler.matrix()).is_ok();
+            if positive_definite {
+                self.cholesky.solve_in_place(&mut residual)?;
+            } else {
+                assembly.assembler.solve_in_place(&mut residual)?;
+            }
+            for i in 0..n {
+                state[i] += residual[i];
+            }
+            triads.update(state);
+        }
+        unreachable!("the loop returns")
+    }
+}
