@@ -54,8 +54,9 @@ pub struct NewtonReport {
     pub iterations: usize,
     /// Final residual relative to the load.
     pub residual: f64,
-    /// Whether the last factorised tangent (free block) was positive definite; with
-    /// [`ShellNewton::check_stability`], the tangent at the solution.
+    /// Whether the last factorised tangent (free block) was positive definite (`true` if the
+    /// solve factorised none); with [`ShellNewton::check_stability`], the tangent at the
+    /// solution.
     pub positive_definite: bool,
 }
 
