@@ -149,3 +149,55 @@ fn closed_sphere_compliance_along_the_nonlinear_path() {
     assert!((compliance / membrane - 1.0).abs() < 0.01);
     assert!(asymmetry.abs() < 1e-2);
 }
+
+/// The driver's rayon element evaluation gives the serial solve bitwise (the assembler sums in
+/// element order either way): a capped capsule quarter (n = 4) under 50 Pa.
+#[test]
+fn parallel_and_serial_solves_agree_bitwise() {
+    let mesh = capsule_mesh(&CapsuleParams {
+        mid_radius: 1.0,
+        cylinder_length: 2.0,
+        nozzle_radius: 0.4,
+        cable_section_x: 0.0,
+        n_cables: 4,
+        refinement: 4,
+        sector: Sector::Quarter,
+    })
+    .unwrap();
+    let material = ShellMaterial {
+        young_modulus: 1.0e6,
+        poisson_ratio: 0.5,
+        shear_correction: 5.0 / 6.0,
+    };
+    let mut s = ShellStructure::try_new(
+        &mesh.nodes,
+        &mesh.normals,
+        &mesh.quads,
+        0.05,
+        material,
+        [1.0, 0.0, 0.0],
+    )
+    .unwrap();
+    s.set_neo_hookean(1.0e4).unwrap();
+    for plane in &mesh.symmetry_planes {
+        for &node in &plane.nodes {
+            s.fix_symmetry(node, plane.normal()).unwrap();
+        }
+    }
+    for &node in &mesh.nozzle_nodes {
+        s.clamp(node);
+    }
+    let cap = OpeningCap::try_new(&mesh.nozzle_nodes, false, &mesh.quads).unwrap();
+    assert!(mesh.n_elements() >= 128, "{} elements", mesh.n_elements());
+    let mut results = Vec::new();
+    for parallel in [false, true] {
+        let mut path = PressurePath::new(&s, Some(&cap));
+        path.newton.parallel = parallel;
+        let mut state = path.reference();
+        let point = path.solve(&mut state, 50.0).unwrap();
+        results.push((point, state.state));
+    }
+    assert_eq!(results[0].0, results[1].0);
+    assert!(results[0].1 == results[1].1, "states differ");
+    assert!(results[0].0.volume > 0.0 && results[0].0.iterations > 1);
+}
