@@ -36,6 +36,47 @@ pub struct ElementStrains {
 
 /// Kinematics of one element (see the module docs).
 pub fn element_strains(length: f64, chord_angle: f64, q: &[f64]) -> ElementStrains {
+    let (strain, b, frame) = first_order_strains(length, chord_angle, q);
+    let h = strain_hessians(length, strain, frame);
+    ElementStrains { strain, b, h }
+}
+
+/// `H[k][a][b] = ∂²e_k/∂q_a∂q_b` from the strains and the frame `[t, n]` of
+/// [`first_order_strains`].
+fn strain_hessians(length: f64, strain: [f64; 3], [t, n]: [[f64; 2]; 2]) -> [[[f64; 6]; 6]; 3] {
+    let [eps, gam, _] = strain;
+    let inv_l = 1.0 / length;
+    let mut h = [[[0.0; 6]; 6]; 3];
+    for (node_offset, sign) in [(0usize, -1.0), (3usize, 1.0)] {
+        for comp in 0..2 {
+            let a = node_offset + comp;
+            for theta in [2usize, 5usize] {
+                let he = sign * n[comp] * 0.5 * inv_l;
+                let hg = -sign * t[comp] * 0.5 * inv_l;
+                h[0][a][theta] = he;
+                h[0][theta][a] = he;
+                h[1][a][theta] = hg;
+                h[1][theta][a] = hg;
+            }
+        }
+    }
+    for i in [2usize, 5usize] {
+        for j in [2usize, 5usize] {
+            h[0][i][j] = -0.25 * (1.0 + eps);
+            h[1][i][j] = -0.25 * gam;
+        }
+    }
+    h
+}
+
+/// The strains `[ε, γ, κ]`, their gradient `B` and the frame `[t, n]` of one element: what a
+/// force needs; the Hessians (the tangent's geometric part) are [`element_strains`]' extra.
+/// A residual-only pass skips them, with bitwise the same strains and gradient.
+pub fn first_order_strains(
+    length: f64,
+    chord_angle: f64,
+    q: &[f64],
+) -> ([f64; 3], [[f64; 6]; 3], [[f64; 2]; 2]) {
     let inv_l = 1.0 / length;
     let d = [(q[3] - q[0]) * inv_l, (q[4] - q[1]) * inv_l];
     let psi = chord_angle + 0.5 * (q[2] + q[5]);
@@ -63,31 +104,7 @@ pub fn element_strains(length: f64, chord_angle: f64, q: &[f64]) -> ElementStrai
         -0.5 * (1.0 + eps),
     ];
     b[2] = [0.0, 0.0, -inv_l, 0.0, 0.0, inv_l];
-    let mut h = [[[0.0; 6]; 6]; 3];
-    for (node_offset, sign) in [(0usize, -1.0), (3usize, 1.0)] {
-        for comp in 0..2 {
-            let a = node_offset + comp;
-            for theta in [2usize, 5usize] {
-                let he = sign * n[comp] * 0.5 * inv_l;
-                let hg = -sign * t[comp] * 0.5 * inv_l;
-                h[0][a][theta] = he;
-                h[0][theta][a] = he;
-                h[1][a][theta] = hg;
-                h[1][theta][a] = hg;
-            }
-        }
-    }
-    for i in [2usize, 5usize] {
-        for j in [2usize, 5usize] {
-            h[0][i][j] = -0.25 * (1.0 + eps);
-            h[1][i][j] = -0.25 * gam;
-        }
-    }
-    ElementStrains {
-        strain: [eps, gam, kap],
-        b,
-        h,
-    }
+    ([eps, gam, kap], b, [t, n])
 }
 
 /// Viscous part of the wall kernel: the velocity as an affine function of the state.
@@ -152,11 +169,11 @@ impl<'a> WallKernel<'a> {
     }
 
     /// Viscous section stresses `σ_v = τ C₀ B v` of `element` (zero without viscosity).
-    fn viscous_stress(&self, k: &ElementStrains, v: &[f64; 6]) -> [f64; 3] {
+    fn viscous_stress(&self, b: &[[f64; 6]; 3], v: &[f64; 6]) -> [f64; 3] {
         let tau = self.ring.section_law.relaxation_time();
         let c0 = self.ring.section_law.small_strain_stiffness();
         std::array::from_fn(|i| {
-            let rate: f64 = (0..6).map(|a| k.b[i][a] * v[a]).sum();
+            let rate: f64 = (0..6).map(|a| b[i][a] * v[a]).sum();
             tau * c0[i] * rate
         })
     }
@@ -217,7 +234,8 @@ impl ElementKernel for WallKernel<'_> {
 }
 
 impl WallKernel<'_> {
-    /// Force and/or tangent of `element` from one kinematic and constitutive evaluation.
+    /// Force and/or tangent of `element` from one kinematic and constitutive evaluation (the
+    /// strain Hessians only when the tangent is asked for).
     fn evaluate(
         &self,
         element: usize,
@@ -226,39 +244,40 @@ impl WallKernel<'_> {
         stiffness: Option<&mut [f64]>,
     ) -> Result<(), KernelError> {
         let g = self.ring.elements[element];
-        let k = element_strains(g.length, g.chord_angle, local_state);
+        let (strain, b, frame) = first_order_strains(g.length, g.chord_angle, local_state);
         let response = self
             .ring
             .section_law
-            .evaluate(k.strain)
+            .evaluate(strain)
             .map_err(|stretch| KernelError::NonPositiveStretch { element, stretch })?;
         let c = response.tangent;
         let mut sigma = response.stress;
         let viscous = self.local_velocity(element, local_state);
         if let Some((v, _)) = viscous {
-            let sv = self.viscous_stress(&k, &v);
+            let sv = self.viscous_stress(&b, &v);
             for i in 0..3 {
                 sigma[i] += sv[i];
             }
         }
         if let Some(force) = force {
             for (a, f) in force.iter_mut().enumerate() {
-                *f = g.length * (0..3).map(|i| k.b[i][a] * sigma[i]).sum::<f64>();
+                *f = g.length * (0..3).map(|i| b[i][a] * sigma[i]).sum::<f64>();
             }
         }
         let Some(stiffness) = stiffness else {
             return Ok(());
         };
+        let h = strain_hessians(g.length, strain, frame);
         for a in 0..6 {
-            for b in 0..6 {
+            for bb in 0..6 {
                 let mut value = 0.0;
                 for i in 0..3 {
-                    value += sigma[i] * k.h[i][a][b];
+                    value += sigma[i] * h[i][a][bb];
                     for j in 0..3 {
-                        value += k.b[i][a] * c[i][j] * k.b[j][b];
+                        value += b[i][a] * c[i][j] * b[j][bb];
                     }
                 }
-                stiffness[a * 6 + b] = g.length * value;
+                stiffness[a * 6 + bb] = g.length * value;
             }
         }
         if let Some((v, rate)) = viscous {
@@ -268,11 +287,11 @@ impl WallKernel<'_> {
                 // ∂ė_i/∂q_b = (H_i v)_b + c_v B_ib.
                 let mut de = [0.0; 6];
                 for (bb, de_b) in de.iter_mut().enumerate() {
-                    *de_b = (0..6).map(|m| k.h[i][bb][m] * v[m]).sum::<f64>() + rate * k.b[i][bb];
+                    *de_b = (0..6).map(|m| h[i][bb][m] * v[m]).sum::<f64>() + rate * b[i][bb];
                 }
                 for a in 0..6 {
-                    for b in 0..6 {
-                        stiffness[a * 6 + b] += g.length * k.b[i][a] * tau * c0[i] * de[b];
+                    for bb in 0..6 {
+                        stiffness[a * 6 + bb] += g.length * b[i][a] * tau * c0[i] * de[bb];
                     }
                 }
             }
