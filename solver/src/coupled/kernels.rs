@@ -77,17 +77,7 @@ impl ElementKernel for ChamberCouplingKernel<'_> {
     ) -> Result<(), KernelError> {
         // The residual alone: no area Hessian (Newton's residual-only passes are most of the
         // coupled step's assemblies).
-        let area = self.area();
-        let q = &local[..6];
-        let w = self.ring.section.width;
-        let p = local[7];
-        let mut g = [0.0; 6];
-        area.internal_force_into(element, q, &mut g)?;
-        for a in 0..6 {
-            force[a] = -p * w * g[a];
-        }
-        force[6] = -ROW_WEIGHTS[fi::VOLUME] * w * area.energy(element, q)?;
-        force[7] = 0.0;
+        self.evaluate(element, local, force, None);
         Ok(())
     }
     fn stiffness_into(
@@ -106,16 +96,39 @@ impl ElementKernel for ChamberCouplingKernel<'_> {
         force: &mut [f64],
         stiffness: &mut [f64],
     ) -> Result<(), KernelError> {
-        self.internal_force_into(element, local, force)?;
-        let area = self.area();
+        self.evaluate(element, local, force, Some(stiffness));
+        Ok(())
+    }
+}
+
+impl ChamberCouplingKernel<'_> {
+    /// Force and, with `stiffness`, tangent of `element` from one evaluation of the element's
+    /// surface points (`SurfaceAreaKernel::area_gradient_hessian`).
+    fn evaluate(
+        &self,
+        element: usize,
+        local: &[f64],
+        force: &mut [f64],
+        stiffness: Option<&mut [f64]>,
+    ) {
         let q = &local[..6];
         let w = self.ring.section.width;
         let p = local[7];
         let wv = ROW_WEIGHTS[fi::VOLUME];
-        let mut g = [0.0; 6];
         let mut h = [0.0; 36];
-        area.internal_force_into(element, q, &mut g)?;
-        area.stiffness_into(element, q, &mut h)?;
+        let (area, g) = self.area().area_gradient_hessian(
+            element,
+            q,
+            stiffness.is_some().then_some(&mut h[..]),
+        );
+        for a in 0..6 {
+            force[a] = -p * w * g[a];
+        }
+        force[6] = -wv * w * area;
+        force[7] = 0.0;
+        let Some(stiffness) = stiffness else {
+            return;
+        };
         stiffness.iter_mut().for_each(|k| *k = 0.0);
         for a in 0..6 {
             for b in 0..6 {
@@ -124,7 +137,6 @@ impl ElementKernel for ChamberCouplingKernel<'_> {
             stiffness[a * 8 + 7] = -w * g[a];
             stiffness[6 * 8 + a] = -wv * w * g[a];
         }
-        Ok(())
     }
 }
 

@@ -63,53 +63,50 @@ impl<'a> SurfaceAreaKernel<'a> {
         }
         out
     }
-}
 
-impl ElementKernel for SurfaceAreaKernel<'_> {
-    fn n_elements(&self) -> usize {
-        self.ring.n_elements()
-    }
-
-    fn n_local_dofs(&self) -> usize {
-        6
-    }
-
-    fn local_dofs_into(&self, element: usize, dofs: &mut [usize]) {
-        let [i, j] = self.ring.mesh.elements[element];
-        dofs.copy_from_slice(&[3 * i, 3 * i + 1, 3 * i + 2, 3 * j, 3 * j + 1, 3 * j + 2]);
-    }
-
-    fn energy(&self, element: usize, local_state: &[f64]) -> Result<f64, KernelError> {
-        let [[pi, _, _], [pj, _, _]] = self.points(element, local_state);
-        Ok(self.scale * 0.5 * (pi[0] * pj[1] - pi[1] * pj[0]))
-    }
-
-    fn internal_force_into(
-        &self,
-        element: usize,
-        local_state: &[f64],
-        force: &mut [f64],
-    ) -> Result<(), KernelError> {
-        let [[pi, dpi, _], [pj, dpj, _]] = self.points(element, local_state);
+    /// `scale ∂A_e/∂q_e` from the element's [`Self::points`].
+    fn force_of(s: f64, points: &[[[f64; 2]; 3]; 2]) -> [f64; 6] {
+        let [[pi, dpi, _], [pj, dpj, _]] = *points;
         let ga = [0.5 * pj[1], -0.5 * pj[0]];
         let gb = [-0.5 * pi[1], 0.5 * pi[0]];
-        let s = self.scale;
-        force[0] = s * ga[0];
-        force[1] = s * ga[1];
-        force[2] = s * (ga[0] * dpi[0] + ga[1] * dpi[1]);
-        force[3] = s * gb[0];
-        force[4] = s * gb[1];
-        force[5] = s * (gb[0] * dpj[0] + gb[1] * dpj[1]);
-        Ok(())
+        [
+            s * ga[0],
+            s * ga[1],
+            s * (ga[0] * dpi[0] + ga[1] * dpi[1]),
+            s * gb[0],
+            s * gb[1],
+            s * (gb[0] * dpj[0] + gb[1] * dpj[1]),
+        ]
     }
 
-    fn stiffness_into(
+    /// `scale A_e` from the element's [`Self::points`].
+    fn energy_of(s: f64, points: &[[[f64; 2]; 3]; 2]) -> f64 {
+        let [[pi, _, _], [pj, _, _]] = *points;
+        s * 0.5 * (pi[0] * pj[1] - pi[1] * pj[0])
+    }
+
+    /// The element's area term `scale A_e`, its gradient and (when `hessian` is given) its
+    /// row-major Hessian, from one evaluation of the surface points (two `sin_cos`): what the
+    /// chamber coupling needs per element, bitwise the same as `energy`,
+    /// `internal_force_into` and `stiffness_into` separately.
+    pub fn area_gradient_hessian(
         &self,
         element: usize,
-        local_state: &[f64],
-        stiffness: &mut [f64],
-    ) -> Result<(), KernelError> {
-        let [[pi, dpi, ddpi], [pj, dpj, ddpj]] = self.points(element, local_state);
+        q: &[f64],
+        hessian: Option<&mut [f64]>,
+    ) -> (f64, [f64; 6]) {
+        let points = self.points(element, q);
+        if let Some(h) = hessian {
+            self.stiffness_of(&points, h);
+        }
+        (
+            Self::energy_of(self.scale, &points),
+            Self::force_of(self.scale, &points),
+        )
+    }
+
+    fn stiffness_of(&self, points: &[[[f64; 2]; 3]; 2], stiffness: &mut [f64]) {
+        let [[pi, dpi, ddpi], [pj, dpj, ddpj]] = *points;
         // J: rows p_i.x, p_i.y, p_j.x, p_j.y; columns the 6 local unknowns.
         let mut jac = [[0.0; 6]; 4];
         jac[0][0] = 1.0;
@@ -141,6 +138,50 @@ impl ElementKernel for SurfaceAreaKernel<'_> {
         let gb = [-0.5 * pi[1], 0.5 * pi[0]];
         stiffness[2 * 6 + 2] += s * (ga[0] * ddpi[0] + ga[1] * ddpi[1]);
         stiffness[5 * 6 + 5] += s * (gb[0] * ddpj[0] + gb[1] * ddpj[1]);
+    }
+}
+
+impl ElementKernel for SurfaceAreaKernel<'_> {
+    fn n_elements(&self) -> usize {
+        self.ring.n_elements()
+    }
+
+    fn n_local_dofs(&self) -> usize {
+        6
+    }
+
+    fn local_dofs_into(&self, element: usize, dofs: &mut [usize]) {
+        let [i, j] = self.ring.mesh.elements[element];
+        dofs.copy_from_slice(&[3 * i, 3 * i + 1, 3 * i + 2, 3 * j, 3 * j + 1, 3 * j + 2]);
+    }
+
+    fn energy(&self, element: usize, local_state: &[f64]) -> Result<f64, KernelError> {
+        Ok(Self::energy_of(
+            self.scale,
+            &self.points(element, local_state),
+        ))
+    }
+
+    fn internal_force_into(
+        &self,
+        element: usize,
+        local_state: &[f64],
+        force: &mut [f64],
+    ) -> Result<(), KernelError> {
+        force.copy_from_slice(&Self::force_of(
+            self.scale,
+            &self.points(element, local_state),
+        ));
+        Ok(())
+    }
+
+    fn stiffness_into(
+        &self,
+        element: usize,
+        local_state: &[f64],
+        stiffness: &mut [f64],
+    ) -> Result<(), KernelError> {
+        self.stiffness_of(&self.points(element, local_state), stiffness);
         Ok(())
     }
 }
