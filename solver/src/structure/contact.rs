@@ -192,6 +192,11 @@ pub fn scan(ring: &RingModel, params: &ContactParams, q: &[f64], max_gap: f64) -
         })
         .collect();
     boxes.sort_by(|x, y| x.0.total_cmp(&y.0));
+    // No box is wider than this: one that contains p[0] starts after p[0] − widest, so each
+    // node's sweep starts at p[0] − 2 widest (a margin for rounding; a binary search)
+    // instead of at the first box: O(log N) per node, not O(N), and the same boxes in the same
+    // order reach the tests below.
+    let widest = boxes.iter().fold(0.0_f64, |w, b| w.max(b.1 - b.0));
     let mut pairs = Vec::new();
     for (i, &(p, _)) in points.iter().enumerate() {
         if let Some(r) = params.core_radius {
@@ -207,7 +212,8 @@ pub fn scan(ring: &RingModel, params: &ContactParams, q: &[f64], max_gap: f64) -
             continue;
         }
         let mut best: Option<(f64, f64, ContactPair)> = None;
-        for &(x0, x1, y0, y1, j) in &boxes {
+        let first = boxes.partition_point(|b| b.0 < p[0] - 2.0 * widest);
+        for &(x0, x1, y0, y1, j) in &boxes[first..] {
             if x0 > p[0] {
                 break;
             }
