@@ -58,11 +58,16 @@ pub struct LobeGeometry {
     radius: f64,
     /// Attachment angles, sorted anticlockwise in [0, 2π).
     angles: Vec<f64>,
-    fairlead: [f64; 2],
+    /// Per attachment, fixed for the geometry: its rest point (y, z), the vector (dy, dz) to
+    /// the fairlead and that vector's length, so that a shape costs no trigonometry for its
+    /// points (the same floating-point operations as computing them each time).
+    rays: Vec<[f64; 5]>,
+    /// Arc length a_i of each lobe (m).
+    arcs: Vec<f64>,
 }
 
 /// The shape of the cross-section at one attachment displacement.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct LobeShape {
     /// Moved attachment points A'_i, m (sorted anticlockwise).
     pub points: Vec<[f64; 2]>,
@@ -87,10 +92,31 @@ impl LobeGeometry {
         );
         let mut angles: Vec<f64> = angles.iter().map(|a| a.rem_euclid(TAU)).collect();
         angles.sort_by(f64::total_cmp);
+        let [oy, oz] = fairlead;
+        let rays = angles
+            .iter()
+            .map(|t| {
+                let (y, z) = (radius * t.cos(), radius * t.sin());
+                let (dy, dz) = (oy - y, oz - z);
+                [y, z, dy, dz, dy.hypot(dz)]
+            })
+            .collect();
+        let n = angles.len();
+        let arcs = (0..n)
+            .map(|i| {
+                let next = if i + 1 == n {
+                    angles[0] + TAU
+                } else {
+                    angles[i + 1]
+                };
+                radius * (next - angles[i])
+            })
+            .collect();
         LobeGeometry {
             radius,
             angles,
-            fairlead,
+            rays,
+            arcs,
         }
     }
 
@@ -104,37 +130,35 @@ impl LobeGeometry {
         PI * self.radius * self.radius
     }
 
-    /// Arc length of lobe i (from attachment i to i + 1), m.
-    fn arc_length(&self, i: usize) -> f64 {
-        let n = self.angles.len();
-        let next = if i + 1 == n {
-            self.angles[0] + TAU
-        } else {
-            self.angles[i + 1]
-        };
-        self.radius * (next - self.angles[i])
-    }
-
     /// Attachment points after each moves `displacement` towards the fairlead, m.
     pub fn moved_points(&self, displacement: f64) -> Vec<[f64; 2]> {
-        let [oy, oz] = self.fairlead;
-        self.angles
-            .iter()
-            .map(|t| {
-                let (y, z) = (self.radius * t.cos(), self.radius * t.sin());
-                let (dy, dz) = (oy - y, oz - z);
-                let dist = dy.hypot(dz);
-                [y + displacement * dy / dist, z + displacement * dz / dist]
-            })
-            .collect()
+        let mut points = Vec::with_capacity(self.rays.len());
+        self.moved_points_into(displacement, &mut points);
+        points
+    }
+
+    fn moved_points_into(&self, displacement: f64, points: &mut Vec<[f64; 2]>) {
+        points.clear();
+        points.extend(self.rays.iter().map(|&[y, z, dy, dz, dist]| {
+            [y + displacement * dy / dist, z + displacement * dz / dist]
+        }));
     }
 
     /// The lobed cross-section when every attachment has moved `displacement` (m).
     pub fn shape(&self, displacement: f64) -> Result<LobeShape, LobeError> {
-        let points = self.moved_points(displacement);
+        let mut shape = LobeShape::default();
+        self.shape_into(displacement, &mut shape)?;
+        Ok(shape)
+    }
+
+    /// [`Self::shape`] into `shape`'s storage (no allocation once it has held a shape of this
+    /// geometry); on an error `shape` holds a partial result.
+    pub fn shape_into(&self, displacement: f64, shape: &mut LobeShape) -> Result<(), LobeError> {
+        self.moved_points_into(displacement, &mut shape.points);
+        let points = &shape.points;
         let n = points.len();
-        let mut angles = Vec::with_capacity(n);
-        let mut radii = Vec::with_capacity(n);
+        shape.angles.clear();
+        shape.radii.clear();
         let mut iterations = 0;
         // Gauss's formula for the polygon, then one circular segment per lobe.
         let mut area = 0.0;
@@ -142,21 +166,17 @@ impl LobeGeometry {
             let (p, q) = (points[i], points[(i + 1) % n]);
             area += 0.5 * (p[0] * q[1] - q[0] * p[1]);
             let chord = (q[0] - p[0]).hypot(q[1] - p[1]);
-            let arc = self.arc_length(i);
+            let arc = self.arcs[i];
             let (beta, its) = solve_lobe_angle(chord, arc, i)?;
             let r = arc / beta;
             area += 0.5 * r * r * (beta - beta.sin());
-            angles.push(beta);
-            radii.push(r);
+            shape.angles.push(beta);
+            shape.radii.push(r);
             iterations += its;
         }
-        Ok(LobeShape {
-            points,
-            angles,
-            radii,
-            area,
-            iterations,
-        })
+        shape.area = area;
+        shape.iterations = iterations;
+        Ok(())
     }
 
     /// Appends the outline of `shape` to `out`: `points_per_lobe` points per lobe, starting at

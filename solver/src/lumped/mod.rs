@@ -104,6 +104,9 @@ pub struct LumpedModel {
     pub state: LumpedState,
     last: StepDiagnostics,
     shape: LobeShape,
+    /// Scratch: the next step's shape, swapped with `shape` when the step succeeds (no
+    /// allocation per step).
+    trial: LobeShape,
 }
 
 impl LumpedModel {
@@ -121,6 +124,7 @@ impl LumpedModel {
                 taut: true,
                 ..Default::default()
             },
+            trial: shape.clone(),
             shape,
         })
     }
@@ -133,15 +137,22 @@ impl LumpedModel {
     /// Expelled volume V_e = Cs c (A_0 − A_s(travel c)) at shell contraction `c`, with the
     /// lobe shape.
     pub fn expelled_volume(&self, c: f64) -> Result<(f64, LobeShape), StepError> {
-        let p = &self.params;
-        let shape = self.geometry.shape(p.travel * c).map_err(|e| StepError {
-            message: format!("lobe geometry at contraction {c:.6e} m: {e}"),
-        })?;
-        let v = p.volume_coefficient * c * (self.geometry.reference_area() - shape.area);
+        let mut shape = LobeShape::default();
+        let v = self.expelled_volume_into(c, &mut shape)?;
         Ok((v, shape))
     }
 
-    /// Rod angle at time t, rad.
+    /// [`Self::expelled_volume`] with the lobe shape into `shape`'s storage.
+    fn expelled_volume_into(&self, c: f64, shape: &mut LobeShape) -> Result<f64, StepError> {
+        let p = &self.params;
+        self.geometry
+            .shape_into(p.travel * c, shape)
+            .map_err(|e| StepError {
+                message: format!("lobe geometry at contraction {c:.6e} m: {e}"),
+            })?;
+        Ok(p.volume_coefficient * c * (self.geometry.reference_area() - shape.area))
+    }
+
     fn rod_angle(&self, t: f64) -> f64 {
         self.params.angular_velocity * t
     }
@@ -181,7 +192,15 @@ impl Model for LumpedModel {
         let c_rod = rod::contraction(p.rod_length, self.rod_angle(t1));
         let c_shell = self.shell_contraction(t1, dt);
         let c = c_rod.max(c_shell);
-        let (v1, shape) = self.expelled_volume(c)?;
+        let mut shape = std::mem::take(&mut self.trial);
+        let v1 = self.expelled_volume_into(c, &mut shape);
+        let v1 = match v1 {
+            Ok(v1) => v1,
+            Err(e) => {
+                self.trial = shape;
+                return Err(e);
+            }
+        };
         let p = &self.params;
         // The flow over the time the step actually advances, t1 − t0 in floating point (it
         // differs from dt by the round-off of t, up to 1e-11 of a 1 ms step at t = 40 s): the
@@ -212,7 +231,7 @@ impl Model for LumpedModel {
             acceleration,
             taut: c_rod >= c_shell,
         };
-        self.shape = shape;
+        self.trial = std::mem::replace(&mut self.shape, shape);
         Ok(())
     }
 
