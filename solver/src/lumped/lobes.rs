@@ -285,6 +285,24 @@ mod tests {
     }
 
     #[test]
+    fn a_shape_into_a_used_buffer_is_the_fresh_shape_to_the_bit() {
+        // The rays fixed at construction give the points of the trigonometric formula exactly,
+        // and a buffer that held another shape leaves nothing behind.
+        let g = LobeGeometry::new(0.04, &[0.3, 1.0, 2.9, 4.0, 5.5], [0.003, -0.002]);
+        let mut reused = g.shape(0.02).unwrap();
+        for &d in &[0.0, 0.005, 0.014, 0.025] {
+            g.shape_into(d, &mut reused).unwrap();
+            assert_eq!(reused, g.shape(d).unwrap());
+            for (p, t) in reused.points.iter().zip(&g.angles) {
+                let (y, z) = (0.04 * t.cos(), 0.04 * t.sin());
+                let (dy, dz) = (0.003 - y, -0.002 - z);
+                let dist = dy.hypot(dz);
+                assert_eq!(*p, [y + d * dy / dist, z + d * dz / dist]);
+            }
+        }
+    }
+
+    #[test]
     fn area_decreases_monotonically_with_contraction() {
         let g = robot();
         let mut last = f64::INFINITY;
