@@ -63,6 +63,18 @@ mod tests {
         }
     }
 
+    /// The rod releases the cables exactly where the contraction falls with the angle
+    /// (dc/dα < 0), over every turn, and pulls where it rises.
+    #[test]
+    fn releasing_is_where_the_contraction_falls() {
+        for k in 0..400 {
+            let a = -4.0 * PI + (k as f64 + 0.5) * (8.0 * PI / 400.0);
+            let h = 1e-6;
+            let falling = contraction(0.014, a + h) < contraction(0.014, a - h);
+            assert_eq!(is_releasing(a), falling, "α = {a}");
+        }
+    }
+
     #[test]
     fn slope_matches_finite_difference() {
         for &a in &[0.1, 1.0, 2.5, 3.5, 5.0, 6.2] {
