@@ -115,6 +115,72 @@ fn beam_force_and_tangent_match_finite_differences_for_both_materials() {
     }
 }
 
+/// A large deformation: the ring pressed into an oval of semi-axes 1.25 R and 0.7 R, with
+/// rotations and node noise on top (membrane stretch from 0.8 to 1.1, curvatures 0.5 to 3
+/// times the reference).
+fn oval(model: &RingModel, seed: u64) -> Vec<f64> {
+    let r = model.mesh.mid_radius;
+    let mut rng = Lcg::new(seed);
+    let mut q = model.reference_state();
+    for (i, a) in model.mesh.node_angles_rad.iter().enumerate() {
+        q[3 * i] = 1.25 * r * a.cos() + 0.01 * r * rng.next();
+        q[3 * i + 1] = 0.7 * r * a.sin() + 0.01 * r * rng.next();
+        q[3 * i + 2] = 0.3 * (2.0 * a).sin() + 0.05 * rng.next();
+    }
+    q
+}
+
+/// The beam check at a large deformation ([`oval`]), both materials.
+#[test]
+fn beam_tangent_matches_finite_differences_at_a_large_deformation() {
+    for material in [linear_material(48e3, 0.49), WallMaterial::ecoflex_00_30()] {
+        let model = robot_ring(16, material);
+        let q = oval(&model, 21);
+        let wall = WallKernel::elastic(&model);
+        let (fe, ke) =
+            finite_difference_check(&[&wall], &q, (ring_steps(&model, 0), model.n_dofs()), true);
+        println!(
+            "{:?}, oval: force error {fe:.2e}, tangent error {ke:.2e}",
+            material.model
+        );
+        assert!(fe < 1e-8 && ke < 1e-8, "force {fe:e} tangent {ke:e}");
+    }
+}
+
+/// The beam check is sharp: with the bending block of the assembled tangent (rotation rows
+/// and columns) scaled by 1.001, or the membrane block (translations), the error is 1e-3 of
+/// the block, five decades above the 1e-8 the beam test asserts.
+#[test]
+fn the_beam_check_rejects_a_block_scaled_by_1_001() {
+    for material in [linear_material(48e3, 0.49), WallMaterial::ecoflex_00_30()] {
+        let model = robot_ring(12, material);
+        let n = model.n_dofs();
+        let wall = WallKernel::elastic(&model);
+        for q in [perturbed(&model, 0.05, 7), oval(&model, 21)] {
+            let classes = ring_classes(n, n);
+            let steps = ring_steps(&model, 0);
+            for (name, rotation) in [("bending", true), ("membrane", false)] {
+                let check = crate::assembly::testing::check_kernels_with_scaled_tangent(
+                    &[&wall],
+                    &q,
+                    &steps,
+                    &classes,
+                    false,
+                    |i, j| {
+                        if (i % 3 == 2) == rotation && (j % 3 == 2) == rotation {
+                            1.001
+                        } else {
+                            1.0
+                        }
+                    },
+                );
+                println!("{name} block scaled by 1.001: {:.2e}", check.tangent_error);
+                assert!(check.tangent_error > 9e-4, "{check:?}");
+            }
+        }
+    }
+}
+
 #[test]
 fn viscous_wall_force_and_tangent_match_finite_differences() {
     let model = robot_ring(10, WallMaterial::ecoflex_00_30());
@@ -461,8 +527,14 @@ fn robot_ring_four_loads_against_thin_and_corrected_forms() {
         correction / bending
     );
     // The straight-section Reissner beam is exactly the model behind the corrected form.
-    assert!((fe / (bending + correction) - 1.0).abs() < 1e-4);
-    assert!(fe / bending > 1.30 && fe / bending < 1.34);
+    // docs/validation.md §2.3: FE/corrected 1.00000 (to 5e-7), FE/thin 1.3203; asserted
+    // within 10x of the stated digits.
+    assert!((fe / (bending + correction) - 1.0).abs() < 5e-6);
+    assert!(
+        (fe / bending - 1.3203).abs() < 5e-4,
+        "FE/thin {}",
+        fe / bending
+    );
     // The neo-Hookean section integrates the fibres of the curved wall (reference length
     // 1 − zκ₀): the curved-beam (Winkler) section couples N and M. Compare at small strain with
     // E' = 4μ, G = μ.
@@ -476,7 +548,13 @@ fn robot_ring_four_loads_against_thin_and_corrected_forms() {
          straight-section form {:.6e}, ratio {curved_ratio:.5}",
         bending + correction
     );
-    assert!((curved_ratio - 1.0).abs() > 1e-3 && (curved_ratio - 1.0).abs() < 0.05);
+    // The curved section is softer in this load case: −0.33 % (docs/validation.md §2.3,
+    // 0.99669); the sign asserted, the value within 10x of its stated digits.
+    assert!(curved_ratio < 1.0 - 1e-3, "curved/straight {curved_ratio}");
+    assert!(
+        (curved_ratio - 0.99669).abs() < 5e-5,
+        "curved/straight {curved_ratio}"
+    );
 }
 
 pub(crate) fn robot_cables(model: &RingModel, fairlead: [f64; 2]) -> Vec<Cable> {
@@ -778,6 +856,37 @@ fn robot_ring_in_water_frequency_table() {
     }
 }
 
+/// A(28 mm) of the robot's contraction on 64, 128 and 256 elements converges at second
+/// order; its Richardson extrapolation over the inner circle πR_i² (R_i = 35 mm, exact)
+/// is the converged A/A₀ = 0.1917 (737.7 mm², docs/validation.md §2.6) that the regular tests
+/// and the CLI's static case compare with.
+#[test]
+fn full_contraction_area_converges_at_second_order() {
+    let areas: Vec<f64> = [64, 128, 256]
+        .iter()
+        .map(|&n| {
+            let model = robot_ring(n, WallMaterial::ecoflex_00_30());
+            let cables = robot_cables(&model, [0.0, 0.0]);
+            let s = contraction_sweep(&model, &cables, &[0.014, 0.028], StaticParams::default())
+                .unwrap();
+            s[1].enclosed_area
+        })
+        .collect();
+    let order = ((areas[0] - areas[1]) / (areas[1] - areas[2])).log2();
+    let converged = areas[2] - (areas[1] - areas[2]) / (2f64.powf(order) - 1.0);
+    let exact_reference = PI * 0.035 * 0.035;
+    let ratio = converged / exact_reference;
+    println!(
+        "A(28 mm) = {:.2?} mm² on 64/128/256 elements: order {order:.2}, extrapolated          {:.2} mm², A∞/πR_i² = {ratio:.5}",
+        areas.iter().map(|a| a * 1e6).collect::<Vec<_>>(),
+        converged * 1e6
+    );
+    assert!((order - 2.0).abs() < 0.1, "order {order}");
+    // 737.7 mm² to its stated digit.
+    assert!((converged * 1e6 - 737.7).abs() < 0.5, "{converged}");
+    assert!((ratio - 0.19168).abs() < 1e-4, "{ratio}");
+}
+
 #[test]
 fn robot_contraction_to_28_mm_is_symmetric_monotone_and_invariant() {
     let contractions = [0.0, 0.007, 0.014, 0.021, 0.028];
@@ -817,8 +926,16 @@ fn robot_contraction_to_28_mm_is_symmetric_monotone_and_invariant() {
         last.enclosed_area / last.reference_area,
         last.cables[0].tension
     );
-    // Far past linear: the area drops to about a fifth (see the table in docs/validation.md §2).
-    assert!((0.15..0.25).contains(&(last.enclosed_area / last.reference_area)));
+    // Far past linear: the area drops to about a fifth. Against the converged value
+    // (`full_contraction_area_converges_at_second_order`: A∞(28 mm)/πR_i² = 0.1917), 64
+    // elements sit above it by their second-order discretisation error, 16/3 (A₁₂₈ − A₂₅₆)/A₀
+    // = 0.0028, and A₀ (64) falls short of πR_i² by 0.16 %: 0.0032 in all (docs/validation.md
+    // §2.6). Asserted to 10 % of that offset.
+    let ratio = last.enclosed_area / last.reference_area;
+    assert!(
+        (ratio - 0.19168 - 0.0032).abs() < 3e-4,
+        "A/A₀ at 28 mm, 64 elements: {ratio}"
+    );
     // Rotating the whole ring (cables at 0°, 90°, ...) and renumbering the cables.
     let rotated: Vec<f64> = base.iter().map(|a| a + 0.3).collect();
     let renumbered = [base[2], base[0], base[3], base[1]];
@@ -891,7 +1008,7 @@ fn undamped_free_vibration_keeps_energy_to_second_order_over_100_periods() {
     // Velocity along the n = 2 mode, amplitude giving about 10 % of R radial motion.
     let scale = 0.1 * model.mesh.mid_radius * omega2.sqrt()
         / shape.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let mut drifts = Vec::new();
+    let (mut drifts, mut end_drifts) = (Vec::new(), Vec::new());
     for steps_per_period in [20usize, 40] {
         let no_contraction = |_t: f64| 0.0;
         let no_pressure = |_t: f64| 0.0;
@@ -938,11 +1055,20 @@ fn undamped_free_vibration_keeps_energy_to_second_order_over_100_periods() {
         // The motion really is large: the energy swaps between kinetic and elastic.
         assert!(max_elastic / e0 > 0.9);
         drifts.push(deviation);
+        end_drifts.push(final_drift);
     }
     let order = (drifts[0] / drifts[1]).log2();
     println!("observed order of the energy error {order:.3}");
-    assert!(drifts[1] < 1e-2, "{}", drifts[1]);
-    assert!((1.6..2.6).contains(&order), "order {order}");
+    // docs/validation.md §2.8: 1.39e-6 and 3.33e-7 over the run, 1.8e-7 and 4.4e-8 at the
+    // end, order 2.06; asserted within 10x, the order to ±0.15.
+    assert!(drifts[0] < 1.4e-5 && drifts[1] < 3.3e-6, "{drifts:?}");
+    assert!(
+        end_drifts[0] < 1.8e-6 && end_drifts[1] < 4.4e-7,
+        "{end_drifts:?}"
+    );
+    // No drift: the error at the end is below the largest excursion of the run.
+    assert!(end_drifts.iter().zip(&drifts).all(|(e, d)| e < d));
+    assert!((1.9..2.2).contains(&order), "order {order}");
 }
 
 #[test]
@@ -1190,10 +1316,12 @@ fn impossible_contraction_fails_with_a_typed_error_instead_of_hanging() {
     // With the contact check on, the same run stops at the contact instead.
     let error = solve_static(&model, &loads, StaticParams::default()).unwrap_err();
     println!("{error}");
-    assert!(matches!(
-        error,
-        StaticError::SelfContact { .. } | StaticError::NoConvergence { .. }
-    ));
+    // The continuation stops at the touch (measured at load factor 0.975, c = 35.6 mm), not
+    // by failing to converge.
+    assert!(
+        matches!(error, StaticError::SelfContact { .. }),
+        "expected SelfContact, got {error}"
+    );
 }
 
 #[test]

@@ -31,6 +31,20 @@ pub(crate) fn check_kernels(
     classes: &[usize],
     potential: bool,
 ) -> TangentCheck {
+    check_kernels_with_scaled_tangent(kernels, state, steps, classes, potential, |_, _| 1.0)
+}
+
+/// [`check_kernels`] with the assembled tangent's entry (i, j) multiplied by `factor(i, j)`
+/// before the comparison: how a test shows that the check rejects a wrong tangent (a block
+/// scaled by 1.001 must fail the tolerance the kernel's own test uses).
+pub(crate) fn check_kernels_with_scaled_tangent(
+    kernels: &[&dyn ElementKernel],
+    state: &[f64],
+    steps: &[f64],
+    classes: &[usize],
+    potential: bool,
+    factor: impl Fn(usize, usize) -> f64,
+) -> TangentCheck {
     let n = state.len();
     assert!(
         steps.len() == n && classes.len() == n,
@@ -39,7 +53,12 @@ pub(crate) fn check_kernels(
     let n_classes = classes.iter().max().map_or(0, |m| m + 1);
     let mut force = vec![0.0; n];
     assemble_residual_into(kernels, state, &mut force).expect("kernels accept the state");
-    let tangent = assemble_dense_tangent(kernels, state).expect("kernels accept the state");
+    let mut tangent = assemble_dense_tangent(kernels, state).expect("kernels accept the state");
+    for i in 0..n {
+        for j in 0..n {
+            tangent[(i, j)] *= factor(i, j);
+        }
+    }
     let mut force_scale = vec![0.0_f64; n_classes];
     for (f, &c) in force.iter().zip(classes) {
         force_scale[c] = force_scale[c].max(f.abs());

@@ -2,8 +2,10 @@
 //! a short run of the robot.
 
 use super::fluid_index as fi;
+use super::step::StepContext;
 use super::*;
 use crate::cables::CableMode;
+use crate::fluid::vortex::PulseState;
 use crate::time::newton::NewtonError;
 
 /// The robot on `n_elements` ring elements, with as many added-mass modes as the default
@@ -22,121 +24,495 @@ fn noise(seed: &mut u64) -> f64 {
     (*seed >> 11) as f64 / (1u64 << 52) as f64 - 1.0
 }
 
-/// Sets up cables 1, 3 taut and 2, 4 slack, the valve half open, nozzle flow `qn`, chamber
-/// pressure `p`, body speed `u`, then returns the worst difference between the assembled
-/// Jacobian and central differences of the assembled residual at a perturbed state on a BDF2
-/// step, relative to the row's size in scaled unknowns.
-fn worst_jacobian_error(model: &mut CoupledModel, qn: f64, p: f64, u: f64, seed: &mut u64) -> f64 {
+/// The state of one Jacobian check (see [`set_branch`]): nozzle flow `qn` (m³/s), chamber
+/// pressure `p` (Pa), valve opening `opening`, body speed `u` (m/s), and the formation time
+/// t* = (S − S_start)/D of the pulse under way (`None`: no pulse, S = 0.1 m).
+#[derive(Clone, Copy)]
+struct Branch {
+    name: &'static str,
+    qn: f64,
+    p: f64,
+    opening: f64,
+    u: f64,
+    formation_time: Option<f64>,
+}
+
+/// Puts `model` in the state of `branch`: cables 1, 3 taut (T = 0.2, 0.1 N) and 2, 4 slack.
+fn set_branch(model: &mut CoupledModel, b: &Branch) {
     let dofs = model.dofs().clone();
-    let n = dofs.n_dofs();
-    {
-        let state = model.state_mut();
-        state.taut = vec![true, false, true, false];
-        let x = &mut state.unknowns;
-        x[dofs.cables.start] = 0.2;
-        x[dofs.cables.start + 2] = 0.1;
-        let f = |k| dofs.fluid_dof(k);
-        x[f(fi::PRESSURE)] = p;
-        x[f(fi::NOZZLE_FLOW)] = qn;
-        x[f(fi::VALVE_FLOW)] = 2e-4;
-        x[f(fi::OPENING)] = 0.5;
-        x[f(fi::OVERPRESSURE)] = 3.0;
-        x[f(fi::STROKE)] = 0.1;
-        x[f(fi::VELOCITY)] = u;
-        if !dofs.rod.is_empty() {
-            x[dofs.rod.start + rod_index::ANGLE] = 1.3;
-            x[dofs.rod.start + rod_index::SPEED] = 4.0;
+    let diameter = model.nozzle.diameter();
+    let state = model.state_mut();
+    state.taut = vec![true, false, true, false];
+    let x = &mut state.unknowns;
+    x[dofs.cables.start] = 0.2;
+    x[dofs.cables.start + 2] = 0.1;
+    let f = |k| dofs.fluid_dof(k);
+    x[f(fi::PRESSURE)] = b.p;
+    x[f(fi::NOZZLE_FLOW)] = b.qn;
+    x[f(fi::VALVE_FLOW)] = 2e-4;
+    x[f(fi::OPENING)] = b.opening;
+    x[f(fi::OVERPRESSURE)] = 3.0;
+    x[f(fi::VELOCITY)] = b.u;
+    match b.formation_time {
+        Some(t_star) => {
+            state.pulse = PulseState {
+                in_pulse: true,
+                stroke_at_start: 0.05,
+                start_time: 0.0,
+                count: 1,
+            };
+            x[f(fi::STROKE)] = 0.05 + t_star * diameter;
         }
+        None => x[f(fi::STROKE)] = 0.1,
     }
-    let ctx = model.context(1.5e-3);
-    assert_eq!(
-        ctx.modes,
-        vec![
-            CableMode::Taut,
-            CableMode::Slack,
-            CableMode::Taut,
-            CableMode::Slack
-        ]
-    );
-    let mut x = model.state().unknowns.clone();
-    for (xi, s) in x.iter_mut().zip(model.scales()) {
-        *xi += 1e-3 * s * noise(seed);
+    if !dofs.rod.is_empty() {
+        x[dofs.rod.start + rod_index::ANGLE] = 1.3;
+        x[dofs.rod.start + rod_index::SPEED] = 4.0;
     }
+}
+
+/// The named blocks of the coupled unknowns (and of the equations, in the same ranges):
+/// the DofMap's wall, cable, rod, added-mass and contact ranges, and the fluid range split
+/// into chamber (V_c, p_c), nozzle (Q_n, p_o, S), valve (Q_v, y_v), body (x_b, U) and the
+/// volume counters (W_n, W_v). Empty blocks are left out.
+fn named_blocks(dofs: &DofMap) -> Vec<(&'static str, Vec<usize>)> {
+    let f = |ks: &[usize]| ks.iter().map(|&k| dofs.fluid_dof(k)).collect::<Vec<_>>();
+    let blocks = vec![
+        ("wall", dofs.wall.clone().collect()),
+        ("cables", dofs.cables.clone().collect()),
+        ("chamber", f(&[fi::VOLUME, fi::PRESSURE])),
+        (
+            "nozzle",
+            f(&[fi::NOZZLE_FLOW, fi::OVERPRESSURE, fi::STROKE]),
+        ),
+        ("valve", f(&[fi::VALVE_FLOW, fi::OPENING])),
+        ("body", f(&[fi::POSITION, fi::VELOCITY])),
+        ("counters", f(&[fi::NOZZLE_VOLUME, fi::VALVE_VOLUME])),
+        ("rod", dofs.rod.clone().collect()),
+        ("added mass", dofs.added_mass.clone().collect()),
+        ("contacts", dofs.contacts.clone().collect()),
+    ];
+    let covered: usize = blocks.iter().map(|(_, b)| b.len()).sum();
+    assert_eq!(covered, dofs.n_dofs(), "the blocks cover every unknown");
+    blocks.into_iter().filter(|(_, b)| !b.is_empty()).collect()
+}
+
+/// Unit classes of the coupled unknowns: wall translations (m), wall rotations (rad), cable
+/// tensions, contact forces and added-mass amplitudes one class each, every fluid, body and
+/// rod unknown a class of its own. Each class lies inside one named block.
+fn unit_classes(dofs: &DofMap) -> Vec<usize> {
+    let mut classes = vec![0; dofs.n_dofs()];
+    for k in dofs.wall.clone() {
+        classes[k] = usize::from((k - dofs.wall.start) % 3 == 2);
+    }
+    let mut next = 2;
+    for range in [
+        dofs.cables.clone(),
+        dofs.added_mass.clone(),
+        dofs.contacts.clone(),
+    ] {
+        range.for_each(|k| classes[k] = next);
+        next += 1;
+    }
+    for k in dofs.fluid.clone().chain(dofs.rod.clone()) {
+        classes[k] = next;
+        next += 1;
+    }
+    classes
+}
+
+/// Result of one check of the coupled Jacobian: the worst error of every (row block,
+/// column block) pair of [`named_blocks`] that holds a non-zero entry.
+struct JacobianCheck {
+    blocks: Vec<&'static str>,
+    /// (row block, column block, worst error, worst (row, column)).
+    errors: Vec<(usize, usize, f64, (usize, usize))>,
+}
+
+impl JacobianCheck {
+    fn worst(&self) -> f64 {
+        self.errors.iter().map(|e| e.2).fold(0.0, f64::max)
+    }
+    fn describe(&self) -> String {
+        let mut s = String::new();
+        for &(r, c, e, at) in &self.errors {
+            s += &format!("{}/{} {e:.1e} at {at:?}; ", self.blocks[r], self.blocks[c]);
+        }
+        s
+    }
+}
+
+/// The Jacobian the Newton assembly makes at `x` (the assembler's sparse matrix, densified)
+/// and central differences of the residual (Newton's residual-only path) at `x`, steps 1e-6
+/// of each unknown's scale.
+fn assembled_and_differenced(
+    model: &mut CoupledModel,
+    ctx: &StepContext,
+    x: &[f64],
+) -> (nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>) {
+    let n = x.len();
     let mut r = vec![0.0; n];
-    model.assemble(&ctx, &x, &mut r).unwrap();
+    model.assemble(ctx, x, &mut r).unwrap();
     let jac = model.jacobian_dense();
-    // The nozzle row's body-frame term −ρ L_col dU/dt reaches the body velocity through its
-    // BDF rate: the entry is there, and the comparison below covers it.
-    let (row, col) = (
-        dofs.fluid_dof(fi::NOZZLE_FLOW),
-        dofs.fluid_dof(fi::VELOCITY),
-    );
-    assert!(jac[(row, col)] < 0.0, "∂r_n/∂U = {}", jac[(row, col)]);
     let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
     let mut fd = nalgebra::DMatrix::<f64>::zeros(n, n);
     for j in 0..n {
         let h = 1e-6 * model.scales()[j];
-        let mut xp = x.clone();
+        let mut xp = x.to_vec();
         xp[j] += h;
-        model.assemble(&ctx, &xp, &mut rp).unwrap();
-        let mut xm = x.clone();
+        model.residual(ctx, &xp, &mut rp).unwrap();
+        let mut xm = x.to_vec();
         xm[j] -= h;
-        model.assemble(&ctx, &xm, &mut rm).unwrap();
+        model.residual(ctx, &xm, &mut rm).unwrap();
         for i in 0..n {
             fd[(i, j)] = (rp[i] - rm[i]) / (2.0 * h);
         }
     }
-    let mut worst: f64 = 0.0;
-    for i in 0..n {
-        let row_scale = (0..n)
-            .map(|j| (jac[(i, j)] * model.scales()[j]).abs())
-            .fold(0.0, f64::max);
-        for j in 0..n {
-            worst = worst.max((fd[(i, j)] - jac[(i, j)]).abs() * model.scales()[j] / row_scale);
-        }
-    }
-    worst
+    (jac, fd)
 }
 
-/// The assembled Jacobian equals central differences of the residual, with two cables taut
-/// and two slack, the valve open and the nozzle in backflow (first state) or in outflow during
-/// ring formation (second), for the prescribed rod and (third) with the DC gearmotor; the
-/// water's added mass is on (the default 4 modes) except in the fourth, without it.
-#[test]
-fn jacobian_matches_central_differences() {
-    let mut seed = 0x9e3779b97f4a7c15_u64;
-    // The water's added mass on, 4 modes (off by default until it works with contact).
+/// Compares the Jacobian `jac` with the differences `fd` block by block: an entry's error is
+/// |FD − J| relative to the largest |J| of its (row class, column class) block
+/// ([`unit_classes`]), so that every block is measured against its own size, whatever its
+/// units (a relative error of whole rows would let the stiff translation entries hide the
+/// bending block). A block whose entries are all below [`ROW_FLOOR`] of their row's largest
+/// entry in scaled unknowns (`scales`) is measured against that floor instead: such entries
+/// (the valve's closed-branch slope e^{−100}, say) are below the round-off of the differences,
+/// and a 0.1 % error in them moves a Newton update by less than 1e-9. A non-zero difference
+/// where `jac` has a whole class block of zeros is an infinite error.
+fn compare_blocks(
+    dofs: &DofMap,
+    scales: &[f64],
+    jac: &nalgebra::DMatrix<f64>,
+    fd: &nalgebra::DMatrix<f64>,
+) -> JacobianCheck {
+    let n = dofs.n_dofs();
+    let row_scale: Vec<f64> = (0..n)
+        .map(|i| {
+            (0..n)
+                .map(|j| (jac[(i, j)] * scales[j]).abs())
+                .fold(0.0, f64::max)
+        })
+        .collect();
+    let named = named_blocks(dofs);
+    let classes = unit_classes(dofs);
+    let n_classes = classes.iter().max().unwrap() + 1;
+    let mut class_scale = vec![0.0_f64; n_classes * n_classes];
+    for i in 0..n {
+        for j in 0..n {
+            let b = classes[i] * n_classes + classes[j];
+            class_scale[b] = class_scale[b].max(jac[(i, j)].abs());
+        }
+    }
+    let mut block_of = vec![0; n];
+    for (b, (_, ks)) in named.iter().enumerate() {
+        ks.iter().for_each(|&k| block_of[k] = b);
+    }
+    let nb = named.len();
+    let mut worst = vec![(-1.0_f64, (0, 0)); nb * nb];
+    let mut nonzero = vec![false; nb * nb];
+    for i in 0..n {
+        for j in 0..n {
+            let slot = block_of[i] * nb + block_of[j];
+            nonzero[slot] |= jac[(i, j)] != 0.0 || fd[(i, j)] != 0.0;
+            let scale = class_scale[classes[i] * n_classes + classes[j]]
+                .max(ROW_FLOOR * row_scale[i] / scales[j]);
+            let error = if scale > 0.0 {
+                (fd[(i, j)] - jac[(i, j)]).abs() / scale
+            } else if fd[(i, j)] != 0.0 {
+                f64::INFINITY
+            } else {
+                0.0
+            };
+            if error > worst[slot].0 {
+                worst[slot] = (error, (i, j));
+            }
+        }
+    }
+    let mut errors = Vec::new();
+    for rb in 0..nb {
+        for cb in 0..nb {
+            if nonzero[rb * nb + cb] {
+                let (e, at) = worst[rb * nb + cb];
+                errors.push((rb, cb, e, at));
+            }
+        }
+    }
+    JacobianCheck {
+        blocks: named.iter().map(|(name, _)| *name).collect(),
+        errors,
+    }
+}
+
+/// Tolerance of the block-relative Jacobian error (measured at most 6.7e-6 over the states of
+/// `jacobian_matches_central_differences_block_by_block_on_every_branch`, the differences'
+/// round-off): a 0.1 % error in any block gives 1e-3.
+const JACOBIAN_TOLERANCE: f64 = 3e-5;
+
+/// Entries below this fraction of their row's largest (in scaled unknowns) are measured
+/// against it ([`compare_blocks`]).
+const ROW_FLOOR: f64 = 1e-6;
+
+/// A step context at the model's state for a 1.5 ms BDF2 step, and a state perturbed from it
+/// by 1e-3 of each unknown's scale (so that no entry is checked at a symmetric point only).
+fn perturbed_step(model: &CoupledModel, seed: &mut u64) -> (StepContext, Vec<f64>) {
+    let ctx = model.context(1.5e-3);
+    let mut x = model.state().unknowns.clone();
+    for (xi, s) in x.iter_mut().zip(model.scales()) {
+        *xi += 1e-3 * s * noise(seed);
+    }
+    (ctx, x)
+}
+
+/// The branches of the fluid and body rows: backflow with the valve opening and fully open,
+/// outflow with the valve shut while the leading ring forms, at its pinch-off (the formation
+/// window's steepest point) and after it.
+const BRANCHES: [Branch; 5] = [
+    Branch {
+        name: "backflow, valve opening",
+        qn: -2e-4,
+        p: -60.0,
+        opening: 0.5,
+        u: 0.05,
+        formation_time: None,
+    },
+    Branch {
+        name: "backflow, valve full open",
+        qn: -3e-4,
+        p: -250.0,
+        opening: 1.0,
+        u: 0.05,
+        formation_time: None,
+    },
+    Branch {
+        name: "outflow, valve shut, ring forming (t* = 2)",
+        qn: 3e-4,
+        p: 40.0,
+        opening: 0.0,
+        u: 0.08,
+        formation_time: Some(2.0),
+    },
+    Branch {
+        name: "outflow, at pinch-off (t* = 4)",
+        qn: 3e-4,
+        p: 40.0,
+        opening: 0.0,
+        u: 0.08,
+        formation_time: Some(4.0),
+    },
+    Branch {
+        name: "outflow, after pinch-off (t* = 6)",
+        qn: 3e-4,
+        p: 40.0,
+        opening: 0.05,
+        u: 0.08,
+        formation_time: Some(6.0),
+    },
+];
+
+/// The robot with the water's added mass (4 modes), with the prescribed rod or the DC
+/// gearmotor, and without added mass, each after three 2 ms steps (a BDF2 history).
+fn jacobian_models() -> Vec<(&'static str, CoupledModel)> {
     let with_water = |n: usize| {
         let mut p = coarse_params(n);
         p.added_mass = Some(AddedMassParams { modes: 4 });
         p
     };
-    let mut prescribed = CoupledModel::try_new(with_water(16)).unwrap();
-    assert_eq!(prescribed.dofs().added_mass.len(), 8);
-    let mut p = with_water(16);
-    p.motor = Some(MotorParams::default());
-    let mut motor = CoupledModel::try_new(p).unwrap();
-    let mut p = coarse_params(16);
-    p.added_mass = None;
-    let mut vacuum = CoupledModel::try_new(p).unwrap();
-    for model in [&mut prescribed, &mut motor, &mut vacuum] {
+    let mut motor = with_water(16);
+    motor.motor = Some(MotorParams::default());
+    let mut vacuum = coarse_params(16);
+    vacuum.added_mass = None;
+    let mut models = vec![
+        (
+            "prescribed rod",
+            CoupledModel::try_new(with_water(16)).unwrap(),
+        ),
+        ("motor", CoupledModel::try_new(motor).unwrap()),
+        ("no added mass", CoupledModel::try_new(vacuum).unwrap()),
+    ];
+    assert_eq!(models[0].1.dofs().added_mass.len(), 8);
+    for (_, model) in &mut models {
         for _ in 0..3 {
             model.advance(2e-3).unwrap();
         }
     }
-    let cases = [
-        ("prescribed, backflow", &mut prescribed, -2e-4, -60.0, 0.05),
-        ("motor, outflow", &mut motor, 3e-4, 40.0, 0.08),
-        ("no added mass, outflow", &mut vacuum, 3e-4, 40.0, 0.08),
-    ];
-    for (name, model, qn, p, u) in cases {
-        let worst = worst_jacobian_error(model, qn, p, u, &mut seed);
-        println!("{name}: worst scaled Jacobian error {worst:.3e}");
-        assert!(worst < 1e-6, "{name}: {worst:.3e}");
+    models
+}
+
+/// The robot's ring squashed into an ellipse (semi-axes 36 and 4.5 mm, large deformation)
+/// against a 1 mm core, with contact pairs tracked out to 10 mm: wall-on-core and
+/// wall-on-wall pairs, two of every three active, with non-zero forces.
+fn squashed_model_in_contact() -> CoupledModel {
+    let mut p = coarse_params(32);
+    p.contact.core_radius = Some(0.001);
+    p.contact.detection_distance = 0.01;
+    let mut model = CoupledModel::try_new(p).unwrap();
+    for _ in 0..3 {
+        model.advance(2e-3).unwrap();
     }
-    let worst = worst_jacobian_error(&mut prescribed, 3e-4, 40.0, 0.08, &mut seed);
-    println!("prescribed, outflow: worst scaled Jacobian error {worst:.3e}");
-    assert!(worst < 1e-6);
+    let angles = model.ring().mesh.node_angles_rad.clone();
+    {
+        let q = &mut model.state_mut().unknowns;
+        for (i, a) in angles.iter().enumerate() {
+            q[3 * i] = 0.036 * a.cos();
+            q[3 * i + 1] = 0.0045 * a.sin();
+            q[3 * i + 2] = 0.05 * (i as f64).sin();
+        }
+    }
+    model.refresh_contacts().unwrap();
+    let set = &model.state().contact;
+    let core = set
+        .pairs
+        .iter()
+        .filter(|p| matches!(p.target, crate::structure::contact::Target::Core))
+        .count();
+    let surface = set.len() - core;
+    assert!(
+        core >= 4 && surface >= 4,
+        "{core} core and {surface} surface pairs"
+    );
+    let contacts = model.dofs().contacts.clone();
+    let state = model.state_mut();
+    state.contact.active = (0..contacts.len()).map(|k| k % 3 != 2).collect();
+    for (k, i) in contacts.enumerate() {
+        state.unknowns[i] = 0.3 + 0.1 * k as f64;
+    }
+    model
+}
+
+/// The assembled Jacobian of the coupled step equals central differences of its residual,
+/// block by block (wall, cables, chamber, nozzle, valve, body, counters, rod, added mass,
+/// contacts; each unit class against its own size), at states covering every branch: two
+/// cables taut and two slack; backflow with the valve opening and full open, outflow with it
+/// shut before, at and after the vortex ring's pinch-off; the prescribed rod and the DC
+/// gearmotor, with and without the water's added mass; and the ring squashed into an ellipse
+/// with wall-on-core and wall-on-wall contact pairs, active and inactive. A 0.1 % error in any
+/// block gives 1e-3 (`the_jacobian_check_rejects_any_block_scaled_by_1_001`).
+#[test]
+fn jacobian_matches_central_differences_block_by_block_on_every_branch() {
+    let mut seed = 0x9e3779b97f4a7c15_u64;
+    let mut worst_overall: f64 = 0.0;
+    for (name, mut model) in jacobian_models() {
+        for branch in &BRANCHES {
+            set_branch(&mut model, branch);
+            let (ctx, x) = perturbed_step(&model, &mut seed);
+            assert_eq!(
+                ctx.modes,
+                vec![
+                    CableMode::Taut,
+                    CableMode::Slack,
+                    CableMode::Taut,
+                    CableMode::Slack
+                ]
+            );
+            let (jac, fd) = assembled_and_differenced(&mut model, &ctx, &x);
+            // The nozzle row's body-frame term −ρ L_col dU/dt reaches the body velocity
+            // through its BDF rate: the entry is there, and the comparison covers it.
+            let dofs = model.dofs();
+            let (row, col) = (
+                dofs.fluid_dof(fi::NOZZLE_FLOW),
+                dofs.fluid_dof(fi::VELOCITY),
+            );
+            assert!(jac[(row, col)] < 0.0, "∂r_n/∂U = {}", jac[(row, col)]);
+            let check = compare_blocks(dofs, model.scales(), &jac, &fd);
+            println!("{name}, {}: worst {:.1e}", branch.name, check.worst());
+            assert!(
+                check.worst() < JACOBIAN_TOLERANCE,
+                "{name}, {}: {}",
+                branch.name,
+                check.describe()
+            );
+            worst_overall = worst_overall.max(check.worst());
+        }
+    }
+    let mut model = squashed_model_in_contact();
+    for branch in [&BRANCHES[0], &BRANCHES[3]] {
+        set_branch(&mut model, branch);
+        let (mut ctx, x) = perturbed_step(&model, &mut seed);
+        ctx.modes = vec![
+            CableMode::Taut,
+            CableMode::Slack,
+            CableMode::Taut,
+            CableMode::Slack,
+        ];
+        let (jac, fd) = assembled_and_differenced(&mut model, &ctx, &x);
+        let check = compare_blocks(model.dofs(), model.scales(), &jac, &fd);
+        println!(
+            "squashed, in contact, {}: worst {:.1e}",
+            branch.name,
+            check.worst()
+        );
+        assert!(
+            check.worst() < JACOBIAN_TOLERANCE,
+            "squashed, {}: {}",
+            branch.name,
+            check.describe()
+        );
+        worst_overall = worst_overall.max(check.worst());
+    }
+    println!("worst block-relative Jacobian error over all states {worst_overall:.1e}");
+}
+
+/// The checker above is sharp: the Jacobian with any one non-zero (row block, column block)
+/// pair of the named blocks scaled by 1.001, or with only the wall's bending block (rotation
+/// rows and columns) so scaled, fails its tolerance, at a state with taut and slack cables,
+/// the valve opening, backflow, the gearmotor and the water's added mass, and at the squashed
+/// state in contact.
+#[test]
+fn the_jacobian_check_rejects_any_block_scaled_by_1_001() {
+    let mut seed = 11_u64;
+    let mut models = jacobian_models();
+    let (_, motor) = &mut models[1];
+    set_branch(motor, &BRANCHES[0]);
+    let mut squashed = squashed_model_in_contact();
+    set_branch(&mut squashed, &BRANCHES[3]);
+    for model in [motor, &mut squashed] {
+        let (ctx, x) = perturbed_step(model, &mut seed);
+        let (jac, fd) = assembled_and_differenced(model, &ctx, &x);
+        let dofs = model.dofs().clone();
+        let named = named_blocks(&dofs);
+        let exact = compare_blocks(&dofs, model.scales(), &jac, &fd);
+        assert!(exact.worst() < JACOBIAN_TOLERANCE, "{}", exact.describe());
+        let mut smallest: f64 = f64::INFINITY;
+        for &(rb, cb, _, _) in &exact.errors {
+            let mut wrong = jac.clone();
+            for &i in &named[rb].1 {
+                for &j in &named[cb].1 {
+                    wrong[(i, j)] *= 1.001;
+                }
+            }
+            if wrong == jac {
+                // Only the differences are non-zero here (a structural zero of `jac` that
+                // `compare_blocks` already rejects); nothing to scale.
+                continue;
+            }
+            let check = compare_blocks(&dofs, model.scales(), &wrong, &fd);
+            smallest = smallest.min(check.worst());
+            assert!(
+                check.worst() > 20.0 * JACOBIAN_TOLERANCE,
+                "{}/{} scaled by 1.001 passes: {:.1e}",
+                exact.blocks[rb],
+                exact.blocks[cb],
+                check.worst()
+            );
+        }
+        let mut bending = jac.clone();
+        let w0 = dofs.wall.start;
+        let rotations: Vec<usize> = dofs.wall.clone().filter(|k| (k - w0) % 3 == 2).collect();
+        for &i in &rotations {
+            for &j in &rotations {
+                bending[(i, j)] *= 1.001;
+            }
+        }
+        let check = compare_blocks(&dofs, model.scales(), &bending, &fd);
+        println!(
+            "{} block pairs, each scaled by 1.001: smallest worst error {smallest:.2e}; \
+             bending block scaled: {:.2e}",
+            exact.errors.len(),
+            check.worst()
+        );
+        assert!(check.worst() > 20.0 * JACOBIAN_TOLERANCE);
+    }
 }
 
 /// With the DC gearmotor (3 V line: 85 rpm unloaded, 0.110 N m stall) the rod spins up, runs
@@ -147,6 +523,7 @@ fn motor_drives_the_rod_under_cable_load() {
     p.motor = Some(MotorParams::default());
     p.integrator.time_step = 4e-3;
     let omega0 = MotorParams::default().no_load_speed;
+    let p_initial_angle = p.rod.initial_angle;
     let model = run(p, 1.2);
     let (angle, speed) = model.rod_now();
     let d = model.diagnostics_now();
@@ -163,9 +540,13 @@ fn motor_drives_the_rod_under_cable_load() {
         speed > 0.3 * omega0 && speed < omega0,
         "loaded speed {speed}"
     );
+    // The angle turned is the integral of ω: its mean rate over the 1.2 s lies between the
+    // loaded speed's lower bound and the no-load speed (the rod spins up from rest).
+    let turned = angle - p_initial_angle;
+    let mean_speed = turned / 1.2;
     assert!(
-        angle > 0.5 * omega0 && angle < 1.2 * omega0,
-        "angle {angle}"
+        mean_speed > 0.3 * omega0 && mean_speed < omega0,
+        "angle {angle} rad: mean speed {mean_speed} rad/s"
     );
     assert!(info.max_expelled_volume > 50e-6);
     assert!(model.fluid(fi::POSITION) > 0.0);
@@ -231,9 +612,8 @@ fn energy_balance_closes_and_converges_with(added_mass: bool) {
     let mut errors = Vec::new();
     for h in [2e-3, 1e-3] {
         let mut p = coarse_params(32);
-        if !added_mass {
-            p.added_mass = None;
-        }
+        // (The robot's default is without added mass: it is switched on here explicitly.)
+        p.added_mass = added_mass.then_some(AddedMassParams { modes: 4 });
         p.integrator.time_step = h;
         let model = run(p, 0.4);
         let d = model.diagnostics_now();
@@ -253,14 +633,18 @@ fn energy_balance_closes_and_converges_with(added_mass: bool) {
         assert!(e.motor_work > 0.0 && e.jet_energy > 0.0);
         errors.push(d.relative_energy_balance_error);
     }
+    // docs/validation.md §2.9: 2.1e-5 and 7.0e-6 at 2 and 1 ms with the added mass, 2.1e-5
+    // and 6.1e-6 without (orders 1.56 and 1.81); asserted within 10x, and an order of at
+    // least 1.3 (second order in the limit, not yet reached at 2 ms).
+    let order = (errors[0] / errors[1]).log2();
+    println!("added mass {added_mass}: observed order {order:.2}");
     assert!(
-        errors[1] < 2e-3,
-        "relative energy balance error {:.3e}",
-        errors[1]
+        errors[0] < 2.1e-4 && errors[1] < 7e-5,
+        "relative energy balance errors {errors:?}"
     );
     assert!(
-        errors[1] < 0.7 * errors[0],
-        "error falls with the step: {errors:?}"
+        order > 1.3,
+        "error falls with the step: {errors:?}, order {order:.2}"
     );
 }
 
@@ -620,12 +1004,18 @@ fn events_are_located_on_the_valve_opening() {
 fn residual_only_assembly_equals_the_full_one() {
     let mut model = CoupledModel::try_new(coarse_params(16)).unwrap();
     let mut seed = 7;
-    let _ = worst_jacobian_error(&mut model, 1e-4, 150.0, 0.05, &mut seed);
-    let ctx = model.context(1.5e-3);
-    let mut x = model.state().unknowns.clone();
-    for (xi, s) in x.iter_mut().zip(model.scales()) {
-        *xi += 1e-3 * s * noise(&mut seed);
-    }
+    set_branch(
+        &mut model,
+        &Branch {
+            name: "outflow, chamber pressurised",
+            qn: 1e-4,
+            p: 150.0,
+            opening: 0.5,
+            u: 0.05,
+            formation_time: None,
+        },
+    );
+    let (ctx, x) = perturbed_step(&model, &mut seed);
     let n = x.len();
     let (mut full, mut alone) = (vec![0.0; n], vec![0.0; n]);
     model.assemble(&ctx, &x, &mut full).unwrap();
@@ -695,4 +1085,65 @@ fn dynamic_contact_at_the_real_rate_keeps_the_wall_apart_and_the_energy_balanced
         errors.push(info.max_relative_energy_balance_error);
     }
     println!("largest balance errors {errors:?} (not asserted to fall: the histories differ)");
+}
+
+/// Conservation that does not hold by construction: the chamber volume from the wall's
+/// geometry, w A(q) of the ring's nodes, against the time integral (trapezoidal, over the
+/// driver's steps) of the flows, the valve's evaluated from its orifice law at the step's
+/// opening and chamber pressure (not the Q_v unknown) and the nozzle's Q_n from its momentum
+/// row, over the pull, the release and the refill (valve open, backflow) of test 1 to 1.2 s.
+/// The discrete balance the model keeps exactly is BDF2's; the trapezoidal integral of the
+/// same flows differs from it at second order, so the defect must be small and fall at
+/// second order with the step. A wrong sign or factor in the mass balance, the V_c row or the
+/// valve law leaves a defect of the order of the volume itself.
+#[test]
+fn enclosed_volume_equals_the_integral_of_the_nozzle_and_valve_flows() {
+    let mut defects = Vec::new();
+    for h in [2e-3, 1e-3, 5e-4] {
+        let mut p = coarse_params(32);
+        p.integrator.time_step = h;
+        let mut model = CoupledModel::try_new(p).unwrap();
+        let width = model.params().ring.width;
+        let volume = |m: &CoupledModel| {
+            width
+                * crate::structure::inner_area(m.ring(), &m.state().unknowns[m.dofs().wall.clone()])
+        };
+        let net_inflow = |m: &CoupledModel| {
+            let (valve, _, _) = m.valve.flow(m.fluid(fi::OPENING), m.fluid(fi::PRESSURE));
+            valve - m.fluid(fi::NOZZLE_FLOW)
+        };
+        let v0 = volume(&model);
+        let (mut integral, mut defect, mut largest) = (0.0, 0.0_f64, 0.0_f64);
+        let (mut t_prev, mut f_prev) = (0.0, net_inflow(&model));
+        let (mut valve_in, mut backflow) = (0.0_f64, 0.0_f64);
+        let n = (1.2 / h).round() as usize;
+        for k in 1..=n {
+            model.advance(k as f64 * h - model.state().time).unwrap();
+            let (t, f) = (model.state().time, net_inflow(&model));
+            integral += 0.5 * (f + f_prev) * (t - t_prev);
+            (t_prev, f_prev) = (t, f);
+            let change = volume(&model) - v0;
+            defect = defect.max((change - integral).abs());
+            largest = largest.max(change.abs());
+            valve_in = valve_in.max(model.fluid(fi::VALVE_FLOW));
+            backflow = backflow.min(model.fluid(fi::NOZZLE_FLOW));
+        }
+        println!(
+            "h {h}: largest |ΔV| {:.3} ml, largest |ΔV − ∫(Q_v − Q_n) dt| {:.3e} ml ({:.2e} \
+             relative); peak valve inflow {valve_in:.3e}, peak backflow {backflow:.3e} m³/s",
+            largest * 1e6,
+            defect * 1e6,
+            defect / largest
+        );
+        assert!(largest > 90e-6, "the pull expels about 100 ml: {largest}");
+        assert!(
+            valve_in > 1e-5 && backflow < -1e-6,
+            "the refill runs through both"
+        );
+        defects.push(defect / largest);
+    }
+    let orders: Vec<f64> = defects.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+    println!("relative defects {defects:?}, orders {orders:.2?}");
+    assert!(defects[2] < 1e-4, "{defects:?}");
+    assert!(orders.iter().all(|&o| o > 1.7), "second order: {orders:?}");
 }
