@@ -649,7 +649,11 @@ fn ring_static_reports_the_documented_keys() {
         assert!((d.as_f64().unwrap() - 0.028).abs() < 1e-9, "{d}");
     }
     let ratio = v["enclosed_area_m2"].as_f64().unwrap() / v["reference_area_m2"].as_f64().unwrap();
-    assert!((ratio - 0.1949).abs() < 5e-4, "A/A0 = {ratio}");
+    // The converged A/A₀ = 0.19168 (Richardson over 64/128/256 elements against the exact
+    // inner circle: `full_contraction_area_converges_at_second_order`) plus the case's
+    // 64-element offset, 0.0032 (its second-order discretisation error and A₀'s faceting,
+    // docs/validation.md §2.6); to 10 % of that offset.
+    assert!((ratio - 0.19168 - 0.0032).abs() < 3e-4, "A/A0 = {ratio}");
     let file = hdf5::File::open(out_dir.join("result.h5")).unwrap();
     assert_eq!(
         file.dataset("static/enclosed_area").unwrap().shape(),

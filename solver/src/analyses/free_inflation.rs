@@ -212,7 +212,9 @@ mod tests {
 
     /// Free inflation of the robot: contract to the full stroke, let go, time the recovery. The
     /// wall springs back in 0.2 s (95 %), far faster than the paper's empirical 0.67 s (the figure
-    /// to compare with in docs/validation.md); 99 % takes longer than 95 %.
+    /// to compare with in docs/validation.md §6); 99 % takes longer than 95 %. At 32 elements and
+    /// 2 ms, measured 0.1969 s (95 %) and 0.2077 s (99 %) with events located; asserted to 1 %
+    /// (the spread over 32-128 elements and 1-4 ms is 0.197-0.213 s).
     #[test]
     fn free_inflation_recovers_the_expelled_volume() {
         let mut p = CoupledParams::robot_test1();
@@ -222,10 +224,14 @@ mod tests {
         println!("{info:?}");
         assert!((90e-6..110e-6).contains(&info.max_expelled_volume_m3));
         assert!(
-            (0.15..0.3).contains(&info.inflation_time_s),
-            "95 % recovery {} s (measured 0.199 s at 32 elements, 2 ms)",
+            (info.inflation_time_s - 0.1969).abs() < 2e-3,
+            "95 % recovery {} s (measured 0.1969 s at 32 elements, 2 ms)",
             info.inflation_time_s
         );
-        assert!(info.inflation_time_99_s > info.inflation_time_s);
+        assert!(
+            (info.inflation_time_99_s - 0.2077).abs() < 2e-3,
+            "99 % recovery {} s (measured 0.2077 s)",
+            info.inflation_time_99_s
+        );
     }
 }

@@ -1259,15 +1259,28 @@ mod tests {
                 "over-pressure benefit Nozzle-1 {n1} vs Nozzle-3 {n3}"
             );
         }
+        // The nozzle's share of the refill drops at the faster rate for every nozzle and
+        // valve (docs/validation.md §3.6): the sign asserted, and each share to 1e-3 of the
+        // table's values (printed to 3 digits there, measured 0.8512 → 0.7377, 0.4480 →
+        // 0.4002, 0.8788 → 0.7964, 0.7296 → 0.5806).
+        let documented = [
+            [0.8512, 0.7377],
+            [0.4480, 0.4002],
+            [0.8788, 0.7964],
+            [0.7296, 0.5806],
+        ];
         for (i, s) in share.iter().enumerate() {
             println!(
                 "nozzle {i}: refill share through the nozzle {:.4} (T 1.67 s) -> {:.4} (T 1.18 s)",
                 s[0], s[1]
             );
             assert!(
-                (s[1] - s[0]).abs() > 1e-3,
-                "refill split does not change with rate: {s:?}"
+                s[1] < s[0] - 0.01,
+                "the nozzle's refill share does not drop with the rate: {s:?}"
             );
+            for (value, expected) in s.iter().zip(&documented[i]) {
+                assert!((value - expected).abs() < 1e-3, "share {s:?}");
+            }
         }
     }
 
@@ -1320,14 +1333,17 @@ mod tests {
         let c = run_prescribed_volume(&model, &closure, &params).unwrap();
         assert_eq!(a.series, c.series);
         let du = (a.series.velocity.last().unwrap() - b.series.velocity.last().unwrap()).abs();
-        println!("table vs analytic sinusoid: |ΔU(T)| = {du:.3e} m/s");
-        assert!(
-            du < 1e-3
-                * a.series
-                    .velocity
-                    .iter()
-                    .fold(0.0_f64, |m, v| m.max(v.abs()))
+        let u_max = a
+            .series
+            .velocity
+            .iter()
+            .fold(0.0_f64, |m, v| m.max(v.abs()));
+        println!(
+            "table vs analytic sinusoid: |ΔU(T)| = {du:.3e} m/s ({:.2e} of max |U|)",
+            du / u_max
         );
+        // Measured 1.8e-16 m/s, 5.4e-15 of max |U| (round-off): asserted within 10x.
+        assert!(du < 3e-14 * u_max, "{du:e}");
         assert!(TabulatedVolume::try_new(vec![0.0, 0.0], vec![1.0, 1.0]).is_err());
     }
 }
