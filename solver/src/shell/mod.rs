@@ -33,6 +33,8 @@
 
 pub mod cap;
 pub mod compliance;
+pub mod director;
+pub mod law;
 pub mod mitc4;
 pub mod model;
 pub mod newton;
@@ -42,10 +44,10 @@ pub mod rotations;
 pub mod volume;
 
 pub use cap::{CapPressureKernel, OpeningCap};
+pub use law::ShellLaw;
 pub use mitc4::{Mitc4Geometry, ShellMaterial, ELEMENT_DOFS, NODE_DOFS};
 pub use model::{ShellError, ShellStructure};
 pub use newton::{Chamber, NewtonReport, ShellNewton, ShellNewtonError};
-pub use nonlinear::ShellLaw;
 pub use rotations::NodalTriads;
 
 #[cfg(test)]

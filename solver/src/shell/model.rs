@@ -9,8 +9,8 @@
 //! (e.g. the cylinder axis for a cylinder, whose symmetry planes then hold `V_1` or `V_2`), and
 //! a rotation about `V_n` (the drilling rotation) is no unknown at all.
 
+use super::law::ShellLaw;
 use super::mitc4::{Mitc4Geometry, ShellMaterial, ELEMENT_DOFS, NODE_DOFS};
-use super::nonlinear::ShellLaw;
 use crate::linalg::{LinearSolveError, SparseCholesky};
 use faer::sparse::{SparseColMat, Triplet};
 use nalgebra::Vector3;

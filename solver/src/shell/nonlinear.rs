@@ -27,6 +27,8 @@
 //!
 //! At zero displacement the tangent is the linear element's stiffness.
 
+use super::director::{director, Director};
+use super::law::ShellLaw;
 use super::mitc4::{Mitc4Geometry, ShellMaterial, ELEMENT_DOFS, NODE_DOFS};
 use super::model::ShellStructure;
 use super::rotations::NodalTriads;
@@ -38,76 +40,6 @@ type Square = SMatrix<f64, ELEMENT_DOFS, ELEMENT_DOFS>;
 type Jac3 = SMatrix<f64, 3, ELEMENT_DOFS>;
 
 const NODE_RS: [(f64, f64); 4] = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)];
-
-/// `C(z)`, `S(z)` and their first two derivatives in `z = ψ²`.
-fn rotation_functions(z: f64) -> [f64; 6] {
-    if z < 0.1 {
-        // Σ (−1)^k z^k / (2k)! and Σ (−1)^k z^k / (2k + 1)!, differentiated termwise.
-        let (mut c, mut c1, mut c2, mut s, mut s1, mut s2) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-        let mut fact_even = 1.0; // (2k)!
-        let mut fact_odd = 1.0; // (2k + 1)!
-        for k in 0..10 {
-            if k > 0 {
-                fact_even *= (2 * k - 1) as f64 * (2 * k) as f64;
-                fact_odd *= (2 * k) as f64 * (2 * k + 1) as f64;
-            }
-            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
-            let kf = k as f64;
-            c += sign * z.powi(k) / fact_even;
-            s += sign * z.powi(k) / fact_odd;
-            if k >= 1 {
-                c1 += sign * kf * z.powi(k - 1) / fact_even;
-                s1 += sign * kf * z.powi(k - 1) / fact_odd;
-            }
-            if k >= 2 {
-                c2 += sign * kf * (kf - 1.0) * z.powi(k - 2) / fact_even;
-                s2 += sign * kf * (kf - 1.0) * z.powi(k - 2) / fact_odd;
-            }
-        }
-        [c, c1, c2, s, s1, s2]
-    } else {
-        let psi = z.sqrt();
-        let c = psi.cos();
-        let s = psi.sin() / psi;
-        let c1 = -0.5 * s;
-        let s1 = (c - s) / (2.0 * z);
-        let c2 = -0.5 * s1;
-        let s2 = (-0.5 * s - 3.0 * s1) / (2.0 * z);
-        [c, c1, c2, s, s1, s2]
-    }
-}
-
-/// The director of a node, its derivatives in `(α, β)` and second derivatives.
-pub(crate) struct Director {
-    pub d: Vector3<f64>,
-    pub dd: [Vector3<f64>; 2],
-    pub ddd: [[Vector3<f64>; 2]; 2],
-}
-
-pub(crate) fn director(
-    v1: Vector3<f64>,
-    v2: Vector3<f64>,
-    vn: Vector3<f64>,
-    alpha: f64,
-    beta: f64,
-) -> Director {
-    let z = alpha * alpha + beta * beta;
-    let [c, c1, c2, s, s1, s2] = rotation_functions(z);
-    let w = -alpha * v2 + beta * v1;
-    let wp = [-v2, v1];
-    let zp = [2.0 * alpha, 2.0 * beta];
-    let d = c * vn + s * w;
-    let dd = [0, 1].map(|p| c1 * zp[p] * vn + s1 * zp[p] * w + s * wp[p]);
-    let ddd = [0, 1].map(|p| {
-        [0, 1].map(|q| {
-            let zpq = if p == q { 2.0 } else { 0.0 };
-            (c2 * zp[p] * zp[q] + c1 * zpq) * vn
-                + (s2 * zp[p] * zp[q] + s1 * zpq) * w
-                + s1 * (zp[p] * wp[q] + zp[q] * wp[p])
-        })
-    });
-    Director { d, dd, ddd }
-}
 
 /// Covariant strains at a point with their first and second derivatives in the unknowns.
 struct PointStrains {
@@ -216,71 +148,6 @@ impl<'a> Deformed<'a> {
         p.de[4] = wd * d.de[4] + wb * b.de[4];
         p.dde[4] = wd * d.dde[4] + wb * b.dde[4];
         p
-    }
-}
-
-/// The material law of the nonlinear shell at a point, on the local Cartesian Green-Lagrange
-/// strains `ε = (E_11, E_22, 2E_12, 2E_13, 2E_23)`.
-///
-/// - `SaintVenantKirchhoff`: `W = ½ εᵀ D ε` with the plane-stress `D` of the structure's
-///   [`ShellMaterial`].
-/// - `NeoHookean`: the incompressible neo-Hookean solid in plane stress (σ₃₃ = 0 fixes the
-///   thickness stretch `λ₃² = 1/det C`, `C = I + 2E` the in-plane 2 × 2 Cauchy-Green tensor),
-///   `W = μ/2 (C_11 + C_22 + 1/det C − 2)`, plus the transverse shear `½ k μ (γ_13² + γ_23²)`
-///   (linear, with the material's shear correction `k`): the ring's section law (structure/
-///   section.rs) in two dimensions. With `J = det C`,
-///   `S_11 = μ (1 − C_22/J²)`, `S_22 = μ (1 − C_11/J²)`, `S_12 = μ C_12/J²`, and its exact
-///   tangent; at small strain it is the plane-stress law with `E = 3μ`, `ν = 0.5`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ShellLaw {
-    SaintVenantKirchhoff,
-    NeoHookean { shear_modulus: f64 },
-}
-
-impl ShellLaw {
-    /// Energy density, stress `∂W/∂ε` and tangent `∂²W/∂ε²`; a NaN energy where `det C ≤ 0`.
-    pub(crate) fn evaluate(
-        &self,
-        material: &ShellMaterial,
-        eps: &SMatrix<f64, 5, 1>,
-    ) -> (f64, SMatrix<f64, 5, 1>, SMatrix<f64, 5, 5>) {
-        match *self {
-            Self::SaintVenantKirchhoff => {
-                let d = material.d_matrix();
-                let sigma = d * eps;
-                (0.5 * eps.dot(&sigma), sigma, d)
-            }
-            Self::NeoHookean { shear_modulus: mu } => {
-                let (c11, c22, c12) = (1.0 + 2.0 * eps[0], 1.0 + 2.0 * eps[1], eps[2]);
-                let j = c11 * c22 - c12 * c12;
-                let ks = material.shear_correction * mu;
-                let mut sigma = SMatrix::<f64, 5, 1>::zeros();
-                let mut d = SMatrix::<f64, 5, 5>::zeros();
-                if j.is_nan() || j <= 0.0 {
-                    return (f64::NAN, sigma, d);
-                }
-                let (j2, j3) = (j * j, j * j * j);
-                let w = 0.5 * mu * (c11 + c22 + 1.0 / j - 2.0)
-                    + 0.5 * ks * (eps[3] * eps[3] + eps[4] * eps[4]);
-                sigma[0] = mu * (1.0 - c22 / j2);
-                sigma[1] = mu * (1.0 - c11 / j2);
-                sigma[2] = mu * c12 / j2;
-                sigma[3] = ks * eps[3];
-                sigma[4] = ks * eps[4];
-                d[(0, 0)] = 4.0 * mu * c22 * c22 / j3;
-                d[(1, 1)] = 4.0 * mu * c11 * c11 / j3;
-                d[(0, 1)] = -mu * (2.0 / j2 - 4.0 * c11 * c22 / j3);
-                d[(0, 2)] = -4.0 * mu * c22 * c12 / j3;
-                d[(1, 2)] = -4.0 * mu * c11 * c12 / j3;
-                d[(2, 2)] = mu * (1.0 / j2 + 4.0 * c12 * c12 / j3);
-                d[(1, 0)] = d[(0, 1)];
-                d[(2, 0)] = d[(0, 2)];
-                d[(2, 1)] = d[(1, 2)];
-                d[(3, 3)] = ks;
-                d[(4, 4)] = ks;
-                (w, sigma, d)
-            }
-        }
     }
 }
 

@@ -14,9 +14,9 @@
 //! (`∂²y` only in the rotation block of each node). The sum over a closed surface is the
 //! enclosed volume (openings must be capped by the caller; not done yet).
 
+use super::director::director;
 use super::mitc4::{ELEMENT_DOFS, NODE_DOFS};
 use super::model::ShellStructure;
-use super::nonlinear::director;
 use super::rotations::NodalTriads;
 use super::volume::{element_volume, element_volume_gradient, element_volume_hessian};
 use crate::assembly::{ElementKernel, KernelError};

@@ -4,7 +4,7 @@
 //! The rotation unknowns `(α_a, β_a)` of node `a` are the components of an *incremental*
 //! rotation vector `θ_a = α_a V_1^a + β_a V_2^a` in the node's **current** triad
 //! `(V_1^a, V_2^a, V_n^a)` (initially the reference triad of [`ShellStructure::triad`]); the
-//! director is `d_a = R(θ_a) V_n^a` (Rodrigues, `nonlinear::director`). [`NodalTriads::update`]
+//! director is `d_a = R(θ_a) V_n^a` (Rodrigues, `director::director`). [`NodalTriads::update`]
 //! folds the increment into the triad, `V_i ← R(θ_a) V_i` for `i = 1, 2, n`, and resets
 //! `(α_a, β_a)` to zero, which leaves the configuration (positions and directors) unchanged.
 //! Done after every Newton iteration, the rotation unknowns stay small, so the
@@ -54,7 +54,7 @@ impl NodalTriads {
     pub fn director(&self, node: usize, state: &[f64]) -> Vector3<f64> {
         let [v1, v2, vn] = self.triads[node];
         let c = NODE_DOFS * node;
-        super::nonlinear::director(v1, v2, vn, state[c + 3], state[c + 4]).d
+        super::director::director(v1, v2, vn, state[c + 3], state[c + 4]).d
     }
 
     /// Folds the incremental rotations of `state` into the triads and zeroes them in `state`;
