@@ -91,40 +91,7 @@ fn long_tube_buckles_under_suction_at_the_ring_limit() {
 #[test]
 fn closed_sphere_compliance_along_the_nonlinear_path() {
     let (r, h, e, nu): (f64, f64, f64, f64) = (1.0, 0.01, 1.0e6, 0.3);
-    let mesh = capsule_mesh(&CapsuleParams {
-        mid_radius: r,
-        cylinder_length: 0.0,
-        nozzle_radius: 0.0,
-        cable_section_x: 0.0,
-        n_cables: 4,
-        refinement: 8,
-        sector: Sector::Quarter,
-    })
-    .unwrap();
-    let material = ShellMaterial {
-        young_modulus: e,
-        poisson_ratio: nu,
-        shear_correction: 5.0 / 6.0,
-    };
-    let mut s = ShellStructure::try_new(
-        &mesh.nodes,
-        &mesh.normals,
-        &mesh.quads,
-        h,
-        material,
-        [1.0, 0.0, 0.0],
-    )
-    .unwrap();
-    for plane in &mesh.symmetry_planes {
-        for &node in &plane.nodes {
-            s.fix_symmetry(node, plane.normal()).unwrap();
-        }
-    }
-    for node in 0..mesh.n_nodes() {
-        if mesh.nodes[node][0].abs() < 1e-12 {
-            s.fix_symmetry(node, [1.0, 0.0, 0.0]).unwrap();
-        }
-    }
+    let (_, s) = super::compliance_tests::sphere_quarter(r, h, e, nu, 8);
     let mut path = PressurePath::new(&s, None);
     let reference = path.reference();
     let v0 = chamber_volume(&s, &reference.triads, None, &reference.state).unwrap();

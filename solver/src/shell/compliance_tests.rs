@@ -9,8 +9,15 @@ use super::*;
 use crate::linalg::SparseCholesky;
 use softjet_mesh::capsule::{capsule_mesh, CapsuleParams, Sector};
 
-fn sphere_compliance(refinement: usize) -> (f64, f64) {
-    let (r, h, e, nu) = (1.0, 0.01, 1.0e6, 0.3);
+/// The closed sphere of radius `r` (thickness `h`, material `e`, `nu`) as a quarter of the
+/// capsule mesh at `refinement`, fixed on its two symmetry planes and the equator plane.
+pub(super) fn sphere_quarter(
+    r: f64,
+    h: f64,
+    e: f64,
+    nu: f64,
+    refinement: usize,
+) -> (softjet_mesh::capsule::CapsuleMesh, ShellStructure) {
     let mesh = capsule_mesh(&CapsuleParams {
         mid_radius: r,
         cylinder_length: 0.0,
@@ -45,6 +52,12 @@ fn sphere_compliance(refinement: usize) -> (f64, f64) {
             s.fix_symmetry(node, [1.0, 0.0, 0.0]).unwrap();
         }
     }
+    (mesh, s)
+}
+
+fn sphere_compliance(refinement: usize) -> (f64, f64) {
+    let (r, h, e, nu) = (1.0, 0.01, 1.0e6, 0.3);
+    let (mesh, s) = sphere_quarter(r, h, e, nu, refinement);
     // The quarter's volume: the symmetry planes pass through the origin, so its cone volume is
     // a quarter of the sphere's.
     let volume = enclosed_volume(&mesh.nodes, &mesh.quads);
