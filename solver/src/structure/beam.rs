@@ -245,13 +245,15 @@ impl WallKernel<'_> {
     ) -> Result<(), KernelError> {
         let g = self.ring.elements[element];
         let (strain, b, frame) = first_order_strains(g.length, g.chord_angle, local_state);
-        let response = self
-            .ring
-            .section_law
-            .evaluate(strain)
-            .map_err(|stretch| KernelError::NonPositiveStretch { element, stretch })?;
-        let c = response.tangent;
-        let mut sigma = response.stress;
+        let law = &self.ring.section_law;
+        let stretch_error = |stretch| KernelError::NonPositiveStretch { element, stretch };
+        // A residual-only pass needs the section forces alone (bitwise those of `evaluate`).
+        let (mut sigma, c) = if stiffness.is_some() {
+            let response = law.evaluate(strain).map_err(stretch_error)?;
+            (response.stress, response.tangent)
+        } else {
+            (law.stress(strain).map_err(stretch_error)?, [[0.0; 3]; 3])
+        };
         let viscous = self.local_velocity(element, local_state);
         if let Some((v, _)) = viscous {
             let sv = self.viscous_stress(&b, &v);

@@ -209,6 +209,41 @@ impl SectionLaw {
         }
     }
 
+    /// The section forces `[N, Q, M]` alone at strains `[ε, γ, κ]`: [`Self::evaluate`]'s
+    /// `stress`, bitwise, without the energy and the tangent (a residual-only pass, the
+    /// bulk of a simplified Newton's work). `Err(stretch)` as there.
+    pub fn stress(&self, strain: [f64; 3]) -> Result<[f64; 3], f64> {
+        let [eps, gam, kap] = strain;
+        let (c10, c20) = match self.material.model {
+            MaterialModel::LinearElastic { .. } => {
+                let [ea, gas, ei] = self.small_strain;
+                return Ok([ea * eps, gas * gam, ei * kap]);
+            }
+            MaterialModel::NeoHookean { shear_modulus: mu } => (0.5 * mu, 0.0),
+            MaterialModel::Yeoh { c10, c20 } => (c10, c20),
+        };
+        let w = self.section.width;
+        let k0 = self.reference_curvature;
+        let (mut n, mut m) = (0.0, 0.0);
+        for &(z, wz) in &self.gauss_points {
+            // The same operations, in the same order, as evaluate_fibres.
+            let j = 1.0 - z * k0;
+            let lambda = (1.0 + eps - z * (k0 + kap)) / j;
+            if lambda <= 0.0 || !lambda.is_finite() {
+                return Err(lambda);
+            }
+            let inv = 1.0 / lambda;
+            let stretch_gap = lambda - inv;
+            let invariant = stretch_gap * stretch_gap;
+            let d_invariant = 2.0 * stretch_gap * (1.0 + inv * inv);
+            let dw = c10 + 2.0 * c20 * invariant;
+            let s = dw * d_invariant;
+            n += wz * s;
+            m -= wz * s * z;
+        }
+        Ok([w * n, self.small_strain[1] * gam, w * m])
+    }
+
     /// Through-thickness integration of the plane-strain incompressible Yeoh fibre law, with
     /// `J = I₁ − 3 = (λ − 1/λ)²`, `W = C₁₀ J + C₂₀ J²`, `S = W'(J) J'(λ)`,
     /// `S' = W''(J) J'² + W'(J) J''`, `J' = 2(λ − λ⁻¹)(1 + λ⁻²)`,
@@ -420,6 +455,46 @@ mod tests {
         let curved = neo_hookean_law().evaluate([0.0; 3]).unwrap();
         assert!(curved.tangent[0][2] < 0.0);
         assert!((curved.tangent[0][0] / ea - 1.0).abs() < 2e-3);
+    }
+
+    #[test]
+    fn stress_alone_is_bitwise_the_stress_of_the_full_evaluation() {
+        // The residual-only path (`stress`) must give exactly what `evaluate` gives, for every
+        // law, across stretched, compressed and bent states, and refuse the same states.
+        let eco = WallMaterial::ecoflex_00_30();
+        let models = [
+            eco.model,
+            MaterialModel::Yeoh {
+                c10: 8e3,
+                c20: 1.5e3,
+            },
+            MaterialModel::LinearElastic {
+                youngs_modulus: 48e3,
+                poisson_ratio: 0.45,
+            },
+        ];
+        for model in models {
+            let material = WallMaterial { model, ..eco };
+            let law = SectionLaw::new(material, WallSection::new(5e-3, 0.03), 1.0 / 0.0375);
+            for eps in [-0.3, -0.05, 0.0, 0.02, 0.4] {
+                for gam in [-0.1, 0.0, 0.03] {
+                    for kap in [-150.0, -30.0, 0.0, 12.0, 200.0] {
+                        let strain = [eps, gam, kap];
+                        match (law.evaluate(strain), law.stress(strain)) {
+                            (Ok(full), Ok(alone)) => assert_eq!(
+                                full.stress.map(f64::to_bits),
+                                alone.map(f64::to_bits),
+                                "{model:?} at {strain:?}"
+                            ),
+                            (Err(a), Err(b)) => assert_eq!(a.to_bits(), b.to_bits()),
+                            (a, b) => panic!("{model:?} at {strain:?}: {a:?} against {b:?}"),
+                        }
+                    }
+                }
+            }
+        }
+        // A refused state is among those checked.
+        assert!(neo_hookean_law().stress([0.0, 0.0, -1000.0]).is_err());
     }
 
     #[test]
