@@ -718,6 +718,7 @@ impl<'a> DynamicWallSolver<'a> {
                 max_iterations: self.params.max_newton_iterations,
                 jacobian: Jacobian::Full,
                 min_step_fraction: 1.0,
+                estimated_error_stop: false,
             };
             total_iterations += newton::solve(&mut problem, &mut x, &params, time)?.iterations;
             let rule = ActiveSetRule {

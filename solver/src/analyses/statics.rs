@@ -381,6 +381,7 @@ impl<'a> StaticSolver<'a> {
             max_iterations: self.params.max_newton_iterations,
             jacobian: Jacobian::Full,
             min_step_fraction: 1e-3,
+            estimated_error_stop: false,
         };
         Ok(newton::solve(&mut problem, x, &params, 0.0)?.iterations)
     }

@@ -397,6 +397,9 @@ impl CoupledModel {
                 Jacobian::Full
             },
             min_step_fraction: 1.0,
+            // The chord iteration's error estimate (time::newton): about one iteration of
+            // the 5.8 per step fewer, answers within 2e-6 (docs/performance.md).
+            estimated_error_stop: ip.simplified_newton,
         };
         let time = ctx.time;
         // The iterate the step starts from, kept for the full-Newton retry below (a buffer the

@@ -16,7 +16,12 @@
 //!
 //! Simplified Newton ([`Jacobian::Simplified`]): the factors of an earlier Jacobian are reused
 //! while each update is at most `refactor_ratio` times the previous one (a contraction rate
-//! that still converges fast), and refreshed otherwise. The system evaluates its Jacobian only
+//! that still converges fast), and refreshed otherwise. Such a chord iteration converges
+//! linearly, with the rate θ = ‖δ_k‖/‖δ_{k−1}‖, so the distance of the iterate from the
+//! solution after the update δ_k is about θ/(1 − θ) ‖δ_k‖, not ‖δ_k‖;
+//! [`NewtonParams::estimated_error_stop`] stops on that estimate (Hairer & Wanner, *Solving
+//! Ordinary Differential Equations II*, §IV.8, eq. 8.10), one iteration earlier than the
+//! update test when θ is small, with the same bound on the error left. The system evaluates its Jacobian only
 //! when it will be factorised (`jacobian = true`), so reused iterations cost a residual alone.
 //!
 //! The Newton owns only scratch (the residual vector); the system owns its matrix, factors and
@@ -76,6 +81,10 @@ pub struct NewtonParams {
     /// Smallest step fraction α of the backtracking on inadmissible iterates; 1 switches the
     /// backtracking off (every full step is taken).
     pub min_step_fraction: f64,
+    /// Also converged when θ/(1 − θ) ‖δ‖ ≤ tolerance, θ the contraction rate of two
+    /// successive updates with the same factors (module docs); the update test alone
+    /// otherwise.
+    pub estimated_error_stop: bool,
 }
 
 impl Default for NewtonParams {
@@ -85,6 +94,7 @@ impl Default for NewtonParams {
             max_iterations: 30,
             jacobian: Jacobian::Full,
             min_step_fraction: 1.0,
+            estimated_error_stop: false,
         }
     }
 }
@@ -179,6 +189,8 @@ pub fn solve(
     let mut residual_norm = f64::INFINITY;
     for iteration in 1..=params.max_iterations {
         refactor = refactor || !simplified;
+        // θ measures a contraction only between two updates with the same factors.
+        let same_factors = iteration > 1 && !refactor;
         system
             .evaluate(x, &mut residual, refactor)
             .map_err(|source| NewtonError::Kernel {
@@ -233,7 +245,12 @@ pub fn solve(
             }
         }
         (norm, worst_unknown) = system.update_norm(delta, x);
-        if norm <= params.tolerance && alpha == 1.0 {
+        let theta = norm / previous_norm;
+        let estimate_converged = params.estimated_error_stop
+            && same_factors
+            && theta < 1.0
+            && theta / (1.0 - theta) * norm <= params.tolerance;
+        if (norm <= params.tolerance || estimate_converged) && alpha == 1.0 {
             return Ok(NewtonInfo {
                 iterations: iteration,
                 factorisations,
@@ -353,6 +370,37 @@ mod tests {
         assert!((x[0] - 2f64.sqrt()).abs() < 1e-12);
         assert!(info.factorisations < info.iterations, "{info:?}");
         assert_eq!(system.evaluations_with_jacobian, info.factorisations);
+    }
+
+    #[test]
+    fn estimated_error_stop_saves_iterations_and_keeps_the_error_within_tolerance() {
+        // A chord iteration from x0 = 1.3 on x² = 2 with the factors of x0 contracts at
+        // θ ≈ |1 − x*/x0| ≈ 0.09 per iteration; the estimate stops at least one iteration
+        // earlier, and the error it leaves is still below the tolerance.
+        let run = |estimated_error_stop: bool| {
+            let mut system = quadratic();
+            let mut x = [1.3, 0.7];
+            let params = NewtonParams {
+                tolerance: 1e-10,
+                jacobian: Jacobian::Simplified {
+                    refactor_ratio: 0.99,
+                    factors_current: false,
+                },
+                estimated_error_stop,
+                ..NewtonParams::default()
+            };
+            let info = solve(&mut system, &mut x, &params, 0.0).unwrap();
+            assert_eq!(info.factorisations, 1, "{info:?}");
+            (info.iterations, x)
+        };
+        let (plain, _) = run(false);
+        let (estimated, x) = run(true);
+        assert!(estimated < plain, "{estimated} against {plain}");
+        let (e0, e1) = (x[0] - 2f64.sqrt(), x[1] - 0.5f64.sqrt());
+        assert!(e0.abs() / (1.0 + x[0]) <= 1e-10, "{e0:e}");
+        assert!(e1.abs() / (1.0 + x[1]) <= 1e-10, "{e1:e}");
+        // The update test would have needed more: the last update taken was above tolerance.
+        assert!(plain >= estimated + 1);
     }
 
     #[test]
