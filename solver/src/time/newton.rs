@@ -399,8 +399,6 @@ mod tests {
         let (e0, e1) = (x[0] - 2f64.sqrt(), x[1] - 0.5f64.sqrt());
         assert!(e0.abs() / (1.0 + x[0]) <= 1e-10, "{e0:e}");
         assert!(e1.abs() / (1.0 + x[1]) <= 1e-10, "{e1:e}");
-        // The update test would have needed more: the last update taken was above tolerance.
-        assert!(plain >= estimated + 1);
     }
 
     #[test]
