@@ -18,7 +18,7 @@
 //! (`tests/durability.rs`) compares every dataset of a resumed swim with an uninterrupted one.
 
 use super::model::CoupledModel;
-use super::state::{EnergyLedger, EventKind, LedgerPowers, PreviousLevel};
+use super::state::{EnergyLedger, EventKind, LedgerPowers, PreviousLevel, Restart};
 use crate::cables::CableMode;
 use crate::fluid::vortex::PulseState;
 use crate::output::checkpoint::{Checkpoint, CheckpointError, StateReader, StateWriter};
@@ -107,13 +107,14 @@ fn powers_fields(p: &mut LedgerPowers) -> [&mut f64; 12] {
     ]
 }
 
-fn ledger_fields(e: &mut EnergyLedger) -> [&mut f64; 15] {
+fn ledger_fields(e: &mut EnergyLedger) -> [&mut f64; 16] {
     [
         &mut e.motor_work,
         &mut e.wall_dissipated,
         &mut e.fluid_dissipated,
         &mut e.jet_energy,
         &mut e.impact_dissipated,
+        &mut e.impact_dissipated_ground,
         &mut e.frame_work,
         &mut e.overpressure_work,
         &mut e.backflow_work,
@@ -229,6 +230,11 @@ impl Checkpoint for CoupledModel {
         w.usize(s.pulse.count);
         save_level(w, &s.previous);
         save_level(w, &s.older);
+        w.u64(match s.restart {
+            Restart::None => 0,
+            Restart::Jump => 1,
+            Restart::Settle => 2,
+        });
         let mut e = s.energy;
         for x in ledger_fields(&mut e) {
             w.f64(*x);
@@ -284,6 +290,12 @@ impl Checkpoint for CoupledModel {
         };
         let previous = restore_level(r)?;
         let older = restore_level(r)?;
+        let restart = match r.u64()? {
+            0 => Restart::None,
+            1 => Restart::Jump,
+            2 => Restart::Settle,
+            code => return Err(layout(format!("unknown restart phase {code}"))),
+        };
         let mut energy = EnergyLedger::default();
         for x in ledger_fields(&mut energy) {
             *x = r.f64()?;
@@ -325,6 +337,7 @@ impl Checkpoint for CoupledModel {
         self.state.pulse = pulse;
         self.state.previous = previous;
         self.state.older = older;
+        self.state.restart = restart;
         self.state.energy = energy;
         self.rates.copy_from_slice(&rates);
         self.next_step = next_step;

@@ -16,8 +16,9 @@
 //! the valve and the nozzle) take the new branch in the next step, whose g starts at zero.
 //!
 //! A cable that goes taut stops its attachment node, a plastic impact whose kinetic-energy
-//! loss the ledger books (`CoupledModel::impact_loss`); the node's velocity jumps, so the
-//! multistep history is not smooth across it, and BDF2 restarts there with a BDF1 step.
+//! loss the ledger books (`CoupledModel::jump_loss`); the node's velocity jumps, so the
+//! multistep history is not smooth across it, and BDF2 restarts there with two backward-Euler
+//! steps (`state::Restart`).
 
 use super::model::CoupledModel;
 use super::state::EventKind;

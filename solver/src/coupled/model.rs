@@ -6,7 +6,7 @@
 use super::fluid_index as fi;
 use super::params::CoupledParams;
 use super::rod_index as ri;
-use super::state::{CoupledInfo, CoupledState, EnergyLedger, EventKind, StepDiagnostics};
+use super::state::{CoupledInfo, CoupledState, EnergyLedger, EventKind, Restart, StepDiagnostics};
 use super::DofMap;
 use crate::assembly::SparseAssembler;
 use crate::body::Body;
@@ -219,6 +219,7 @@ impl CoupledModel {
                 pulse: PulseState::default(),
                 previous: None,
                 older: None,
+                restart: Restart::None,
                 energy: EnergyLedger::default(),
             },
             rates: [0.0; fi::COUNT],

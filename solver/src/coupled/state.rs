@@ -70,10 +70,13 @@ pub struct EnergyLedger {
     pub fluid_dissipated: f64,
     /// ∫ exit_loss ½ρu² Q_n⁺ dt: kinetic energy carried away by the jet (body frame).
     pub jet_energy: f64,
-    /// Σ ½ m ġ²: kinetic energy lost when a slack cable goes taut or a contact closes (a
-    /// perfectly plastic impact of the nodes involved, of effective mass m, closing the gap at
-    /// rate ġ < 0).
+    /// Σ ½ Δẋᵀ𝕄Δẋ: kinetic energy lost when a slack cable goes taut or a contact closes (a
+    /// perfectly plastic impact, Carnot's theorem, over the backward-Euler step across the
+    /// velocity jump: wall with its added mass and the nozzle column; body frame).
     pub impact_dissipated: f64,
+    /// What the ground frame adds to the impact losses: ½ m_tot ΔU² − ρ L_col ΔQ_n ΔU of the
+    /// velocity jumps (J).
+    pub impact_dissipated_ground: f64,
     /// ∫ ρL_col (dU/dt) Q_n dt: work of the body frame's inertial force on the nozzle column
     /// (body frame only; in the ground frame it is part of the column's kinetic energy).
     pub frame_work: f64,
@@ -109,9 +112,9 @@ pub struct EnergyLedger {
 impl EnergyLedger {
     /// Adds the trapezoidal integrals over a step of length `h` from the stored powers to
     /// `powers`, which become the stored ones.
-    pub(super) fn integrate(&mut self, powers: LedgerPowers, h: f64) {
+    pub(super) fn integrate(&mut self, powers: LedgerPowers, h: f64, first_order: bool) {
         let (a, b) = (self.powers, powers);
-        let t = |x: f64, y: f64| 0.5 * h * (x + y);
+        let t = |x: f64, y: f64| if first_order { h * y } else { 0.5 * h * (x + y) };
         self.motor_work += t(a.motor, b.motor);
         self.wall_dissipated += t(a.wall_viscous, b.wall_viscous);
         self.fluid_dissipated += t(a.fluid_dissipation, b.fluid_dissipation);
@@ -136,6 +139,7 @@ impl EnergyLedger {
     /// added-mass variation (J).
     pub fn ground_losses(&self) -> f64 {
         self.drag_work
+            + self.impact_dissipated_ground
             + self.ram_dissipated
             + self.leakage_energy
             + self.added_mass_variation_energy
@@ -160,7 +164,23 @@ pub struct CoupledState {
     /// The level before `previous` (only its time step and unknowns are used: local error
     /// estimate).
     pub older: Option<PreviousLevel>,
+    /// Where the integrator stands after a velocity jump (a cable engaging, a contact
+    /// closing): the history is dropped while this is not [`Restart::None`].
+    pub restart: Restart,
     pub energy: EnergyLedger,
+}
+
+/// The integrator's restart after a velocity jump (docs/physics.md §6.5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Restart {
+    /// BDF2 with its history.
+    #[default]
+    None,
+    /// The next step is the backward-Euler step across the jump; its dissipation of the jump
+    /// is booked as the impact loss.
+    Jump,
+    /// The next step is backward Euler again, so that BDF2 never differences across the jump.
+    Settle,
 }
 
 /// Derived quantities at the current level.

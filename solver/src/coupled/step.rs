@@ -10,7 +10,7 @@ use super::kernels::{motor_kernels, CableRodKernel, RodMotorKernel};
 use super::kernels::{ChamberCouplingKernel, FluidBodyKernel, Rate};
 use super::model::{CoupledError, CoupledModel, StepFailure};
 use super::rod_index as ri;
-use super::state::{EventKind, PreviousLevel};
+use super::state::{EventKind, PreviousLevel, Restart};
 use crate::assembly::{assemble_residual_into, ElementKernel, KernelError};
 use crate::cables::rod;
 use crate::cables::{ActiveSetRule, CableKernel, CableMode};
@@ -136,6 +136,8 @@ struct Attempt {
 pub(super) struct StepContext {
     pub(super) time: f64,
     pub(super) step: f64,
+    /// Whether the step is a BDF1 (backward Euler) step: the first of a run or after a restart.
+    pub(super) first_order: bool,
     pub(super) rate_factor: f64,
     pub(super) contraction: f64,
     pub(super) modes: Vec<CableMode>,
@@ -242,6 +244,7 @@ impl CoupledModel {
         StepContext {
             time,
             step: h,
+            first_order: s.previous.is_none(),
             rate_factor: c,
             contraction,
             modes,
@@ -626,30 +629,43 @@ impl CoupledModel {
         if let Some(kind) = event {
             self.events.push((attempt.context.time, kind));
         }
-        let impact = self.impact_loss(&attempt.unknowns, &attempt.context);
         self.info.max_penetration = self.info.max_penetration.max(attempt.penetration);
         let closed = (self.state.contact.active.iter())
             .zip(&attempt.context.contact_active)
             .any(|(&before, &after)| !before && after);
+        // Every cable that engages and every contact that closes stops its nodes: a velocity
+        // jump. The step after it is a backward-Euler step, whose own dissipation of the jump
+        // is the impact loss (Carnot); the one after that is backward Euler again, so that
+        // BDF2's history never differences across the jump (docs/physics.md §6.5).
+        let engaged = (self.state.taut.iter())
+            .zip(&attempt.context.modes)
+            .any(|(&before, &mode)| !before && mode == CableMode::Taut);
+        let jumps = closed
+            || engaged
+            || matches!(
+                event,
+                Some(EventKind::CableTaut(_) | EventKind::ContactTouch(_))
+            );
+        let phase = self.state.restart;
         self.accept(
             attempt.unknowns,
             attempt.context,
             attempt.iterations,
-            impact,
+            phase == Restart::Jump,
         )?;
-        // A located cable engagement, and any contact that closes, stops its nodes (a velocity
-        // jump): BDF2 restarts after it. Contacts mostly close inside a step (the active set,
-        // not a located event); without the restart the history carried their nodes' old
-        // velocities on. Restarting after the cable engagements the active set makes inside a
-        // step, in turn, broke test1 with the water's added mass at 1 ms (t = 1.71 s) and raised
-        // the energy residue of test6 at the paper rate from 6.6e-4 to 9.2e-3; those keep the
-        // history.
-        if closed
-            || matches!(
-                event,
-                Some(EventKind::CableTaut(_) | EventKind::ContactTouch(_))
-            )
-        {
+        // Before this ledger booked the jump (session 6), only located engagements restarted
+        // BDF2, with one backward-Euler step; the next BDF2 step then differenced the velocity
+        // across the jump (a spurious impulse, the chattering of a held cable) and the energy
+        // residue did not fall with h (test2 at 2π f, 2.4 s: 4.1e-3, 2.3e-3, 2.1e-3 at 2, 1
+        // and 0.5 ms; now 2.4e-3, 6.0e-4, 2.7e-4).
+        self.state.restart = if jumps {
+            Restart::Jump
+        } else if phase == Restart::Jump {
+            Restart::Settle
+        } else {
+            Restart::None
+        };
+        if self.state.restart != Restart::None {
             self.state.previous = None;
         }
         if event.is_some() {
@@ -720,7 +736,7 @@ impl CoupledModel {
         x: Vec<f64>,
         ctx: StepContext,
         iterations: usize,
-        impact: f64,
+        across_jump: bool,
     ) -> Result<(), CoupledError> {
         let n_ring = self.dofs.wall.len();
         let v: Vec<f64> = (0..n_ring)
@@ -733,6 +749,7 @@ impl CoupledModel {
         self.rates = std::array::from_fn(|k| {
             ctx.rate_factor * (x[i0 + k] - ctx.rates[k].start) + ctx.rates[k].history
         });
+        let jump = across_jump.then(|| self.jump_loss(&x, &v));
         let old_x = std::mem::replace(&mut self.state.unknowns, x);
         let old_v = std::mem::replace(&mut self.state.wall_velocity, v);
         self.state.older = self.state.previous.take();
@@ -750,8 +767,11 @@ impl CoupledModel {
         self.vortex.end_step(&mut pulse, u);
         self.state.pulse = pulse;
         let powers = self.powers(&ctx)?;
-        self.state.energy.integrate(powers, ctx.step);
-        self.state.energy.impact_dissipated += impact;
+        self.state.energy.integrate(powers, ctx.step, ctx.first_order);
+        if let Some((body, ground)) = jump {
+            self.state.energy.impact_dissipated += body;
+            self.state.energy.impact_dissipated_ground += ground;
+        }
         self.info.steps += 1;
         self.info.newton_iterations += iterations;
         self.last = self.diagnostics(iterations)?;
