@@ -34,11 +34,99 @@ use super::step::StepContext;
 use crate::assembly::{assemble_residual_into, total_energy, KernelError};
 use crate::body::{BodyForces, BodyInputs};
 use crate::cables::rod;
+use crate::cables::CableMode;
 use crate::common::smooth_positive_part;
 use crate::structure::beam::ViscousVelocity;
+use crate::structure::contact;
 use crate::structure::{inner_area, WallKernel};
 
 impl CoupledModel {
+    /// Kinetic energy lost (J) by the cables that are slack now and taut at the end of the
+    /// step to `x` (context `ctx`): Σ ½ m ġ² over those closing their gap (ġ < 0), with m the
+    /// attachment node's lumped mass and ġ = −dc/dt − e·v the gap rate with the node's
+    /// velocity v now (before the impact) and the rod's dc/dt at the step's end (after a rod
+    /// turn, which is where the cables re-engage); e is the unit vector from the fairlead to
+    /// the node. With lumped masses the plastic impulse stops the node alone, so this is the
+    /// loss of the discrete system as h → 0 (docs/physics.md §6.8). With the water's added
+    /// mass the impulses move the whole wall, and the loss is ½ ġᵀ G⁻¹ ġ with the mobility G.
+    pub(super) fn impact_loss(&self, x: &[f64], ctx: &StepContext) -> f64 {
+        let s = &self.state;
+        let contraction_rate = self.contraction_at(x, ctx.time).1;
+        // (attachment node, unit vector e, gap rate ġ) of every cable that closes its gap.
+        let mut closing = Vec::new();
+        for (i, mode) in ctx.modes.iter().enumerate() {
+            if s.taut[i] || *mode != CableMode::Taut {
+                continue;
+            }
+            let node = self.cables[i].attachment_node;
+            let x = self.ring.node_position(&s.unknowns, node);
+            let o = self.cables[i].fairlead;
+            let d = (x[0] - o[0]).hypot(x[1] - o[1]);
+            let v = [s.wall_velocity[3 * node], s.wall_velocity[3 * node + 1]];
+            let along = ((x[0] - o[0]) * v[0] + (x[1] - o[1]) * v[1]) / d;
+            let gap_rate = -contraction_rate - along;
+            if gap_rate < 0.0 {
+                closing.push((node, [(x[0] - o[0]) / d, (x[1] - o[1]) / d], gap_rate));
+            }
+        }
+        self.cable_impact_loss(&closing) + self.contact_impact_loss(ctx)
+    }
+
+    /// The impact loss of the cables in `closing` (node, unit vector, gap rate).
+    fn cable_impact_loss(&self, closing: &[(usize, [f64; 2], f64)]) -> f64 {
+        let Some(added_mass) = &self.added_mass else {
+            return closing
+                .iter()
+                .map(|&(node, _, g)| 0.5 * self.masses[3 * node] * g * g)
+                .sum();
+        };
+        if closing.is_empty() {
+            return 0.0;
+        }
+        // With the water's added mass the impulses move the whole wall: the plastic impact
+        // that zeroes the gap rates ġ loses ½ ġᵀ G⁻¹ ġ, G = E (M + M_a)⁻¹ Eᵀ the mobility.
+        let loads: Vec<(usize, [f64; 2])> = closing.iter().map(|&(n, e, _)| (n, e)).collect();
+        let g = added_mass.mobility(&self.masses, &loads);
+        let rates = nalgebra::DVector::from_iterator(closing.len(), closing.iter().map(|c| c.2));
+        match g.cholesky() {
+            Some(chol) => 0.5 * rates.dot(&chol.solve(&rates)),
+            // Two cables on one node (a singular G): the single-cable losses bound it.
+            None => closing
+                .iter()
+                .zip(&loads)
+                .map(|(&(_, _, gr), &load)| {
+                    0.5 * gr * gr / added_mass.mobility(&self.masses, &[load])[(0, 0)]
+                })
+                .fold(0.0, f64::max),
+        }
+    }
+
+    /// The impact loss of the contacts that close over the step: ġ = ∇g · v before the impact,
+    /// effective mass 1/m = Σ_a ∇_a g · M_a⁻¹ ∇_a g over the nodes the gap involves, with the
+    /// lumped M (the water's added mass is not in this estimate; docs/physics.md §4.10).
+    fn contact_impact_loss(&self, ctx: &StepContext) -> f64 {
+        let s = &self.state;
+        let q = &s.unknowns[self.dofs.wall.clone()];
+        let mut loss = 0.0;
+        for (k, pair) in s.contact.pairs.iter().enumerate() {
+            if s.contact.active[k] || !ctx.contact_active[k] {
+                continue;
+            }
+            let mut rate = 0.0;
+            let mut compliance = 0.0;
+            for (node, g) in contact::gap_gradient(&self.ring, &self.params.contact, q, pair) {
+                for (a, ga) in g.iter().enumerate() {
+                    rate += ga * s.wall_velocity[3 * node + a];
+                    compliance += ga * ga / self.masses[3 * node + a];
+                }
+            }
+            if rate < 0.0 && compliance > 0.0 {
+                loss += 0.5 * rate * rate / compliance;
+            }
+        }
+        loss
+    }
+
     /// The impact loss (J) of the backward-Euler step from the current level to `x` (wall
     /// velocity `v`) across a velocity jump: (body frame, what the ground frame adds).
     ///

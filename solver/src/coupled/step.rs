@@ -132,6 +132,8 @@ struct Attempt {
     pub(super) penetration: f64,
 }
 
+const RESTART_ALL: bool = false;
+
 /// Everything fixed during one step attempt.
 pub(super) struct StepContext {
     pub(super) time: f64,
@@ -641,18 +643,26 @@ impl CoupledModel {
             .zip(&attempt.context.modes)
             .any(|(&before, &mode)| !before && mode == CableMode::Taut);
         let jumps = closed
-            || engaged
+            || (engaged && RESTART_ALL)
             || matches!(
                 event,
                 Some(EventKind::CableTaut(_) | EventKind::ContactTouch(_))
             );
         let phase = self.state.restart;
+        // The step across the jump books it (Carnot); the step that ends before it books
+        // nothing; an engagement inside a step that keeps the history books the estimate.
+        let estimate = if phase == Restart::Jump || jumps {
+            0.0
+        } else {
+            self.impact_loss(&attempt.unknowns, &attempt.context)
+        };
         self.accept(
             attempt.unknowns,
             attempt.context,
             attempt.iterations,
             phase == Restart::Jump,
         )?;
+        self.state.energy.impact_dissipated += estimate;
         // Before this ledger booked the jump (session 6), only located engagements restarted
         // BDF2, with one backward-Euler step; the next BDF2 step then differenced the velocity
         // across the jump (a spurious impulse, the chattering of a held cable) and the energy
