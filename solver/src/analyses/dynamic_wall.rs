@@ -719,6 +719,7 @@ impl<'a> DynamicWallSolver<'a> {
                 jacobian: Jacobian::Full,
                 min_step_fraction: 1.0,
                 estimated_error_stop: false,
+                round_off_floor: 0.0,
             };
             total_iterations += newton::solve(&mut problem, &mut x, &params, time)?.iterations;
             let rule = ActiveSetRule {

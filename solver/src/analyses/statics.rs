@@ -382,6 +382,7 @@ impl<'a> StaticSolver<'a> {
             jacobian: Jacobian::Full,
             min_step_fraction: 1e-3,
             estimated_error_stop: false,
+            round_off_floor: 0.0,
         };
         Ok(newton::solve(&mut problem, x, &params, 0.0)?.iterations)
     }

@@ -109,11 +109,13 @@ impl CoupledModel {
         if !(ip.time_step > 0.0
             && ip.tolerance > 0.0
             && ip.refactor_ratio > 0.0
-            && ip.refactor_ratio < 1.0)
+            && ip.refactor_ratio < 1.0
+            && ip.restart_step_fraction > 0.0
+            && ip.restart_step_fraction <= 1.0)
         {
             return Err(CoupledError::Invalid(format!(
-                "integrator: time_step ({}) and tolerance ({}) must be > 0, refactor_ratio ({}) in (0, 1)",
-                ip.time_step, ip.tolerance, ip.refactor_ratio
+                "integrator: time_step ({}) and tolerance ({}) must be > 0, refactor_ratio ({}) in (0, 1), restart_step_fraction ({}) in (0, 1]",
+                ip.time_step, ip.tolerance, ip.refactor_ratio, ip.restart_step_fraction
             )));
         }
         if !(params.rod.length > 0.0

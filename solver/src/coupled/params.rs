@@ -188,6 +188,11 @@ pub struct IntegratorParams {
     /// Shorten steps to end on cable slack/taut, valve corners, flow reversal and rod turns
     /// (`events.rs`). Default true.
     pub event_location: bool,
+    /// Length of the two backward-Euler steps after a velocity jump (a cable engaging, a
+    /// contact closing, a rod turn with taut cables) as a fraction of `time_step` (−);
+    /// BDF2 then grows the step back by at most `time::bdf::MAX_STEP_RATIO` per step.
+    /// Default 1/16. Valid: (0, 1].
+    pub restart_step_fraction: f64,
 }
 
 impl Default for IntegratorParams {
@@ -204,6 +209,7 @@ impl Default for IntegratorParams {
             min_time_step: 1e-5,
             event_location: true,
             bordered_band_lu: true,
+            restart_step_fraction: 1.0 / 16.0,
         }
     }
 }

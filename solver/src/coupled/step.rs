@@ -132,8 +132,6 @@ struct Attempt {
     pub(super) penetration: f64,
 }
 
-const RESTART_ALL: bool = false;
-
 /// Everything fixed during one step attempt.
 pub(super) struct StepContext {
     pub(super) time: f64,
@@ -405,6 +403,11 @@ impl CoupledModel {
             // The chord iteration's error estimate (time::newton): about one iteration of
             // the 5.8 per step fewer, answers within 2e-6 (docs/performance.md).
             estimated_error_stop: ip.simplified_newton,
+            // Contact multipliers slammed together can leave the residual at a round-off
+            // floor just above the tolerance (test6-ring at 2π f with error control, t =
+            // 6.816 s: updates of 4.7e-9 repeated on fresh Jacobians, residual 1.3e-8); the
+            // step cuts that followed went down to 1e-9 s and failed.
+            round_off_floor: 100.0,
         };
         let time = ctx.time;
         // The iterate the step starts from, kept for the full-Newton retry below (a buffer the
@@ -578,6 +581,14 @@ impl CoupledModel {
             if let Some(prev) = &self.state.previous {
                 cap = cap.min(MAX_STEP_RATIO * prev.step);
             }
+            // The two backward-Euler steps after a velocity jump are short, so that their
+            // damping of the fast transient the impact starts (the chamber pressure swinging
+            // by a kilopascal while the valve shuts) stays small; BDF2 then grows the step
+            // back by at most MAX_STEP_RATIO per step (docs/physics.md §6.5).
+            if self.state.restart != Restart::None {
+                let ip = &self.params.integrator;
+                cap = cap.min(ip.restart_step_fraction * ip.time_step);
+            }
             // Land on t_end without a sliver step: the last two steps share what is left.
             let step = landing_step(remaining, cap);
             if self.params.contact.enabled() {
@@ -635,19 +646,19 @@ impl CoupledModel {
         let closed = (self.state.contact.active.iter())
             .zip(&attempt.context.contact_active)
             .any(|(&before, &after)| !before && after);
-        // Every cable that engages and every contact that closes stops its nodes: a velocity
-        // jump. The step after it is a backward-Euler step, whose own dissipation of the jump
-        // is the impact loss (Carnot); the one after that is backward Euler again, so that
-        // BDF2's history never differences across the jump (docs/physics.md §6.5).
-        let engaged = (self.state.taut.iter())
-            .zip(&attempt.context.modes)
-            .any(|(&before, &mode)| !before && mode == CableMode::Taut);
+        // A located cable engagement, a contact that closes and a rod turn that reverses taut
+        // cables each change some nodes' velocity at once: a velocity jump. The step after it
+        // is a short backward-Euler step, whose own dissipation of the jump is the impact loss
+        // (Carnot); the one after that is backward Euler again, so that BDF2's history never
+        // differences across the jump (docs/physics.md §6.5). A cable that the active set
+        // engages inside a step keeps the history and is booked by the estimate ½ m ġ².
         let jumps = closed
-            || (engaged && RESTART_ALL)
             || matches!(
                 event,
                 Some(EventKind::CableTaut(_) | EventKind::ContactTouch(_))
-            );
+            )
+            || (event == Some(EventKind::RodTurn)
+                && attempt.context.modes.contains(&CableMode::Taut));
         let phase = self.state.restart;
         // The step across the jump books it (Carnot); the step that ends before it books
         // nothing; an engagement inside a step that keeps the history books the estimate.
@@ -663,11 +674,10 @@ impl CoupledModel {
             phase == Restart::Jump,
         )?;
         self.state.energy.impact_dissipated += estimate;
-        // Before this ledger booked the jump (session 6), only located engagements restarted
-        // BDF2, with one backward-Euler step; the next BDF2 step then differenced the velocity
+        // Before this (session 7) only located engagements restarted BDF2, with one
+        // full-length backward-Euler step; the next BDF2 step then differenced the velocity
         // across the jump (a spurious impulse, the chattering of a held cable) and the energy
-        // residue did not fall with h (test2 at 2π f, 2.4 s: 4.1e-3, 2.3e-3, 2.1e-3 at 2, 1
-        // and 0.5 ms; now 2.4e-3, 6.0e-4, 2.7e-4).
+        // residue did not fall with h (docs/physics.md §6.5).
         self.state.restart = if jumps {
             Restart::Jump
         } else if phase == Restart::Jump {

@@ -1147,3 +1147,55 @@ fn enclosed_volume_equals_the_integral_of_the_nozzle_and_valve_flows() {
     assert!(defects[2] < 1e-4, "{defects:?}");
     assert!(orders.iter().all(|&o| o > 1.7), "second order: {orders:?}");
 }
+
+/// A velocity jump (the cables re-engaging at about 1.55 s of test 6 at 2π f, a located
+/// `CableTaut` event) restarts the integrator with two short backward-Euler steps and is
+/// booked by Carnot's theorem (docs/physics.md §6.5). The booked loss is the jump's, not the
+/// step's: with and without error control it agrees within 25 % (1.52e-4 and 1.60e-4 J
+/// measured). What the ledger then leaves over the re-engagement is the integrator's error
+/// on the transient the impact starts: at the fixed 2 ms larger than the loss itself (-4.2e-4
+/// J), under the bundled cases' error control (3e-5) a fifth of it (-3.1e-5 J); the
+/// assertions keep a factor of about 1.5 on each.
+#[test]
+fn a_velocity_jump_restarts_with_short_backward_euler_steps_and_is_booked() {
+    let run = |fraction: f64, error_tolerance: Option<f64>| {
+        let mut p = coarse_params(32);
+        p.integrator.error_tolerance = error_tolerance;
+        p.rod.angular_velocity = std::f64::consts::TAU * 2.66;
+        p.nozzle.length = 0.06;
+        p.nozzle.diameter = 0.02;
+        p.contact = crate::structure::contact::ContactParams::default();
+        p.integrator.time_step = 2e-3;
+        p.integrator.restart_step_fraction = fraction;
+        let h = p.integrator.time_step;
+        let mut model = CoupledModel::try_new(p).unwrap();
+        let (mut before, mut impact_before) = (None, 0.0);
+        while model.state().time < 1.62 - 1e-9 {
+            if before.is_none() && model.state().time >= 1.50 - 1e-9 {
+                before = Some(model.diagnostics_now().energy_balance_ground);
+                impact_before = model.state().energy.impact_dissipated;
+            }
+            model.advance(h).unwrap();
+        }
+        let taut: Vec<_> = (model.events.iter())
+            .filter(|(t, k)| *t > 1.5 && matches!(k, EventKind::CableTaut(_)))
+            .collect();
+        let d = model.diagnostics_now();
+        let e = model.state().energy;
+        let residue = d.energy_balance_ground - before.unwrap();
+        let booked = e.impact_dissipated - impact_before;
+        println!(
+            "fraction {fraction}, error control {error_tolerance:?}: taut events {taut:?}, \
+             ground residue over 1.50-1.62 s {residue:.3e} J, impact loss booked {booked:.3e} J"
+        );
+        (residue, booked, taut.len())
+    };
+    let (fixed, fixed_loss, fixed_events) = run(1.0 / 16.0, None);
+    let (controlled, loss, events) = run(1.0 / 16.0, Some(3e-5));
+    assert!(fixed_events >= 1 && events >= 1, "a located engagement in the window");
+    assert!(loss > 1e-4 && fixed_loss > 1e-4, "{loss:.3e} {fixed_loss:.3e}");
+    assert!((loss / fixed_loss - 1.0).abs() < 0.25, "{loss:.3e} {fixed_loss:.3e}");
+    assert!(controlled.abs() < 0.3 * loss, "{controlled:.3e} against {loss:.3e}");
+    assert!(fixed.abs() > 2.0 * loss, "{fixed:.3e} against {fixed_loss:.3e}");
+}
+

@@ -85,6 +85,12 @@ pub struct NewtonParams {
     /// successive updates with the same factors (module docs); the update test alone
     /// otherwise.
     pub estimated_error_stop: bool,
+    /// Also converged when two successive iterations, each on a freshly evaluated and
+    /// factorised Jacobian, stop contracting (θ > 1/2, where Newton from that close would
+    /// square the error) at an update of at most `round_off_floor` × tolerance: the residual
+    /// has reached its round-off floor and further iterations only repeat the update.
+    /// 0 (default) switches it off.
+    pub round_off_floor: f64,
 }
 
 impl Default for NewtonParams {
@@ -95,6 +101,7 @@ impl Default for NewtonParams {
             jacobian: Jacobian::Full,
             min_step_fraction: 1.0,
             estimated_error_stop: false,
+            round_off_floor: 0.0,
         }
     }
 }
@@ -187,6 +194,7 @@ pub fn solve(
     let mut norm = f64::INFINITY;
     let mut worst_unknown = 0;
     let mut residual_norm = f64::INFINITY;
+    let mut previous_fresh = false;
     for iteration in 1..=params.max_iterations {
         refactor = refactor || !simplified;
         // θ measures a contraction only between two updates with the same factors.
@@ -250,7 +258,13 @@ pub fn solve(
             && same_factors
             && theta < 1.0
             && theta / (1.0 - theta) * norm <= params.tolerance;
-        if (norm <= params.tolerance || estimate_converged) && alpha == 1.0 {
+        let fresh = refactor;
+        let at_round_off = fresh
+            && previous_fresh
+            && theta > 0.5
+            && norm <= params.round_off_floor * params.tolerance;
+        previous_fresh = fresh;
+        if (norm <= params.tolerance || estimate_converged || at_round_off) && alpha == 1.0 {
             return Ok(NewtonInfo {
                 iterations: iteration,
                 factorisations,
@@ -399,6 +413,56 @@ mod tests {
         let (e0, e1) = (x[0] - 2f64.sqrt(), x[1] - 0.5f64.sqrt());
         assert!(e0.abs() / (1.0 + x[0]) <= 1e-10, "{e0:e}");
         assert!(e1.abs() / (1.0 + x[1]) <= 1e-10, "{e1:e}");
+    }
+
+    /// x² = 2 whose residual carries a floor of ±1e-8 that changes with every evaluation,
+    /// as round-off in a large assembled residual does: full Newton reaches the floor and then
+    /// repeats updates of about 1e-8 / 2√2, above a tolerance of 1e-10.
+    struct Floored {
+        evaluations: u64,
+    }
+
+    impl NewtonSystem for Floored {
+        fn dimension(&self) -> usize {
+            1
+        }
+        fn evaluate(&mut self, x: &[f64], r: &mut [f64], _: bool) -> Result<(), KernelError> {
+            self.evaluations += 1;
+            let sign = if self.evaluations % 2 == 0 { 1.0 } else { -1.0 };
+            r[0] = x[0] * x[0] - 2.0 + sign * 1e-8;
+            Ok(())
+        }
+        fn factorise(&mut self) -> Result<(), LinearSolveError> {
+            Ok(())
+        }
+        fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolveError> {
+            rhs[0] /= 2.0 * 2f64.sqrt();
+            Ok(())
+        }
+        fn update_norm(&self, delta: &[f64], x: &[f64]) -> (f64, usize) {
+            (delta[0].abs() / (1.0 + x[0].abs()), 0)
+        }
+    }
+
+    #[test]
+    fn a_residual_at_its_round_off_floor_is_accepted_only_with_the_floor_test() {
+        let params = |round_off_floor: f64| NewtonParams {
+            tolerance: 1e-10,
+            round_off_floor,
+            ..NewtonParams::default()
+        };
+        let mut x = [1.0];
+        let err = solve(&mut Floored { evaluations: 0 }, &mut x, &params(0.0), 0.0);
+        assert!(matches!(err, Err(NewtonError::NoConvergence { .. })), "{err:?}");
+        // 1e-8/(2√2)/(1 + √2) ≈ 1.5e-9 = 15 tolerances: a floor of 10 is still too tight,
+        // 100 accepts, within a few iterations of reaching it.
+        let mut x = [1.0];
+        let err = solve(&mut Floored { evaluations: 0 }, &mut x, &params(10.0), 0.0);
+        assert!(err.is_err(), "{err:?}");
+        let mut x = [1.0];
+        let info = solve(&mut Floored { evaluations: 0 }, &mut x, &params(100.0), 0.0).unwrap();
+        assert!(info.iterations <= 8, "{info:?}");
+        assert!((x[0] - 2f64.sqrt()).abs() < 1e-8, "{x:?}");
     }
 
     #[test]
