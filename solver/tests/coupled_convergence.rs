@@ -74,6 +74,8 @@ fn time_step_refinement_converges_at_second_order() {
         .map(|&h| {
             let mut p = test1_ring();
             p.integrator.time_step = h;
+            // Fixed steps: the integrator's own order (the bundled case adapts its step).
+            p.integrator.error_tolerance = None;
             volume_and_speed(p, &times)
         })
         .collect();
@@ -106,6 +108,7 @@ fn mesh_refinement_converges_at_second_order() {
             let mut p = test1_ring();
             p.ring.n_elements = n;
             p.integrator.time_step = 1e-3;
+            p.integrator.error_tolerance = None;
             volume_and_speed(p, &times)[0]
         })
         .collect();

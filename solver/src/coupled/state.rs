@@ -114,7 +114,13 @@ impl EnergyLedger {
     /// `powers`, which become the stored ones.
     pub(super) fn integrate(&mut self, powers: LedgerPowers, h: f64, first_order: bool) {
         let (a, b) = (self.powers, powers);
-        let t = |x: f64, y: f64| if first_order { h * y } else { 0.5 * h * (x + y) };
+        let t = |x: f64, y: f64| {
+            if first_order {
+                h * y
+            } else {
+                0.5 * h * (x + y)
+            }
+        };
         self.motor_work += t(a.motor, b.motor);
         self.wall_dissipated += t(a.wall_viscous, b.wall_viscous);
         self.fluid_dissipated += t(a.fluid_dissipation, b.fluid_dissipation);

@@ -787,7 +787,9 @@ impl CoupledModel {
         self.vortex.end_step(&mut pulse, u);
         self.state.pulse = pulse;
         let powers = self.powers(&ctx)?;
-        self.state.energy.integrate(powers, ctx.step, ctx.first_order);
+        self.state
+            .energy
+            .integrate(powers, ctx.step, ctx.first_order);
         if let Some((body, ground)) = jump {
             self.state.energy.impact_dissipated += body;
             self.state.energy.impact_dissipated_ground += ground;

@@ -610,7 +610,7 @@ fn energy_balance_closes_and_converges() {
 
 fn energy_balance_closes_and_converges_with(added_mass: bool) {
     let mut errors = Vec::new();
-    for h in [2e-3, 1e-3] {
+    for h in [2e-3, 1e-3, 5e-4] {
         let mut p = coarse_params(32);
         // (The robot's default is without added mass: it is switched on here explicitly.)
         p.added_mass = added_mass.then_some(AddedMassParams { modes: 4 });
@@ -633,17 +633,19 @@ fn energy_balance_closes_and_converges_with(added_mass: bool) {
         assert!(e.motor_work > 0.0 && e.jet_energy > 0.0);
         errors.push(d.relative_energy_balance_error);
     }
-    // docs/validation.md §2.9: 2.1e-5 and 7.0e-6 at 2 and 1 ms with the added mass, 2.1e-5
-    // and 6.1e-6 without (orders 1.56 and 1.81); asserted within 10x, and an order of at
-    // least 1.3 (second order in the limit, not yet reached at 2 ms).
-    let order = (errors[0] / errors[1]).log2();
-    println!("added mass {added_mass}: observed order {order:.2}");
+    // docs/validation.md §2.9 (session 7, the cables' first engagement at the start booked by
+    // Carnot over short backward-Euler steps): 9.2e-6, 5.1e-6, 1.7e-6 at 2, 1, 0.5 ms with the
+    // added mass, 1.6e-5, 5.0e-6, 1.4e-6 without (order 1.80); asserted within 3x, and an order of at least
+    // 1.3 from 1 to 0.5 ms (1.56 measured; 2 to 1 ms is pre-asymptotic, 0.86, and 0.25 ms
+    // continues at 1.79: second order in the limit).
+    let order = (errors[1] / errors[2]).log2();
+    println!("added mass {added_mass}: observed order {order:.2} (1 to 0.5 ms)");
     assert!(
-        errors[0] < 2.1e-4 && errors[1] < 7e-5,
+        errors[0] < 3e-5 && errors[1] < 1.5e-5 && errors[2] < 5e-6,
         "relative energy balance errors {errors:?}"
     );
     assert!(
-        order > 1.3,
+        errors[0] > errors[1] && order > 1.3,
         "error falls with the step: {errors:?}, order {order:.2}"
     );
 }
@@ -1192,10 +1194,24 @@ fn a_velocity_jump_restarts_with_short_backward_euler_steps_and_is_booked() {
     };
     let (fixed, fixed_loss, fixed_events) = run(1.0 / 16.0, None);
     let (controlled, loss, events) = run(1.0 / 16.0, Some(3e-5));
-    assert!(fixed_events >= 1 && events >= 1, "a located engagement in the window");
-    assert!(loss > 1e-4 && fixed_loss > 1e-4, "{loss:.3e} {fixed_loss:.3e}");
-    assert!((loss / fixed_loss - 1.0).abs() < 0.25, "{loss:.3e} {fixed_loss:.3e}");
-    assert!(controlled.abs() < 0.3 * loss, "{controlled:.3e} against {loss:.3e}");
-    assert!(fixed.abs() > 2.0 * loss, "{fixed:.3e} against {fixed_loss:.3e}");
+    assert!(
+        fixed_events >= 1 && events >= 1,
+        "a located engagement in the window"
+    );
+    assert!(
+        loss > 1e-4 && fixed_loss > 1e-4,
+        "{loss:.3e} {fixed_loss:.3e}"
+    );
+    assert!(
+        (loss / fixed_loss - 1.0).abs() < 0.25,
+        "{loss:.3e} {fixed_loss:.3e}"
+    );
+    assert!(
+        controlled.abs() < 0.3 * loss,
+        "{controlled:.3e} against {loss:.3e}"
+    );
+    assert!(
+        fixed.abs() > 2.0 * loss,
+        "{fixed:.3e} against {fixed_loss:.3e}"
+    );
 }
-

@@ -453,7 +453,10 @@ mod tests {
         };
         let mut x = [1.0];
         let err = solve(&mut Floored { evaluations: 0 }, &mut x, &params(0.0), 0.0);
-        assert!(matches!(err, Err(NewtonError::NoConvergence { .. })), "{err:?}");
+        assert!(
+            matches!(err, Err(NewtonError::NoConvergence { .. })),
+            "{err:?}"
+        );
         // 1e-8/(2√2)/(1 + √2) ≈ 1.5e-9 = 15 tolerances: a floor of 10 is still too tight,
         // 100 accepts, within a few iterations of reaching it.
         let mut x = [1.0];
