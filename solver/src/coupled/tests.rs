@@ -633,8 +633,7 @@ fn energy_balance_closes_and_converges_with(added_mass: bool) {
         assert!(e.motor_work > 0.0 && e.jet_energy > 0.0);
         errors.push(d.relative_energy_balance_error);
     }
-    // docs/validation.md §2.9 (session 7, the cables' first engagement at the start booked by
-    // Carnot over short backward-Euler steps): 9.2e-6, 5.1e-6, 1.7e-6 at 2, 1, 0.5 ms with the
+    // docs/validation.md §2.9 (after session 7's integrator changes): 9.2e-6, 5.1e-6, 1.7e-6 at 2, 1, 0.5 ms with the
     // added mass, 1.6e-5, 5.0e-6, 1.4e-6 without (order 1.80); asserted within 3x, and an order of at least
     // 1.3 from 1 to 0.5 ms (1.56 measured; 2 to 1 ms is pre-asymptotic, 0.86, and 0.25 ms
     // continues at 1.79: second order in the limit).
