@@ -297,7 +297,7 @@ impl SparseAssembler {
 
     /// Solves with the factors of the last [`Self::factorise`] (which may be older than the
     /// last assembly: simplified Newton), `rhs` overwritten by `x`.
-    pub fn solve_factored_in_place(&self, rhs: &mut [f64]) -> Result<(), LinearSolveError> {
+    pub fn solve_factored_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolveError> {
         self.solver.solve_in_place(rhs)
     }
 }

@@ -25,9 +25,15 @@
 //!
 //! Storage: `A` in LAPACK band layout (`2 kl + ku + 1` rows per column; the top `kl` rows take
 //! the fill of the row interchanges, which widen `U` to `kl + ku` super-diagonals), `Z` dense
-//! `n_I × k` by rows (its `k` columns are solved together), `C` compressed by rows, `S` dense. Every array is allocated at construction;
-//! [`BorderedBandLu::factorise`] allocates nothing, [`BorderedBandLu::solve_in_place`] one work
-//! vector of `n` values.
+//! `n_I × k` by rows (its `k` columns are solved together) and a copy by columns for the solves,
+//! `C` compressed by rows, `S` dense. Every array, the solves' work vectors included, is
+//! allocated at construction: neither [`BorderedBandLu::factorise`] nor
+//! [`BorderedBandLu::solve_in_place`] allocates.
+//!
+//! The solve's `Z x_B` runs down the columns of `Z` (length `n_I`, one vectorised loop each)
+//! instead of along its short rows; every value is computed by the same operations in the same
+//! order as the textbook loops, so the factors and solutions are bitwise theirs (tested
+//! against them in `tests.rs`).
 //!
 //! Cost: factorisation `O(n_I kl (kl + ku))` for the band, `O(n_I (2 kl + ku) k)` for `Z`,
 //! `O(nnz(C) k + m³)` for the Schur complement; a solve `O(n_I (2 kl + ku) + nnz(C) + k n_I +
@@ -76,6 +82,9 @@ pub struct BorderedBandLu {
     interior: Vec<usize>,
     /// Global indices of the border unknowns, increasing.
     border: Vec<usize>,
+    /// `interior` followed by `border`: the global index of each position of the partitioned
+    /// system.
+    order: Vec<usize>,
     /// Lower bandwidth `kl` of the interior block.
     lower: usize,
     /// Upper bandwidth `ku` of the interior block (before pivoting).
@@ -94,6 +103,8 @@ pub struct BorderedBandLu {
     /// `B` and then `Z = A⁻¹ B`, `n_I × k` row-major (the `k` columns are solved together,
     /// so the inner loops run over contiguous rows), columns in `coupled_columns` order.
     z: Vec<f64>,
+    /// `Z` again, `k × n_I` (column `c` of `Z` contiguous at `c n_I`), for the solves' `Z x_B`.
+    z_by_columns: Vec<f64>,
     /// `(value slot, position in z)` of every interior × border entry.
     z_slots: Vec<(usize, usize)>,
     /// Border positions whose row of C is non-zero in the pattern.
@@ -114,6 +125,12 @@ pub struct BorderedBandLu {
     d_slots: Vec<(usize, usize)>,
     /// Whether the factors belong to the last successful [`Self::factorise`].
     factorised: bool,
+    /// The solve's partitioned right-hand side and solution (`n` values).
+    work: Vec<f64>,
+    /// The solve's `Z x_B` (`n_I` values).
+    work_interior: Vec<f64>,
+    /// `k` values: a row of `S` in the factorisation, the coupled part of `x_B` in the solve.
+    work_coupled: Vec<f64>,
 }
 
 impl BorderedBandLu {
@@ -226,17 +243,21 @@ impl BorderedBandLu {
             }
         }
 
+        let k = coupled_columns.len();
+        let order = interior.iter().chain(border).copied().collect();
         Ok(Self {
             n_dofs,
             interior,
             border: border.to_vec(),
+            order,
             lower,
             upper,
             factor_upper: upper,
             band: vec![0.0; band_rows * n_interior],
             band_pivots: vec![0; n_interior],
             band_slots,
-            z: vec![0.0; coupled_columns.len() * n_interior],
+            z: vec![0.0; k * n_interior],
+            z_by_columns: vec![0.0; k * n_interior],
             coupled_columns,
             z_slots,
             coupled_rows,
@@ -248,6 +269,9 @@ impl BorderedBandLu {
             schur_pivots: vec![0; m],
             d_slots,
             factorised: false,
+            work: vec![0.0; n_dofs],
+            work_interior: vec![0.0; n_interior],
+            work_coupled: vec![0.0; k],
         })
     }
 
@@ -322,16 +346,34 @@ impl BorderedBandLu {
             k,
         );
 
+        let n_interior = self.interior.len();
+        for (c, column) in self
+            .z_by_columns
+            .chunks_exact_mut(n_interior.max(1))
+            .enumerate()
+        {
+            for (value, row) in column.iter_mut().zip(self.z.chunks_exact(k)) {
+                *value = row[c];
+            }
+        }
+
+        // S = D − C Z one row at a time: the row's coupled entries gathered into a buffer of
+        // k values, each entry of C subtracting c · (its row of Z) in the order of the entries.
         let m = self.border.len();
+        let s_row = &mut self.work_coupled;
         for (r, &row) in self.coupled_rows.iter().enumerate() {
+            for (s, &col) in s_row.iter_mut().zip(&self.coupled_columns) {
+                *s = self.schur[col * m + row];
+            }
             let entries = self.c_row_start[r]..self.c_row_start[r + 1];
             for (&j, &c) in self.c_columns[entries.clone()]
                 .iter()
                 .zip(&self.c_values[entries])
             {
-                for (&col, &z) in self.coupled_columns.iter().zip(&self.z[j * k..(j + 1) * k]) {
-                    self.schur[col * m + row] -= c * z;
-                }
+                sub_scaled(s_row, &self.z[j * k..(j + 1) * k], c);
+            }
+            for (&s, &col) in s_row.iter().zip(&self.coupled_columns) {
+                self.schur[col * m + row] = s;
             }
         }
         dense_lu_in_place(&mut self.schur, m, &mut self.schur_pivots).map_err(|(j, pivot)| {
@@ -346,8 +388,8 @@ impl BorderedBandLu {
     }
 
     /// Solves `K x = rhs` with the factors of the last [`Self::factorise`], `rhs` overwritten
-    /// by `x` (original ordering).
-    pub fn solve_in_place(&self, rhs: &mut [f64]) -> Result<(), LinearSolveError> {
+    /// by `x` (original ordering). Works in buffers of its own (no allocation).
+    pub fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolveError> {
         if !self.factorised {
             return Err(LinearSolveError::Factorisation {
                 message: "bordered band solve without valid factors".to_string(),
@@ -359,36 +401,42 @@ impl BorderedBandLu {
             "right-hand side of the pattern's size"
         );
         let n_interior = self.interior.len();
-        let mut work: Vec<f64> = self
-            .interior
-            .iter()
-            .chain(&self.border)
-            .map(|&i| rhs[i])
-            .collect();
+        let shape = self.band_shape();
+        let work = &mut self.work;
+        for (w, &i) in work.iter_mut().zip(&self.order) {
+            *w = rhs[i];
+        }
         let (y, x_border) = work.split_at_mut(n_interior);
-        band_solve_in_place(&self.band, self.band_shape(), &self.band_pivots, y);
+        band_solve_in_place(&self.band, shape, &self.band_pivots, y);
         for (r, &row) in self.coupled_rows.iter().enumerate() {
             let entries = self.c_row_start[r]..self.c_row_start[r + 1];
-            let cy: f64 = self.c_columns[entries.clone()]
+            let mut cy = -0.0;
+            for (&j, &c) in self.c_columns[entries.clone()]
                 .iter()
                 .zip(&self.c_values[entries])
-                .map(|(&j, &c)| c * y[j])
-                .sum();
+            {
+                cy += c * y[j];
+            }
             x_border[row] -= cy;
         }
         dense_solve_in_place(&self.schur, self.border.len(), &self.schur_pivots, x_border);
-        let k = self.coupled_columns.len();
-        if k > 0 {
-            for (yi, z_row) in y.iter_mut().zip(self.z.chunks_exact(k)) {
-                let zx: f64 = z_row
-                    .iter()
-                    .zip(&self.coupled_columns)
-                    .map(|(z, &col)| z * x_border[col])
-                    .sum();
-                *yi -= zx;
+        if !self.coupled_columns.is_empty() && n_interior > 0 {
+            // y − Z x_B, each row's Σ_c z_ic x_c summed over c in order (from −0, as `sum`),
+            // one column of Z at a time.
+            let zx = &mut self.work_interior;
+            zx.iter_mut().for_each(|v| *v = -0.0);
+            for (&col, z_column) in self
+                .coupled_columns
+                .iter()
+                .zip(self.z_by_columns.chunks_exact(n_interior))
+            {
+                add_scaled(zx, z_column, x_border[col]);
+            }
+            for (yi, &v) in y.iter_mut().zip(zx.iter()) {
+                *yi -= v;
             }
         }
-        for (&i, &value) in self.interior.iter().chain(&self.border).zip(&work) {
+        for (&i, &value) in self.order.iter().zip(work.iter()) {
             rhs[i] = value;
         }
         if rhs.iter().all(|v| v.is_finite()) {
@@ -396,6 +444,26 @@ impl BorderedBandLu {
         } else {
             Err(LinearSolveError::Singular)
         }
+    }
+}
+
+/// `y_i −= x_i a` for every `i` (`y` and `x` of one length): the plain loop, which the
+/// compiler vectorises (a version in fixed chunks of four compiled to scalar code and cost
+/// 25 % more instructions in the factorisation).
+#[inline(always)]
+fn sub_scaled(y: &mut [f64], x: &[f64], a: f64) {
+    debug_assert_eq!(y.len(), x.len());
+    for (y, x) in y.iter_mut().zip(x) {
+        *y -= x * a;
+    }
+}
+
+/// `y_i += x_i a` for every `i` (`y` and `x` of one length), as [`sub_scaled`].
+#[inline(always)]
+fn add_scaled(y: &mut [f64], x: &[f64], a: f64) {
+    debug_assert_eq!(y.len(), x.len());
+    for (y, x) in y.iter_mut().zip(x) {
+        *y += x * a;
     }
 }
 
@@ -553,9 +621,7 @@ fn band_solve_rows_in_place(
         let km = kl.min(n - 1 - j);
         let multipliers = &ab[j * ldab + kv + 1..j * ldab + kv + km + 1];
         for (row, &l) in rest.chunks_exact_mut(k).zip(multipliers) {
-            for (bi, bj) in row.iter_mut().zip(row_j) {
-                *bi -= l * bj;
-            }
+            sub_scaled(row, row_j, l);
         }
     }
     for j in (0..n).rev() {
@@ -566,9 +632,7 @@ fn band_solve_rows_in_place(
         let top = j.saturating_sub(factor_upper);
         let column = &ab[j * ldab + kv - (j - top)..j * ldab + kv];
         for (row, &u) in before[top * k..].chunks_exact_mut(k).zip(column) {
-            for (bi, bj) in row.iter_mut().zip(&*row_j) {
-                *bi -= u * bj;
-            }
+            sub_scaled(row, row_j, u);
         }
     }
 }

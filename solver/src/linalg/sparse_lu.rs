@@ -75,8 +75,9 @@ impl LinearSolver {
         }
     }
 
-    /// Solves with the factors of the last [`Self::factorise`], `rhs` overwritten.
-    pub fn solve_in_place(&self, rhs: &mut [f64]) -> Result<(), LinearSolveError> {
+    /// Solves with the factors of the last [`Self::factorise`], `rhs` overwritten (`&mut`: the
+    /// bordered LU solves in work buffers of its own).
+    pub fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolveError> {
         match self {
             Self::Sparse(lu) => lu.solve_in_place(rhs),
             Self::BorderedBand(lu) => lu.solve_in_place(rhs),

@@ -300,3 +300,128 @@ fn bordered_uncut_ring_is_not_banded() {
         "{result:?}"
     );
 }
+
+/// The textbook loops of the factorisation's `Z = A⁻¹ B` (row by row, element by element)
+/// and of `S = D − C Z` before its LU, and of the solve: the optimised loops (a row of `S`
+/// gathered, `Z` by columns, work buffers) must give bitwise the same factors and solutions.
+fn reference_factors(lu: &BorderedBandLu, values: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let k = lu.coupled_columns.len();
+    let m = lu.border.len();
+    let mut z = vec![0.0; lu.z.len()];
+    scatter(values, &lu.z_slots, &mut z);
+    let shape = lu.band_shape();
+    let (n, kl, ku) = (shape.n, shape.lower, shape.upper);
+    let (ldab, kv) = (2 * kl + ku + 1, kl + ku);
+    let ab = &lu.band;
+    for j in 0..n {
+        let p = lu.band_pivots[j];
+        for c in 0..k {
+            z.swap(j * k + c, p * k + c);
+        }
+        if (0..k).all(|c| z[j * k + c] == 0.0) {
+            continue;
+        }
+        for r in 1..=kl.min(n - 1 - j) {
+            let l = ab[j * ldab + kv + r];
+            for c in 0..k {
+                z[(j + r) * k + c] -= l * z[j * k + c];
+            }
+        }
+    }
+    for j in (0..n).rev() {
+        for c in 0..k {
+            z[j * k + c] /= ab[j * ldab + kv];
+        }
+        for i in j.saturating_sub(shape.factor_upper)..j {
+            let u = ab[j * ldab + kv - (j - i)];
+            for c in 0..k {
+                z[i * k + c] -= u * z[j * k + c];
+            }
+        }
+    }
+    let mut schur = vec![0.0; m * m];
+    scatter(values, &lu.d_slots, &mut schur);
+    for (r, &row) in lu.coupled_rows.iter().enumerate() {
+        for e in lu.c_row_start[r]..lu.c_row_start[r + 1] {
+            let (j, c) = (lu.c_columns[e], lu.c_values[e]);
+            for (kk, &col) in lu.coupled_columns.iter().enumerate() {
+                schur[col * m + row] -= c * z[j * k + kk];
+            }
+        }
+    }
+    let mut pivots = vec![0; m];
+    dense_lu_in_place(&mut schur, m, &mut pivots).expect("non-singular Schur complement");
+    assert_eq!(pivots, lu.schur_pivots);
+    (z, schur)
+}
+
+/// The solve as plain loops over the factors (the version before the work buffers).
+fn reference_solve(lu: &BorderedBandLu, rhs: &[f64]) -> Vec<f64> {
+    let n_interior = lu.interior.len();
+    let mut work: Vec<f64> = lu
+        .interior
+        .iter()
+        .chain(&lu.border)
+        .map(|&i| rhs[i])
+        .collect();
+    let (y, x_border) = work.split_at_mut(n_interior);
+    band_solve_in_place(&lu.band, lu.band_shape(), &lu.band_pivots, y);
+    for (r, &row) in lu.coupled_rows.iter().enumerate() {
+        let entries = lu.c_row_start[r]..lu.c_row_start[r + 1];
+        let cy: f64 = lu.c_columns[entries.clone()]
+            .iter()
+            .zip(&lu.c_values[entries])
+            .map(|(&j, &c)| c * y[j])
+            .sum();
+        x_border[row] -= cy;
+    }
+    dense_solve_in_place(&lu.schur, lu.border.len(), &lu.schur_pivots, x_border);
+    let k = lu.coupled_columns.len();
+    if k > 0 {
+        for (yi, z_row) in y.iter_mut().zip(lu.z.chunks_exact(k)) {
+            let zx: f64 = z_row
+                .iter()
+                .zip(&lu.coupled_columns)
+                .map(|(z, &col)| z * x_border[col])
+                .sum();
+            *yi -= zx;
+        }
+    }
+    let mut x = vec![0.0; rhs.len()];
+    for (&i, &value) in lu.interior.iter().chain(&lu.border).zip(&work) {
+        x[i] = value;
+    }
+    x
+}
+
+#[test]
+fn bordered_factors_and_solves_are_bitwise_those_of_the_plain_loops() {
+    // k = 3 + 1 + (n_extra − 3) coupled columns from 5 to 13, with the extras after the wall
+    // or inside it.
+    for (case, n_extra) in (4..=12).enumerate() {
+        let seed = 100 + case as u64;
+        let split = if case % 2 == 0 { 17 } else { 9 };
+        let test = ring_like(17, n_extra, split, seed);
+        let sparse = test.sparse();
+        let mut lu = BorderedBandLu::try_new(sparse.symbolic(), &test.border).unwrap();
+        lu.factorise(sparse.as_ref()).expect("non-singular");
+        let (z, schur) = reference_factors(&lu, sparse.val());
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&lu.z), bits(&z), "Z, n_extra = {n_extra}");
+        assert_eq!(bits(&lu.schur), bits(&schur), "S, n_extra = {n_extra}");
+        // Several right-hand sides through the same work buffers, one with leading zeros.
+        for r in 0..3 {
+            let mut rhs = random_rhs(test.n, seed + 10 * r);
+            if r == 1 {
+                rhs[..20].iter_mut().for_each(|v| *v = 0.0);
+            }
+            let expected = reference_solve(&lu, &rhs);
+            lu.solve_in_place(&mut rhs).expect("finite solution");
+            assert_eq!(
+                bits(&rhs),
+                bits(&expected),
+                "x, n_extra = {n_extra}, rhs {r}"
+            );
+        }
+    }
+}
