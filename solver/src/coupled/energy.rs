@@ -31,7 +31,7 @@ use super::kernels::{FluidBodyKernel, Rate};
 use super::model::{CoupledError, CoupledModel};
 use super::state::{LedgerPowers, StepDiagnostics};
 use super::step::StepContext;
-use crate::assembly::{assemble_residual_into, total_energy, KernelError};
+use crate::assembly::{total_energy, KernelError};
 use crate::body::{BodyForces, BodyInputs};
 use crate::cables::rod;
 use crate::cables::CableMode;
@@ -181,10 +181,10 @@ impl CoupledModel {
         let n = q.len();
         let mut total = vec![0.0; n];
         let mut elastic = vec![0.0; n];
-        let kernel_error = |e: KernelError| CoupledError::Invalid(format!("energy: {e}"));
-        assemble_residual_into(&[&viscous], q, &mut total).map_err(kernel_error)?;
-        assemble_residual_into(&[&WallKernel::elastic(&self.ring)], q, &mut elastic)
-            .map_err(kernel_error)?;
+        // Both force vectors from one pass (bitwise the two residual passes of the kernels).
+        viscous
+            .elastic_and_total_forces_into(q, &mut elastic, &mut total)
+            .map_err(|e: KernelError| CoupledError::Invalid(format!("energy: {e}")))?;
         let wall: f64 = (0..n).map(|i| (total[i] - elastic[i]) * v[i]).sum();
         let qn = self.fluid(fi::NOZZLE_FLOW);
         let (jet, nozzle_loss) = self.nozzle.loss_power(qn);

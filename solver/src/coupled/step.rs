@@ -767,14 +767,16 @@ impl CoupledModel {
         }
         let q = &self.state.unknowns[self.dofs.wall.clone()];
         let h_wall = self.params.ring.thickness;
-        let crosses = |z: f64| first_self_intersection(&self.ring.surface_points(q, z)).is_some();
-        if crosses(0.5 * h_wall) {
+        let [inner, outer] = self
+            .ring
+            .surface_point_pair(q, [0.5 * h_wall, -0.5 * h_wall]);
+        if first_self_intersection(&inner).is_some() {
             self.info.inner_crossing_steps += 1;
             self.info
                 .first_inner_crossing_time
                 .get_or_insert(self.state.time);
         }
-        if crosses(-0.5 * h_wall) {
+        if first_self_intersection(&outer).is_some() {
             self.info.outer_crossing_steps += 1;
         }
         self.contact_statistics(&ctx, &old_active);

@@ -195,13 +195,11 @@ impl ElementKernel for WallKernel<'_> {
 
     fn energy(&self, element: usize, local_state: &[f64]) -> Result<f64, KernelError> {
         let g = self.ring.elements[element];
-        let k = element_strains(g.length, g.chord_angle, local_state);
-        let response = self
-            .ring
-            .section_law
-            .evaluate(k.strain)
+        // The strains and the energy alone (bitwise those of `element_strains` and `evaluate`).
+        let (strain, _, _) = first_order_strains(g.length, g.chord_angle, local_state);
+        let energy = (self.ring.section_law.energy(strain))
             .map_err(|stretch| KernelError::NonPositiveStretch { element, stretch })?;
-        Ok(g.length * response.energy)
+        Ok(g.length * energy)
     }
 
     fn internal_force_into(
@@ -233,7 +231,49 @@ impl ElementKernel for WallKernel<'_> {
     }
 }
 
+/// The element force `L Bᵀσ`.
+fn element_force(length: f64, b: &[[f64; 6]; 3], sigma: &[f64; 3]) -> [f64; 6] {
+    std::array::from_fn(|a| length * (0..3).map(|i| b[i][a] * sigma[i]).sum::<f64>())
+}
+
 impl WallKernel<'_> {
+    /// The elastic forces and the total (elastic + viscous) forces of the ring at state `q`,
+    /// assembled into `elastic` and `total` (`3 n_nodes` each, overwritten): bitwise
+    /// `assemble_residual_into` with [`WallKernel::elastic`] and with `self`, from one
+    /// kinematic and constitutive evaluation per element instead of two (the energy ledger's
+    /// viscous wall power is `(total − elastic) · v`).
+    pub fn elastic_and_total_forces_into(
+        &self,
+        q: &[f64],
+        elastic: &mut [f64],
+        total: &mut [f64],
+    ) -> Result<(), KernelError> {
+        elastic.iter_mut().for_each(|f| *f = 0.0);
+        total.iter_mut().for_each(|f| *f = 0.0);
+        let mut dofs = [0; 6];
+        for element in 0..self.ring.n_elements() {
+            self.local_dofs_into(element, &mut dofs);
+            let local: [f64; 6] = std::array::from_fn(|a| q[dofs[a]]);
+            let g = self.ring.elements[element];
+            let (strain, b, _) = first_order_strains(g.length, g.chord_angle, &local);
+            let mut sigma = (self.ring.section_law.stress(strain))
+                .map_err(|stretch| KernelError::NonPositiveStretch { element, stretch })?;
+            let elastic_force = element_force(g.length, &b, &sigma);
+            if let Some((v, _)) = self.local_velocity(element, &local) {
+                let sv = self.viscous_stress(&b, &v);
+                for i in 0..3 {
+                    sigma[i] += sv[i];
+                }
+            }
+            let total_force = element_force(g.length, &b, &sigma);
+            for a in 0..6 {
+                elastic[dofs[a]] += elastic_force[a];
+                total[dofs[a]] += total_force[a];
+            }
+        }
+        Ok(())
+    }
+
     /// Force and/or tangent of `element` from one kinematic and constitutive evaluation (the
     /// strain Hessians only when the tangent is asked for).
     fn evaluate(
@@ -262,9 +302,7 @@ impl WallKernel<'_> {
             }
         }
         if let Some(force) = force {
-            for (a, f) in force.iter_mut().enumerate() {
-                *f = g.length * (0..3).map(|i| b[i][a] * sigma[i]).sum::<f64>();
-            }
+            force.copy_from_slice(&element_force(g.length, &b, &sigma));
         }
         let Some(stiffness) = stiffness else {
             return Ok(());

@@ -106,6 +106,21 @@ impl RingModel {
             .collect()
     }
 
+    /// [`Self::surface_points`] at the two offsets `z` (bitwise the same points), from one
+    /// sine and cosine per node.
+    pub fn surface_point_pair(&self, q: &[f64], z: [f64; 2]) -> [Vec<[f64; 2]>; 2] {
+        let n = self.n_nodes();
+        let mut points = [Vec::with_capacity(n), Vec::with_capacity(n)];
+        for i in 0..n {
+            let psi = self.node_tangent_angles[i] + q[3 * i + 2];
+            let (s, c) = psi.sin_cos();
+            for (points, z) in points.iter_mut().zip(z) {
+                points.push([q[3 * i] - z * s, q[3 * i + 1] + z * c]);
+            }
+        }
+        points
+    }
+
     /// Lumped mass per node (kg) and rotary inertia per node (kg m²): half of each adjacent
     /// element, `ρ h w L₀/2` and `ρ h³/12 w L₀/2`.
     pub fn lumped_masses(&self) -> Vec<[f64; 2]> {

@@ -244,6 +244,37 @@ impl SectionLaw {
         Ok([w * n, self.small_strain[1] * gam, w * m])
     }
 
+    /// The energy per unit reference length alone at strains `[ε, γ, κ]`: [`Self::evaluate`]'s
+    /// `energy`, bitwise, without the section forces and the tangent (the ledger's elastic
+    /// energy, once per accepted step). `Err(stretch)` as there.
+    pub fn energy(&self, strain: [f64; 3]) -> Result<f64, f64> {
+        let [eps, gam, kap] = strain;
+        let (c10, c20) = match self.material.model {
+            MaterialModel::LinearElastic { .. } => {
+                let [ea, gas, ei] = self.small_strain;
+                return Ok(0.5 * (ea * eps * eps + gas * gam * gam + ei * kap * kap));
+            }
+            MaterialModel::NeoHookean { shear_modulus: mu } => (0.5 * mu, 0.0),
+            MaterialModel::Yeoh { c10, c20 } => (c10, c20),
+        };
+        let w = self.section.width;
+        let k0 = self.reference_curvature;
+        let mut energy = 0.0;
+        for &(z, wz) in &self.gauss_points {
+            // The same operations, in the same order, as evaluate_fibres.
+            let j = 1.0 - z * k0;
+            let lambda = (1.0 + eps - z * (k0 + kap)) / j;
+            if lambda <= 0.0 || !lambda.is_finite() {
+                return Err(lambda);
+            }
+            let inv = 1.0 / lambda;
+            let stretch_gap = lambda - inv;
+            let invariant = stretch_gap * stretch_gap;
+            energy += wz * (c10 * invariant + c20 * invariant * invariant) * j;
+        }
+        Ok(w * energy + 0.5 * self.small_strain[1] * gam * gam)
+    }
+
     /// Through-thickness integration of the plane-strain incompressible Yeoh fibre law, with
     /// `J = I₁ − 3 = (λ − 1/λ)²`, `W = C₁₀ J + C₂₀ J²`, `S = W'(J) J'(λ)`,
     /// `S' = W''(J) J'² + W'(J) J''`, `J' = 2(λ − λ⁻¹)(1 + λ⁻²)`,
@@ -459,8 +490,9 @@ mod tests {
 
     #[test]
     fn stress_alone_is_bitwise_the_stress_of_the_full_evaluation() {
-        // The residual-only path (`stress`) must give exactly what `evaluate` gives, for every
-        // law, across stretched, compressed and bent states, and refuse the same states.
+        // The residual-only path (`stress`) and the energy alone (`energy`) must give exactly
+        // what `evaluate` gives, for every law, across stretched, compressed and bent states,
+        // and refuse the same states.
         let eco = WallMaterial::ecoflex_00_30();
         let models = [
             eco.model,
@@ -485,6 +517,15 @@ mod tests {
                                 full.stress.map(f64::to_bits),
                                 alone.map(f64::to_bits),
                                 "{model:?} at {strain:?}"
+                            ),
+                            (Err(a), Err(b)) => assert_eq!(a.to_bits(), b.to_bits()),
+                            (a, b) => panic!("{model:?} at {strain:?}: {a:?} against {b:?}"),
+                        }
+                        match (law.evaluate(strain), law.energy(strain)) {
+                            (Ok(full), Ok(alone)) => assert_eq!(
+                                full.energy.to_bits(),
+                                alone.to_bits(),
+                                "energy, {model:?} at {strain:?}"
                             ),
                             (Err(a), Err(b)) => assert_eq!(a.to_bits(), b.to_bits()),
                             (a, b) => panic!("{model:?} at {strain:?}: {a:?} against {b:?}"),
