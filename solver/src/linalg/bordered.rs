@@ -370,7 +370,7 @@ impl BorderedBandLu {
                 .iter()
                 .zip(&self.c_values[entries])
             {
-                sub_scaled(s_row, &self.z[j * k..(j + 1) * k], c);
+                sub_scaled_short(s_row, &self.z[j * k..(j + 1) * k], c);
             }
             for (&s, &col) in s_row.iter().zip(&self.coupled_columns) {
                 self.schur[col * m + row] = s;
@@ -458,6 +458,37 @@ fn sub_scaled(y: &mut [f64], x: &[f64], a: f64) {
     }
 }
 
+/// [`sub_scaled`] for the short vectors of the band (`kl`, `kl + ku`) and the rows of `Z`
+/// (`k`): each length up to 16 has a copy of the loop with the length a constant, which
+/// compiles to straight-line code (the plain loop spends most of a length-5 call setting up
+/// its vectorised body and remainder); longer ones take the plain loop. The same operation
+/// on every element either way.
+#[inline(always)]
+fn sub_scaled_short(y: &mut [f64], x: &[f64], a: f64) {
+    #[inline(always)]
+    fn fixed<const N: usize>(y: &mut [f64], x: &[f64], a: f64) {
+        let y: &mut [f64; N] = y.try_into().expect("a slice of the matched length");
+        // Everything loaded before anything is stored: `x` and `y` may lie in one buffer as
+        // far as the compiler can tell, and this order lets it vectorise without a check.
+        let x: [f64; N] = *<&[f64; N]>::try_from(x).expect("x as long as y");
+        let mut out = *y;
+        for i in 0..N {
+            out[i] -= x[i] * a;
+        }
+        *y = out;
+    }
+    macro_rules! by_length {
+        ($($n:literal)*) => {
+            match y.len() {
+                $($n => fixed::<$n>(y, x, a),)*
+                _ => sub_scaled(y, x, a),
+            }
+        };
+    }
+    debug_assert_eq!(y.len(), x.len());
+    by_length!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
+}
+
 /// `y_i += x_i a` for every `i` (`y` and `x` of one length), as [`sub_scaled`].
 #[inline(always)]
 fn add_scaled(y: &mut [f64], x: &[f64], a: f64) {
@@ -542,9 +573,7 @@ fn band_lu_in_place(
                 let base = (c - j - 1) * ldab + kv + j - c;
                 let u = right[base];
                 if u != 0.0 {
-                    for (a, l) in right[base + 1..base + 1 + km].iter_mut().zip(&*multipliers) {
-                        *a -= l * u;
-                    }
+                    sub_scaled_short(&mut right[base + 1..base + 1 + km], multipliers, u);
                 }
             }
         }
@@ -569,9 +598,7 @@ fn band_solve_in_place(ab: &[f64], shape: BandShape, pivots: &[usize], b: &mut [
         if bj != 0.0 {
             let km = kl.min(n - 1 - j);
             let multipliers = &ab[j * ldab + kv + 1..j * ldab + kv + km + 1];
-            for (bi, l) in b[j + 1..j + 1 + km].iter_mut().zip(multipliers) {
-                *bi -= l * bj;
-            }
+            sub_scaled_short(&mut b[j + 1..j + 1 + km], multipliers, bj);
         }
     }
     for j in (0..n).rev() {
@@ -580,9 +607,7 @@ fn band_solve_in_place(ab: &[f64], shape: BandShape, pivots: &[usize], b: &mut [
         if bj != 0.0 {
             let top = j.saturating_sub(factor_upper);
             let column = &ab[j * ldab + kv - (j - top)..j * ldab + kv];
-            for (bi, u) in b[top..j].iter_mut().zip(column) {
-                *bi -= u * bj;
-            }
+            sub_scaled_short(&mut b[top..j], column, bj);
         }
     }
 }
@@ -621,7 +646,7 @@ fn band_solve_rows_in_place(
         let km = kl.min(n - 1 - j);
         let multipliers = &ab[j * ldab + kv + 1..j * ldab + kv + km + 1];
         for (row, &l) in rest.chunks_exact_mut(k).zip(multipliers) {
-            sub_scaled(row, row_j, l);
+            sub_scaled_short(row, row_j, l);
         }
     }
     for j in (0..n).rev() {
@@ -632,7 +657,7 @@ fn band_solve_rows_in_place(
         let top = j.saturating_sub(factor_upper);
         let column = &ab[j * ldab + kv - (j - top)..j * ldab + kv];
         for (row, &u) in before[top * k..].chunks_exact_mut(k).zip(column) {
-            sub_scaled(row, row_j, u);
+            sub_scaled_short(row, row_j, u);
         }
     }
 }
