@@ -114,15 +114,23 @@ pub fn assemble_residual_into(
     residual: &mut [f64],
 ) -> Result<(), KernelError> {
     residual.iter_mut().for_each(|r| *r = 0.0);
+    // One set of element buffers for all kernels (a Newton residual pass is many short
+    // kernels), zeroed for each kernel as fresh ones were.
+    let largest = kernels.iter().map(|k| k.n_local_dofs()).max().unwrap_or(0);
+    let (mut dofs_buffer, mut local_buffer) = (vec![0; largest], vec![0.0; largest]);
+    let mut force_buffer = vec![0.0; largest];
     for kernel in kernels {
         let n = kernel.n_local_dofs();
-        let mut dofs = vec![0; n];
-        let mut local = vec![0.0; n];
-        let mut force = vec![0.0; n];
+        let dofs = &mut dofs_buffer[..n];
+        let local = &mut local_buffer[..n];
+        let force = &mut force_buffer[..n];
+        dofs.iter_mut().for_each(|d| *d = 0);
+        local.iter_mut().for_each(|v| *v = 0.0);
+        force.iter_mut().for_each(|v| *v = 0.0);
         for e in 0..kernel.n_elements() {
-            kernel.local_dofs_into(e, &mut dofs);
-            gather(state, &dofs, &mut local);
-            kernel.internal_force_into(e, &local, &mut force)?;
+            kernel.local_dofs_into(e, dofs);
+            gather(state, dofs, local);
+            kernel.internal_force_into(e, local, force)?;
             for (a, &da) in dofs.iter().enumerate() {
                 residual[da] += force[a];
             }

@@ -174,21 +174,30 @@ impl SparseAssembler {
         let values = self.matrix.val_mut();
         values.iter_mut().for_each(|v| *v = 0.0);
         residual.iter_mut().for_each(|r| *r = 0.0);
+        // One set of element buffers for all kernels, zeroed for each kernel as fresh ones were.
+        let largest = kernels.iter().map(|k| k.n_local_dofs()).max().unwrap_or(0);
+        let (mut dofs_buffer, mut local_buffer) = (vec![0; largest], vec![0.0; largest]);
+        let mut force_buffer = vec![0.0; largest];
+        let mut k_buffer = vec![0.0; largest * largest];
         for (k, kernel) in kernels.iter().enumerate() {
             let n = kernel.n_local_dofs();
-            let mut dofs = vec![0; n];
-            let mut local = vec![0.0; n];
-            let mut force = vec![0.0; n];
-            let mut k_local = vec![0.0; n * n];
+            let dofs = &mut dofs_buffer[..n];
+            let local = &mut local_buffer[..n];
+            let force = &mut force_buffer[..n];
+            let k_local = &mut k_buffer[..n * n];
+            dofs.iter_mut().for_each(|d| *d = 0);
+            local.iter_mut().for_each(|v| *v = 0.0);
+            force.iter_mut().for_each(|v| *v = 0.0);
+            k_local.iter_mut().for_each(|v| *v = 0.0);
             for e in 0..kernel.n_elements() {
-                kernel.local_dofs_into(e, &mut dofs);
-                gather(state, &dofs, &mut local);
-                kernel.force_and_stiffness_into(e, &local, &mut force, &mut k_local)?;
+                kernel.local_dofs_into(e, dofs);
+                gather(state, dofs, local);
+                kernel.force_and_stiffness_into(e, local, force, k_local)?;
                 for (a, &da) in dofs.iter().enumerate() {
                     residual[da] += force[a];
                 }
                 let slots = &self.slots[k][e * n * n..(e + 1) * n * n];
-                for (slot, value) in slots.iter().zip(&k_local) {
+                for (slot, value) in slots.iter().zip(k_local.iter()) {
                     values[*slot] += value;
                 }
             }
