@@ -31,9 +31,10 @@
 //! [`BorderedBandLu::solve_in_place`] allocates.
 //!
 //! The solve's `Z x_B` runs down the columns of `Z` (length `n_I`, one vectorised loop each)
-//! instead of along its short rows; every value is computed by the same operations in the same
-//! order as the textbook loops, so the factors and solutions are bitwise theirs (tested
-//! against them in `tests.rs`).
+//! instead of along its short rows, and the short loops (a band column, `kl` or up to
+//! `kl + ku`; a row of `Z`, `k`) take a copy with their length a constant (`sub_scaled_short`);
+//! every value is computed by the same operations in the same order as the textbook loops, so
+//! the factors and solutions are bitwise theirs (tested against them in `tests.rs`).
 //!
 //! Cost: factorisation `O(n_I kl (kl + ku))` for the band, `O(n_I (2 kl + ku) k)` for `Z`,
 //! `O(nnz(C) k + m³)` for the Schur complement; a solve `O(n_I (2 kl + ku) + nnz(C) + k n_I +
