@@ -20,8 +20,10 @@
 
 pub mod active_set;
 pub mod rod;
+pub mod spatial;
 
 pub use active_set::ActiveSetRule;
+pub use spatial::{SpatialCable, SpatialCableKernel};
 
 use crate::assembly::{ElementKernel, KernelError};
 
@@ -97,24 +99,148 @@ impl CableKernel<'_> {
         self.free_length(i) - (x[0] - o[0]).hypot(x[1] - o[1])
     }
 
-    fn direction(&self, i: usize, local: &[f64]) -> Result<([f64; 2], f64), KernelError> {
-        let o = self.cables[i].fairlead;
-        let r = [local[0] - o[0], local[1] - o[1]];
-        let d = r[0].hypot(r[1]);
-        // The direction is undefined at the fairlead; relative to the rest length this is
-        // a wall pulled onto the pulley, a physical failure rather than a numerical one.
-        if d <= 1e-9 * self.cables[i].rest_length.abs().max(1e-12) {
-            return Err(KernelError::CableAtFairlead {
-                element: i,
-                distance: d,
-            });
+    fn geometry(&self, i: usize, r: [f64; 2]) -> CableGeometry<2> {
+        CableGeometry {
+            r,
+            free_length: self.free_length(i),
+            rest_length: self.cables[i].rest_length,
+            share: 1.0,
+            element: i,
         }
-        Ok(([r[0] / d, r[1] / d], d))
+    }
+
+    /// `x − O` of cable `i` at node position `x` (the first two local unknowns).
+    fn offset(&self, i: usize, local: &[f64]) -> [f64; 2] {
+        let o = self.cables[i].fairlead;
+        [local[0] - o[0], local[1] - o[1]]
     }
 }
 
 /// Compliance used to pin the tension of a slack cable to zero (m/N).
 const SLACK_COMPLIANCE: f64 = 1.0;
+
+/// One cable at a state, in `D` dimensions (2 for the ring's section plane, 3 for the shell):
+/// what the terms of the module docs need. The local unknowns are `(x_0, .., x_{D−1}, T)`.
+pub(crate) struct CableGeometry<const D: usize> {
+    /// `x − O`, attachment relative to the fairlead (m).
+    pub r: [f64; D],
+    /// Free length `L = L₀ − c` (m).
+    pub free_length: f64,
+    /// Rest length `L₀` (m), the scale of the test for an attachment at the fairlead.
+    pub rest_length: f64,
+    /// The share `s` of the cable's force that acts on the meshed part of the wall (1; ½ for
+    /// an attachment on a mirror plane of a symmetry sector, whose other half acts on the
+    /// mirror image): the Lagrangian term is `−s T g`, so that `T` stays the whole cable's
+    /// tension.
+    pub share: f64,
+    /// The kernel element (for the error).
+    pub element: usize,
+}
+
+impl<const D: usize> CableGeometry<D> {
+    /// Unit direction `e = (x − O)/d` and distance `d`.
+    fn direction(&self) -> Result<([f64; D], f64), KernelError> {
+        let d = self.r.iter().map(|v| v * v).sum::<f64>().sqrt();
+        // The direction is undefined at the fairlead; relative to the rest length this is
+        // a wall pulled onto the pulley, a physical failure rather than a numerical one.
+        if d <= 1e-9 * self.rest_length.abs().max(1e-12) {
+            return Err(KernelError::CableAtFairlead {
+                element: self.element,
+                distance: d,
+            });
+        }
+        Ok((self.r.map(|v| v / d), d))
+    }
+}
+
+/// The cable's energy (module docs, times the share on the wall terms).
+pub(crate) fn cable_energy<const D: usize>(
+    geometry: &CableGeometry<D>,
+    mode: CableMode,
+    t: f64,
+) -> Result<f64, KernelError> {
+    let s = geometry.share;
+    Ok(match mode {
+        CableMode::Taut => {
+            let (_, d) = geometry.direction()?;
+            -s * t * (geometry.free_length - d)
+        }
+        CableMode::Slack => -0.5 * SLACK_COMPLIANCE * t * t,
+        CableMode::PrescribedTension(tp) => {
+            let (_, d) = geometry.direction()?;
+            s * tp * d + 0.5 * (t - tp) * (t - tp)
+        }
+    })
+}
+
+/// The cable's force on `(x, T)` (length `D + 1`).
+pub(crate) fn cable_force_into<const D: usize>(
+    geometry: &CableGeometry<D>,
+    mode: CableMode,
+    t: f64,
+    force: &mut [f64],
+) -> Result<(), KernelError> {
+    let s = geometry.share;
+    match mode {
+        CableMode::Taut => {
+            let (e, d) = geometry.direction()?;
+            for k in 0..D {
+                force[k] = s * t * e[k];
+            }
+            force[D] = s * (d - geometry.free_length);
+        }
+        CableMode::Slack => {
+            force[..D].iter_mut().for_each(|f| *f = 0.0);
+            force[D] = -SLACK_COMPLIANCE * t;
+        }
+        CableMode::PrescribedTension(tp) => {
+            let (e, _) = geometry.direction()?;
+            for k in 0..D {
+                force[k] = s * tp * e[k];
+            }
+            force[D] = t - tp;
+        }
+    }
+    Ok(())
+}
+
+/// The cable's tangent on `(x, T)` (row-major `(D + 1)²`): the string's geometric stiffness
+/// `s T/d (I − e eᵀ)` and the coupling `s e` of a taut cable.
+pub(crate) fn cable_stiffness_into<const D: usize>(
+    geometry: &CableGeometry<D>,
+    mode: CableMode,
+    t: f64,
+    stiffness: &mut [f64],
+) -> Result<(), KernelError> {
+    let n = D + 1;
+    stiffness.iter_mut().for_each(|k| *k = 0.0);
+    let s = geometry.share;
+    let string = |tension: f64, stiffness: &mut [f64]| -> Result<[f64; D], KernelError> {
+        let (e, d) = geometry.direction()?;
+        for a in 0..D {
+            for b in 0..D {
+                let identity = if a == b { 1.0 } else { 0.0 };
+                stiffness[a * n + b] = s * tension / d * (identity - e[a] * e[b]);
+            }
+        }
+        Ok(e)
+    };
+    match mode {
+        CableMode::Taut => {
+            let e = string(t, stiffness)?;
+            for k in 0..D {
+                stiffness[k * n + D] = s * e[k];
+                stiffness[D * n + k] = s * e[k];
+            }
+        }
+        CableMode::Slack => stiffness[D * n + D] = -SLACK_COMPLIANCE,
+        CableMode::PrescribedTension(tp) => {
+            string(tp, stiffness)?;
+            stiffness[D * n + D] = 1.0;
+        }
+    }
+    Ok(())
+}
 
 impl ElementKernel for CableKernel<'_> {
     fn n_elements(&self) -> usize {
@@ -131,18 +257,9 @@ impl ElementKernel for CableKernel<'_> {
     }
 
     fn energy(&self, element: usize, local_state: &[f64]) -> Result<f64, KernelError> {
-        let t = local_state[2];
-        Ok(match self.modes[element] {
-            CableMode::Taut => {
-                let (_, d) = self.direction(element, local_state)?;
-                -t * (self.free_length(element) - d)
-            }
-            CableMode::Slack => -0.5 * SLACK_COMPLIANCE * t * t,
-            CableMode::PrescribedTension(tp) => {
-                let (_, d) = self.direction(element, local_state)?;
-                tp * d + 0.5 * (t - tp) * (t - tp)
-            }
-        })
+        let r = self.offset(element, local_state);
+        let geometry = self.geometry(element, r);
+        cable_energy(&geometry, self.modes[element], local_state[2])
     }
 
     fn internal_force_into(
@@ -151,19 +268,9 @@ impl ElementKernel for CableKernel<'_> {
         local_state: &[f64],
         force: &mut [f64],
     ) -> Result<(), KernelError> {
-        let t = local_state[2];
-        match self.modes[element] {
-            CableMode::Taut => {
-                let (e, d) = self.direction(element, local_state)?;
-                force.copy_from_slice(&[t * e[0], t * e[1], d - self.free_length(element)]);
-            }
-            CableMode::Slack => force.copy_from_slice(&[0.0, 0.0, -SLACK_COMPLIANCE * t]),
-            CableMode::PrescribedTension(tp) => {
-                let (e, _) = self.direction(element, local_state)?;
-                force.copy_from_slice(&[tp * e[0], tp * e[1], t - tp]);
-            }
-        }
-        Ok(())
+        let r = self.offset(element, local_state);
+        let geometry = self.geometry(element, r);
+        cable_force_into(&geometry, self.modes[element], local_state[2], force)
     }
 
     fn stiffness_into(
@@ -172,32 +279,9 @@ impl ElementKernel for CableKernel<'_> {
         local_state: &[f64],
         stiffness: &mut [f64],
     ) -> Result<(), KernelError> {
-        stiffness.iter_mut().for_each(|k| *k = 0.0);
-        let t = local_state[2];
-        let string = |tension: f64, stiffness: &mut [f64]| -> Result<[f64; 2], KernelError> {
-            let (e, d) = self.direction(element, local_state)?;
-            for a in 0..2 {
-                for b in 0..2 {
-                    let identity = if a == b { 1.0 } else { 0.0 };
-                    stiffness[a * 3 + b] = tension / d * (identity - e[a] * e[b]);
-                }
-            }
-            Ok(e)
-        };
-        match self.modes[element] {
-            CableMode::Taut => {
-                let e = string(t, stiffness)?;
-                stiffness[2] = e[0];
-                stiffness[5] = e[1];
-                stiffness[6] = e[0];
-                stiffness[7] = e[1];
-            }
-            CableMode::Slack => stiffness[8] = -SLACK_COMPLIANCE,
-            CableMode::PrescribedTension(tp) => {
-                string(tp, stiffness)?;
-                stiffness[8] = 1.0;
-            }
-        }
-        Ok(())
+        let r = self.offset(element, local_state);
+        let geometry = self.geometry(element, r);
+        cable_stiffness_into(&geometry, self.modes[element], local_state[2], stiffness)
     }
+
 }
