@@ -10,6 +10,9 @@
 //!
 //! - [`cap`]: the cap of the nozzle opening (fan from the loop's centroid), its volume with
 //!   exact gradient and Hessian, and the pressure on it as an `assembly::ElementKernel`.
+//! - [`core_contact`]: frictionless contact of the inner surface with the rigid central core
+//!   (a capped cylinder on the axis), one unilateral pair per node, as an
+//!   `assembly::ElementKernel`.
 //! - [`compliance`]: the chamber volume, the pressure-volume path by load control and the
 //!   critical (suction buckling) pressure by the stability of the equilibria.
 //! - [`mitc4`]: the element (geometry, strains, stiffness, surface load), linear.
@@ -33,6 +36,7 @@
 
 pub mod cap;
 pub mod compliance;
+pub mod core_contact;
 pub mod director;
 pub mod law;
 pub mod mitc4;
