@@ -17,6 +17,7 @@ pub mod dynamic_wall;
 pub mod free_inflation;
 pub mod modal;
 pub mod prescribed_volume;
+pub mod shell_statics;
 pub mod statics;
 
 #[cfg(test)]

@@ -51,7 +51,7 @@ pub use cap::{CapPressureKernel, OpeningCap};
 pub use law::ShellLaw;
 pub use mitc4::{Mitc4Geometry, ShellMaterial, ELEMENT_DOFS, NODE_DOFS};
 pub use model::{ShellError, ShellStructure};
-pub use newton::{Chamber, NewtonReport, ShellNewton, ShellNewtonError};
+pub use newton::{Chamber, NewtonReport, ShellConstraints, ShellNewton, ShellNewtonError};
 pub use rotations::NodalTriads;
 
 #[cfg(test)]

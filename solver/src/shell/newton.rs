@@ -14,6 +14,16 @@
 //!
 //! Convergence: `|r_free| ≤ tolerance · max(|f_ext,free|, |f_p,free|)` (Euclidean norms), with
 //! `f_p` the pressure's nodal force at the current state.
+//!
+//! Constraints ([`ShellNewton::solve_constrained`]): unknowns beyond the shell's (cable
+//! tensions, contact forces: Lagrange multipliers, numbered after the `NODE_DOFS n_nodes` nodal
+//! unknowns) with the kernels that act on them ([`ShellConstraints`], rebuilt every iteration
+//! for the current triads). The tangent is then a saddle point (indefinite), factorised by the
+//! sparse LU only; the wall rows converge as above with the constraint forces on the wall in the
+//! reference, the constraint rows (gaps in m, pinned multipliers) when their largest entry is
+//! below `constraint_tolerance`. The kernels must keep one pattern for the life of the solver
+//! (inactive pairs pinned rather than dropped); a different count of unknowns or elements
+//! rebuilds it.
 
 use super::cap::{CapPressureKernel, OpeningCap};
 use super::mitc4::NODE_DOFS;
@@ -47,6 +57,18 @@ pub struct Chamber<'a> {
     pub cap: Option<&'a OpeningCap>,
 }
 
+/// Unknowns beyond the shell's and the kernels on them (module docs).
+pub trait ShellConstraints {
+    /// Number of extra unknowns (numbered after the shell's nodal unknowns).
+    fn n_unknowns(&self) -> usize;
+    /// The kernels at the current `triads` (rotation unknowns incremental from them).
+    fn kernels<'a>(
+        &'a self,
+        structure: &'a ShellStructure,
+        triads: &'a NodalTriads,
+    ) -> Vec<Box<dyn ElementKernel + 'a>>;
+}
+
 /// What one converged solve did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NewtonReport {
@@ -72,9 +94,14 @@ pub struct ShellNewton {
     /// Factorise the tangent at the solution too, so that the report's `positive_definite`
     /// is the stability of the equilibrium found (one more Cholesky per solve).
     pub check_stability: bool,
+    /// Largest entry of the constraint rows at convergence ([`Self::solve_constrained`]): m
+    /// for gaps, N for pinned multipliers.
+    pub constraint_tolerance: f64,
     /// The patterns of the kernel sets used so far: without a chamber, with it, with it and
-    /// a cap.
-    assemblers: [Option<Assembly>; 3],
+    /// a cap; then the same with constraints.
+    assemblers: [Option<Assembly>; 6],
+    /// The shape (unknowns, elements per kernel) each constrained pattern was built for.
+    shapes: [Vec<usize>; 6],
     cholesky: SparseCholesky,
 }
 
@@ -94,24 +121,28 @@ impl Default for ShellNewton {
             max_iterations: 30,
             parallel: false,
             check_stability: false,
-            assemblers: [None, None, None],
+            constraint_tolerance: 1e-11,
+            assemblers: [None, None, None, None, None, None],
+            shapes: Default::default(),
             cholesky: SparseCholesky::default(),
         }
     }
 }
 
 impl Assembly {
-    fn new(structure: &ShellStructure, kernels: &[&dyn ElementKernel]) -> Self {
-        let n = NODE_DOFS * structure.n_nodes();
+    fn new(structure: &ShellStructure, n_extra: usize, kernels: &[&dyn ElementKernel]) -> Self {
+        let n_shell = NODE_DOFS * structure.n_nodes();
+        let n = n_shell + n_extra;
         let assembler = SparseAssembler::new(n, kernels);
         let fixed = structure.fixed();
+        let is_fixed = |i: usize| i < n_shell && fixed[i];
         let matrix = assembler.matrix();
         let symbolic = matrix.symbolic();
         let (mut constrained, mut diagonal) = (Vec::new(), Vec::new());
         for col in 0..n {
             for k in symbolic.col_ptr()[col]..symbolic.col_ptr()[col + 1] {
                 let row = symbolic.row_idx()[k];
-                if fixed[row] || fixed[col] {
+                if is_fixed(row) || is_fixed(col) {
                     constrained.push(k);
                     if row == col {
                         diagonal.push(k);
@@ -163,21 +194,55 @@ impl ShellNewton {
         chamber: Option<Chamber>,
         state: &mut [f64],
     ) -> Result<NewtonReport, ShellNewtonError> {
-        let n = NODE_DOFS * structure.n_nodes();
+        self.solve_with(structure, triads, load, chamber, None, state)
+    }
+
+    /// [`Self::solve`] with the extra unknowns and kernels of `constraints` (module docs):
+    /// `state` holds the nodal unknowns followed by the `constraints.n_unknowns()` extra ones,
+    /// `load` the nodal unknowns' only. The report's `positive_definite` is `false` (the
+    /// saddle-point tangent is factorised by LU, its definiteness not tested).
+    pub fn solve_constrained(
+        &mut self,
+        structure: &ShellStructure,
+        triads: &mut NodalTriads,
+        load: &[f64],
+        chamber: Option<Chamber>,
+        constraints: &dyn ShellConstraints,
+        state: &mut [f64],
+    ) -> Result<NewtonReport, ShellNewtonError> {
+        self.solve_with(structure, triads, load, chamber, Some(constraints), state)
+    }
+
+    fn solve_with(
+        &mut self,
+        structure: &ShellStructure,
+        triads: &mut NodalTriads,
+        load: &[f64],
+        chamber: Option<Chamber>,
+        constraints: Option<&dyn ShellConstraints>,
+        state: &mut [f64],
+    ) -> Result<NewtonReport, ShellNewtonError> {
+        let n_shell = NODE_DOFS * structure.n_nodes();
+        let n_extra = constraints.map_or(0, |c| c.n_unknowns());
+        let n = n_shell + n_extra;
         assert!(
-            load.len() == n && state.len() == n,
-            "one value per nodal unknown"
+            load.len() == n_shell && state.len() == n,
+            "one load per nodal unknown, one state per unknown"
         );
-        let fixed = structure.fixed();
-        let load_norm = norm(load, fixed);
+        let shell_fixed = structure.fixed();
+        let mut fixed = shell_fixed.to_vec();
+        fixed.resize(n, false);
+        let fixed = &fixed[..];
+        let load_norm = norm(load, shell_fixed);
         let mut residual = vec![0.0; n];
         let mut pressure_force = vec![0.0; n];
-        let mut positive_definite = true;
+        let mut constraint_force = vec![0.0; n];
+        let mut positive_definite = constraints.is_none();
         let slot = match chamber {
             None => 0,
             Some(Chamber { cap: None, .. }) => 1,
             Some(Chamber { cap: Some(_), .. }) => 2,
-        };
+        } + if constraints.is_some() { 3 } else { 0 };
         for iteration in 0..=self.max_iterations {
             let shell = NonlinearShellKernel { structure, triads };
             let wall = chamber.map(|c| PressureKernel {
@@ -193,6 +258,7 @@ impl ShellNewton {
                     pressure: c.pressure,
                 })
             });
+            let owned = constraints.map_or_else(Vec::new, |c| c.kernels(structure, triads));
             let mut kernels: Vec<&dyn ElementKernel> = vec![&shell];
             let mut loads: Vec<&dyn ElementKernel> = Vec::new();
             if let Some(w) = &wall {
@@ -203,8 +269,17 @@ impl ShellNewton {
                 kernels.push(l);
                 loads.push(l);
             }
-            let assembly =
-                self.assemblers[slot].get_or_insert_with(|| Assembly::new(structure, &kernels));
+            let extra: Vec<&dyn ElementKernel> = owned.iter().map(|k| k.as_ref()).collect();
+            kernels.extend(extra.iter().copied());
+            let shape: Vec<usize> = std::iter::once(n)
+                .chain(kernels.iter().map(|k| k.n_elements()))
+                .collect();
+            if self.shapes[slot] != shape {
+                self.assemblers[slot] = None;
+                self.shapes[slot] = shape;
+            }
+            let assembly = self.assemblers[slot]
+                .get_or_insert_with(|| Assembly::new(structure, n_extra, &kernels));
             if self.parallel {
                 assembly
                     .assembler
@@ -217,17 +292,34 @@ impl ShellNewton {
             let mut reference = load_norm;
             if !loads.is_empty() {
                 assemble_residual_into(&loads, state, &mut pressure_force)?;
-                reference = reference.max(norm(&pressure_force, fixed));
+                reference = reference.max(norm(&pressure_force[..n_shell], shell_fixed));
+            }
+            if !extra.is_empty() {
+                assemble_residual_into(&extra, state, &mut constraint_force)?;
+                reference = reference.max(norm(&constraint_force[..n_shell], shell_fixed));
             }
             for i in 0..n {
-                residual[i] = if fixed[i] { 0.0 } else { residual[i] - load[i] };
+                let applied = if i < n_shell { load[i] } else { 0.0 };
+                residual[i] = if fixed[i] { 0.0 } else { residual[i] - applied };
             }
-            let relative = norm(&residual, fixed) / reference.max(f64::MIN_POSITIVE);
+            let wall_residual = norm(&residual[..n_shell], shell_fixed);
+            // An unloaded structure at rest: nothing to measure against, and nothing left.
+            let relative = if reference == 0.0 && wall_residual == 0.0 {
+                0.0
+            } else {
+                wall_residual / reference.max(f64::MIN_POSITIVE)
+            };
+            let constraint_residual = residual[n_shell..]
+                .iter()
+                .fold(0.0_f64, |m, r| m.max(r.abs()));
             if std::env::var_os("SHELL_NEWTON_TRACE").is_some() {
-                eprintln!("shell Newton iteration {iteration}: residual {relative:.3e}");
+                eprintln!(
+                    "shell Newton iteration {iteration}: residual {relative:.3e}, constraints \
+                     {constraint_residual:.3e}"
+                );
             }
-            if relative <= self.tolerance {
-                if self.check_stability {
+            if relative <= self.tolerance && constraint_residual <= self.constraint_tolerance {
+                if self.check_stability && constraints.is_none() {
                     assembly.constrain();
                     positive_definite =
                         self.cholesky.factorise(assembly.assembler.matrix()).is_ok();
@@ -246,7 +338,8 @@ impl ShellNewton {
             }
             assembly.constrain();
             residual.iter_mut().for_each(|r| *r = -*r);
-            positive_definite = self.cholesky.factorise(assembly.assembler.matrix()).is_ok();
+            positive_definite =
+                constraints.is_none() && self.cholesky.factorise(assembly.assembler.matrix()).is_ok();
             if positive_definite {
                 self.cholesky.solve_in_place(&mut residual)?;
             } else {
@@ -255,7 +348,9 @@ impl ShellNewton {
             for i in 0..n {
                 state[i] += residual[i];
             }
-            triads.update(state);
+            drop(extra);
+            drop(owned);
+            triads.update(&mut state[..n_shell]);
         }
         unreachable!("the loop returns")
     }
