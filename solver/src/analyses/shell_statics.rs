@@ -97,6 +97,9 @@ pub struct ShellStaticParams {
     /// cylinder part of the capsule, `[−L_c/2, L_c/2]` [E]: the mould runs from the nozzle
     /// mount to the nose; the paper gives no dimension.
     pub core_extent: [f64; 2],
+    /// Gauss points through the thickness of the nonlinear element. Default 8, the ring's:
+    /// with 2 the lobes' bending at large strain is under-integrated (docs/validation.md §7.8).
+    pub thickness_points: usize,
 }
 
 impl ShellStaticParams {
@@ -112,6 +115,7 @@ impl ShellStaticParams {
             shear_modulus: robot::ECOFLEX_SHEAR_MODULUS,
             core_radius: Some(ContactParams::CORE_RADIUS),
             core_extent: [-half, half],
+            thickness_points: 8,
         }
     }
 }
@@ -145,6 +149,7 @@ impl ShellCableModel {
         )
         .map_err(|e| shell_error(&e))?;
         structure.set_neo_hookean(mu).map_err(|e| shell_error(&e))?;
+        structure.set_thickness_points(params.thickness_points);
         for &node in &mesh.nozzle_nodes {
             structure.clamp(node);
         }
@@ -216,7 +221,8 @@ impl ShellCableModel {
 
 /// The cable and contact kernels of one level (the [`ShellConstraints`] of the Newton solve).
 struct Level<'m> {
-    model: &'m ShellCableModel,
+    cables: &'m [SpatialCable],
+    core: Option<&'m (RigidCore, Vec<usize>, Vec<f64>)>,
     contraction: f64,
     taut: Vec<bool>,
     active: Vec<bool>,
@@ -224,7 +230,7 @@ struct Level<'m> {
 
 impl ShellConstraints for Level<'_> {
     fn n_unknowns(&self) -> usize {
-        self.model.n_extra()
+        self.cables.len() + self.core.map_or(0, |(_, n, _)| n.len())
     }
 
     fn kernels<'a>(
@@ -234,7 +240,7 @@ impl ShellConstraints for Level<'_> {
     ) -> Vec<Box<dyn ElementKernel + 'a>> {
         let n = NODE_DOFS * structure.n_nodes();
         let mut kernels: Vec<Box<dyn ElementKernel + 'a>> = vec![Box::new(SpatialCableKernel {
-            cables: &self.model.cables,
+            cables: self.cables,
             contraction: self.contraction,
             modes: self
                 .taut
@@ -244,7 +250,7 @@ impl ShellConstraints for Level<'_> {
             node_stride: NODE_DOFS,
             tension_offset: n,
         })];
-        if let Some((core, nodes, shares)) = &self.model.core {
+        if let Some((core, nodes, shares)) = self.core {
             kernels.push(Box::new(CoreContactKernel {
                 structure,
                 triads,
@@ -252,7 +258,7 @@ impl ShellConstraints for Level<'_> {
                 nodes,
                 shares,
                 active: &self.active,
-                multiplier_offset: n + self.model.cables.len(),
+                multiplier_offset: n + self.cables.len(),
             }));
         }
         kernels
@@ -395,7 +401,8 @@ impl<'m> ShellCableSweep<'m> {
         let mut iterations = 0;
         for changes in 0..=self.max_active_set_changes {
             let level = Level {
-                model,
+                cables: &model.cables,
+                core: model.core.as_ref(),
                 contraction: c,
                 taut: taut.clone(),
                 active: active.clone(),
@@ -574,3 +581,6 @@ enum LevelFailure {
     Newton(ShellNewtonError),
     Cycling(usize),
 }
+
+#[cfg(test)]
+mod tests;

@@ -57,6 +57,7 @@ pub struct ShellStructure {
     thickness: f64,
     material: ShellMaterial,
     law: ShellLaw,
+    thickness_points: usize,
     fixed: Vec<bool>,
 }
 
@@ -129,6 +130,7 @@ impl ShellStructure {
             thickness,
             material,
             law: ShellLaw::SaintVenantKirchhoff,
+            thickness_points: 2,
             fixed: vec![false; NODE_DOFS * n_nodes],
         };
         for element in 0..structure.elements.len() {
@@ -199,6 +201,22 @@ impl ShellStructure {
     pub fn fix_translation(&mut self, node: usize, component: usize) {
         assert!(component < 3, "a translation component is 0, 1 or 2");
         self.fixed[NODE_DOFS * node + component] = true;
+    }
+
+    /// Gauss points through the thickness of the nonlinear element (2 unless set).
+    pub fn thickness_points(&self) -> usize {
+        self.thickness_points
+    }
+
+    /// Sets the nonlinear element's Gauss points through the thickness (1..=16): 2 integrate
+    /// the energy at small strain; a wall bent at large strain needs more (the ring's section
+    /// law takes 8).
+    pub fn set_thickness_points(&mut self, points: usize) {
+        assert!(
+            (1..=16).contains(&points),
+            "thickness points must lie in 1..=16, got {points}"
+        );
+        self.thickness_points = points;
     }
 
     /// The nonlinear element's material law (St. Venant-Kirchhoff unless set).

@@ -181,15 +181,65 @@ pub fn element_response_with_law(
     q: &[f64],
     want_tangent: bool,
 ) -> (f64, SMatrix<f64, ELEMENT_DOFS, 1>, Square) {
+    element_response_with_quadrature(geometry, triads, material, law, 2, q, want_tangent)
+}
+
+/// Gauss-Legendre points and weights on [−1, 1] (`n ≥ 1`), by Newton on the Legendre
+/// polynomial from the Chebyshev-like first guess.
+pub(crate) fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
+    assert!(n >= 1, "at least one Gauss point");
+    (0..n)
+        .map(|i| {
+            let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+            let mut dp = 1.0;
+            for _ in 0..100 {
+                let (mut p0, mut p1) = (1.0, x);
+                for k in 2..=n {
+                    let p2 = ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64;
+                    p0 = p1;
+                    p1 = p2;
+                }
+                dp = n as f64 * (x * p1 - p0) / (x * x - 1.0);
+                let dx = p1 / dp;
+                x -= dx;
+                if dx.abs() < 1e-16 {
+                    break;
+                }
+            }
+            (x, 2.0 / ((1.0 - x * x) * dp * dp))
+        })
+        .collect()
+}
+
+/// [`element_response_with_law`] with `thickness_points` Gauss points through the thickness
+/// (2 × 2 in the plane). Two points integrate the energy exactly only at small strain (the
+/// St. Venant-Kirchhoff energy is quartic in `t` once the strains' `t²` terms count, the
+/// neo-Hookean one not polynomial): the bending of a lobe at large strain needs more
+/// (docs/validation.md §7.8).
+pub fn element_response_with_quadrature(
+    geometry: &Mitc4Geometry,
+    triads: &[[Vector3<f64>; 3]; 4],
+    material: &ShellMaterial,
+    law: &ShellLaw,
+    thickness_points: usize,
+    q: &[f64],
+    want_tangent: bool,
+) -> (f64, SMatrix<f64, ELEMENT_DOFS, 1>, Square) {
     let deformed = Deformed::new(geometry, triads, q);
     let g = 1.0 / 3.0_f64.sqrt();
+    let through = if thickness_points == 2 {
+        vec![(-g, 1.0), (g, 1.0)]
+    } else {
+        gauss_legendre(thickness_points)
+    };
     let mut energy = 0.0;
     let mut force = SMatrix::<f64, ELEMENT_DOFS, 1>::zeros();
     let mut tangent = Square::zeros();
     for &r in &[-g, g] {
         for &s in &[-g, g] {
-            for &t in &[-g, g] {
+            for &(t, weight) in &through {
                 let (transform, det) = geometry.strain_transform(r, s, t);
+                let det = det * weight;
                 let p = deformed.mitc_strains(r, s, t);
                 let e_cov = SMatrix::<f64, 5, 1>::from_column_slice(&p.e);
                 let eps = transform * e_cov;
@@ -235,11 +285,12 @@ impl NonlinearShellKernel<'_> {
             .structure
             .element_nodes(element)
             .map(|n| self.triads.triad(n));
-        let response = element_response_with_law(
+        let response = element_response_with_quadrature(
             &g,
             &triads,
             self.structure.material(),
             &self.structure.law(),
+            self.structure.thickness_points(),
             q,
             want_tangent,
         );

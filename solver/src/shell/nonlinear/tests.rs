@@ -509,3 +509,26 @@ fn neo_hookean_strip_follows_uniaxial_tension() {
     }
     assert!(worst < 1e-6, "{worst}");
 }
+
+/// The Gauss-Legendre rule of the thickness integration: n points integrate x^k exactly for
+/// k ≤ 2n − 1 (and not x^{2n}), and reproduce the two-point rule ±1/√3.
+#[test]
+fn gauss_legendre_rules_integrate_their_polynomial_degree() {
+    use crate::shell::nonlinear::gauss_legendre;
+    for n in 1..=16 {
+        let rule = gauss_legendre(n);
+        for k in 0..=2 * n {
+            let exact = if k % 2 == 0 { 2.0 / (k as f64 + 1.0) } else { 0.0 };
+            let sum: f64 = rule.iter().map(|&(x, w)| w * x.powi(k as i32)).sum();
+            if k < 2 * n {
+                assert!((sum - exact).abs() < 1e-13, "n = {n}, x^{k}: {sum} vs {exact}");
+            } else if n <= 8 {
+                // The error of x^{2n} falls fast with n; up to 8 points it is far above round-off.
+                assert!((sum - exact).abs() > 1e-12, "n = {n} is exact beyond its degree");
+            }
+        }
+    }
+    let two = gauss_legendre(2);
+    let g = 1.0 / 3.0_f64.sqrt();
+    assert!(two.iter().all(|&(x, w)| (x.abs() - g).abs() < 1e-15 && (w - 1.0).abs() < 1e-15));
+}
