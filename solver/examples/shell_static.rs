@@ -2,14 +2,17 @@
 //! Nozzle-1's 30 mm opening, its edge clamped to the rigid nozzle), four tension-only cables at
 //! the middle of the cylinder pulled to the fairlead on the axis, the chamber vented, the inner
 //! surface kept off the 6 mm core; the expelled volume `V(0) − V(c)` for c = 0 to 28 mm with no
-//! effective width, for each shear modulus of EcoFlex 00-30's range, on a symmetry sector.
+//! effective width, for each shear modulus of EcoFlex 00-30's range, on a symmetry sector, the
+//! cables tied over patches of the given radius (default 5 mm; 0 ties each to one node).
 //!
 //! ```text
-//! cargo run --release -p softjet-solver --example shell_static -- [REFINEMENT] [quarter|full] [MU_KPA ...]
+//! cargo run --release -p softjet-solver --example shell_static -- [REFINEMENT] [quarter|full] [ATTACHMENT_RADIUS_MM] [MU_KPA ...]
 //! ```
 
 use softjet_mesh::capsule::Sector;
-use softjet_solver::analyses::shell_statics::{ShellCableModel, ShellCableSweep, ShellStaticParams};
+use softjet_solver::analyses::shell_statics::{
+    ShellCableModel, ShellCableSweep, ShellStaticParams,
+};
 use std::time::Instant;
 
 fn main() {
@@ -20,8 +23,11 @@ fn main() {
         Some("full") => Sector::Full,
         Some(other) => panic!("sector {other}: quarter or full"),
     };
-    let mus: Vec<f64> = if args.len() > 2 {
-        args[2..]
+    let radius_mm: f64 = args
+        .get(2)
+        .map_or(5.0, |a| a.parse().expect("radius in mm"));
+    let mus: Vec<f64> = if args.len() > 3 {
+        args[3..]
             .iter()
             .map(|a| a.parse().expect("μ in kPa"))
             .collect()
@@ -31,10 +37,12 @@ fn main() {
     for mu_kpa in mus {
         let mut params = ShellStaticParams::table_one(refinement, sector);
         params.shear_modulus = 1e3 * mu_kpa;
+        params.attachment_radius = 1e-3 * radius_mm;
         let model = ShellCableModel::try_new(&params).expect("Table I capsule");
         let mut sweep = ShellCableSweep::new(&model);
         println!(
-            "μ = {mu_kpa} kPa, n = {refinement}, {sector:?}: {} nodes, {} unknowns; V(0) = {:.2} ml",
+            "μ = {mu_kpa} kPa, n = {refinement}, {sector:?}, patch radius {radius_mm} mm ({} nodes): {} nodes, {} unknowns; V(0) = {:.2} ml",
+            model.cables[0].attachment.len(),
             model.mesh.n_nodes(),
             model.n_unknowns(),
             sweep.reference_volume() * 1e6

@@ -5,7 +5,8 @@
 //!
 //! Unknowns: the shell's nodal unknowns, then one tension per cable
 //! ([`crate::cables::SpatialCableKernel`]: the ring's cable terms in 3D, fairlead `O` on the
-//! axis at the cable section, `L = L₀ − c`, just taut at `c = 0`), then one force per core
+//! axis at the cable section, `L = L₀ − c`, just taut at `c = 0`, tied over a patch of nodes
+//! about the attachment node: [`ShellStaticParams::attachment_radius`]), then one force per core
 //! contact candidate ([`crate::shell::core_contact::CoreContactKernel`], every node that is not
 //! clamped). Each contraction level is a [`ShellNewton::solve_constrained`] with a fixed set of
 //! taut cables and active contacts, then the set is updated by the cables' rule
@@ -25,14 +26,16 @@
 use crate::assembly::ElementKernel;
 use crate::cables::{ActiveSetRule, CableMode, SpatialCable, SpatialCableKernel};
 use crate::common::robot;
-use crate::structure::contact::ContactParams;
 use crate::shell::compliance::chamber_volume;
 use crate::shell::core_contact::{core_gap, CoreContactKernel, RigidCore};
 use crate::shell::{
     NodalTriads, OpeningCap, ShellConstraints, ShellMaterial, ShellNewton, ShellNewtonError,
     ShellStructure, NODE_DOFS,
 };
-use softjet_mesh::capsule::{capsule_mesh, CapsuleError, CapsuleMesh, CapsuleParams, Sector};
+use crate::structure::contact::ContactParams;
+use softjet_mesh::capsule::{
+    bilinear_quad_area, capsule_mesh, CapsuleError, CapsuleMesh, CapsuleParams, Sector,
+};
 
 /// Why a shell static analysis failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -51,7 +54,9 @@ pub enum ShellStaticError {
         step: f64,
         reason: ShellNewtonError,
     },
-    #[error("the active set did not settle after {changes} changes at contraction {contraction} m")]
+    #[error(
+        "the active set did not settle after {changes} changes at contraction {contraction} m"
+    )]
     ActiveSetCycling { changes: usize, contraction: f64 },
 }
 
@@ -100,6 +105,11 @@ pub struct ShellStaticParams {
     /// Gauss points through the thickness of the nonlinear element. Default 8, the ring's:
     /// with 2 the lobes' bending at large strain is under-integrated (docs/validation.md §7.8).
     pub thickness_points: usize,
+    /// Radius `a` of the patch each cable is tied over (m; nodes within it of the attachment
+    /// node, weighted by their tributary area times `1 − (d/a)²`: a paraboloid traction over
+    /// the patch). 0 ties it to the one node, a point load (docs/physics.md §7.8). Default 5 mm [E]: a knot or
+    /// washer about the wall's thickness; the paper gives none.
+    pub attachment_radius: f64,
 }
 
 impl ShellStaticParams {
@@ -116,6 +126,7 @@ impl ShellStaticParams {
             core_radius: Some(ContactParams::CORE_RADIUS),
             core_extent: [-half, half],
             thickness_points: 8,
+            attachment_radius: 0.005,
         }
     }
 }
@@ -167,13 +178,63 @@ impl ShellCableModel {
             .map_err(|e| shell_error(&e))?;
         let copies = std::f64::consts::TAU / mesh.params.sector.angle();
         let fairlead = [mesh.params.cable_section_x, 0.0, 0.0];
+        // Tributary area of every node (a quarter of each element's), for the patch weights.
+        let mut tributary = vec![0.0; mesh.n_nodes()];
+        for q in &mesh.quads {
+            let area = bilinear_quad_area(q.map(|n| mesh.nodes[n]));
+            for &n in q {
+                tributary[n] += 0.25 * area;
+            }
+        }
         let cables = mesh
             .cable_nodes
             .iter()
             .map(|&(_, node)| {
-                SpatialCable::taut_at_reference(
-                    node,
-                    mesh.nodes[node],
+                let centre = mesh.nodes[node];
+                let mut patch: Vec<usize> = (0..mesh.n_nodes())
+                    .filter(|&n| {
+                        n != node
+                            && (0..3)
+                                .map(|k| (mesh.nodes[n][k] - centre[k]).powi(2))
+                                .sum::<f64>()
+                                .sqrt()
+                                < params.attachment_radius
+                    })
+                    .collect();
+                patch.insert(0, node);
+                // A patch cut by a mirror plane: the whole patch's mean is the projection of
+                // the sector's half on the plane.
+                let mut projector = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+                if patch.len() > 1 {
+                    if let Some(plane) = mesh
+                        .symmetry_planes
+                        .iter()
+                        .find(|p| p.nodes.binary_search(&node).is_ok())
+                    {
+                        let nrm = plane.normal();
+                        for i in 0..3 {
+                            for j in 0..3 {
+                                projector[i][j] -= nrm[i] * nrm[j];
+                            }
+                        }
+                    }
+                }
+                // Weights: tributary area times the paraboloid 1 − (d/a)², a traction falling
+                // smoothly to zero at the patch's edge, so that a node entering the patch under
+                // refinement enters with a small weight (no jump in the patch's extent).
+                let weight = |n: usize| {
+                    let d2: f64 = (0..3).map(|k| (mesh.nodes[n][k] - centre[k]).powi(2)).sum();
+                    let a = params.attachment_radius;
+                    if a > 0.0 {
+                        tributary[n] * (1.0 - d2 / (a * a)).max(0.0)
+                    } else {
+                        1.0
+                    }
+                };
+                SpatialCable::over_patch(
+                    patch.iter().map(|&n| (n, weight(n))).collect(),
+                    patch.iter().map(|&n| mesh.nodes[n]).collect(),
+                    projector,
                     fairlead,
                     share(&mesh, node, copies),
                 )
@@ -278,9 +339,10 @@ pub struct ShellStaticPoint {
     pub tensions: Vec<f64>,
     /// Whether each cable is taut.
     pub taut: Vec<bool>,
-    /// `|x − O| − (L₀ − c)` of every cable (m): zero when taut, negative when slack.
+    /// `|x − O| − (L₀ − c)` of every cable (m; `x` its attachment point): zero when taut,
+    /// negative when slack.
     pub cable_excess: Vec<f64>,
-    /// Radial inward displacement of every cable attachment (m).
+    /// Radial inward displacement of every cable's attachment node (the patch's centre, m).
     pub attachment_inward_displacement: Vec<f64>,
     /// Radial outward displacement of the section node midway between the first two cables
     /// (m).
@@ -426,17 +488,10 @@ impl<'m> ShellCableSweep<'m> {
                 node_stride: NODE_DOFS,
                 tension_offset: n,
             };
-            let displacement =
-                |node: usize| std::array::from_fn(|k| state[NODE_DOFS * node + k]);
-            let cable_gaps: Vec<f64> = (0..n_cables)
-                .map(|i| kernel.gap(i, displacement(model.cables[i].attachment_node)))
-                .collect();
-            let mut changed = self.rule.update(
-                &mut taut,
-                |i| state[n + i],
-                |i| cable_gaps[i],
-                |_| {},
-            );
+            let cable_gaps: Vec<f64> = (0..n_cables).map(|i| kernel.gap(i, &state)).collect();
+            let mut changed =
+                self.rule
+                    .update(&mut taut, |i| state[n + i], |i| cable_gaps[i], |_| {});
             if let Some((core, nodes, _)) = &model.core {
                 let gaps: Vec<f64> = nodes
                     .iter()
@@ -452,12 +507,9 @@ impl<'m> ShellCableSweep<'m> {
                     })
                     .collect();
                 let offset = n + n_cables;
-                changed |= self.rule.update(
-                    &mut active,
-                    |k| state[offset + k],
-                    |k| gaps[k],
-                    |_| {},
-                );
+                changed |=
+                    self.rule
+                        .update(&mut active, |k| state[offset + k], |k| gaps[k], |_| {});
             }
             // A released cable or contact starts the next pass with no force.
             for i in 0..n_cables {
@@ -499,22 +551,14 @@ impl<'m> ShellCableSweep<'m> {
             let z = x[2] + state[NODE_DOFS * node + 2];
             y.hypot(z) - rho0
         };
-        let cable_excess = model
-            .cables
-            .iter()
-            .map(|cable| {
-                let node = cable.attachment_node;
-                let d = (0..3)
-                    .map(|k| {
-                        (cable.reference_position[k] + state[NODE_DOFS * node + k]
-                            - cable.fairlead[k])
-                            .powi(2)
-                    })
-                    .sum::<f64>()
-                    .sqrt();
-                d - (cable.rest_length - c)
-            })
-            .collect();
+        let kernel = SpatialCableKernel {
+            cables: &model.cables,
+            contraction: c,
+            modes: Vec::new(),
+            node_stride: NODE_DOFS,
+            tension_offset: n,
+        };
+        let cable_excess = (0..n_cables).map(|i| -kernel.gap(i, state)).collect();
         // The section node midway between the first two cables (azimuth π/n_cables): on the
         // section, sorted by azimuth.
         let midway_angle = std::f64::consts::PI / mesh.params.n_cables as f64;
@@ -566,7 +610,7 @@ impl<'m> ShellCableSweep<'m> {
             attachment_inward_displacement: model
                 .cables
                 .iter()
-                .map(|cable| -radial(cable.attachment_node))
+                .map(|cable| -radial(cable.attachment[0].0))
                 .collect(),
             midway_outward_displacement: radial(midway),
             smallest_core_gap,

@@ -283,5 +283,4 @@ impl ElementKernel for CableKernel<'_> {
         let geometry = self.geometry(element, r);
         cable_stiffness_into(&geometry, self.modes[element], local_state[2], stiffness)
     }
-
 }

@@ -250,7 +250,13 @@ mod tests {
         // A rotated current triad (one update) so that the rotations are incremental from a
         // triad that is not the reference one.
         let mut warm: Vec<f64> = (0..n)
-            .map(|i| if i % NODE_DOFS < 3 { 0.0 } else { 0.4 * random() })
+            .map(|i| {
+                if i % NODE_DOFS < 3 {
+                    0.0
+                } else {
+                    0.4 * random()
+                }
+            })
             .collect();
         triads.update(&mut warm);
         let core = RigidCore {
@@ -293,7 +299,13 @@ mod tests {
         // differences lose digits (force error 1.1e-7), the gap's second derivatives are smooth
         // enough that the truncation error stays far below (tangent error 3e-10).
         let steps: Vec<f64> = (0..state.len())
-            .map(|i| if i < n && i % NODE_DOFS < 3 { 1e-6 } else { 1e-5 })
+            .map(|i| {
+                if i < n && i % NODE_DOFS < 3 {
+                    1e-6
+                } else {
+                    1e-5
+                }
+            })
             .collect();
         let classes: Vec<usize> = (0..state.len())
             .map(|i| {

@@ -338,8 +338,8 @@ impl ShellNewton {
             }
             assembly.constrain();
             residual.iter_mut().for_each(|r| *r = -*r);
-            positive_definite =
-                constraints.is_none() && self.cholesky.factorise(assembly.assembler.matrix()).is_ok();
+            positive_definite = constraints.is_none()
+                && self.cholesky.factorise(assembly.assembler.matrix()).is_ok();
             if positive_definite {
                 self.cholesky.solve_in_place(&mut residual)?;
             } else {

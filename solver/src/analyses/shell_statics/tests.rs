@@ -235,8 +235,14 @@ fn plane_strain_slice_of_a_long_cylinder_reproduces_the_ring() {
     // (within 0.4 %).
     let (a_s, t_s) = shell[0];
     let (a_r, t_r) = ring[0];
-    assert!((t_s / length / t_r - 1.0).abs() < 5e-3, "small load: T {t_s} vs {t_r}");
-    assert!((a_s / a_r - 1.0).abs() < 5e-3, "small load: A {a_s} vs {a_r}");
+    assert!(
+        (t_s / length / t_r - 1.0).abs() < 5e-3,
+        "small load: T {t_s} vs {t_r}"
+    );
+    assert!(
+        (a_s / a_r - 1.0).abs() < 5e-3,
+        "small load: A {a_s} vs {a_r}"
+    );
     for (k, c) in contractions.iter().enumerate().skip(1) {
         let (a_s, _) = shell[k];
         let (a_r, _) = ring[k];
@@ -249,7 +255,10 @@ fn plane_strain_slice_of_a_long_cylinder_reproduces_the_ring() {
     // regression bound, not the acceptance): below the ring, by less than 3.5 %.
     for (k, c) in contractions.iter().enumerate().skip(1) {
         let ratio = shell[k].1 / length / ring[k].1;
-        assert!(ratio < 1.0 && ratio > 0.965, "c = {c}: T shell/ring {ratio}");
+        assert!(
+            ratio < 1.0 && ratio > 0.965,
+            "c = {c}: T shell/ring {ratio}"
+        );
     }
 }
 
@@ -260,13 +269,15 @@ fn plane_strain_slice_of_a_long_cylinder_reproduces_the_ring() {
 /// rest is the capsule's inner volume less the faceting of this mesh.
 #[test]
 fn table_one_capsule_contracts_monotonically_symmetrically_and_clear_of_the_core() {
-    let model = ShellCableModel::try_new(&ShellStaticParams::table_one(2, Sector::Quarter)).unwrap();
+    let model =
+        ShellCableModel::try_new(&ShellStaticParams::table_one(2, Sector::Quarter)).unwrap();
     let mut sweep = ShellCableSweep::new(&model);
     let v0 = sweep.reference_volume();
     // Inner volume of the capsule: cylinder 130 mm and a sphere of the inner radius 35 mm, less
     // the spherical cap of the opening (which the flat cap closes): within the mesh's faceting.
     let ri = 0.035;
-    let exact = std::f64::consts::PI * ri * ri * 0.130 + 4.0 / 3.0 * std::f64::consts::PI * ri.powi(3);
+    let exact =
+        std::f64::consts::PI * ri * ri * 0.130 + 4.0 / 3.0 * std::f64::consts::PI * ri.powi(3);
     assert!(v0 < exact && v0 > 0.97 * exact, "{v0} vs {exact}");
     let mut previous = 0.0;
     for c in [0.007, 0.014, 0.021, 0.028] {
@@ -284,5 +295,55 @@ fn table_one_capsule_contracts_monotonically_symmetrically_and_clear_of_the_core
         assert!(p.cable_excess.iter().all(|e| e.abs() < 1e-10), "{p:?}");
         let gap = p.smallest_core_gap.unwrap();
         assert!(gap > -1e-9, "c = {c}: the core is penetrated by {gap}");
+    }
+}
+
+/// Under prescribed contractions with the chamber vented, the neo-Hookean shell's equilibrium
+/// shape does not depend on μ (every stress scales with it) and the tensions are proportional
+/// to it: the expelled volume is the same for μ = 16 and 39 kPa to round-off, the tension ratio
+/// 39/16. The coarsest quarter (n = 1), c = 10 mm.
+#[test]
+fn the_shape_does_not_depend_on_the_shear_modulus_and_the_tension_scales_with_it() {
+    let solve = |mu: f64| {
+        let mut params = ShellStaticParams::table_one(1, Sector::Quarter);
+        params.shear_modulus = mu;
+        let model = ShellCableModel::try_new(&params).unwrap();
+        let mut sweep = ShellCableSweep::new(&model);
+        sweep.advance_to(0.010).unwrap()
+    };
+    let (soft, stiff) = (solve(16e3), solve(39e3));
+    println!("n = 1, c = 10 mm: {soft:?}");
+    assert!(
+        (stiff.expelled_volume / soft.expelled_volume - 1.0).abs() < 1e-9,
+        "{} vs {}",
+        stiff.expelled_volume,
+        soft.expelled_volume
+    );
+    let ratio = stiff.tensions[0] / soft.tensions[0];
+    assert!((ratio - 39.0 / 16.0).abs() < 1e-8, "tension ratio {ratio}");
+}
+
+/// The plane-strain comparison's mesh convergence (docs/validation.md §7.8): shell slice and
+/// ring on 64, 128, 256 elements around, A and T at 28 mm, 8 thickness points each.
+/// `cargo test --release -p softjet-solver --lib plane_strain_convergence_table -- --ignored --nocapture`
+#[test]
+#[ignore = "prints the validation table (about a minute)"]
+fn plane_strain_convergence_table() {
+    let (r, h, mu) = (0.0375, 0.005, robot::ECOFLEX_SHEAR_MODULUS);
+    let contractions = [0.014, 0.028];
+    let length = 0.002;
+    for n_around in [64, 128, 256] {
+        let shell = strip_sweep(&strip(r, h, mu, n_around / 4, length, 8), &contractions);
+        let ring = ring_sweep(r, h, n_around, 8, &contractions);
+        println!(
+            "| {n_around} | {:.2} | {:.2} | {:.4} | {:.2} | {:.2} | {:.4} | {:.4} |",
+            shell[0].0 * 1e6,
+            ring[0].0 * 1e6,
+            shell[0].1 / length / ring[0].1,
+            shell[1].0 * 1e6,
+            ring[1].0 * 1e6,
+            shell[1].1 / length,
+            ring[1].1
+        );
     }
 }

@@ -518,17 +518,29 @@ fn gauss_legendre_rules_integrate_their_polynomial_degree() {
     for n in 1..=16 {
         let rule = gauss_legendre(n);
         for k in 0..=2 * n {
-            let exact = if k % 2 == 0 { 2.0 / (k as f64 + 1.0) } else { 0.0 };
+            let exact = if k % 2 == 0 {
+                2.0 / (k as f64 + 1.0)
+            } else {
+                0.0
+            };
             let sum: f64 = rule.iter().map(|&(x, w)| w * x.powi(k as i32)).sum();
             if k < 2 * n {
-                assert!((sum - exact).abs() < 1e-13, "n = {n}, x^{k}: {sum} vs {exact}");
+                assert!(
+                    (sum - exact).abs() < 1e-13,
+                    "n = {n}, x^{k}: {sum} vs {exact}"
+                );
             } else if n <= 8 {
                 // The error of x^{2n} falls fast with n; up to 8 points it is far above round-off.
-                assert!((sum - exact).abs() > 1e-12, "n = {n} is exact beyond its degree");
+                assert!(
+                    (sum - exact).abs() > 1e-12,
+                    "n = {n} is exact beyond its degree"
+                );
             }
         }
     }
     let two = gauss_legendre(2);
     let g = 1.0 / 3.0_f64.sqrt();
-    assert!(two.iter().all(|&(x, w)| (x.abs() - g).abs() < 1e-15 && (w - 1.0).abs() < 1e-15));
+    assert!(two
+        .iter()
+        .all(|&(x, w)| (x.abs() - g).abs() < 1e-15 && (w - 1.0).abs() < 1e-15));
 }
