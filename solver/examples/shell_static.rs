@@ -48,15 +48,15 @@ fn main() {
             sweep.reference_volume() * 1e6
         );
         println!(
-            "| c (mm) | V(0) − V(c) (ml) | V/V(0) | T (N) | attachment inward (mm) | midway outward (mm) | core gap (mm) | contacts | Newton |"
+            "| c (mm) | V(0) − V(c) (ml) | V/V(0) | T (N) | attachment inward (mm) | midway outward (mm) | core gap (mm) | contacts | closest self approach (mm) | Newton |"
         );
-        println!("|---|---|---|---|---|---|---|---|---|");
+        println!("|---|---|---|---|---|---|---|---|---|---|");
         let start = Instant::now();
         for k in 1..=14 {
             let c = 0.002 * k as f64;
             let p = sweep.advance_to(c).expect("equilibrium");
             println!(
-                "| {:.0} | {:.2} | {:.4} | {:.4} | {:.3} | {:+.3} | {:.3} | {} | {} |",
+                "| {:.0} | {:.2} | {:.4} | {:.4} | {:.3} | {:+.3} | {:.3} | {} | {:.2} | {} |",
                 c * 1e3,
                 p.expelled_volume * 1e6,
                 p.volume / sweep.reference_volume(),
@@ -65,6 +65,7 @@ fn main() {
                 p.midway_outward_displacement * 1e3,
                 p.smallest_core_gap.unwrap_or(f64::NAN) * 1e3,
                 p.core_contacts,
+                p.closest_self_approach * 1e3,
                 p.newton_iterations
             );
         }

@@ -349,6 +349,11 @@ pub struct ShellStaticPoint {
     pub midway_outward_displacement: f64,
     /// Smallest gap of the inner surface to the core over every node (m; `None`: no core).
     pub smallest_core_gap: Option<f64>,
+    /// Closest approach of the inner surface to itself (m): the smallest distance between the
+    /// inner-surface points of two nodes (the sector's and its mirror images') that were more
+    /// than three wall thicknesses apart at rest. Self-contact is not modelled; this says how
+    /// far the wall is from it.
+    pub closest_self_approach: f64,
     /// Active core contacts and their total force (N, on the sector).
     pub core_contacts: usize,
     pub core_force: f64,
@@ -600,8 +605,10 @@ impl<'m> ShellCableSweep<'m> {
                 )
             }
         };
+        let closest_self_approach = self.closest_self_approach();
         ShellStaticPoint {
             contraction: c,
+            closest_self_approach,
             volume,
             expelled_volume: self.reference_volume - volume,
             tensions: state[n..n + n_cables].to_vec(),
@@ -618,6 +625,46 @@ impl<'m> ShellCableSweep<'m> {
             core_force,
             newton_iterations,
         }
+    }
+}
+
+impl ShellCableSweep<'_> {
+    /// [`ShellStaticPoint::closest_self_approach`] at the current state.
+    fn closest_self_approach(&self) -> f64 {
+        let model = self.model;
+        let structure = &model.structure;
+        let half = 0.5 * structure.thickness();
+        let n_nodes = structure.n_nodes();
+        let inner: Vec<[f64; 3]> = (0..n_nodes)
+            .map(|a| {
+                let d = self.triads.director(a, &self.state);
+                let x = structure.node(a);
+                std::array::from_fn(|k| x[k] + self.state[NODE_DOFS * a + k] - half * d[k])
+            })
+            .collect();
+        // The mirror images of a quarter: y → ±y, z → ±z (the full capsule: itself only).
+        let signs: &[[f64; 2]] = if model.mesh.params.sector == Sector::Full {
+            &[[1.0, 1.0]]
+        } else {
+            &[[1.0, 1.0], [1.0, -1.0], [-1.0, 1.0], [-1.0, -1.0]]
+        };
+        let far = (3.0 * structure.thickness()).powi(2);
+        let distance2 = |p: [f64; 3], q: [f64; 3], s: [f64; 2]| {
+            (p[0] - q[0]).powi(2) + (p[1] - s[0] * q[1]).powi(2) + (p[2] - s[1] * q[2]).powi(2)
+        };
+        let mut closest = f64::INFINITY;
+        for a in 0..n_nodes {
+            let xa = structure.node(a);
+            for b in 0..n_nodes {
+                let xb = structure.node(b);
+                for &s in signs {
+                    if distance2(xa, xb, s) > far {
+                        closest = closest.min(distance2(inner[a], inner[b], s));
+                    }
+                }
+            }
+        }
+        closest.sqrt()
     }
 }
 

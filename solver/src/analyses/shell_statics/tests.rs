@@ -295,6 +295,8 @@ fn table_one_capsule_contracts_monotonically_symmetrically_and_clear_of_the_core
         assert!(p.cable_excess.iter().all(|e| e.abs() < 1e-10), "{p:?}");
         let gap = p.smallest_core_gap.unwrap();
         assert!(gap > -1e-9, "c = {c}: the core is penetrated by {gap}");
+        // Self-contact is not modelled: the wall must stay clear of itself here.
+        assert!(p.closest_self_approach > 1e-3, "c = {c}: {p:?}");
     }
 }
 
