@@ -140,7 +140,9 @@ pub(crate) struct CableGeometry<const D: usize> {
 impl<const D: usize> CableGeometry<D> {
     /// Unit direction `e = (x − O)/d` and distance `d`.
     fn direction(&self) -> Result<([f64; D], f64), KernelError> {
-        let d = self.r.iter().map(|v| v * v).sum::<f64>().sqrt();
+        // Folded hypot: for D = 2 exactly the ring's `hypot(x, y)` it was written with (the
+        // coupled runs are sensitive to its last bit at their step cuts).
+        let d = self.r.iter().fold(0.0_f64, |a, &b| a.hypot(b));
         // The direction is undefined at the fairlead; relative to the rest length this is
         // a wall pulled onto the pulley, a physical failure rather than a numerical one.
         if d <= 1e-9 * self.rest_length.abs().max(1e-12) {
