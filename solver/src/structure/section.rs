@@ -192,6 +192,30 @@ impl SectionLaw {
     /// Energy, section forces and tangent at strains `[ε, γ, κ]`; `Err(stretch)` if a fibre
     /// stretch is not positive.
     pub fn evaluate(&self, strain: [f64; 3]) -> Result<SectionResponse, f64> {
+        self.respond::<true, true>(strain)
+    }
+
+    /// The section forces `[N, Q, M]` alone at strains `[ε, γ, κ]`: [`Self::evaluate`]'s
+    /// `stress`, bitwise, without the energy and the tangent (a residual-only pass, the
+    /// bulk of a simplified Newton's work). `Err(stretch)` as there.
+    pub fn stress(&self, strain: [f64; 3]) -> Result<[f64; 3], f64> {
+        Ok(self.respond::<false, false>(strain)?.stress)
+    }
+
+    /// The energy per unit reference length alone at strains `[ε, γ, κ]`: [`Self::evaluate`]'s
+    /// `energy`, bitwise, without the tangent (the ledger's elastic energy, once per accepted
+    /// step). `Err(stretch)` as there.
+    pub fn energy(&self, strain: [f64; 3]) -> Result<f64, f64> {
+        Ok(self.respond::<true, false>(strain)?.energy)
+    }
+
+    /// The section response with the energy (`ENERGY`) and the tangent (`TANGENT`) computed
+    /// only when asked for (zero otherwise); the stress always. Each output is bitwise the
+    /// same whichever others are computed: the flags only drop operations.
+    fn respond<const ENERGY: bool, const TANGENT: bool>(
+        &self,
+        strain: [f64; 3],
+    ) -> Result<SectionResponse, f64> {
         let [eps, gam, kap] = strain;
         match self.material.model {
             MaterialModel::LinearElastic { .. } => {
@@ -203,83 +227,17 @@ impl SectionLaw {
                 })
             }
             MaterialModel::NeoHookean { shear_modulus: mu } => {
-                self.evaluate_fibres(strain, 0.5 * mu, 0.0)
+                self.fibres::<ENERGY, TANGENT>(strain, 0.5 * mu, 0.0)
             }
-            MaterialModel::Yeoh { c10, c20 } => self.evaluate_fibres(strain, c10, c20),
+            MaterialModel::Yeoh { c10, c20 } => self.fibres::<ENERGY, TANGENT>(strain, c10, c20),
         }
-    }
-
-    /// The section forces `[N, Q, M]` alone at strains `[ε, γ, κ]`: [`Self::evaluate`]'s
-    /// `stress`, bitwise, without the energy and the tangent (a residual-only pass, the
-    /// bulk of a simplified Newton's work). `Err(stretch)` as there.
-    pub fn stress(&self, strain: [f64; 3]) -> Result<[f64; 3], f64> {
-        let [eps, gam, kap] = strain;
-        let (c10, c20) = match self.material.model {
-            MaterialModel::LinearElastic { .. } => {
-                let [ea, gas, ei] = self.small_strain;
-                return Ok([ea * eps, gas * gam, ei * kap]);
-            }
-            MaterialModel::NeoHookean { shear_modulus: mu } => (0.5 * mu, 0.0),
-            MaterialModel::Yeoh { c10, c20 } => (c10, c20),
-        };
-        let w = self.section.width;
-        let k0 = self.reference_curvature;
-        let (mut n, mut m) = (0.0, 0.0);
-        for &(z, wz) in &self.gauss_points {
-            // The same operations, in the same order, as evaluate_fibres.
-            let j = 1.0 - z * k0;
-            let lambda = (1.0 + eps - z * (k0 + kap)) / j;
-            if lambda <= 0.0 || !lambda.is_finite() {
-                return Err(lambda);
-            }
-            let inv = 1.0 / lambda;
-            let stretch_gap = lambda - inv;
-            let invariant = stretch_gap * stretch_gap;
-            let d_invariant = 2.0 * stretch_gap * (1.0 + inv * inv);
-            let dw = c10 + 2.0 * c20 * invariant;
-            let s = dw * d_invariant;
-            n += wz * s;
-            m -= wz * s * z;
-        }
-        Ok([w * n, self.small_strain[1] * gam, w * m])
-    }
-
-    /// The energy per unit reference length alone at strains `[ε, γ, κ]`: [`Self::evaluate`]'s
-    /// `energy`, bitwise, without the section forces and the tangent (the ledger's elastic
-    /// energy, once per accepted step). `Err(stretch)` as there.
-    pub fn energy(&self, strain: [f64; 3]) -> Result<f64, f64> {
-        let [eps, gam, kap] = strain;
-        let (c10, c20) = match self.material.model {
-            MaterialModel::LinearElastic { .. } => {
-                let [ea, gas, ei] = self.small_strain;
-                return Ok(0.5 * (ea * eps * eps + gas * gam * gam + ei * kap * kap));
-            }
-            MaterialModel::NeoHookean { shear_modulus: mu } => (0.5 * mu, 0.0),
-            MaterialModel::Yeoh { c10, c20 } => (c10, c20),
-        };
-        let w = self.section.width;
-        let k0 = self.reference_curvature;
-        let mut energy = 0.0;
-        for &(z, wz) in &self.gauss_points {
-            // The same operations, in the same order, as evaluate_fibres.
-            let j = 1.0 - z * k0;
-            let lambda = (1.0 + eps - z * (k0 + kap)) / j;
-            if lambda <= 0.0 || !lambda.is_finite() {
-                return Err(lambda);
-            }
-            let inv = 1.0 / lambda;
-            let stretch_gap = lambda - inv;
-            let invariant = stretch_gap * stretch_gap;
-            energy += wz * (c10 * invariant + c20 * invariant * invariant) * j;
-        }
-        Ok(w * energy + 0.5 * self.small_strain[1] * gam * gam)
     }
 
     /// Through-thickness integration of the plane-strain incompressible Yeoh fibre law, with
     /// `J = I₁ − 3 = (λ − 1/λ)²`, `W = C₁₀ J + C₂₀ J²`, `S = W'(J) J'(λ)`,
     /// `S' = W''(J) J'² + W'(J) J''`, `J' = 2(λ − λ⁻¹)(1 + λ⁻²)`,
-    /// `J'' = 2[(1 + λ⁻²)² − 2(λ − λ⁻¹)λ⁻³]`.
-    fn evaluate_fibres(
+    /// `J'' = 2[(1 + λ⁻²)² − 2(λ − λ⁻¹)λ⁻³]`; the energy and the tangent only with their flags.
+    fn fibres<const ENERGY: bool, const TANGENT: bool>(
         &self,
         strain: [f64; 3],
         c10: f64,
@@ -301,16 +259,21 @@ impl SectionLaw {
             let stretch_gap = lambda - inv;
             let invariant = stretch_gap * stretch_gap;
             let d_invariant = 2.0 * stretch_gap * (1.0 + inv * inv);
-            let dd_invariant = 2.0 * ((1.0 + inv * inv).powi(2) - 2.0 * stretch_gap * inv.powi(3));
             let dw = c10 + 2.0 * c20 * invariant;
             let s = dw * d_invariant;
-            let ds = 2.0 * c20 * d_invariant * d_invariant + dw * dd_invariant;
-            energy += wz * (c10 * invariant + c20 * invariant * invariant) * j;
+            if ENERGY {
+                energy += wz * (c10 * invariant + c20 * invariant * invariant) * j;
+            }
             n += wz * s;
             m -= wz * s * z;
-            c_ee += wz * ds / j;
-            c_ek -= wz * ds * z / j;
-            c_kk += wz * ds * z * z / j;
+            if TANGENT {
+                let dd_invariant =
+                    2.0 * ((1.0 + inv * inv).powi(2) - 2.0 * stretch_gap * inv.powi(3));
+                let ds = 2.0 * c20 * d_invariant * d_invariant + dw * dd_invariant;
+                c_ee += wz * ds / j;
+                c_ek -= wz * ds * z / j;
+                c_kk += wz * ds * z * z / j;
+            }
         }
         Ok(SectionResponse {
             energy: w * energy + 0.5 * gas * gam * gam,
