@@ -1,6 +1,7 @@
 //! Leaf helpers that every physics component shares: the water, the reference robot's numbers
 //! ([`robot`]), parameter problems and their error, and the smooth switching functions of the
-//! fluid laws. Imports nothing of the crate; `case/` may import it (both are leaves).
+//! fluid laws, and the Gauss-Legendre rule. Imports nothing of the crate; `case/` may import it
+//! (both are leaves).
 
 use thiserror::Error;
 
@@ -208,6 +209,37 @@ impl Lcg {
             .wrapping_add(1442695040888963407);
         ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
     }
+}
+
+/// Gauss-Legendre points and weights on [−1, 1], ascending (Newton on the Legendre
+/// polynomial): the through-thickness rule of the ring's section law and of the shell.
+pub fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
+    let mut points = Vec::with_capacity(n);
+    for i in 0..n {
+        let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+        let mut derivative = 1.0;
+        for _ in 0..100 {
+            let (mut p0, mut p1) = (1.0, x);
+            for k in 2..=n {
+                let p2 = ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64;
+                p0 = p1;
+                p1 = p2;
+            }
+            if n == 1 {
+                p1 = x;
+                p0 = 1.0;
+            }
+            derivative = n as f64 * (x * p1 - p0) / (x * x - 1.0);
+            let dx = p1 / derivative;
+            x -= dx;
+            if dx.abs() < 1e-16 {
+                break;
+            }
+        }
+        points.push((x, 2.0 / ((1.0 - x * x) * derivative * derivative)));
+    }
+    points.sort_by(|a, b| a.0.total_cmp(&b.0));
+    points
 }
 
 #[cfg(test)]

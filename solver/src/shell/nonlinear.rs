@@ -33,6 +33,7 @@ use super::mitc4::{Mitc4Geometry, ShellMaterial, ELEMENT_DOFS, NODE_DOFS};
 use super::model::ShellStructure;
 use super::rotations::NodalTriads;
 use crate::assembly::{ElementKernel, KernelError};
+use crate::common::gauss_legendre;
 use nalgebra::{SMatrix, Vector3};
 
 type Row = SMatrix<f64, 1, ELEMENT_DOFS>;
@@ -182,33 +183,6 @@ pub fn element_response_with_law(
     want_tangent: bool,
 ) -> (f64, SMatrix<f64, ELEMENT_DOFS, 1>, Square) {
     element_response_with_quadrature(geometry, triads, material, law, 2, q, want_tangent)
-}
-
-/// Gauss-Legendre points and weights on [−1, 1] (`n ≥ 1`), by Newton on the Legendre
-/// polynomial from the Chebyshev-like first guess.
-pub(crate) fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
-    assert!(n >= 1, "at least one Gauss point");
-    (0..n)
-        .map(|i| {
-            let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
-            let mut dp = 1.0;
-            for _ in 0..100 {
-                let (mut p0, mut p1) = (1.0, x);
-                for k in 2..=n {
-                    let p2 = ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64;
-                    p0 = p1;
-                    p1 = p2;
-                }
-                dp = n as f64 * (x * p1 - p0) / (x * x - 1.0);
-                let dx = p1 / dp;
-                x -= dx;
-                if dx.abs() < 1e-16 {
-                    break;
-                }
-            }
-            (x, 2.0 / ((1.0 - x * x) * dp * dp))
-        })
-        .collect()
 }
 
 /// [`element_response_with_law`] with `thickness_points` Gauss points through the thickness

@@ -30,6 +30,7 @@
 //! stiffness and `τ = η / E` (η the Kelvin-Voigt viscosity of the material, Pa s; E its
 //! small-strain Young's modulus, `3μ` for neo-Hookean). In 1D this is `σ = E ε + η ε̇`.
 
+use crate::common::gauss_legendre;
 use crate::common::robot;
 
 /// Constitutive model of the wall material.
@@ -285,36 +286,6 @@ impl SectionLaw {
             ],
         })
     }
-}
-
-/// Gauss-Legendre points and weights on [−1, 1] (Newton on the Legendre polynomial).
-pub fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
-    let mut points = Vec::with_capacity(n);
-    for i in 0..n {
-        let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
-        let mut derivative = 1.0;
-        for _ in 0..100 {
-            let (mut p0, mut p1) = (1.0, x);
-            for k in 2..=n {
-                let p2 = ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64;
-                p0 = p1;
-                p1 = p2;
-            }
-            if n == 1 {
-                p1 = x;
-                p0 = 1.0;
-            }
-            derivative = n as f64 * (x * p1 - p0) / (x * x - 1.0);
-            let dx = p1 / derivative;
-            x -= dx;
-            if dx.abs() < 1e-16 {
-                break;
-            }
-        }
-        points.push((x, 2.0 / ((1.0 - x * x) * derivative * derivative)));
-    }
-    points.sort_by(|a, b| a.0.total_cmp(&b.0));
-    points
 }
 
 #[cfg(test)]

@@ -514,7 +514,7 @@ fn neo_hookean_strip_follows_uniaxial_tension() {
 /// k ≤ 2n − 1 (and not x^{2n}), and reproduce the two-point rule ±1/√3.
 #[test]
 fn gauss_legendre_rules_integrate_their_polynomial_degree() {
-    use crate::shell::nonlinear::gauss_legendre;
+    use crate::common::gauss_legendre;
     for n in 1..=16 {
         let rule = gauss_legendre(n);
         for k in 0..=2 * n {
