@@ -27,7 +27,7 @@ impl Model for CoupledModel {
     }
 
     fn step(&mut self, dt: f64) -> Result<(), StepError> {
-        self.advance(dt).map_err(|e| StepError {
+        self.advance_at_most(dt).map_err(|e| StepError {
             message: e.to_string(),
         })
     }

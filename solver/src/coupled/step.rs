@@ -22,8 +22,8 @@ use crate::structure::inertia::InertiaKernel;
 use crate::structure::ring::first_self_intersection;
 use crate::structure::{AddedMassKernel, ContactKernel, ContactSet, WallKernel};
 use crate::time::bdf::{self, quadratic_extrapolation, ErrorEstimate, MAX_STEP_RATIO};
-use crate::time::landing_step;
 use crate::time::newton::{self, Jacobian, NewtonParams, NewtonSystem};
+use crate::time::{landing_step, LANDING_SLACK};
 
 /// The Newton system of one step: the model's residual and Jacobian in the step context
 /// `ctx`, its assembler's factors, and its stage timers and counters.
@@ -571,6 +571,18 @@ impl CoupledModel {
     /// the error control ask for shorter ones. Successive steps never grow by more than
     /// [`MAX_STEP_RATIO`] (variable-step BDF2 is zero-stable for ratios below 1 + √2).
     pub fn advance(&mut self, dt: f64) -> Result<(), CoupledError> {
+        self.advance_towards(dt, true)
+    }
+
+    /// One accepted step of at most `dt` with error control (without it, exactly `dt` as
+    /// [`Self::advance`]): the time loop's step. Landing exactly on `dt` after a rejected or
+    /// event-shortened step forced two short steps where the controller asked for one
+    /// (h, rejected, h/2, h/2: a third of test1-ring's steps, docs/performance.md).
+    pub fn advance_at_most(&mut self, dt: f64) -> Result<(), CoupledError> {
+        self.advance_towards(dt, self.params.integrator.error_tolerance.is_none())
+    }
+
+    fn advance_towards(&mut self, dt: f64, exact: bool) -> Result<(), CoupledError> {
         let t_end = self.state.time + dt;
         // The step the failures (halving) and the error control allow.
         let mut h = dt;
@@ -590,7 +602,13 @@ impl CoupledModel {
                 cap = cap.min(ip.restart_step_fraction * ip.time_step);
             }
             // Land on t_end without a sliver step: the last two steps share what is left.
-            let step = landing_step(remaining, cap);
+            let step = if exact || remaining <= cap * (1.0 + LANDING_SLACK) {
+                landing_step(remaining, cap)
+            } else {
+                // The time loop lands on its scheduled times; within a call the controller's
+                // step stands.
+                cap
+            };
             if self.params.contact.enabled() {
                 self.refresh_contacts()?;
             }
@@ -598,7 +616,18 @@ impl CoupledModel {
                 Ok(attempt) => attempt,
                 Err(reason) => {
                     cuts += 1;
-                    if cuts > self.params.integrator.max_step_cuts {
+                    // The cuts of one call are bounded, and so is the step: with error control
+                    // each call is one step, and a step that fails, is cut, succeeds and fails
+                    // again would otherwise go on shrinking from call to call (test4-ring with
+                    // a Newton tolerance of 1e-8 at 14.04 s: "accepted" steps of 1e-17 s,
+                    // below the time's round-off, then a Newton singular at 1e-21 s).
+                    let ip = &self.params.integrator;
+                    let base = match ip.error_tolerance {
+                        Some(_) => ip.min_time_step,
+                        None => ip.time_step,
+                    };
+                    let shortest = base * 0.5_f64.powi(ip.max_step_cuts as i32);
+                    if cuts > ip.max_step_cuts || 0.5 * step < shortest {
                         return Err(CoupledError::NoConvergence {
                             time: self.state.time,
                             time_step: step,
@@ -622,6 +651,9 @@ impl CoupledModel {
                 }
                 self.accept_attempt(attempt)?;
                 self.next_step = (taken * factor).clamp(ip.min_time_step, ip.time_step);
+                if !exact {
+                    return Ok(());
+                }
                 h = self.next_step;
                 cuts = 0;
                 continue;

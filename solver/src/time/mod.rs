@@ -17,5 +17,5 @@ pub mod simulation;
 
 pub use simulation::{
     landing_step, nan_check, Flow, Model, Outcome, RunInfo, Schedule, Simulation, SimulationError,
-    StepError,
+    StepError, LANDING_SLACK,
 };

@@ -15,8 +15,9 @@ pub trait Model {
     fn time(&self) -> f64;
     /// Largest step the model wants next, s.
     fn max_step(&self) -> f64;
-    /// Advances by exactly `dt` (s); the driver has already shortened it to land on a
-    /// scheduled time.
+    /// Advances by `dt` (s), which the driver has already shortened to land on a scheduled
+    /// time, or by less when the model's error control takes a shorter step; the driver then
+    /// steps again towards the same time.
     fn step(&mut self, dt: f64) -> Result<(), StepError>;
     /// The time-series datasets this model writes, in [`Model::record_into`] order.
     fn channels(&self) -> Vec<Channel>;
@@ -153,7 +154,7 @@ pub struct Simulation<'a, M: Model> {
 }
 
 /// Relative slack for landing on a scheduled time instead of taking a sliver step after it.
-const LANDING_SLACK: f64 = 1e-9;
+pub const LANDING_SLACK: f64 = 1e-9;
 
 impl<'a, M: Model> Simulation<'a, M> {
     /// A simulation of `model` up to `stop_time`, with no callbacks yet.
