@@ -1545,3 +1545,54 @@ fn sweep_self_intersection_matches_all_pairs() {
         "{crossing} of {cases}"
     );
 }
+
+/// The element tangent skips the exact zeros of the textbook sum `L Σ_i (σ_i H_i + Σ_j B_i C_ij
+/// B_j)` (structure::beam): every entry must stay bitwise that sum, at the reference, a
+/// perturbed state and a large deformation, for both materials.
+#[test]
+fn beam_tangent_is_bitwise_the_textbook_sum() {
+    use crate::structure::beam::element_strains;
+    for material in [linear_material(48e3, 0.49), WallMaterial::ecoflex_00_30()] {
+        let model = robot_ring(16, material);
+        let wall = WallKernel::elastic(&model);
+        for q in [
+            model.reference_state(),
+            perturbed(&model, 0.05, 3),
+            oval(&model, 5),
+        ] {
+            for (e, g) in model.elements.iter().enumerate() {
+                let [i, j] = model.mesh.elements[e];
+                let local: Vec<f64> = [3 * i, 3 * i + 1, 3 * i + 2, 3 * j, 3 * j + 1, 3 * j + 2]
+                    .iter()
+                    .map(|&k| q[k])
+                    .collect();
+                let kin = element_strains(g.length, g.chord_angle, &local);
+                let response = model.section_law.evaluate(kin.strain).unwrap();
+                let (sigma, c) = (response.stress, response.tangent);
+                let mut textbook = [0.0; 36];
+                for a in 0..6 {
+                    for b in 0..6 {
+                        let mut value = 0.0;
+                        for k in 0..3 {
+                            value += sigma[k] * kin.h[k][a][b];
+                            for l in 0..3 {
+                                value += kin.b[k][a] * c[k][l] * kin.b[l][b];
+                            }
+                        }
+                        textbook[a * 6 + b] = g.length * value;
+                    }
+                }
+                let (mut force, mut stiffness) = ([0.0; 6], [0.0; 36]);
+                wall.force_and_stiffness_into(e, &local, &mut force, &mut stiffness)
+                    .unwrap();
+                for (k, (x, y)) in stiffness.iter().zip(&textbook).enumerate() {
+                    assert_eq!(
+                        x.to_bits(),
+                        y.to_bits(),
+                        "element {e} entry {k}: {x:e} vs {y:e}"
+                    );
+                }
+            }
+        }
+    }
+}

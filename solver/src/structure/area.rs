@@ -117,20 +117,18 @@ impl<'a> SurfaceAreaKernel<'a> {
         jac[3][4] = 1.0;
         jac[2][5] = dpj[0];
         jac[3][5] = dpj[1];
-        let mut hp = [[0.0; 4]; 4];
-        hp[0][3] = 0.5;
-        hp[3][0] = 0.5;
-        hp[1][2] = -0.5;
-        hp[2][1] = -0.5;
+        // Jᵀ H_p J with H_p the Hessian of ½ (p_i × p_j) in (p_i, p_j): ½ at (0, 3) and (3, 0),
+        // −½ at (1, 2) and (2, 1). Only those four products of the full 4 × 4 sum, in its
+        // order (the other twelve are exact zeros): bitwise the same entries, a quarter of
+        // the work.
         let s = self.scale;
         for a in 0..6 {
             for b in 0..6 {
                 let mut value = 0.0;
-                for r in 0..4 {
-                    for c in 0..4 {
-                        value += jac[r][a] * hp[r][c] * jac[c][b];
-                    }
-                }
+                value += jac[0][a] * 0.5 * jac[3][b];
+                value += jac[1][a] * -0.5 * jac[2][b];
+                value += jac[2][a] * -0.5 * jac[1][b];
+                value += jac[3][a] * 0.5 * jac[0][b];
                 stiffness[a * 6 + b] = s * value;
             }
         }

@@ -308,15 +308,37 @@ impl WallKernel<'_> {
             return Ok(());
         };
         let h = strain_hessians(g.length, strain, frame);
+        // K = L (Σ_i σ_i H_i + Bᵀ C B), each entry summed in the order of the textbook loop
+        // (for i: σ_i H_i, then (B_ia C_ij) B_jb for j = 0..3) without its exact zeros: H_κ
+        // vanishes, H_ε and H_γ vanish on the displacement-displacement block, and the
+        // section laws couple γ with nothing (C_εγ = C_γκ = 0; the test
+        // `beam_tangent_is_bitwise_the_textbook_sum` fails for a law that does). Bitwise the
+        // textbook entries, with the products B_ia C_ij formed once.
+        debug_assert!(c[0][1] == 0.0 && c[1][0] == 0.0 && c[1][2] == 0.0 && c[2][1] == 0.0);
+        let bc: [[[f64; 6]; 3]; 3] = std::array::from_fn(|i| {
+            std::array::from_fn(|j| std::array::from_fn(|a| b[i][a] * c[i][j]))
+        });
         for a in 0..6 {
             for bb in 0..6 {
-                let mut value = 0.0;
-                for i in 0..3 {
-                    value += sigma[i] * h[i][a][bb];
-                    for j in 0..3 {
-                        value += b[i][a] * c[i][j] * b[j][bb];
+                let material = |value: &mut f64, i: usize| {
+                    if i == 1 {
+                        *value += bc[1][1][a] * b[1][bb];
+                    } else {
+                        *value += bc[i][0][a] * b[0][bb];
+                        *value += bc[i][2][a] * b[2][bb];
                     }
+                };
+                let mut value = 0.0;
+                if a % 3 == 2 || bb % 3 == 2 {
+                    value += sigma[0] * h[0][a][bb];
+                    material(&mut value, 0);
+                    value += sigma[1] * h[1][a][bb];
+                    material(&mut value, 1);
+                } else {
+                    material(&mut value, 0);
+                    material(&mut value, 1);
                 }
+                material(&mut value, 2);
                 stiffness[a * 6 + bb] = g.length * value;
             }
         }
