@@ -6,13 +6,17 @@
 //! enforced at every step, `M` the lumped mass (translational `ρ h w L`, rotary
 //! `ρ h³/12 w L`), `f_visc` the Kelvin-Voigt section forces.
 //!
-//! Integrator: Newmark with `β = 1/4, γ = 1/2` by default (trapezoidal rule / average
-//! acceleration: second order, unconditionally stable for linear problems, no numerical
-//! dissipation; for the nonlinear wall it is not exactly energy conserving, its energy error
-//! stays bounded and of order `Δt²`, see the test). `γ > 1/2` with `β = (γ + 1/2)²/4` adds
-//! numerical damping of high modes. Per step the unknown is `q_{n+1}`:
-//! `a_{n+1} = (q_{n+1} − q*)/(β Δt²)`, `q* = q_n + Δt v_n + Δt²(1/2 − β) a_n`;
-//! `v_{n+1} = v* + γ/(β Δt) (q_{n+1} − q*)`, `v* = v_n + Δt(1 − γ) a_n`.
+//! Integrator: generalised-α in the form of Arnold & Brüls (`time::newmark::GeneralisedAlpha`),
+//! spectral radius ρ∞ = 0.9 by default: the equations hold at t_{n+1}, Newmark's update runs on
+//! an auxiliary acceleration ā, second order, unconditionally stable for linear problems.
+//! ρ∞ = 1 is the trapezoidal rule (β = 1/4, γ = 1/2: no numerical dissipation, bitwise the
+//! integrator before session 8), under which the tensions of cables held at a fixed length
+//! flip between two values from step to step (−50 % to +2000x at the last step, issue 17);
+//! ρ∞ < 1 damps that step-to-step mode by ρ∞ per step, and the held tensions converge to the
+//! static ones (test `held_cables_converge_to_the_static_tension`: 5e-13 relative after 3 s).
+//! Per step the unknown is `q_{n+1}`: `ā_{n+1} = (q_{n+1} − q*)/(β Δt²)`,
+//! `q* = q_n + Δt v_n + Δt²(1/2 − β) ā_n`; `v_{n+1} = v* + γ/(β Δt) (q_{n+1} − q*)`,
+//! `v* = v_n + Δt(1 − γ) ā_n`; the inertia `M a_{n+1} = M c (q_{n+1} − q**)`.
 //! Newton on `[q_{n+1}, T_{n+1}]` with the sparse pattern and symbolic LU built once; cable
 //! active set as in the statics (release `T < 0`, engage `g < 0`, re-solve the step); a step
 //! that fails is retried as two half steps (up to `max_step_halvings` deep).
@@ -21,10 +25,12 @@
 //!
 //! Energies reported per sample: kinetic `½ vᵀ M v`, elastic `Σ Π_e`, dissipated
 //! `∫ f_visc·dq`, cable work `∫ F_cable·dq` and pressure work `∫ p w ∂A/∂q·dq`, each summed
-//! per step as `½ (f_n + f_{n+1})·(q_{n+1} − q_n)`, the split of the trapezoidal rule's exact
-//! discrete identity `ΔK = ½ (M a_n + M a_{n+1})·Δq`; so the balance below is violated only by
-//! the elastic term (`½ (f_n + f_{n+1})·Δq` vs `ΔU`, O(Δt³) per step) and by Newton tolerance: `kinetic + elastic + dissipated − cable − pressure =
-//! initial kinetic + elastic`.
+//! per step as `½ (f_n + f_{n+1})·(q_{n+1} − q_n)`, and the integrator's own dissipation
+//! `Σ ½ (M a_n + M a_{n+1})·Δq − ΔK` (zero to round-off for the trapezoidal rule, whose exact
+//! discrete identity `ΔK = ½ (M a_n + M a_{n+1})·Δq` it is; positive for ρ∞ < 1). With the
+//! equations of motion holding at both levels the balance below is then violated only by the
+//! elastic term (`½ (f_n + f_{n+1})·Δq` vs `ΔU`, O(Δt³) per step) and by Newton tolerance:
+//! `kinetic + elastic + dissipated + algorithmic − cable − pressure = initial kinetic + elastic`.
 
 use crate::analyses::statics::LevelProblem;
 use crate::assembly::{
@@ -35,7 +41,7 @@ use crate::structure::area::SurfaceAreaKernel;
 use crate::structure::beam::{ViscousVelocity, WallKernel};
 use crate::structure::inertia::InertiaKernel;
 use crate::structure::ring::{first_self_intersection, polygon_area, RingModel};
-use crate::time::newmark::Newmark;
+use crate::time::newmark::GeneralisedAlpha;
 use crate::time::newton::{self, Jacobian, NewtonError, NewtonParams};
 
 /// Prognostic state of the wall (plain data).
@@ -49,6 +55,9 @@ pub struct WallState {
     pub velocity: Vec<f64>,
     /// `q̈` (m/s², rad/s²).
     pub acceleration: Vec<f64>,
+    /// The generalised-α method's auxiliary acceleration ā (`time::newmark::GeneralisedAlpha`;
+    /// m/s², rad/s²): `q̈` itself at the start of a run and under the trapezoidal rule.
+    pub aux_acceleration: Vec<f64>,
 }
 
 /// Loading programme of a dynamic-wall run.
@@ -67,8 +76,11 @@ pub struct DynamicParams {
     pub time_step: f64,
     /// End time (s).
     pub end_time: f64,
-    pub beta: f64,
-    pub gamma: f64,
+    /// Spectral radius ρ∞ of the generalised-α integrator at infinite frequency (−), in
+    /// [0, 1]: 1 is the trapezoidal rule (no numerical dissipation; the tensions of held
+    /// cables flip from step to step), below 1 the step-to-step mode decays by ρ∞ per step.
+    /// Default 0.9.
+    pub spectral_radius: f64,
     pub max_newton_iterations: usize,
     /// Newton converges when the correction is below this times `R_m` (positions) and this
     /// (rotations).
@@ -85,8 +97,7 @@ impl Default for DynamicParams {
         Self {
             time_step: 1e-3,
             end_time: 1.0,
-            beta: 0.25,
-            gamma: 0.5,
+            spectral_radius: 0.9,
             max_newton_iterations: 25,
             correction_tolerance: 1e-10,
             max_active_set_changes: 10,
@@ -111,6 +122,8 @@ pub struct DynamicSample {
     pub kinetic_energy: f64,
     pub elastic_energy: f64,
     pub dissipated_energy: f64,
+    /// The integrator's own dissipation so far (J; 0 for ρ∞ = 1).
+    pub algorithmic_dissipation: f64,
     pub cable_work: f64,
     pub pressure_work: f64,
     pub newton_iterations: usize,
@@ -201,6 +214,10 @@ struct EnergyLedger {
     dissipated: f64,
     cable_work: f64,
     pressure_work: f64,
+    /// The generalised-α method's own dissipation: Σ ½ (a_n + a_{n+1})ᵀ M Δq − ΔK, the inertia's
+    /// trapezoidal work less the change of kinetic energy (zero to round-off for the
+    /// trapezoidal rule, ρ∞ = 1, whose identity the rest of the ledger relies on).
+    algorithmic: f64,
 }
 
 enum StepFailure {
@@ -236,10 +253,10 @@ impl<'a> DynamicWallSolver<'a> {
                 params.time_step, params.end_time
             )));
         }
-        if !Newmark::is_unconditionally_stable(params.beta, params.gamma) {
+        if !(0.0..=1.0).contains(&params.spectral_radius) {
             return Err(DynamicError::Invalid(format!(
-                "Newmark β = {}, γ = {} is not unconditionally stable (need γ ≥ 1/2, β ≥ (γ + 1/2)²/4)",
-                params.beta, params.gamma
+                "spectral radius {} outside [0, 1]",
+                params.spectral_radius
             )));
         }
         for (i, c) in loads.cables.iter().enumerate() {
@@ -302,6 +319,7 @@ impl<'a> DynamicWallSolver<'a> {
             position: self.ring.reference_state(),
             velocity: vec![0.0; self.n_ring],
             acceleration: vec![0.0; self.n_ring],
+            aux_acceleration: vec![0.0; self.n_ring],
         }
     }
 
@@ -338,10 +356,11 @@ impl<'a> DynamicWallSolver<'a> {
     pub fn start(&self, mut state: WallState) -> Result<DynamicRun, DynamicError> {
         let n_cables = self.loads.cables.len();
         state.acceleration = self.initial_acceleration(&state)?;
+        state.aux_acceleration.clone_from(&state.acceleration);
         let tensions = vec![0.0; n_cables];
         let taut = vec![true; n_cables];
         let initial_energy = self.kinetic(&state.velocity) + self.elastic(&state.position)?;
-        let sample = self.sample(&state, &tensions, &taut, 0.0, 0.0, 0.0, 0, None)?;
+        let sample = self.sample(&state, &tensions, &taut, &EnergyLedger::default(), 0, None)?;
         // Steps count from the state's own time, so that a run continued from a saved state
         // lands on the same time levels as the run it continues.
         let t_start = state.time;
@@ -392,19 +411,18 @@ impl<'a> DynamicWallSolver<'a> {
             dissipated,
             cable_work,
             pressure_work,
+            algorithmic,
         } = run.ledger;
         run.sample = self.sample(
             &run.state,
             &run.tensions,
             &run.taut,
-            dissipated,
-            cable_work,
-            pressure_work,
+            &run.ledger,
             iterations,
             Some(area1),
         )?;
         let sample = &run.sample;
-        let balance = sample.kinetic_energy + sample.elastic_energy + dissipated
+        let balance = sample.kinetic_energy + sample.elastic_energy + dissipated + algorithmic
             - cable_work
             - pressure_work
             - run.initial_energy;
@@ -507,6 +525,11 @@ impl<'a> DynamicWallSolver<'a> {
         // The kernel's force is −p w ∂A/∂q; the work done on the wall is its negative.
         ledger.pressure_work -= 0.5 * (dot(&pressure_force(a)?) + dot(&pressure_force(b)?));
         ledger.cable_work += self.cable_work_increment(a, b, tensions_a, tensions_b);
+        let inertia_work: f64 = (0..self.n_ring)
+            .map(|k| 0.5 * self.masses[k] * (a.acceleration[k] + b.acceleration[k]) * dq[k])
+            .sum();
+        ledger.algorithmic +=
+            inertia_work - (self.kinetic(&b.velocity) - self.kinetic(&a.velocity));
         Ok(())
     }
 
@@ -538,15 +561,12 @@ impl<'a> DynamicWallSolver<'a> {
             .sum()
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn sample(
         &self,
         state: &WallState,
         tensions: &[f64],
         taut: &[bool],
-        dissipated: f64,
-        cable_work: f64,
-        pressure_work: f64,
+        ledger: &EnergyLedger,
         iterations: usize,
         area: Option<f64>,
     ) -> Result<DynamicSample, DynamicError> {
@@ -582,9 +602,10 @@ impl<'a> DynamicWallSolver<'a> {
             taut: taut.to_vec(),
             kinetic_energy: self.kinetic(&state.velocity),
             elastic_energy: self.elastic(&state.position)?,
-            dissipated_energy: dissipated,
-            cable_work,
-            pressure_work,
+            dissipated_energy: ledger.dissipated,
+            algorithmic_dissipation: ledger.algorithmic,
+            cable_work: ledger.cable_work,
+            pressure_work: ledger.pressure_work,
             newton_iterations: iterations,
         })
     }
@@ -662,14 +683,19 @@ impl<'a> DynamicWallSolver<'a> {
         dt: f64,
         info: &mut DynamicInfo,
     ) -> Result<usize, StepFailure> {
-        let newmark = Newmark {
-            beta: self.params.beta,
-            gamma: self.params.gamma,
-            step: dt,
-        };
+        let newmark = GeneralisedAlpha::new(self.params.spectral_radius, dt);
         let n = self.n_ring;
         let (q_star, v_star) =
-            newmark.predictors(&state.position, &state.velocity, &state.acceleration);
+            newmark.predictors(&state.position, &state.velocity, &state.aux_acceleration);
+        let inertia_predictor: Vec<f64> = (0..n)
+            .map(|k| {
+                newmark.inertia_predictor(
+                    q_star[k],
+                    state.aux_acceleration[k],
+                    state.acceleration[k],
+                )
+            })
+            .collect();
         let time = state.time + dt;
         let contraction = (self.loads.contraction)(time);
         let pressure = (self.loads.chamber_pressure)(time);
@@ -685,7 +711,7 @@ impl<'a> DynamicWallSolver<'a> {
         let pressure_kernel = SurfaceAreaKernel::chamber_pressure(self.ring, pressure);
         let inertia = InertiaKernel {
             masses: &self.masses,
-            predictor: &q_star,
+            predictor: &inertia_predictor,
             factor: newmark.inertia_factor(),
         };
         // Predictor: the previous position (the cable constraints hold there).
@@ -747,9 +773,11 @@ impl<'a> DynamicWallSolver<'a> {
             }
         }
         for k in 0..n {
-            let (a_new, v_new) = newmark.correct(x[k], q_star[k], v_star[k]);
+            let (aux, a) = (state.aux_acceleration[k], state.acceleration[k]);
+            let (aux_new, a_new, v_new) = newmark.correct(x[k], q_star[k], v_star[k], aux, a);
             state.velocity[k] = v_new;
             state.acceleration[k] = a_new;
+            state.aux_acceleration[k] = aux_new;
             state.position[k] = x[k];
         }
         tensions.copy_from_slice(&x[n..]);

@@ -337,6 +337,14 @@ impl Model for DynamicWallRun<'_> {
                 "energy dissipated by Kelvin-Voigt damping so far",
             ),
             ch(
+                "energy/algorithmic_dissipation",
+                "J",
+                1,
+                false,
+                "energy dissipated by the generalised-alpha integrator so far (0 for the \
+                 trapezoidal rule, dynamic_wall.spectral_radius = 1)",
+            ),
+            ch(
                 "energy/cable_work",
                 "J",
                 1,
@@ -368,6 +376,7 @@ impl Model for DynamicWallRun<'_> {
             s.kinetic_energy,
             s.elastic_energy,
             s.dissipated_energy,
+            s.algorithmic_dissipation,
             s.cable_work,
             s.pressure_work,
         ]);
@@ -424,11 +433,13 @@ pub(super) fn run_dynamic_wall(
     };
     let step = case.time.step;
     let snapshot_every = (case.output.snapshot_interval / step).round().max(1.0) as usize;
+    let defaults = DynamicParams::default();
     let params = DynamicParams {
         time_step: step,
         end_time: case.time.end,
         snapshot_every,
-        ..DynamicParams::default()
+        spectral_radius: (case.dynamic_wall.spectral_radius).unwrap_or(defaults.spectral_radius),
+        ..defaults
     };
     let reference = mid_surface(&ring, &ring.reference_state());
     let started = DynamicWallSolver::try_new(&ring, &loads, params).and_then(|solver| {

@@ -1021,6 +1021,8 @@ fn undamped_free_vibration_keeps_energy_to_second_order_over_100_periods() {
             time_step: period / steps_per_period as f64,
             end_time: 100.0 * period,
             check_self_contact: false,
+            // The trapezoidal rule, whose energy conservation this verifies.
+            spectral_radius: 1.0,
             ..Default::default()
         };
         let mut solver = dynamic_wall::DynamicWallSolver::try_new(&model, &loads, params).unwrap();
@@ -1029,6 +1031,7 @@ fn undamped_free_vibration_keeps_energy_to_second_order_over_100_periods() {
             position: model.reference_state(),
             velocity: shape.iter().map(|v| v * scale).collect(),
             acceleration: vec![0.0; model.n_dofs()],
+            aux_acceleration: vec![0.0; model.n_dofs()],
         };
         let result = solver.run_from(initial).unwrap();
         let e0 = result.samples[0].kinetic_energy + result.samples[0].elastic_energy;
@@ -1594,5 +1597,76 @@ fn beam_tangent_is_bitwise_the_textbook_sum() {
                 }
             }
         }
+    }
+}
+
+/// Cables held at a fixed contraction (issue 17): the wall comes to rest and each cable's
+/// tension must converge to the static one. The trapezoidal rule (ρ∞ = 1) cannot give that:
+/// the multipliers of held constraints flip between two values from step to step (index-3
+/// constraints, no damping of the Nyquist mode); the default generalised-α (ρ∞ = 0.9) damps
+/// that mode by ρ∞ per step (time::newmark::GeneralisedAlpha).
+#[test]
+fn held_cables_converge_to_the_static_tension() {
+    let model = robot_ring(32, WallMaterial::ecoflex_00_30());
+    let cables = robot_cables(&model, [0.0, 0.0]);
+    let contraction = 0.010;
+    let statics = solve_static(
+        &model,
+        &StaticLoads {
+            cables: cables.clone(),
+            contraction,
+            ..Default::default()
+        },
+        StaticParams::default(),
+    )
+    .unwrap();
+    let ramp = move |t: f64| {
+        let s = (t / 0.3).clamp(0.0, 1.0);
+        contraction * s * s * (3.0 - 2.0 * s)
+    };
+    let no_pressure = |_t: f64| 0.0;
+    let loads = dynamic_wall::DynamicLoads {
+        cables,
+        contraction: &ramp,
+        chamber_pressure: &no_pressure,
+    };
+    let run = |spectral_radius: f64| {
+        let params = dynamic_wall::DynamicParams {
+            time_step: 2e-3,
+            end_time: 3.0,
+            spectral_radius,
+            ..Default::default()
+        };
+        dynamic_wall::run_dynamic_wall(&model, &loads, params).unwrap()
+    };
+    for (rho, converges) in [(0.9, true), (1.0, false)] {
+        let result = run(rho);
+        let n = result.samples.len();
+        let worst = |k: usize| {
+            (0..4)
+                .map(|i| {
+                    let t = result.samples[k].tensions[i];
+                    (t - statics.cables[i].tension).abs() / statics.cables[i].tension
+                })
+                .fold(0.0, f64::max)
+        };
+        let (last, before) = (worst(n - 1), worst(n - 2));
+        println!(
+            "rho {rho}: static T {:.6} N, last two steps' worst relative deviation {last:.2e}, \
+             {before:.2e}; algorithmic dissipation {:.2e} J, balance error {:.2e}",
+            statics.cables[0].tension,
+            result.samples[n - 1].algorithmic_dissipation,
+            result.info.max_relative_energy_balance_error
+        );
+        if converges {
+            assert!(last < 1e-6 && before < 1e-6, "{last:e} {before:e}");
+            assert!(result.samples[n - 1].algorithmic_dissipation > 0.0);
+        } else {
+            // The defect the default removes: measured 9.9e-3 off at both of the last two
+            // steps (±, alternating), against 5e-13 with ρ∞ = 0.9.
+            assert!(last.min(before) > 1e-3, "{last:e} {before:e}");
+        }
+        // The ledger closes with the integrator's own dissipation booked.
+        assert!(result.info.max_relative_energy_balance_error < 2e-3);
     }
 }

@@ -941,6 +941,9 @@ pub struct DynamicWall {
     pub period: Option<f64>,
     /// Uniform chamber pressure, Pa (positive outwards). Default 0.
     pub chamber_pressure: Option<f64>,
+    /// Spectral radius ρ∞ of the generalised-α integrator, in [0, 1]. Default 0.9; 1 is the
+    /// trapezoidal rule.
+    pub spectral_radius: Option<f64>,
 }
 
 /// The chamber-volume programme of a prescribed-volume analysis.

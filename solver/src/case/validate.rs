@@ -560,6 +560,14 @@ impl Validator {
         if let Some(h) = d.hold_time {
             self.non_negative("dynamic_wall.hold_time", h, "s");
         }
+        if let Some(r) = d.spectral_radius {
+            if !(0.0..=1.0).contains(&r) {
+                self.push(
+                    "dynamic_wall.spectral_radius",
+                    format!("must be in [0, 1] (got {r})"),
+                );
+            }
+        }
         if let Some(period) = d.period {
             let busy = d.pull_time.unwrap_or(0.0)
                 + d.hold_time.unwrap_or(0.0)
