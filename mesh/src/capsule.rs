@@ -183,6 +183,34 @@ pub enum CapsuleError {
     AsymmetricCables { sector: Sector, n_cables: usize },
 }
 
+/// A surface that does not close ([`CapsuleMesh::check_closed`]); `at` is the edge's
+/// midpoint (m).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ClosureError {
+    #[error(
+        "mesh does not close: edge {edge:?} at ({:.4}, {:.4}, {:.4}) m belongs to one element \
+         and lies neither on the nozzle opening nor on a symmetry plane",
+        at[0], at[1], at[2]
+    )]
+    OpenEdge { edge: [usize; 2], at: [f64; 3] },
+    #[error(
+        "mesh is not consistently oriented: the two elements at edge {edge:?} at ({:.4}, \
+         {:.4}, {:.4}) m run it in the same direction",
+        at[0], at[1], at[2]
+    )]
+    Inconsistent { edge: [usize; 2], at: [f64; 3] },
+    #[error(
+        "mesh is not a surface: edge {edge:?} at ({:.4}, {:.4}, {:.4}) m belongs to {uses} \
+         elements",
+        at[0], at[1], at[2]
+    )]
+    NonManifold {
+        edge: [usize; 2],
+        at: [f64; 3],
+        uses: usize,
+    },
+}
+
 /// Quality figures of a quadrilateral mesh.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Quality {
@@ -417,6 +445,31 @@ impl CapsuleMesh {
                     value,
                     bound,
                 });
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks that the surface closes: every edge is shared by exactly two elements that run
+    /// it in opposite directions (a consistently oriented two-sided surface), except the open
+    /// edges allowed by construction, which lie on the nozzle opening or on one of the sector's
+    /// symmetry planes. The first violation found.
+    pub fn check_closed(&self) -> Result<(), ClosureError> {
+        let on_plane = |e: [usize; 2]| {
+            self.symmetry_planes.iter().any(|p| {
+                p.nodes.binary_search(&e[0]).is_ok() && p.nodes.binary_search(&e[1]).is_ok()
+            })
+        };
+        let on_opening =
+            |e: [usize; 2]| self.nozzle_nodes.contains(&e[0]) && self.nozzle_nodes.contains(&e[1]);
+        for (edge, uses) in edge_uses(&self.quads) {
+            let at = [0, 1, 2].map(|k| 0.5 * (self.nodes[edge[0]][k] + self.nodes[edge[1]][k]));
+            match uses.len() {
+                1 if on_plane(edge) || on_opening(edge) => {}
+                1 => return Err(ClosureError::OpenEdge { edge, at }),
+                2 if uses[0] == [uses[1][1], uses[1][0]] => {}
+                2 => return Err(ClosureError::Inconsistent { edge, at }),
+                n => return Err(ClosureError::NonManifold { edge, at, uses: n }),
             }
         }
         Ok(())

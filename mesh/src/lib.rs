@@ -18,7 +18,7 @@
 
 pub mod capsule;
 
-pub use capsule::{capsule_mesh, CapsuleError, CapsuleMesh, CapsuleParams, Sector};
+pub use capsule::{capsule_mesh, CapsuleError, CapsuleMesh, CapsuleParams, ClosureError, Sector};
 
 use std::f64::consts::TAU;
 

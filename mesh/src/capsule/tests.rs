@@ -253,3 +253,47 @@ fn bad_parameters_are_typed_errors() {
     p.mid_radius = -1.0;
     assert_eq!(capsule_mesh(&p), Err(CapsuleError::BadRadius(-1.0)));
 }
+
+#[test]
+fn generated_meshes_close_and_a_hole_a_flipped_or_a_doubled_element_is_caught() {
+    for sector in [Sector::Full, Sector::Quarter, Sector::Eighth] {
+        for n in 1..=3 {
+            mesh(&table_i(n, sector)).check_closed().unwrap();
+        }
+    }
+    let whole = mesh(&table_i(2, Sector::Quarter));
+    let mut holed = whole.clone();
+    holed.quads.remove(holed.quads.len() / 2);
+    assert!(matches!(
+        holed.check_closed(),
+        Err(ClosureError::OpenEdge { .. })
+    ));
+    let mut flipped = whole.clone();
+    let k = flipped.quads.len() / 2;
+    flipped.quads[k].reverse();
+    assert!(matches!(
+        flipped.check_closed(),
+        Err(ClosureError::Inconsistent { .. })
+    ));
+    // An interior element (no edge on a plane or the opening) used twice.
+    let interior = |n: &usize| {
+        !whole.nozzle_nodes.contains(n)
+            && whole
+                .symmetry_planes
+                .iter()
+                .all(|p| p.nodes.binary_search(n).is_err())
+    };
+    let q = *whole
+        .quads
+        .iter()
+        .find(|q| q.iter().all(interior))
+        .unwrap();
+    let mut doubled = whole;
+    doubled.quads.push(q);
+    let e = doubled.check_closed().unwrap_err();
+    assert!(
+        matches!(e, ClosureError::NonManifold { uses: 3, .. }),
+        "{e}"
+    );
+    assert!(e.to_string().contains("not a surface"), "{e}");
+}
