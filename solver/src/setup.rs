@@ -29,6 +29,7 @@
 //! torpedo's capsule; the spheroid's own for Lamb) is chosen by `crate::body` alone, so a case
 //! and the library's robot carry the same added mass (test `added_mass_default_is_one`).
 
+use crate::analyses::shell_statics::ShellStaticParams;
 use crate::body::{self, BodyParams};
 use crate::cables::Cable;
 use crate::case::*;
@@ -41,6 +42,8 @@ use crate::fluid::valve::ValveParams;
 use crate::fluid::vortex::VortexParams;
 use crate::lumped::{recovery, LumpedParams};
 use crate::structure::{ContactParams, MaterialModel, RingModel, WallMaterial};
+use crate::shell::compliance::ComplianceParams;
+use softjet_mesh::capsule::{CapsuleParams, Sector};
 use softjet_mesh::RingMeshError;
 use std::f64::consts::PI;
 
@@ -174,6 +177,27 @@ impl Case {
         sv.event_location.get_or_insert(id.event_location);
         sv.rod_spin_up_time
             .get_or_insert(RodParams::default().spin_up_time);
+
+        let sd = ShellStaticParams::table_one(ShellStaticParams::REFINEMENT, Sector::Quarter);
+        let half_cylinder = 0.5 * (self.body.length - 2.0 * self.body.outer_radius);
+        let sh = &mut self.shell;
+        sh.refinement.get_or_insert(ShellStaticParams::REFINEMENT);
+        sh.sector.get_or_insert(ShellSector::Quarter);
+        sh.cable_section_x.get_or_insert(sd.capsule.cable_section_x);
+        sh.attachment_radius.get_or_insert(sd.attachment_radius);
+        sh.thickness_points.get_or_insert(sd.thickness_points);
+        sh.core_extent
+            .get_or_insert([-half_cylinder, half_cylinder]);
+
+        let cd = ComplianceParams::default();
+        let co = &mut self.compliance;
+        co.max_pressure.get_or_insert(cd.max_pressure);
+        co.pressure_step.get_or_insert(cd.pressure_step);
+        co.suction_step.get_or_insert(cd.suction_step);
+        co.max_suction.get_or_insert(cd.max_suction);
+        co.buckling_tolerance.get_or_insert(cd.buckling_tolerance);
+        co.compliance_increment
+            .get_or_insert(cd.compliance_increment);
 
         let period = self.actuation.revolution_period();
         let p = &mut self.prescribed_volume;
@@ -312,6 +336,56 @@ impl Case {
     /// validation should have refused.
     pub fn ring_model(&self) -> Result<(RingModel, Vec<Cable>), RingMeshError> {
         self.ring_params().ring_and_cables()
+    }
+
+    /// The shell's capsule, material, cables and core (a resolved case, model = "shell"): the
+    /// capsule of the body's length and outer radius, the wall's thickness, the nozzle's
+    /// opening, `wall.cables` equispaced from 0° on the section `shell.cable_section_x`, the
+    /// neo-Hookean `wall.shear_modulus`, the core of `[contact]` (none when contact is off or
+    /// `core_radius = 0`).
+    pub fn shell_static_params(&self) -> ShellStaticParams {
+        let sh = &self.shell;
+        let sector = match sh.sector.expect("a resolved case") {
+            ShellSector::Full => Sector::Full,
+            ShellSector::Quarter => Sector::Quarter,
+        };
+        let mut capsule = CapsuleParams::from_outer(
+            self.body.length,
+            self.body.outer_radius,
+            self.wall.thickness,
+            self.nozzle.diameter,
+            sh.refinement.expect("a resolved case"),
+            sector,
+        );
+        capsule.cable_section_x = sh.cable_section_x.expect("a resolved case");
+        capsule.n_cables = self.wall.cables;
+        let k = &self.contact;
+        let core_radius = k
+            .core_radius
+            .filter(|&r| r > 0.0 && k.enabled == Some(true));
+        ShellStaticParams {
+            capsule,
+            thickness: self.wall.thickness,
+            shear_modulus: self.wall.shear_modulus,
+            core_radius,
+            core_extent: sh.core_extent.expect("a resolved case"),
+            thickness_points: sh.thickness_points.expect("a resolved case"),
+            attachment_radius: sh.attachment_radius.expect("a resolved case"),
+            shear_correction: self.wall.shear_correction,
+        }
+    }
+
+    /// The compliance study's pressures (a resolved case).
+    pub fn compliance_params(&self) -> ComplianceParams {
+        let c = &self.compliance;
+        ComplianceParams {
+            max_pressure: c.max_pressure.expect("a resolved case"),
+            pressure_step: c.pressure_step.expect("a resolved case"),
+            suction_step: c.suction_step.expect("a resolved case"),
+            max_suction: c.max_suction.expect("a resolved case"),
+            buckling_tolerance: c.buckling_tolerance.expect("a resolved case"),
+            compliance_increment: c.compliance_increment.expect("a resolved case"),
+        }
     }
 
     /// Contact parameters of the ring (a resolved case): the core centred on the fairlead,

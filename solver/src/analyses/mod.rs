@@ -27,6 +27,7 @@ pub mod checkpointing;
 mod contact_tests;
 pub mod prescribed_runs;
 mod ring_runs;
+mod shell_runs;
 #[cfg(test)]
 mod wall_tests;
 
@@ -176,6 +177,18 @@ pub fn run_case_with(
         (ModelKind::Ring, AnalysisKind::FreeInflation) => {
             return ring_runs::run_free_inflation(loaded, recorder, control)
         }
+        (ModelKind::Shell, AnalysisKind::Static) => {
+            return shell_runs::run_static(loaded, recorder, control)
+        }
+        (ModelKind::Shell, AnalysisKind::Compliance) => {
+            return shell_runs::run_compliance(loaded, recorder, control)
+        }
+        (ModelKind::Shell, _) => {
+            return Err(RunError::Setup(format!(
+                "analysis \"{}\" is not available for the shell model",
+                case.case.analysis.as_str()
+            )))
+        }
         _ => {}
     }
     let (period, ad) = (swim_cycle_period(case), case.nozzle.area_times_diameter());
@@ -193,6 +206,7 @@ pub fn run_case_with(
                 |_, h| SwimSummary::from_metrics(&swim_metrics(h, period, ad)),
             )
         }
+        ModelKind::Shell => unreachable!("every shell analysis returned above"),
         ModelKind::Ring => {
             let model = CoupledModel::try_new(case.coupled_params())
                 .map_err(|e| RunError::Setup(e.to_string()))?;
@@ -354,7 +368,10 @@ pub fn drive<M: Model>(
             log = Some(point.log);
         }
         None => {
-            recorder.begin(&channels, reference_outline)?;
+            match model.surface_mesh() {
+                Some(mesh) => recorder.begin_surface(&channels, &mesh)?,
+                None => recorder.begin(&channels, reference_outline)?,
+            }
             if let Some(plan) = &control.checkpoints {
                 log = Some(checkpointing::StepLog::fresh(&plan.dir)?);
             }

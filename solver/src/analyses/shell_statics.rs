@@ -110,9 +110,20 @@ pub struct ShellStaticParams {
     /// the patch). 0 ties it to the one node, a point load (docs/physics.md §7.8). Default 5 mm [E]: a knot or
     /// washer about the wall's thickness; the paper gives none.
     pub attachment_radius: f64,
+    /// Shear correction factor of the section's transverse shear. Default 5/6 (rectangle,
+    /// [`robot::SHEAR_CORRECTION`]).
+    pub shear_correction: f64,
 }
 
 impl ShellStaticParams {
+    /// The default refinement `n` (16 n elements around): the coarsest mesh on which the 5 mm
+    /// attachment patch is resolved (docs/validation.md §7.8).
+    pub const REFINEMENT: usize = 4;
+    /// The default attachment patch radius (m) [E].
+    pub const ATTACHMENT_RADIUS: f64 = 0.005;
+    /// The default number of Gauss points through the thickness.
+    pub const THICKNESS_POINTS: usize = 8;
+
     /// Table I: 210 mm × 80 mm capsule, 5 mm wall, Nozzle-1's 30 mm opening, 4 cables at the
     /// middle of the cylinder, EcoFlex 00-30 (μ = 16 kPa), the ring's 6 mm core along the
     /// cylinder.
@@ -125,8 +136,9 @@ impl ShellStaticParams {
             shear_modulus: robot::ECOFLEX_SHEAR_MODULUS,
             core_radius: Some(ContactParams::CORE_RADIUS),
             core_extent: [-half, half],
-            thickness_points: 8,
-            attachment_radius: 0.005,
+            thickness_points: Self::THICKNESS_POINTS,
+            attachment_radius: Self::ATTACHMENT_RADIUS,
+            shear_correction: robot::SHEAR_CORRECTION,
         }
     }
 }
@@ -148,7 +160,7 @@ impl ShellCableModel {
         let material = ShellMaterial {
             young_modulus: 3.0 * mu,
             poisson_ratio: 0.5,
-            shear_correction: 5.0 / 6.0,
+            shear_correction: params.shear_correction,
         };
         let mut structure = ShellStructure::try_new(
             &mesh.nodes,

@@ -18,6 +18,7 @@ pub(crate) fn ignored(case: &Case, present: &[String]) -> Vec<(String, String)> 
         analysis.as_str()
     );
     let ring = model == ModelKind::Ring;
+    let shell = model == ModelKind::Shell;
     let coupled = ring && matches!(analysis, AnalysisKind::Swim | AnalysisKind::FreeInflation);
     let wall_only = matches!(analysis, AnalysisKind::Static | AnalysisKind::DynamicWall);
     let fluid = coupled || analysis == AnalysisKind::PrescribedVolume;
@@ -28,11 +29,32 @@ pub(crate) fn ignored(case: &Case, present: &[String]) -> Vec<(String, String)> 
     let other_model_read = analysis == AnalysisKind::Swim;
     let mut tables: Vec<(&str, String)> = Vec::new();
     if !other_model_read {
-        if ring {
-            tables.push(("lumped", "the ring model does not read [lumped]".into()));
-        } else {
-            tables.push(("contact", "the lumped model has no wall to touch".into()));
+        match model {
+            ModelKind::Ring => {
+                tables.push(("lumped", "the ring model does not read [lumped]".into()))
+            }
+            ModelKind::Shell => {
+                tables.push(("lumped", "the shell model does not read [lumped]".into()))
+            }
+            ModelKind::Lumped => {
+                tables.push(("contact", "the lumped model has no wall to touch".into()))
+            }
         }
+    }
+    if !shell {
+        tables.push((
+            "shell",
+            format!("[shell] is read by model = \"shell\" only; this case's is \"{}\"", model.as_str()),
+        ));
+    }
+    if analysis != AnalysisKind::Compliance {
+        tables.push((
+            "compliance",
+            format!(
+                "[compliance] is read by analysis = \"compliance\" only; this case's is \"{}\"",
+                analysis.as_str()
+            ),
+        ));
     }
     if !coupled {
         tables.push((
@@ -64,7 +86,48 @@ pub(crate) fn ignored(case: &Case, present: &[String]) -> Vec<(String, String)> 
 
     let mut keys: Vec<(String, String)> = Vec::new();
     let mut key = |k: &str, why: String| keys.push((k.to_string(), why));
-    if !ring && !other_model_read {
+    if shell {
+        for k in [
+            "youngs_modulus",
+            "poisson_ratio",
+            "yeoh_c10",
+            "yeoh_c20",
+            "density",
+            "viscosity",
+            "effective_width",
+            "elements",
+            "added_mass",
+            "added_mass_modes",
+        ] {
+            key(
+                &format!("wall.{k}"),
+                format!("{by} does not read it (a static neo-Hookean shell, no effective width)"),
+            );
+        }
+        key(
+            "contact.self_contact",
+            "the shell models contact with the core only; its closest self approach is reported"
+                .into(),
+        );
+        key(
+            "nozzle.flow_coefficient",
+            "Cf is the lumped model's loss coefficient; the shell uses only the nozzle's diameter"
+                .into(),
+        );
+        if analysis == AnalysisKind::Compliance {
+            for k in ["cables", "attachment_radius", "cable_section_x", "core_extent"] {
+                let table = if k == "cables" { "wall" } else { "shell" };
+                key(
+                    &format!("{table}.{k}"),
+                    "the compliance analysis has the cables slack and no core contact".into(),
+                );
+            }
+            key(
+                "contact.core_radius",
+                "the compliance analysis has the cables slack and no core contact".into(),
+            );
+        }
+    } else if !ring && !other_model_read {
         for k in [
             "material",
             "shear_modulus",

@@ -40,9 +40,15 @@ pub struct Case {
     /// `[vortex]`: the slug-model vortex over-pressure (fluid models).
     #[serde(default)]
     pub vortex: Vortex,
-    /// `[static]`: the static ring analysis.
+    /// `[static]`: the static analysis (ring and shell).
     #[serde(default, rename = "static")]
     pub static_analysis: StaticAnalysis,
+    /// `[shell]`: the finite-element shell's mesh, cables and core (shell model).
+    #[serde(default)]
+    pub shell: Shell,
+    /// `[compliance]`: the chamber's pressure-volume path (shell model).
+    #[serde(default)]
+    pub compliance: ComplianceAnalysis,
     /// `[dynamic_wall]`: the wall-only dynamic analysis.
     #[serde(default)]
     pub dynamic_wall: DynamicWall,
@@ -91,6 +97,8 @@ pub enum ModelKind {
     Lumped,
     /// The finite-element ring of the wall (higher-fidelity model).
     Ring,
+    /// The finite-element shell of the whole wall (issue 13; "static" and "compliance").
+    Shell,
 }
 
 impl ModelKind {
@@ -99,6 +107,7 @@ impl ModelKind {
         match self {
             ModelKind::Lumped => "lumped",
             ModelKind::Ring => "ring",
+            ModelKind::Shell => "shell",
         }
     }
 }
@@ -117,6 +126,9 @@ pub enum AnalysisKind {
     PrescribedVolume,
     /// Contract to full stroke, release, measure the inflation time.
     FreeInflation,
+    /// The chamber's pressure-volume path with the cables slack, up to suction buckling
+    /// (shell model).
+    Compliance,
 }
 
 impl AnalysisKind {
@@ -128,6 +140,7 @@ impl AnalysisKind {
             AnalysisKind::DynamicWall => "dynamic-wall",
             AnalysisKind::PrescribedVolume => "prescribed-volume",
             AnalysisKind::FreeInflation => "free-inflation",
+            AnalysisKind::Compliance => "compliance",
         }
     }
 }
@@ -139,10 +152,10 @@ pub struct CaseTable {
     /// Case name; names the default output folder `runs/<name>/`. Required; letters, digits,
     /// `-`, `_` and `.` only.
     pub name: String,
-    /// `"lumped"` or `"ring"`. Required.
+    /// `"lumped"`, `"ring"` or `"shell"`. Required.
     pub model: ModelKind,
-    /// `"swim"`, `"static"`, `"dynamic-wall"`, `"prescribed-volume"` or `"free-inflation"`.
-    /// Default `"swim"`.
+    /// `"swim"`, `"static"`, `"dynamic-wall"`, `"prescribed-volume"`, `"free-inflation"` or
+    /// `"compliance"`. Default `"swim"`.
     #[serde(default = "default_analysis")]
     pub analysis: AnalysisKind,
     /// Free text describing the case. Default empty.
@@ -521,7 +534,7 @@ impl RateReading {
     pub fn default_for(model: ModelKind) -> Self {
         match model {
             ModelKind::Lumped => RateReading::PaperModel,
-            ModelKind::Ring => RateReading::PulseFrequency,
+            ModelKind::Ring | ModelKind::Shell => RateReading::PulseFrequency,
         }
     }
 }
@@ -894,8 +907,8 @@ pub struct Vortex {
     pub formation_impulse_ratio: Option<f64>,
 }
 
-/// `[static]`: a static ring analysis. Exactly one load: `contraction` (default), or
-/// `cable_tensions`.
+/// `[static]`: a static analysis. Ring: exactly one load, `contraction` (default) or
+/// `cable_tensions`. Shell: `contraction` and `sweep_points` only (the chamber vented).
 #[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct StaticAnalysis {
@@ -906,7 +919,8 @@ pub struct StaticAnalysis {
     /// Uniform chamber pressure on the inner surface, Pa (positive outwards). Default 0.
     pub chamber_pressure: Option<f64>,
     /// With a contraction: also solve at this many equally spaced contractions from 0 and
-    /// store the sweep (`/static/...`). Default 0 (no sweep). 0 ..= 1000.
+    /// store the sweep (`/static/...`; the shell: `/shell/...`, one load level each). Default 0
+    /// (no sweep; the shell then stores the one level at `contraction`). 0 ..= 1000.
     pub sweep_points: Option<usize>,
 }
 
@@ -963,4 +977,65 @@ pub struct PrescribedVolume {
     pub amplitude: Option<f64>,
     /// Sinusoid: period, s. Default one rod revolution 2π/w. > 0.
     pub period: Option<f64>,
+}
+
+/// Which part of the capsule the shell meshes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ShellSector {
+    /// The whole capsule.
+    Full,
+    /// A quarter `φ ∈ [0, π/2]` between two mirror planes (loads symmetric about both: the
+    /// cables a multiple of 4).
+    Quarter,
+}
+
+/// `[shell]`: the finite-element shell of the whole wall (model = "shell"). The capsule's
+/// geometry is the body's (`body.length`, `body.outer_radius`), the wall's (`wall.thickness`,
+/// `wall.cables`, `wall.shear_modulus`, `wall.shear_correction`) and the nozzle's
+/// (`nozzle.diameter`: the opening at the rear pole); the core is `[contact] core_radius`.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Shell {
+    /// Mesh refinement n: 16 n elements around the circumference, the cylinder and caps meshed
+    /// alike (docs/validation.md §7.1). Default 4. 1 ..= 16.
+    pub refinement: Option<usize>,
+    /// `"quarter"` (default) or `"full"`.
+    pub sector: Option<ShellSector>,
+    /// Axial position of the cable cross-section, m, from the middle of the cylinder (+x
+    /// towards the nose). Default 0 (the actuator plane). Within the cylinder part,
+    /// |x| <= (body.length − 2 body.outer_radius)/2.
+    pub cable_section_x: Option<f64>,
+    /// Radius of the patch of wall each cable is tied over, m (paraboloid weights; 0 ties it
+    /// to one node, a point load). Default 0.005 (an estimate). 0 ..= body.outer_radius.
+    pub attachment_radius: Option<f64>,
+    /// Gauss points through the thickness of the neo-Hookean section. Default 8. 1 ..= 16.
+    pub thickness_points: Option<usize>,
+    /// Axial extent `[x_start, x_end]` of the rigid core's cylinder (hemispherical ends
+    /// beyond), m from the middle of the cylinder. Default the cylinder part
+    /// `[−L_c/2, L_c/2]`. x_start <= x_end.
+    pub core_extent: Option<[f64; 2]>,
+}
+
+/// `[compliance]`: the chamber's pressure-volume path with the cables slack (shell model): the
+/// secant compliance at rest, a path under internal pressure and one under suction up to the
+/// first unstable equilibrium (the suction buckling pressure, by bisection).
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ComplianceAnalysis {
+    /// Largest internal (inflating) gauge pressure of the path, Pa. Default 300. > 0.
+    pub max_pressure: Option<f64>,
+    /// Increment of the internal-pressure path, Pa. Default 50. > 0 and <= max_pressure.
+    pub pressure_step: Option<f64>,
+    /// Increment of the suction path towards buckling, Pa (a magnitude). Default 10. > 0 and
+    /// <= max_suction.
+    pub suction_step: Option<f64>,
+    /// Largest suction tried, Pa (a magnitude). Default 1000; a path stable down to it
+    /// reports no buckling pressure. > 0.
+    pub max_suction: Option<f64>,
+    /// Relative width of the bisection bracket of the buckling pressure. Default 1e-3. In
+    /// (0, 0.1].
+    pub buckling_tolerance: Option<f64>,
+    /// Pressure increment ±Δp of the secant compliance at rest, Pa. Default 1. > 0.
+    pub compliance_increment: Option<f64>,
 }

@@ -22,6 +22,7 @@ pub fn validate(case: &Case) -> Vec<(String, String)> {
     v.ring(case);
     v.fluid_components(case);
     v.analyses(case);
+    v.shell(case);
     v.model_and_analysis(case);
     v.problems
 }
@@ -239,6 +240,8 @@ impl Validator {
         }
         let max_contraction = 2.0 * a.rod_length;
         let (radius, travel, key, what) = match case.case.model {
+            // The shell's own geometry checks (`Validator::shell`).
+            ModelKind::Shell => return,
             ModelKind::Lumped => (
                 b.outer_radius,
                 case.lumped.attachment_travel.factor() * max_contraction,
@@ -410,6 +413,8 @@ impl Validator {
                 | (ModelKind::Ring, AnalysisKind::DynamicWall)
                 | (ModelKind::Ring, AnalysisKind::Swim)
                 | (ModelKind::Ring, AnalysisKind::FreeInflation)
+                | (ModelKind::Shell, AnalysisKind::Static)
+                | (ModelKind::Shell, AnalysisKind::Compliance)
         );
         if !supported {
             self.push(
@@ -417,7 +422,7 @@ impl Validator {
                 format!(
                     "analysis \"{}\" is not available for model \"{}\" in this version \
                      (lumped: \"swim\", \"prescribed-volume\"; ring: \"swim\", \"static\", \
-                     \"dynamic-wall\", \"free-inflation\")",
+                     \"dynamic-wall\", \"free-inflation\"; shell: \"static\", \"compliance\")",
                     a.as_str(),
                     m.as_str()
                 ),
@@ -468,6 +473,205 @@ impl Validator {
                     ),
                 );
             }
+        }
+    }
+
+    /// The shell model: its keys, the keys of the other tables it reads, and the mesh they
+    /// generate (built here, so that a capsule the solver could not mesh, or a mesh that fails
+    /// the element-quality or closure check, is a case error at the key that causes it).
+    fn shell(&mut self, case: &Case) {
+        let (sh, w, b) = (&case.shell, &case.wall, &case.body);
+        let c = &case.compliance;
+        for (key, value) in [
+            ("compliance.max_pressure", c.max_pressure),
+            ("compliance.pressure_step", c.pressure_step),
+            ("compliance.suction_step", c.suction_step),
+            ("compliance.max_suction", c.max_suction),
+            ("compliance.compliance_increment", c.compliance_increment),
+        ] {
+            if let Some(v) = value {
+                self.positive(key, v, "Pa");
+            }
+        }
+        if let (Some(step), Some(max)) = (c.pressure_step, c.max_pressure) {
+            if step > max {
+                self.push(
+                    "compliance.pressure_step",
+                    format!("must not exceed compliance.max_pressure = {max} Pa (got {step} Pa)"),
+                );
+            }
+        }
+        if let (Some(step), Some(max)) = (c.suction_step, c.max_suction) {
+            if step > max {
+                self.push(
+                    "compliance.suction_step",
+                    format!("must not exceed compliance.max_suction = {max} Pa (got {step} Pa)"),
+                );
+            }
+        }
+        if let Some(t) = c.buckling_tolerance {
+            if !(t > 0.0 && t <= 0.1) {
+                self.push(
+                    "compliance.buckling_tolerance",
+                    format!("must be in (0, 0.1] (got {t})"),
+                );
+            }
+        }
+        if let Some(n) = sh.refinement {
+            if !(1..=16).contains(&n) {
+                self.push(
+                    "shell.refinement",
+                    format!("must be between 1 and 16 (got {n})"),
+                );
+            }
+        }
+        if let Some(n) = sh.thickness_points {
+            if !(1..=16).contains(&n) {
+                self.push(
+                    "shell.thickness_points",
+                    format!("must be between 1 and 16 (got {n})"),
+                );
+            }
+        }
+        if let Some(a) = sh.attachment_radius {
+            if !(a.is_finite() && a >= 0.0 && a <= b.outer_radius) {
+                self.push(
+                    "shell.attachment_radius",
+                    format!(
+                        "must be in [0, body.outer_radius = {} m] (got {a} m; 0 ties each cable \
+                         to one node)",
+                        b.outer_radius
+                    ),
+                );
+            }
+        }
+        if let Some([x0, x1]) = sh.core_extent {
+            if !(x0.is_finite() && x1.is_finite() && x0 <= x1) {
+                self.push(
+                    "shell.core_extent",
+                    format!("must be [x_start, x_end] with x_start <= x_end (got [{x0}, {x1}] m)"),
+                );
+            }
+        }
+        if case.case.model != ModelKind::Shell {
+            return;
+        }
+        let half = 0.5 * (b.length - 2.0 * b.outer_radius);
+        if b.length.is_finite() && b.outer_radius.is_finite() && half < 0.0 {
+            self.push(
+                "body.length",
+                format!(
+                    "the shell's capsule needs a cylinder between its caps: body.length must be \
+                     at least 2 body.outer_radius = {} m (got {} m)",
+                    2.0 * b.outer_radius,
+                    b.length
+                ),
+            );
+        }
+        if let Some(x) = sh.cable_section_x {
+            if !(x.is_finite() && x.abs() <= half) && half >= 0.0 {
+                self.push(
+                    "shell.cable_section_x",
+                    format!(
+                        "the cable cross-section at x = {x} m lies off the mesh's cylinder part \
+                         (|x| <= (body.length − 2 body.outer_radius)/2 = {half} m): the cables \
+                         must sit on a cross-section of the cylinder"
+                    ),
+                );
+            }
+        }
+        if w.material != WallMaterialKind::NeoHookean {
+            self.push(
+                "wall.material",
+                "the shell model has the neo-Hookean law only (\"neo-hookean\")".into(),
+            );
+        }
+        if w.attachment_angles_deg.is_some() {
+            self.push(
+                "wall.attachment_angles_deg",
+                "the shell's cables are equispaced from 0° on the section: give wall.cables \
+                 instead"
+                    .into(),
+            );
+        }
+        if w.fairlead != [0.0, 0.0] {
+            self.push(
+                "wall.fairlead",
+                format!(
+                    "the shell's fairlead is on the body axis at the cable section: must be \
+                     [0, 0] (got {:?} m)",
+                    w.fairlead
+                ),
+            );
+        }
+        let s = &case.static_analysis;
+        if case.case.analysis == AnalysisKind::Static {
+            if s.cable_tensions.is_some() {
+                self.push(
+                    "static.cable_tensions",
+                    "the shell's static analysis prescribes the contraction, not tensions".into(),
+                );
+            }
+            if s.chamber_pressure.is_some_and(|p| p != 0.0) {
+                self.push(
+                    "static.chamber_pressure",
+                    "the shell's static analysis vents the chamber (pressure 0); the pressure \
+                     path is analysis = \"compliance\""
+                        .into(),
+                );
+            }
+            // The patch's mean point starts on the mid-surface, R_m from the fairlead; its
+            // inner surface must stay outside the core.
+            let core = match (case.contact.enabled, case.contact.core_radius) {
+                (Some(true), Some(r)) if r.is_finite() => r.max(0.0),
+                _ => 0.0,
+            };
+            let room = b.outer_radius - w.thickness - core;
+            if let Some(c) = s.contraction.filter(|c| c.is_finite() && *c > 0.0) {
+                if room > 0.0 && c >= room {
+                    self.push(
+                        "static.contraction",
+                        format!(
+                            "the contraction {c} m would pull the attachments' inner surface \
+                             through the core: at most body.outer_radius − wall.thickness − \
+                             contact.core_radius = {room:.4} m"
+                        ),
+                    );
+                }
+            }
+        }
+        if !self.problems.is_empty() {
+            // A mesh of keys already refused would only repeat their problems.
+            return;
+        }
+        let params = case.shell_static_params();
+        let mesh = match softjet_mesh::capsule_mesh(&params.capsule) {
+            Ok(mesh) => mesh,
+            Err(e) => {
+                use softjet_mesh::CapsuleError as E;
+                let key = match e {
+                    E::BadRadius(_) => "wall.thickness",
+                    E::BadCylinderLength(_) => "body.length",
+                    E::BadNozzle { .. } => "nozzle.diameter",
+                    E::SectionOffCylinder { .. } => "shell.cable_section_x",
+                    E::NoRefinement => "shell.refinement",
+                    E::CableOffMesh { .. } | E::AsymmetricCables { .. } => "wall.cables",
+                };
+                self.push(key, e.to_string());
+                return;
+            }
+        };
+        if let Err(e) = mesh.check_quality(&softjet_mesh::capsule::QualityBounds::default()) {
+            self.push(
+                "shell.refinement",
+                format!(
+                    "the generated capsule mesh fails the element-quality check ({e}); change \
+                     the refinement or the geometry"
+                ),
+            );
+        }
+        if let Err(e) = mesh.check_closed() {
+            self.push("shell.refinement", format!("the generated capsule {e}"));
         }
     }
 

@@ -13,6 +13,10 @@ pub struct Channel {
     pub width: usize,
     /// Stored as flags (0/1, `u8`) rather than `f64`.
     pub flag: bool,
+    /// A field on a mesh: each sample is `[count, components]` (nodes or elements by
+    /// components), stored as an `[n, count, components]` dataset; `None`: `[n]` or
+    /// `[n, width]`.
+    pub field: Option<[usize; 2]>,
     /// One sentence for the `description` attribute.
     pub description: &'static str,
 }
@@ -30,7 +34,22 @@ impl Channel {
             units,
             width,
             flag: false,
+            field: None,
             description,
+        }
+    }
+
+    /// A field of `components` values at each of `count` nodes or elements per sample.
+    pub fn field(
+        path: &'static str,
+        units: &'static str,
+        count: usize,
+        components: usize,
+        description: &'static str,
+    ) -> Self {
+        Channel {
+            field: Some([count, components]),
+            ..Channel::new(path, units, count * components, description)
         }
     }
 

@@ -21,7 +21,8 @@
 //! interrupted, so that a failing run never replaces a good result.
 
 use super::channels::Channel;
-use super::recorder::{OutputError, Recorder};
+use super::recorder::{OutputError, Recorder, SurfaceMesh};
+use super::xdmf::{surface_xdmf, FieldRef};
 use super::summary::{Status, Summary};
 use super::{RunMeta, FAILED_RESULT_FILE, RESULT_FILE};
 use hdf5::types::VarLenUnicode;
@@ -45,7 +46,18 @@ struct Series {
     dataset: hdf5::Dataset,
     width: usize,
     flag: bool,
+    field: Option<[usize; 2]>,
     pending: Vec<f64>,
+}
+
+/// A run's surface mesh and what its XDMF sidecar needs: the fields' shapes and every
+/// sample's time label, kept as the samples arrive.
+struct Surface {
+    mesh: SurfaceMesh,
+    fields: Vec<FieldRef>,
+    /// Offset of the label series in a sample.
+    label_offset: usize,
+    labels: Vec<f64>,
 }
 
 struct Snapshots {
@@ -71,6 +83,8 @@ pub struct ResultWriter {
     flush_every: Duration,
     /// Whole datasets, written when the run ends (SWMR allows no new objects before).
     pending_datasets: Vec<PendingDataset>,
+    /// The surface wall of a shell run (`None` for the others).
+    surface: Option<Surface>,
 }
 
 /// A dataset that is not a time series, kept until the run ends.
@@ -92,6 +106,28 @@ impl ResultWriter {
         meta: &RunMeta,
         channels: &[Channel],
         reference_outline: Option<&[[f64; 2]]>,
+    ) -> Result<Self, OutputError> {
+        Self::create_with(dir, meta, channels, reference_outline, None)
+    }
+
+    /// As [`ResultWriter::create`] for a run with a surface wall: the mesh's reference nodes
+    /// and connectivity are written at once under its group, and the run's end writes the
+    /// XDMF sidecar (module `xdmf`) next to the result.
+    pub fn create_surface(
+        dir: &Path,
+        meta: &RunMeta,
+        channels: &[Channel],
+        mesh: &SurfaceMesh,
+    ) -> Result<Self, OutputError> {
+        Self::create_with(dir, meta, channels, None, Some(mesh))
+    }
+
+    fn create_with(
+        dir: &Path,
+        meta: &RunMeta,
+        channels: &[Channel],
+        reference_outline: Option<&[[f64; 2]]>,
+        surface_mesh: Option<&SurfaceMesh>,
     ) -> Result<Self, OutputError> {
         let partial = dir.join(PARTIAL_RESULT_FILE);
         let err = |what: &str| {
@@ -137,17 +173,50 @@ impl ResultWriter {
                 file.group(group).or_else(|_| file.create_group(group))
             }
             .map_err(err(&format!("create group {group}")))?;
-            let dataset = new_series(&g, name, c.width, c.flag)
-                .map_err(err(&format!("create {}", c.path)))?;
+            let dataset = match c.field {
+                None => new_series(&g, name, c.width, c.flag),
+                Some(dims) => new_field_series(&g, name, dims),
+            }
+            .map_err(err(&format!("create {}", c.path)))?;
             set_str_attr(&dataset, "units", c.units).map_err(err(c.path))?;
             set_str_attr(&dataset, "description", c.description).map_err(err(c.path))?;
             series.push(Series {
                 dataset,
                 width: c.width,
                 flag: c.flag,
+                field: c.field,
                 pending: Vec::new(),
             });
         }
+        let surface = match surface_mesh {
+            None => None,
+            Some(mesh) => {
+                create_surface(&file, mesh).map_err(err("create the surface mesh"))?;
+                let mut label_offset = None;
+                let mut offset = 0;
+                let mut fields = Vec::new();
+                for c in channels {
+                    if c.path == mesh.time_label {
+                        label_offset = Some(offset);
+                    }
+                    if let Some([count, components]) = c.field {
+                        fields.push(FieldRef {
+                            path: c.path.to_string(),
+                            count,
+                            components,
+                        });
+                    }
+                    offset += c.width;
+                }
+                Some(Surface {
+                    mesh: mesh.clone(),
+                    fields,
+                    label_offset: label_offset
+                        .expect("the surface's time label is one of the run's channels"),
+                    labels: Vec::new(),
+                })
+            }
+        };
         let snapshots = match reference_outline {
             None => None,
             Some(nodes) => Some(create_wall(&file, nodes).map_err(err("create /wall"))?),
@@ -167,6 +236,7 @@ impl ResultWriter {
             last_flush: Instant::now(),
             flush_every: FLUSH_EVERY,
             pending_datasets: Vec::new(),
+            surface,
         })
     }
 
@@ -266,6 +336,9 @@ impl ResultWriter {
         let expected: usize = self.series.iter().map(|s| s.width).sum();
         assert_eq!(values.len(), expected, "a sample must fill every channel");
         self.pending_time.push(time);
+        if let Some(s) = &mut self.surface {
+            s.labels.push(values[s.label_offset]);
+        }
         let mut offset = 0;
         for s in &mut self.series {
             s.pending
@@ -335,13 +408,24 @@ impl ResultWriter {
                         source: source.into(),
                     }
                 };
-                if s.width == 1 {
-                    s.dataset.resize(r1).map_err(wrap("resize"))?;
+                if let Some([count, components]) = s.field {
+                    s.dataset
+                        .resize((r1, count, components))
+                        .map_err(wrap("resize"))?;
+                    let view = ndarray::ArrayView3::from_shape((k, count, components), &s.pending)
+                        .expect("whole field rows");
+                    s.dataset
+                        .write_slice(view, (r0..r1, .., ..))
+                        .map_err(wrap("write"))?;
                 } else {
-                    s.dataset.resize((r1, s.width)).map_err(wrap("resize"))?;
+                    if s.width == 1 {
+                        s.dataset.resize(r1).map_err(wrap("resize"))?;
+                    } else {
+                        s.dataset.resize((r1, s.width)).map_err(wrap("resize"))?;
+                    }
+                    write_rows(&s.dataset, &s.pending, r0, k, s.width, s.flag)
+                        .map_err(wrap("write"))?;
                 }
-                write_rows(&s.dataset, &s.pending, r0, k, s.width, s.flag)
-                    .map_err(wrap("write"))?;
                 s.pending.clear();
             }
             self.time.resize(r1).map_err(self.err("resize /time"))?;
@@ -403,6 +487,7 @@ impl ResultWriter {
             series,
             snapshots,
             pending_datasets,
+            surface,
             ..
         } = self;
         let err = |what: &str| {
@@ -456,9 +541,23 @@ impl ResultWriter {
                 source: e.into(),
             });
         }
+        if let Some(surface) = &surface {
+            let name = target
+                .file_name()
+                .and_then(|n| n.to_str())
+                .expect("the result's own name");
+            let sidecar = target.with_extension("xdmf");
+            let text = surface_xdmf(name, &surface.mesh, &surface.fields, &surface.labels);
+            std::fs::write(&sidecar, text).map_err(|e| OutputError {
+                path: sidecar.clone(),
+                what: "write the XDMF sidecar".into(),
+                source: e.into(),
+            })?;
+        }
         if status == Status::Completed {
             // A stale failure from an earlier attempt no longer describes this folder.
             let _ = std::fs::remove_file(dir.join(FAILED_RESULT_FILE));
+            let _ = std::fs::remove_file(dir.join(FAILED_RESULT_FILE).with_extension("xdmf"));
         }
         Ok(target)
     }
@@ -534,6 +633,56 @@ fn write_rows(
         let view = ndarray::ArrayView2::from_shape((k, width), values).expect("whole rows");
         ds.write_slice(view, (r0..r1, ..))
     }
+}
+
+/// An `[0.., count, components]` dataset of f64, one sample a chunk.
+fn new_field_series(group: &hdf5::Group, name: &str, dims: [usize; 2]) -> hdf5::Result<hdf5::Dataset> {
+    group
+        .new_dataset_builder()
+        .empty::<f64>()
+        .chunk((1, dims[0], dims[1]))
+        .shape((0.., dims[0], dims[1]))
+        .create(name)
+}
+
+/// The surface mesh's group: `reference_nodes` `[N, 3]` (m) and `connectivity` `[E, 4]`
+/// (int32, node indices from 0).
+fn create_surface(file: &hdf5::File, mesh: &SurfaceMesh) -> hdf5::Result<()> {
+    let group = file
+        .group(mesh.group)
+        .or_else(|_| file.create_group(mesh.group))?;
+    let n = mesh.nodes.len();
+    let flat: Vec<f64> = mesh.nodes.iter().flatten().copied().collect();
+    let view = ndarray::ArrayView2::from_shape((n, 3), &flat[..]).expect("n x 3 nodes");
+    let nodes = group
+        .new_dataset_builder()
+        .with_data(view)
+        .create("reference_nodes")?;
+    set_str_attr(&nodes, "units", "m")?;
+    set_str_attr(
+        &nodes,
+        "description",
+        "undeformed mid-surface nodes (x, y, z); x along the axis towards the nose",
+    )?;
+    let e = mesh.quads.len();
+    let flat: Vec<i32> = mesh
+        .quads
+        .iter()
+        .flatten()
+        .map(|&i| i32::try_from(i).expect("node indices fit in int32"))
+        .collect();
+    let view = ndarray::ArrayView2::from_shape((e, 4), &flat[..]).expect("e x 4 quads");
+    let quads = group
+        .new_dataset_builder()
+        .with_data(view)
+        .create("connectivity")?;
+    set_str_attr(&quads, "units", "1")?;
+    set_str_attr(
+        &quads,
+        "description",
+        "4-node quadrilaterals, node indices from 0 into reference_nodes, counter-clockwise \
+         seen from outside",
+    )
 }
 
 fn create_wall(file: &hdf5::File, reference: &[[f64; 2]]) -> hdf5::Result<Snapshots> {
@@ -711,6 +860,18 @@ impl Recorder for Hdf5Recorder {
             &self.meta,
             channels,
             reference_outline,
+        )?);
+        Ok(())
+    }
+
+    fn begin_surface(
+        &mut self,
+        channels: &[Channel],
+        mesh: &SurfaceMesh,
+    ) -> Result<(), OutputError> {
+        assert!(self.writer.is_none(), "a recorder is begun once");
+        self.writer = Some(ResultWriter::create_surface(
+            &self.dir, &self.meta, channels, mesh,
         )?);
         Ok(())
     }

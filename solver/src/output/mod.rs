@@ -8,12 +8,16 @@ mod hdf5_writer;
 pub mod metrics;
 mod recorder;
 mod summary;
+#[cfg(feature = "hdf5")]
+pub mod xdmf;
 
 pub use channels::{Channel, StepRecord};
 pub use checkpoint::{Checkpoint, CheckpointError, StateReader, StateWriter};
 #[cfg(feature = "hdf5")]
 pub use hdf5_writer::{open_result, Hdf5Recorder, ResultWriter, FLUSH_EVERY};
-pub use recorder::{MemoryDataset, MemoryRecorder, MemorySeries, OutputError, Recorder};
+pub use recorder::{
+    MemoryDataset, MemoryRecorder, MemorySeries, OutputError, Recorder, SurfaceMesh,
+};
 pub use summary::{ContactSummary, StaticSummary, Status, Summary, SwimSummary};
 
 /// The file name of a completed run's result.

@@ -33,6 +33,15 @@ pub trait Recorder {
         reference_outline: Option<&[[f64; 2]]>,
     ) -> Result<(), OutputError>;
 
+    /// Starts a run whose wall is a surface mesh instead of an outline (the shell): as
+    /// [`Recorder::begin`] without outline snapshots, and the mesh's reference nodes and
+    /// connectivity stored at once, so that even a run killed early keeps them.
+    fn begin_surface(
+        &mut self,
+        channels: &[Channel],
+        mesh: &SurfaceMesh,
+    ) -> Result<(), OutputError>;
+
     /// Appends a sample at `time`: `values` holds the channels' values in order.
     fn append(&mut self, time: f64, values: &[f64]) -> Result<(), OutputError>;
 
@@ -80,6 +89,24 @@ pub trait Recorder {
     }
 }
 
+/// The reference mesh of a surface wall (the shell), as stored under `group`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SurfaceMesh {
+    /// Group of the result file holding the mesh and its fields, e.g. `shell`.
+    pub group: &'static str,
+    /// Reference (undeformed) node coordinates, m.
+    pub nodes: Vec<[f64; 3]>,
+    /// Quadrilaterals (node indices from 0, counter-clockwise seen from outside).
+    pub quads: Vec<[usize; 4]>,
+    /// Channels (paths) that ParaView should show as the deformed geometry (`[n, nodes, 3]`
+    /// positions), as node vectors and as element scalars, for the XDMF sidecar.
+    pub geometry: &'static str,
+    pub node_fields: Vec<&'static str>,
+    pub element_fields: Vec<&'static str>,
+    /// The series whose value labels each sample in ParaView's time (e.g. the contraction).
+    pub time_label: &'static str,
+}
+
 /// One time series in memory.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MemorySeries {
@@ -111,6 +138,8 @@ pub struct MemoryRecorder {
     pub series: Vec<MemorySeries>,
     /// Undeformed wall outline, if the run stores snapshots.
     pub reference_outline: Option<Vec<[f64; 2]>>,
+    /// The surface mesh of a shell run.
+    pub surface: Option<SurfaceMesh>,
     /// Wall snapshots: (time, outline).
     pub snapshots: Vec<(f64, Vec<[f64; 2]>)>,
     /// Datasets that are not time series, by path.
@@ -154,6 +183,16 @@ impl Recorder for MemoryRecorder {
             })
             .collect();
         self.reference_outline = reference_outline.map(<[_]>::to_vec);
+        Ok(())
+    }
+
+    fn begin_surface(
+        &mut self,
+        channels: &[Channel],
+        mesh: &SurfaceMesh,
+    ) -> Result<(), OutputError> {
+        self.begin(channels, None)?;
+        self.surface = Some(mesh.clone());
         Ok(())
     }
 

@@ -46,6 +46,38 @@ pub fn chamber_volume(
     Ok(-total_energy(&kernels, state)?)
 }
 
+/// Parameters of the `compliance` study of a chamber: the secant compliance at rest, the
+/// internal-pressure path and the suction path to buckling (all pressures gauge, Pa).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ComplianceParams {
+    /// Largest internal pressure of the path (Pa, > 0). Default 300.
+    pub max_pressure: f64,
+    /// Increment of the internal-pressure path (Pa, > 0). Default 50.
+    pub pressure_step: f64,
+    /// Increment of the suction path (Pa, a magnitude > 0). Default 10.
+    pub suction_step: f64,
+    /// Largest suction tried (Pa, a magnitude). Default 1000.
+    pub max_suction: f64,
+    /// Relative width of the buckling pressure's final bracket. Default 1e-3.
+    pub buckling_tolerance: f64,
+    /// ±Δp of the secant compliance at rest (Pa). Default 1.
+    pub compliance_increment: f64,
+}
+
+impl Default for ComplianceParams {
+    /// The study of docs/validation.md §7.7 (`examples/shell_compliance.rs`).
+    fn default() -> Self {
+        Self {
+            max_pressure: 300.0,
+            pressure_step: 50.0,
+            suction_step: 10.0,
+            max_suction: 1000.0,
+            buckling_tolerance: 1e-3,
+            compliance_increment: 1.0,
+        }
+    }
+}
+
 /// One converged equilibrium of the path.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PathPoint {

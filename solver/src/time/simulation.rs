@@ -26,6 +26,11 @@ pub trait Model {
     fn step_record(&self) -> StepRecord;
     /// The wall outline in the cross-section now, if the model has one, m.
     fn outline_into(&self, _out: &mut Vec<[f64; 2]>) {}
+    /// The reference surface mesh of a model whose wall is a surface (the shell; its fields
+    /// are channels), stored once at the start of the run.
+    fn surface_mesh(&self) -> Option<crate::output::SurfaceMesh> {
+        None
+    }
     /// Wall time the model spent in its own stages so far (e.g. assembly, factorisation,
     /// solve), s; the driver adds the time of the step as a whole and of each callback.
     fn stage_times(&self) -> Vec<(&'static str, f64)> {

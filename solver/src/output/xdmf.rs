@@ -1,0 +1,116 @@
+//! The XDMF sidecar of a result file with a surface wall (the shell): a light XML file next to
+//! `result.h5` that tells ParaView (File > Open, "XDMF Reader") where the mesh and its fields
+//! are, so that it shows the deformed wall over the run's samples (the load levels of a static
+//! sweep, the pressures of a compliance path) without reading HDF5 itself.
+//!
+//! Layout (XDMF 3): one temporal collection, one uniform grid per sample `k`; every grid shares
+//! the connectivity `/<group>/connectivity` `[E, 4]` and takes its geometry and fields as the
+//! hyperslab `k` of the `[n, count, components]` datasets, its time the sample's value of the
+//! label series (e.g. the contraction in m). The sidecar refers to the HDF5 file by its name
+//! only, so that the two files can be moved together.
+
+use super::recorder::SurfaceMesh;
+use std::fmt::Write;
+
+/// A per-sample field dataset the sidecar refers to: path (in the file, without a leading
+/// `/`), count per sample and components.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldRef {
+    pub path: String,
+    pub count: usize,
+    pub components: usize,
+}
+
+/// The XDMF text for `samples` samples of `mesh` in the HDF5 file named `h5_name`; `fields`
+/// gives the shape of every per-sample dataset named in `mesh`, `labels` the time value of
+/// each sample.
+pub fn surface_xdmf(
+    h5_name: &str,
+    mesh: &SurfaceMesh,
+    fields: &[FieldRef],
+    labels: &[f64],
+) -> String {
+    let (n_nodes, n_elements) = (mesh.nodes.len(), mesh.quads.len());
+    let shape = |path: &str| {
+        fields
+            .iter()
+            .find(|f| f.path == path)
+            .unwrap_or_else(|| panic!("the sidecar's field {path} is a channel of the run"))
+    };
+    let slab = |out: &mut String, f: &FieldRef, k: usize, indent: &str| {
+        let m = labels.len();
+        let result = if f.components == 1 {
+            format!("{}", f.count)
+        } else {
+            format!("{} {}", f.count, f.components)
+        };
+        let _ = writeln!(
+            out,
+            "{indent}<DataItem ItemType=\"HyperSlab\" Dimensions=\"{result}\" Type=\"HyperSlab\">"
+        );
+        let _ = writeln!(
+            out,
+            "{indent}  <DataItem Dimensions=\"3 3\" Format=\"XML\">{k} 0 0 1 1 1 1 {} {}</DataItem>",
+            f.count, f.components
+        );
+        let _ = writeln!(
+            out,
+            "{indent}  <DataItem Dimensions=\"{m} {} {}\" NumberType=\"Float\" Precision=\"8\" \
+             Format=\"HDF\">{h5_name}:/{}</DataItem>",
+            f.count, f.components, f.path
+        );
+        let _ = writeln!(out, "{indent}</DataItem>");
+    };
+    let leaf = |path: &str| path.rsplit('/').next().unwrap_or(path).to_string();
+    let mut out = String::new();
+    out.push_str("<?xml version=\"1.0\" ?>\n");
+    out.push_str("<Xdmf Version=\"3.0\">\n  <Domain>\n");
+    let _ = writeln!(
+        out,
+        "    <Grid Name=\"{}\" GridType=\"Collection\" CollectionType=\"Temporal\">",
+        mesh.group
+    );
+    for (k, label) in labels.iter().enumerate() {
+        let _ = writeln!(out, "      <Grid Name=\"{} {k}\" GridType=\"Uniform\">", mesh.group);
+        let _ = writeln!(out, "        <Time Value=\"{label:e}\"/>");
+        let _ = writeln!(
+            out,
+            "        <Topology TopologyType=\"Quadrilateral\" NumberOfElements=\"{n_elements}\">"
+        );
+        let _ = writeln!(
+            out,
+            "          <DataItem Dimensions=\"{n_elements} 4\" NumberType=\"Int\" Precision=\"4\" \
+             Format=\"HDF\">{h5_name}:/{}/connectivity</DataItem>",
+            mesh.group
+        );
+        out.push_str("        </Topology>\n        <Geometry GeometryType=\"XYZ\">\n");
+        let g = shape(mesh.geometry);
+        assert_eq!(
+            (g.count, g.components),
+            (n_nodes, 3),
+            "the geometry is a position per node"
+        );
+        slab(&mut out, g, k, "          ");
+        out.push_str("        </Geometry>\n");
+        for (paths, center) in [(&mesh.node_fields, "Node"), (&mesh.element_fields, "Cell")] {
+            for path in paths {
+                let f = shape(path);
+                let kind = if f.components == 1 {
+                    "Scalar"
+                } else {
+                    "Vector"
+                };
+                let _ = writeln!(
+                    out,
+                    "        <Attribute Name=\"{}\" AttributeType=\"{kind}\" Center=\"{center}\">",
+                    leaf(path)
+                );
+                slab(&mut out, f, k, "          ");
+                out.push_str("        </Attribute>\n");
+            }
+        }
+        out.push_str("      </Grid>\n");
+    }
+    out.push_str("    </Grid>\n  </Domain>\n</Xdmf>\n");
+    out
+}
