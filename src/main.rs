@@ -14,6 +14,7 @@ use softjet_solver::analyses::{self, RunOptions};
 use softjet_solver::case::{
     self, CaseError, LoadError, LoadedCase, ModelKind, Override, RateReading,
 };
+use softjet_solver::analyses::shell_statics::ShellCableModel;
 use softjet_solver::lumped::LumpedModel;
 use softjet_solver::output::{Status, Summary};
 use std::path::{Path, PathBuf};
@@ -387,6 +388,26 @@ fn derived_quantities(loaded: &LoadedCase) -> Result<serde_json::Value, Failure>
         put("lumped_full_stroke_ratio", v / ad);
         put("inflation_time_s", c.lumped.inflation_time);
     }
+    if c.case.model == ModelKind::Shell {
+        // The mesh the run will solve on, and its chamber at rest: cheap to build (no solve).
+        let shell = ShellCableModel::try_new(&c.shell_static_params())
+            .map_err(|e| bad_input(anyhow::anyhow!("shell: {e}")))?;
+        let triads = softjet_solver::shell::NodalTriads::reference(&shell.structure);
+        let rest = vec![0.0; shell.n_unknowns()];
+        put("shell_reference_volume_m3", shell.volume(&triads, &rest));
+        put("shell_sector_copies", shell.copies);
+        for (key, n) in [
+            ("shell_nodes", shell.mesh.n_nodes()),
+            ("shell_elements", shell.mesh.n_elements()),
+            ("shell_dofs", shell.n_unknowns()),
+            (
+                "shell_cable_nodes_per_patch",
+                shell.cables.first().map_or(0, |c| c.attachment.len()),
+            ),
+        ] {
+            out.insert(key.to_string(), serde_json::json!(n));
+        }
+    }
     out.insert(
         "rate_reading".to_string(),
         serde_json::json!(c.actuation.rate_reading.map(RateReading::as_str)),
@@ -699,6 +720,19 @@ fn print_summary(s: &Summary) {
             .collect();
         println!("  cable tension                   [{}] N", t.join(", "));
         println!("  Newton iterations               {}", st.newton_iterations);
+    }
+    if s.model == "shell" && s.analysis == "static" {
+        if let (Some(v), Some(c)) = (
+            s.extra.get("expelled_volume_m3").and_then(|v| v.as_f64()),
+            s.extra.get("contraction_m").and_then(|v| v.as_f64()),
+        ) {
+            println!(
+                "  expelled volume at c = {:.1} mm  {:.2} ml (no effective width; the paper \
+                 estimates 100 ml at 28 mm)",
+                1e3 * c,
+                1e6 * v
+            );
+        }
     }
     for (k, v) in &s.extra {
         println!("  {:<32}{v}", k.replace('_', " "));

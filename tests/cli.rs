@@ -605,13 +605,26 @@ fn every_bundled_case_runs_in_a_shortened_form() {
         let case = dir.join(format!("case{i}.toml"));
         std::fs::write(&case, short).unwrap();
         let out_dir = dir.join(format!("out{i}"));
-        let out = softjet(&[
+        let mut args = vec![
             "run",
             case.to_str().unwrap(),
             "-o",
             out_dir.to_str().unwrap(),
             "--json",
-        ]);
+        ];
+        // The shell's cases have no time span: shortened, they run on the coarsest mesh (the
+        // whole capsule's compliance on a quarter).
+        if text.contains("model = \"shell\"") {
+            args.extend([
+                "--set",
+                "shell.refinement=1",
+                "--set",
+                "shell.thickness_points=2",
+                "--set",
+                "shell.sector=\"quarter\"",
+            ]);
+        }
+        let out = softjet(&args);
         assert!(out.status.success(), "{}: {}", path.display(), stderr(&out));
         let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         assert_eq!(v["status"], "completed", "{}", path.display());
