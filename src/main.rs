@@ -10,11 +10,11 @@ mod sweep;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use softjet_postproc as postproc;
+use softjet_solver::analyses::shell_statics::ShellCableModel;
 use softjet_solver::analyses::{self, RunOptions};
 use softjet_solver::case::{
     self, CaseError, LoadError, LoadedCase, ModelKind, Override, RateReading,
 };
-use softjet_solver::analyses::shell_statics::ShellCableModel;
 use softjet_solver::lumped::LumpedModel;
 use softjet_solver::output::{Status, Summary};
 use std::path::{Path, PathBuf};

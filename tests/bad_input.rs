@@ -140,7 +140,7 @@ fn a_misspelt_table_and_a_misspelt_value_get_suggestions() {
         &[
             &[
                 // The gutter is as wide as the numbers of the lines shown, as rustc's.
-                "error: case.model: unknown value \"lumpd\": expected \"lumped\" or \"ring\"",
+                "error: case.model: unknown value \"lumpd\": expected one of \"lumped\", \"ring\" or \"shell\"",
                 " --> case.toml:8:9",
                 "  |",
                 "8 | model = \"lumpd\"",

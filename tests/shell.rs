@@ -60,7 +60,10 @@ fn the_static_case_is_the_library_sweep_and_its_result_file_reads_back() {
     let (code, v, err) = run(&repo().join("cases/shell/static.toml"), &dir, &COARSE);
     assert_eq!(code, Some(0), "{err}");
     assert_eq!(v["status"], "completed");
-    assert_eq!((v["model"].as_str(), v["analysis"].as_str()), (Some("shell"), Some("static")));
+    assert_eq!(
+        (v["model"].as_str(), v["analysis"].as_str()),
+        (Some("shell"), Some("static"))
+    );
     assert_eq!(v["contraction_m"], 0.028);
     assert_eq!(v["levels_completed"], 14);
 
@@ -120,12 +123,30 @@ fn the_static_case_is_the_library_sweep_and_its_result_file_reads_back() {
         assert_eq!(shape(path), dims, "{path}");
         assert_eq!(units(path), unit, "{path}");
     }
-    let quads: Vec<i32> = file.dataset("shell/connectivity").unwrap().read_raw().unwrap();
-    let expected: Vec<i32> = model.mesh.quads.iter().flatten().map(|&i| i as i32).collect();
+    let quads: Vec<i32> = file
+        .dataset("shell/connectivity")
+        .unwrap()
+        .read_raw()
+        .unwrap();
+    let expected: Vec<i32> = model
+        .mesh
+        .quads
+        .iter()
+        .flatten()
+        .map(|&i| i as i32)
+        .collect();
     assert_eq!(quads, expected);
-    let reference: Vec<f64> = file.dataset("shell/reference_nodes").unwrap().read_raw().unwrap();
+    let reference: Vec<f64> = file
+        .dataset("shell/reference_nodes")
+        .unwrap()
+        .read_raw()
+        .unwrap();
     let nodes: Vec<f64> = file.dataset("shell/nodes").unwrap().read_raw().unwrap();
-    let u: Vec<f64> = file.dataset("shell/displacement").unwrap().read_raw().unwrap();
+    let u: Vec<f64> = file
+        .dataset("shell/displacement")
+        .unwrap()
+        .read_raw()
+        .unwrap();
     for k in 0..levels {
         for i in 0..3 * n {
             assert_eq!(nodes[k * 3 * n + i], reference[i] + u[k * 3 * n + i]);
@@ -133,7 +154,11 @@ fn the_static_case_is_the_library_sweep_and_its_result_file_reads_back() {
     }
     // Level 0 is the rest state; the last level's volume is the summary's.
     assert!(u[..3 * n].iter().all(|&x| x == 0.0));
-    let volumes: Vec<f64> = file.dataset("shell/expelled_volume").unwrap().read_raw().unwrap();
+    let volumes: Vec<f64> = file
+        .dataset("shell/expelled_volume")
+        .unwrap()
+        .read_raw()
+        .unwrap();
     assert_eq!(volumes[0], 0.0);
     assert_eq!(volumes[levels - 1], expelled);
     assert!(volumes.windows(2).all(|w| w[1] > w[0]), "{volumes:?}");
@@ -183,7 +208,10 @@ fn check_xdmf(path: &Path, file: &hdf5::File, levels: usize) {
     let mut referenced = 0;
     for item in text.split("<DataItem ").skip(1) {
         let (attrs, body) = item.split_once('>').unwrap();
-        let Some(reference) = body.split('<').next().and_then(|b| b.strip_prefix("result.h5:/"))
+        let Some(reference) = body
+            .split('<')
+            .next()
+            .and_then(|b| b.strip_prefix("result.h5:/"))
         else {
             continue;
         };
@@ -230,7 +258,10 @@ fn the_compliance_case_finds_the_compliance_and_the_suction_buckling() {
     let file = hdf5::File::open(dir.join("result.h5")).unwrap();
     let pressure: Vec<f64> = file.dataset("shell/pressure").unwrap().read_raw().unwrap();
     let stable: Vec<u8> = file.dataset("shell/stable").unwrap().read_raw().unwrap();
-    assert_eq!(&pressure[..7], &[0.0, 50.0, 100.0, 150.0, 200.0, 250.0, 300.0]);
+    assert_eq!(
+        &pressure[..7],
+        &[0.0, 50.0, 100.0, 150.0, 200.0, 250.0, 300.0]
+    );
     assert_eq!(pressure[pressure.len() - 1], bracket[0]);
     assert!(stable.iter().all(|&s| s == 1));
     assert!(dir.join("result.xdmf").is_file());
@@ -281,11 +312,18 @@ fn refused(name: &str, edit: impl Fn(String) -> String, needles: &[&str]) {
         let err = stderr(&out);
         assert_eq!(out.status.code(), Some(2), "{name} ({command}): {err}");
         for needle in needles {
-            assert!(err.contains(needle), "{name} ({command}): {needle:?} not in:\n{err}");
+            assert!(
+                err.contains(needle),
+                "{name} ({command}): {needle:?} not in:\n{err}"
+            );
         }
         assert!(!err.contains("panicked"), "{err}");
     }
-    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "{name}: wrote something");
+    assert_eq!(
+        std::fs::read_dir(&dir).unwrap().count(),
+        1,
+        "{name}: wrote something"
+    );
 }
 
 #[test]
@@ -323,7 +361,10 @@ fn cables_that_are_not_nodes_of_the_section_are_refused() {
             t.replace("cables = 4\n", "cables = 12\n")
                 .replace("refinement = 4 ", "refinement = 1 ")
         },
-        &["error: wall.cables: capsule: cable", "use a cable count that divides 16"],
+        &[
+            "error: wall.cables: capsule: cable",
+            "use a cable count that divides 16",
+        ],
     );
 }
 

@@ -283,11 +283,7 @@ fn generated_meshes_close_and_a_hole_a_flipped_or_a_doubled_element_is_caught() 
                 .iter()
                 .all(|p| p.nodes.binary_search(n).is_err())
     };
-    let q = *whole
-        .quads
-        .iter()
-        .find(|q| q.iter().all(interior))
-        .unwrap();
+    let q = *whole.quads.iter().find(|q| q.iter().all(interior)).unwrap();
     let mut doubled = whole;
     doubled.quads.push(q);
     let e = doubled.check_closed().unwrap_err();

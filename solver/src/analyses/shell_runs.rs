@@ -173,7 +173,10 @@ impl Model for ShellStaticRun<'_> {
         match self.sweep.advance_to(c) {
             Ok(point) => {
                 self.newton_iterations += point.newton_iterations;
-                self.peak_tension = point.tensions.iter().fold(self.peak_tension, |m, t| m.max(*t));
+                self.peak_tension = point
+                    .tensions
+                    .iter()
+                    .fold(self.peak_tension, |m, t| m.max(*t));
                 self.latest = point;
                 self.level = k;
                 Ok(())
@@ -313,7 +316,13 @@ pub(super) fn run_static(
     let rest = match sweep.advance_to(0.0) {
         Ok(rest) => rest,
         Err(e) => {
-            return failed_at_setup(loaded, recorder, None, format!("shell at rest: {e}"), |_| {})
+            return failed_at_setup(
+                loaded,
+                recorder,
+                None,
+                format!("shell at rest: {e}"),
+                |_| {},
+            )
         }
     };
     let setup_s = start.elapsed().as_secs_f64();

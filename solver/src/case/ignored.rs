@@ -44,7 +44,10 @@ pub(crate) fn ignored(case: &Case, present: &[String]) -> Vec<(String, String)> 
     if !shell {
         tables.push((
             "shell",
-            format!("[shell] is read by model = \"shell\" only; this case's is \"{}\"", model.as_str()),
+            format!(
+                "[shell] is read by model = \"shell\" only; this case's is \"{}\"",
+                model.as_str()
+            ),
         ));
     }
     if analysis != AnalysisKind::Compliance {
@@ -115,7 +118,12 @@ pub(crate) fn ignored(case: &Case, present: &[String]) -> Vec<(String, String)> 
                 .into(),
         );
         if analysis == AnalysisKind::Compliance {
-            for k in ["cables", "attachment_radius", "cable_section_x", "core_extent"] {
+            for k in [
+                "cables",
+                "attachment_radius",
+                "cable_section_x",
+                "core_extent",
+            ] {
                 let table = if k == "cables" { "wall" } else { "shell" };
                 key(
                     &format!("{table}.{k}"),

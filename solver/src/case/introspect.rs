@@ -499,7 +499,10 @@ mod tests {
             kind("wall", "attachment_angles_deg"),
             Kind::Array(Box::new(Kind::Float))
         );
-        assert_eq!(kind("case", "model"), Kind::Enum(&["lumped", "ring"]));
+        assert_eq!(
+            kind("case", "model"),
+            Kind::Enum(&["lumped", "ring", "shell"])
+        );
         assert_eq!(kind("contact", "enabled"), Kind::Bool);
         assert_eq!(kind("case", "name"), Kind::String);
         // `[static]` is renamed in the derive; the schema has the file's name.

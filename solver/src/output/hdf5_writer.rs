@@ -22,8 +22,8 @@
 
 use super::channels::Channel;
 use super::recorder::{OutputError, Recorder, SurfaceMesh};
-use super::xdmf::{surface_xdmf, FieldRef};
 use super::summary::{Status, Summary};
+use super::xdmf::{leaf, level_path, surface_xdmf, FieldRef};
 use super::{RunMeta, FAILED_RESULT_FILE, RESULT_FILE};
 use hdf5::types::VarLenUnicode;
 use std::path::{Path, PathBuf};
@@ -506,6 +506,9 @@ impl ResultWriter {
         for d in &pending_datasets {
             write_whole_dataset(&file, d).map_err(err(&format!("write {}", d.path)))?;
         }
+        if let Some(surface) = &surface {
+            split_levels(&file, surface).map_err(err("write the per-level copies"))?;
+        }
         let group = file
             .create_group("summary")
             .map_err(err("create /summary"))?;
@@ -635,8 +638,41 @@ fn write_rows(
     }
 }
 
+/// Copies sample `k` of every stacked field of `surface` into its own dataset
+/// ([`level_path`]), with the units and description, for the XDMF sidecar.
+fn split_levels(file: &hdf5::File, surface: &Surface) -> hdf5::Result<()> {
+    for f in &surface.fields {
+        let ds = file.dataset(&f.path)?;
+        let values: Vec<f64> = ds.read_raw()?;
+        let (units, description) = (
+            ds.attr("units")?.read_scalar::<VarLenUnicode>()?,
+            ds.attr("description")?.read_scalar::<VarLenUnicode>()?,
+        );
+        let per = f.count * f.components;
+        for (k, level) in values.chunks_exact(per).enumerate() {
+            let path = level_path(surface.mesh.group, k, leaf(&f.path));
+            let (group, name) = path.rsplit_once('/').expect("a level path has groups");
+            let g = file.group(group).or_else(|_| file.create_group(group))?;
+            let out = if f.components == 1 {
+                g.new_dataset_builder().with_data(level).create(name)?
+            } else {
+                let view = ndarray::ArrayView2::from_shape((f.count, f.components), level)
+                    .expect("whole rows");
+                g.new_dataset_builder().with_data(view).create(name)?
+            };
+            set_str_attr(&out, "units", units.as_str())?;
+            set_str_attr(&out, "description", description.as_str())?;
+        }
+    }
+    Ok(())
+}
+
 /// An `[0.., count, components]` dataset of f64, one sample a chunk.
-fn new_field_series(group: &hdf5::Group, name: &str, dims: [usize; 2]) -> hdf5::Result<hdf5::Dataset> {
+fn new_field_series(
+    group: &hdf5::Group,
+    name: &str,
+    dims: [usize; 2],
+) -> hdf5::Result<hdf5::Dataset> {
     group
         .new_dataset_builder()
         .empty::<f64>()

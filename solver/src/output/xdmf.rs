@@ -4,10 +4,12 @@
 //! sweep, the pressures of a compliance path) without reading HDF5 itself.
 //!
 //! Layout (XDMF 3): one temporal collection, one uniform grid per sample `k`; every grid shares
-//! the connectivity `/<group>/connectivity` `[E, 4]` and takes its geometry and fields as the
-//! hyperslab `k` of the `[n, count, components]` datasets, its time the sample's value of the
-//! label series (e.g. the contraction in m). The sidecar refers to the HDF5 file by its name
-//! only, so that the two files can be moved together.
+//! the connectivity `/<group>/connectivity` `[E, 4]`, its time is the sample's value of the
+//! label series (e.g. the contraction in m). Every data item is a whole dataset, no hyperslab
+//! (meshio's reader takes none, as for the ring's `wall.xdmf` of `softjet post`): the run's end
+//! copies sample `k` of each stacked `[n, count, components]` field into
+//! `/<group>/levels/<k>/<name>` ([`level_path`]). The sidecar refers to the HDF5 file by its
+//! name only, so that the two files can be moved together.
 
 use super::recorder::SurfaceMesh;
 use std::fmt::Write;
@@ -21,49 +23,48 @@ pub struct FieldRef {
     pub components: usize,
 }
 
-/// The XDMF text for `samples` samples of `mesh` in the HDF5 file named `h5_name`; `fields`
-/// gives the shape of every per-sample dataset named in `mesh`, `labels` the time value of
-/// each sample.
+/// Where the writer copies sample `k` of a field (`leaf` its dataset name) so that every data
+/// item of the sidecar is a whole dataset: `<group>/levels/<k, 5 digits>/<leaf>`.
+pub fn level_path(group: &str, k: usize, leaf: &str) -> String {
+    format!("{group}/levels/{k:05}/{leaf}")
+}
+
+/// The name of a field's dataset in its group (`shell/nodes` → `nodes`).
+pub fn leaf(path: &str) -> &str {
+    path.rsplit('/').next().unwrap_or(path)
+}
+
+/// The XDMF text for the samples of `mesh` in the HDF5 file named `h5_name`, one grid per
+/// entry of `labels` (its time value); `fields` gives the shape of every per-sample dataset
+/// named in `mesh`.
 pub fn surface_xdmf(
     h5_name: &str,
     mesh: &SurfaceMesh,
     fields: &[FieldRef],
     labels: &[f64],
 ) -> String {
-    let (n_nodes, n_elements) = (mesh.nodes.len(), mesh.quads.len());
+    let n_elements = mesh.quads.len();
     let shape = |path: &str| {
         fields
             .iter()
             .find(|f| f.path == path)
             .unwrap_or_else(|| panic!("the sidecar's field {path} is a channel of the run"))
     };
-    let slab = |out: &mut String, f: &FieldRef, k: usize, indent: &str| {
-        let m = labels.len();
-        let result = if f.components == 1 {
+    let item = |out: &mut String, f: &FieldRef, k: usize| {
+        let dims = if f.components == 1 {
             format!("{}", f.count)
         } else {
             format!("{} {}", f.count, f.components)
         };
         let _ = writeln!(
             out,
-            "{indent}<DataItem ItemType=\"HyperSlab\" Dimensions=\"{result}\" Type=\"HyperSlab\">"
-        );
-        let _ = writeln!(
-            out,
-            "{indent}  <DataItem Dimensions=\"3 3\" Format=\"XML\">{k} 0 0 1 1 1 1 {} {}</DataItem>",
-            f.count, f.components
-        );
-        let _ = writeln!(
-            out,
-            "{indent}  <DataItem Dimensions=\"{m} {} {}\" NumberType=\"Float\" Precision=\"8\" \
+            "          <DataItem Dimensions=\"{dims}\" NumberType=\"Float\" Precision=\"8\" \
              Format=\"HDF\">{h5_name}:/{}</DataItem>",
-            f.count, f.components, f.path
+            level_path(mesh.group, k, leaf(&f.path))
         );
-        let _ = writeln!(out, "{indent}</DataItem>");
     };
-    let leaf = |path: &str| path.rsplit('/').next().unwrap_or(path).to_string();
     let mut out = String::new();
-    out.push_str("<?xml version=\"1.0\" ?>\n");
+    out.push_str("<?xml version=\"1.0\" encoding=\"utf-8\"?>\n");
     out.push_str("<Xdmf Version=\"3.0\">\n  <Domain>\n");
     let _ = writeln!(
         out,
@@ -71,7 +72,11 @@ pub fn surface_xdmf(
         mesh.group
     );
     for (k, label) in labels.iter().enumerate() {
-        let _ = writeln!(out, "      <Grid Name=\"{} {k}\" GridType=\"Uniform\">", mesh.group);
+        let _ = writeln!(
+            out,
+            "      <Grid Name=\"{}-{k}\" GridType=\"Uniform\">",
+            mesh.group
+        );
         let _ = writeln!(out, "        <Time Value=\"{label:e}\"/>");
         let _ = writeln!(
             out,
@@ -87,10 +92,10 @@ pub fn surface_xdmf(
         let g = shape(mesh.geometry);
         assert_eq!(
             (g.count, g.components),
-            (n_nodes, 3),
+            (mesh.nodes.len(), 3),
             "the geometry is a position per node"
         );
-        slab(&mut out, g, k, "          ");
+        item(&mut out, g, k);
         out.push_str("        </Geometry>\n");
         for (paths, center) in [(&mesh.node_fields, "Node"), (&mesh.element_fields, "Cell")] {
             for path in paths {
@@ -105,7 +110,7 @@ pub fn surface_xdmf(
                     "        <Attribute Name=\"{}\" AttributeType=\"{kind}\" Center=\"{center}\">",
                     leaf(path)
                 );
-                slab(&mut out, f, k, "          ");
+                item(&mut out, f, k);
                 out.push_str("        </Attribute>\n");
             }
         }
