@@ -735,6 +735,6 @@ fn print_summary(s: &Summary) {
         }
     }
     for (k, v) in &s.extra {
-        println!("  {:<32}{v}", k.replace('_', " "));
+        println!("  {:<33} {v}", k.replace('_', " "));
     }
 }
