@@ -78,7 +78,10 @@ fn the_static_case_is_the_library_sweep_and_its_result_file_reads_back() {
     }
     let point = point.unwrap();
     let close = |cli: f64, lib: f64, what: &str| {
-        println!("{what}: CLI {cli:e}, library {lib:e}, difference {:e}", cli - lib);
+        println!(
+            "{what}: CLI {cli:e}, library {lib:e}, difference {:e}",
+            cli - lib
+        );
         assert!(
             (cli - lib).abs() <= 1e-12 * lib.abs(),
             "{what}: CLI {cli:e} against the library's {lib:e}"
