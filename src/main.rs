@@ -10,7 +10,7 @@ mod sweep;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use softjet_postproc as postproc;
-use softjet_solver::analyses::shell_statics::ShellCableModel;
+use softjet_solver::analyses::shell_statics::{ShellCableModel, ShellStaticParams};
 use softjet_solver::analyses::{self, RunOptions};
 use softjet_solver::case::{
     self, CaseError, LoadError, LoadedCase, ModelKind, Override, RateReading,
@@ -390,7 +390,7 @@ fn derived_quantities(loaded: &LoadedCase) -> Result<serde_json::Value, Failure>
     }
     if c.case.model == ModelKind::Shell {
         // The mesh the run will solve on, and its chamber at rest: cheap to build (no solve).
-        let shell = ShellCableModel::try_new(&c.shell_static_params())
+        let shell = ShellCableModel::try_new(&ShellStaticParams::from_case(c))
             .map_err(|e| bad_input(anyhow::anyhow!("shell: {e}")))?;
         let triads = softjet_solver::shell::NodalTriads::reference(&shell.structure);
         let rest = vec![0.0; shell.n_unknowns()];

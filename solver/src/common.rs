@@ -37,6 +37,15 @@ pub mod robot {
     pub const SHEAR_CORRECTION: f64 = 5.0 / 6.0;
     /// Ring elements of the finite-element wall.
     pub const RING_ELEMENTS: usize = 64;
+    /// Refinement n of the shell's capsule mesh (16 n elements around): the coarsest on which
+    /// the 5 mm attachment patch is resolved (docs/validation.md §7.8).
+    pub const SHELL_REFINEMENT: usize = 4;
+    /// Radius of the wall patch each cable of the shell is tied over, m [E]: a knot or washer
+    /// about the wall's thickness; the paper gives none.
+    pub const SHELL_ATTACHMENT_RADIUS: f64 = 0.005;
+    /// Gauss points through the shell's thickness: the ring's section law takes 8; with 2 the
+    /// lobes' bending at large strain is under-integrated (docs/validation.md §7.8).
+    pub const SHELL_THICKNESS_POINTS: usize = 8;
     /// Fourier modes n = 1..=N of the wall's radial displacement that carry the water's added
     /// mass (`structure::added_mass`): N = 4 reaches the 4-cable lobe mode; 8 and 16 change
     /// no swim metric in the fourth digit and cost 20-45 % more per step (docs/validation.md

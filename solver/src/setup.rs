@@ -29,11 +29,10 @@
 //! torpedo's capsule; the spheroid's own for Lamb) is chosen by `crate::body` alone, so a case
 //! and the library's robot carry the same added mass (test `added_mass_default_is_one`).
 
-use crate::analyses::shell_statics::ShellStaticParams;
 use crate::body::{self, BodyParams};
 use crate::cables::Cable;
 use crate::case::*;
-use crate::common::WaterParams;
+use crate::common::{robot, WaterParams};
 use crate::coupled::{
     AddedMassParams, CoupledParams, IntegratorParams, MotorParams, RingParams, RodParams,
 };
@@ -178,14 +177,24 @@ impl Case {
         sv.rod_spin_up_time
             .get_or_insert(RodParams::default().spin_up_time);
 
-        let sd = ShellStaticParams::table_one(ShellStaticParams::REFINEMENT, Sector::Quarter);
-        let half_cylinder = 0.5 * (self.body.length - 2.0 * self.body.outer_radius);
+        // The capsule's own default section (the middle of the cylinder).
+        let capsule = CapsuleParams::from_outer(
+            self.body.length,
+            self.body.outer_radius,
+            self.wall.thickness,
+            self.nozzle.diameter,
+            robot::SHELL_REFINEMENT,
+            Sector::Quarter,
+        );
+        let half_cylinder = 0.5 * capsule.cylinder_length;
         let sh = &mut self.shell;
-        sh.refinement.get_or_insert(ShellStaticParams::REFINEMENT);
+        sh.refinement.get_or_insert(robot::SHELL_REFINEMENT);
         sh.sector.get_or_insert(ShellSector::Quarter);
-        sh.cable_section_x.get_or_insert(sd.capsule.cable_section_x);
-        sh.attachment_radius.get_or_insert(sd.attachment_radius);
-        sh.thickness_points.get_or_insert(sd.thickness_points);
+        sh.cable_section_x.get_or_insert(capsule.cable_section_x);
+        sh.attachment_radius
+            .get_or_insert(robot::SHELL_ATTACHMENT_RADIUS);
+        sh.thickness_points
+            .get_or_insert(robot::SHELL_THICKNESS_POINTS);
         sh.core_extent
             .get_or_insert([-half_cylinder, half_cylinder]);
 
@@ -338,12 +347,12 @@ impl Case {
         self.ring_params().ring_and_cables()
     }
 
-    /// The shell's capsule, material, cables and core (a resolved case, model = "shell"): the
-    /// capsule of the body's length and outer radius, the wall's thickness, the nozzle's
-    /// opening, `wall.cables` equispaced from 0° on the section `shell.cable_section_x`, the
-    /// neo-Hookean `wall.shear_modulus`, the core of `[contact]` (none when contact is off or
-    /// `core_radius = 0`).
-    pub fn shell_static_params(&self) -> ShellStaticParams {
+    /// The shell's capsule mesh parameters (a resolved case, model = "shell"): the body's
+    /// length and outer radius, the wall's thickness (mid-surface radius `R_o − h/2`), the
+    /// nozzle's opening, `wall.cables` equispaced from 0° on the section
+    /// `shell.cable_section_x`, the `[shell]` refinement and sector. The rest of the shell's
+    /// parameters: `analyses::shell_statics::ShellStaticParams::from_case`.
+    pub fn shell_capsule_params(&self) -> CapsuleParams {
         let sh = &self.shell;
         let sector = match sh.sector.expect("a resolved case") {
             ShellSector::Full => Sector::Full,
@@ -359,20 +368,7 @@ impl Case {
         );
         capsule.cable_section_x = sh.cable_section_x.expect("a resolved case");
         capsule.n_cables = self.wall.cables;
-        let k = &self.contact;
-        let core_radius = k
-            .core_radius
-            .filter(|&r| r > 0.0 && k.enabled == Some(true));
-        ShellStaticParams {
-            capsule,
-            thickness: self.wall.thickness,
-            shear_modulus: self.wall.shear_modulus,
-            core_radius,
-            core_extent: sh.core_extent.expect("a resolved case"),
-            thickness_points: sh.thickness_points.expect("a resolved case"),
-            attachment_radius: sh.attachment_radius.expect("a resolved case"),
-            shear_correction: self.wall.shear_correction,
-        }
+        capsule
     }
 
     /// The compliance study's pressures (a resolved case).

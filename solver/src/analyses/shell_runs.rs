@@ -16,7 +16,7 @@
 //! there is the last stable equilibrium of the bisection. Its "time" is the level index, the
 //! XDMF's time the pressure.
 
-use super::shell_statics::{ShellCableModel, ShellCableSweep, ShellStaticPoint};
+use super::shell_statics::{ShellCableModel, ShellCableSweep, ShellStaticParams, ShellStaticPoint};
 use super::{drive, failed_at_setup, RunControl, RunError, Sampling};
 use crate::case::LoadedCase;
 use crate::output::{Channel, Recorder, StepRecord, Summary, SurfaceMesh};
@@ -301,7 +301,8 @@ pub(super) fn run_static(
 ) -> Result<Summary, RunError> {
     let case = &loaded.case;
     let start = Instant::now();
-    let model = ShellCableModel::try_new(&case.shell_static_params()).map_err(setup_error)?;
+    let model =
+        ShellCableModel::try_new(&ShellStaticParams::from_case(case)).map_err(setup_error)?;
     let s = &case.static_analysis;
     let c_end = s.contraction.expect("a resolved case");
     let points = s.sweep_points.expect("a resolved case");
@@ -581,7 +582,7 @@ pub(super) fn run_compliance(
 ) -> Result<Summary, RunError> {
     let case = &loaded.case;
     let start = Instant::now();
-    let mut static_params = case.shell_static_params();
+    let mut static_params = ShellStaticParams::from_case(case);
     // Cables slack and no core: only the wall, its supports and the pressure.
     static_params.core_radius = None;
     let model = ShellCableModel::try_new(&static_params).map_err(setup_error)?;

@@ -25,6 +25,7 @@
 
 use crate::assembly::ElementKernel;
 use crate::cables::{ActiveSetRule, CableMode, SpatialCable, SpatialCableKernel};
+use crate::case::Case;
 use crate::common::robot;
 use crate::shell::compliance::chamber_volume;
 use crate::shell::core_contact::{core_gap, CoreContactKernel, RigidCore};
@@ -116,13 +117,34 @@ pub struct ShellStaticParams {
 }
 
 impl ShellStaticParams {
-    /// The default refinement `n` (16 n elements around): the coarsest mesh on which the 5 mm
-    /// attachment patch is resolved (docs/validation.md §7.8).
-    pub const REFINEMENT: usize = 4;
-    /// The default attachment patch radius (m) [E].
-    pub const ATTACHMENT_RADIUS: f64 = 0.005;
+    /// The default refinement `n` (16 n elements around, [`robot::SHELL_REFINEMENT`]).
+    pub const REFINEMENT: usize = robot::SHELL_REFINEMENT;
+    /// The default attachment patch radius (m) [E] ([`robot::SHELL_ATTACHMENT_RADIUS`]).
+    pub const ATTACHMENT_RADIUS: f64 = robot::SHELL_ATTACHMENT_RADIUS;
     /// The default number of Gauss points through the thickness.
-    pub const THICKNESS_POINTS: usize = 8;
+    pub const THICKNESS_POINTS: usize = robot::SHELL_THICKNESS_POINTS;
+
+    /// The shell's parameters of a resolved case (model = "shell"): the capsule of
+    /// [`Case::shell_capsule_params`], the wall's thickness, neo-Hookean `wall.shear_modulus`
+    /// and `wall.shear_correction`, the `[shell]` keys, and the core of `[contact]` (none when
+    /// contact is off or `core_radius = 0`).
+    pub fn from_case(case: &Case) -> Self {
+        let sh = &case.shell;
+        let k = &case.contact;
+        let core_radius = k
+            .core_radius
+            .filter(|&r| r > 0.0 && k.enabled == Some(true));
+        Self {
+            capsule: case.shell_capsule_params(),
+            thickness: case.wall.thickness,
+            shear_modulus: case.wall.shear_modulus,
+            core_radius,
+            core_extent: sh.core_extent.expect("a resolved case"),
+            thickness_points: sh.thickness_points.expect("a resolved case"),
+            attachment_radius: sh.attachment_radius.expect("a resolved case"),
+            shear_correction: case.wall.shear_correction,
+        }
+    }
 
     /// Table I: 210 mm × 80 mm capsule, 5 mm wall, Nozzle-1's 30 mm opening, 4 cables at the
     /// middle of the cylinder, EcoFlex 00-30 (μ = 16 kPa), the ring's 6 mm core along the

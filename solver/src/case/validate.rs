@@ -644,8 +644,7 @@ impl Validator {
             // A mesh of keys already refused would only repeat their problems.
             return;
         }
-        let params = case.shell_static_params();
-        let mesh = match softjet_mesh::capsule_mesh(&params.capsule) {
+        let mesh = match softjet_mesh::capsule_mesh(&case.shell_capsule_params()) {
             Ok(mesh) => mesh,
             Err(e) => {
                 use softjet_mesh::CapsuleError as E;

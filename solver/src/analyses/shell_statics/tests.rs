@@ -349,3 +349,19 @@ fn plane_strain_convergence_table() {
         );
     }
 }
+
+/// A shell case that gives only its name, model and nozzle is the library's Table I capsule:
+/// the case's defaults and the library's are one set of numbers.
+#[test]
+fn an_empty_shell_case_is_the_table_one_capsule() {
+    let case = crate::case::parse_str(
+        "[case]\nname = \"s\"\nmodel = \"shell\"\nanalysis = \"static\"\n\
+         [nozzle]\nlength = 0.02\ndiameter = 0.030\n",
+    )
+    .unwrap();
+    assert_eq!(
+        ShellStaticParams::from_case(&case),
+        ShellStaticParams::table_one(ShellStaticParams::REFINEMENT, Sector::Quarter)
+    );
+    assert_eq!(case.static_analysis.contraction, Some(0.028));
+}
