@@ -32,7 +32,7 @@
 use crate::body::{self, BodyParams};
 use crate::cables::Cable;
 use crate::case::*;
-use crate::common::WaterParams;
+use crate::common::{robot, WaterParams};
 use crate::coupled::{
     AddedMassParams, CoupledParams, IntegratorParams, MotorParams, RingParams, RodParams,
 };
@@ -40,7 +40,9 @@ use crate::fluid::nozzle::{EndCorrection, FrictionModel, NozzleParams};
 use crate::fluid::valve::ValveParams;
 use crate::fluid::vortex::VortexParams;
 use crate::lumped::{recovery, LumpedParams};
+use crate::shell::compliance::ComplianceParams;
 use crate::structure::{ContactParams, MaterialModel, RingModel, WallMaterial};
+use softjet_mesh::capsule::{CapsuleParams, Sector};
 use softjet_mesh::RingMeshError;
 use std::f64::consts::PI;
 
@@ -176,6 +178,37 @@ impl Case {
         sv.event_location.get_or_insert(id.event_location);
         sv.rod_spin_up_time
             .get_or_insert(RodParams::default().spin_up_time);
+
+        // The capsule's own default section (the middle of the cylinder).
+        let capsule = CapsuleParams::from_outer(
+            self.body.length,
+            self.body.outer_radius,
+            self.wall.thickness,
+            self.nozzle.diameter,
+            robot::SHELL_REFINEMENT,
+            Sector::Quarter,
+        );
+        let half_cylinder = 0.5 * capsule.cylinder_length;
+        let sh = &mut self.shell;
+        sh.refinement.get_or_insert(robot::SHELL_REFINEMENT);
+        sh.sector.get_or_insert(ShellSector::Quarter);
+        sh.cable_section_x.get_or_insert(capsule.cable_section_x);
+        sh.attachment_radius
+            .get_or_insert(robot::SHELL_ATTACHMENT_RADIUS);
+        sh.thickness_points
+            .get_or_insert(robot::SHELL_THICKNESS_POINTS);
+        sh.core_extent
+            .get_or_insert([-half_cylinder, half_cylinder]);
+
+        let cd = ComplianceParams::default();
+        let co = &mut self.compliance;
+        co.max_pressure.get_or_insert(cd.max_pressure);
+        co.pressure_step.get_or_insert(cd.pressure_step);
+        co.suction_step.get_or_insert(cd.suction_step);
+        co.max_suction.get_or_insert(cd.max_suction);
+        co.buckling_tolerance.get_or_insert(cd.buckling_tolerance);
+        co.compliance_increment
+            .get_or_insert(cd.compliance_increment);
 
         let period = self.actuation.revolution_period();
         let p = &mut self.prescribed_volume;
@@ -314,6 +347,43 @@ impl Case {
     /// validation should have refused.
     pub fn ring_model(&self) -> Result<(RingModel, Vec<Cable>), RingMeshError> {
         self.ring_params().ring_and_cables()
+    }
+
+    /// The shell's capsule mesh parameters (a resolved case, model = "shell"): the body's
+    /// length and outer radius, the wall's thickness (mid-surface radius `R_o − h/2`), the
+    /// nozzle's opening, `wall.cables` equispaced from 0° on the section
+    /// `shell.cable_section_x`, the `[shell]` refinement and sector. The rest of the shell's
+    /// parameters: `analyses::shell_statics::ShellStaticParams::from_case`.
+    pub fn shell_capsule_params(&self) -> CapsuleParams {
+        let sh = &self.shell;
+        let sector = match sh.sector.expect("a resolved case") {
+            ShellSector::Full => Sector::Full,
+            ShellSector::Quarter => Sector::Quarter,
+        };
+        let mut capsule = CapsuleParams::from_outer(
+            self.body.length,
+            self.body.outer_radius,
+            self.wall.thickness,
+            self.nozzle.diameter,
+            sh.refinement.expect("a resolved case"),
+            sector,
+        );
+        capsule.cable_section_x = sh.cable_section_x.expect("a resolved case");
+        capsule.n_cables = self.wall.cables;
+        capsule
+    }
+
+    /// The compliance study's pressures (a resolved case).
+    pub fn compliance_params(&self) -> ComplianceParams {
+        let c = &self.compliance;
+        ComplianceParams {
+            max_pressure: c.max_pressure.expect("a resolved case"),
+            pressure_step: c.pressure_step.expect("a resolved case"),
+            suction_step: c.suction_step.expect("a resolved case"),
+            max_suction: c.max_suction.expect("a resolved case"),
+            buckling_tolerance: c.buckling_tolerance.expect("a resolved case"),
+            compliance_increment: c.compliance_increment.expect("a resolved case"),
+        }
     }
 
     /// Contact parameters of the ring (a resolved case): the core centred on the fairlead,

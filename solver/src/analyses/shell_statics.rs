@@ -25,6 +25,7 @@
 
 use crate::assembly::ElementKernel;
 use crate::cables::{ActiveSetRule, CableMode, SpatialCable, SpatialCableKernel};
+use crate::case::Case;
 use crate::common::robot;
 use crate::shell::compliance::chamber_volume;
 use crate::shell::core_contact::{core_gap, CoreContactKernel, RigidCore};
@@ -110,9 +111,41 @@ pub struct ShellStaticParams {
     /// the patch). 0 ties it to the one node, a point load (docs/physics.md §7.8). Default 5 mm [E]: a knot or
     /// washer about the wall's thickness; the paper gives none.
     pub attachment_radius: f64,
+    /// Shear correction factor of the section's transverse shear. Default 5/6 (rectangle,
+    /// [`robot::SHEAR_CORRECTION`]).
+    pub shear_correction: f64,
 }
 
 impl ShellStaticParams {
+    /// The default refinement `n` (16 n elements around, [`robot::SHELL_REFINEMENT`]).
+    pub const REFINEMENT: usize = robot::SHELL_REFINEMENT;
+    /// The default attachment patch radius (m) [E] ([`robot::SHELL_ATTACHMENT_RADIUS`]).
+    pub const ATTACHMENT_RADIUS: f64 = robot::SHELL_ATTACHMENT_RADIUS;
+    /// The default number of Gauss points through the thickness.
+    pub const THICKNESS_POINTS: usize = robot::SHELL_THICKNESS_POINTS;
+
+    /// The shell's parameters of a resolved case (model = "shell"): the capsule of
+    /// [`Case::shell_capsule_params`], the wall's thickness, neo-Hookean `wall.shear_modulus`
+    /// and `wall.shear_correction`, the `[shell]` keys, and the core of `[contact]` (none when
+    /// contact is off or `core_radius = 0`).
+    pub fn from_case(case: &Case) -> Self {
+        let sh = &case.shell;
+        let k = &case.contact;
+        let core_radius = k
+            .core_radius
+            .filter(|&r| r > 0.0 && k.enabled == Some(true));
+        Self {
+            capsule: case.shell_capsule_params(),
+            thickness: case.wall.thickness,
+            shear_modulus: case.wall.shear_modulus,
+            core_radius,
+            core_extent: sh.core_extent.expect("a resolved case"),
+            thickness_points: sh.thickness_points.expect("a resolved case"),
+            attachment_radius: sh.attachment_radius.expect("a resolved case"),
+            shear_correction: case.wall.shear_correction,
+        }
+    }
+
     /// Table I: 210 mm × 80 mm capsule, 5 mm wall, Nozzle-1's 30 mm opening, 4 cables at the
     /// middle of the cylinder, EcoFlex 00-30 (μ = 16 kPa), the ring's 6 mm core along the
     /// cylinder.
@@ -125,8 +158,9 @@ impl ShellStaticParams {
             shear_modulus: robot::ECOFLEX_SHEAR_MODULUS,
             core_radius: Some(ContactParams::CORE_RADIUS),
             core_extent: [-half, half],
-            thickness_points: 8,
-            attachment_radius: 0.005,
+            thickness_points: Self::THICKNESS_POINTS,
+            attachment_radius: Self::ATTACHMENT_RADIUS,
+            shear_correction: robot::SHEAR_CORRECTION,
         }
     }
 }
@@ -148,7 +182,7 @@ impl ShellCableModel {
         let material = ShellMaterial {
             young_modulus: 3.0 * mu,
             poisson_ratio: 0.5,
-            shear_correction: 5.0 / 6.0,
+            shear_correction: params.shear_correction,
         };
         let mut structure = ShellStructure::try_new(
             &mesh.nodes,
