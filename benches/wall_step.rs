@@ -69,6 +69,7 @@ fn dynamic_step(c: &mut Criterion) {
             cables: robot_cables(&ring),
             contraction: &contraction,
             chamber_pressure: &chamber_pressure,
+            tensions: None,
         };
         let params = DynamicParams {
             time_step: TIME_STEP,
@@ -88,6 +89,7 @@ fn dynamic_step(c: &mut Criterion) {
             cables: robot_cables(&ring),
             contraction: &shifted_contraction,
             chamber_pressure: &chamber_pressure,
+            tensions: None,
         };
         let one_step = DynamicParams {
             end_time: TIME_STEP,

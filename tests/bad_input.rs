@@ -398,3 +398,29 @@ fn every_bundled_case_checks_without_warnings() {
         assert!(!err.contains("warning:"), "{}: {err}", path.display());
     }
 }
+
+#[test]
+fn prescribed_tensions_of_the_wrong_count_or_sign_are_refused_at_the_key() {
+    let base = "cases/verification/ring-damped-point-loads.toml";
+    let err = refused_from(
+        "tensions-count",
+        base,
+        |t| t.replace("[0.01, 0.01, 0.01, 0.01]", "[0.01, 0.01, -0.01]"),
+        &[&["error: dynamic_wall.cable_tensions: one tension per cable: wall.cables = 4, got 3"]],
+    );
+    assert!(err.contains("dynamic_wall.cable_tensions[2]"), "{err}");
+    assert!(err.contains("case.toml:25:"), "{err}");
+    refused_from(
+        "tensions-missing",
+        base,
+        |t| {
+            t.lines()
+                .filter(|l| !l.starts_with("cable_tensions"))
+                .collect::<Vec<_>>()
+                .join("\n")
+        },
+        &[&[
+            "error: dynamic_wall.programme: \"tensions\" needs dynamic_wall.cable_tensions (N, one per cable)",
+        ]],
+    );
+}

@@ -67,6 +67,10 @@ pub struct DynamicLoads<'a> {
     pub contraction: &'a dyn Fn(f64) -> f64,
     /// Chamber pressure p(t) on the inner surface (Pa, positive outwards).
     pub chamber_pressure: &'a dyn Fn(f64) -> f64,
+    /// Prescribed cable tensions T_i(t) (N, one per cable) instead of the contraction
+    /// programme: each cable pulls its node towards its fairlead with that tension, always
+    /// (no complementarity, `contraction` unused); `None`: the contraction programme.
+    pub tensions: Option<&'a dyn Fn(f64) -> Vec<f64>>,
 }
 
 /// Parameters of the dynamic-wall integrator.
@@ -259,6 +263,15 @@ impl<'a> DynamicWallSolver<'a> {
                 params.spectral_radius
             )));
         }
+        if let Some(t) = loads.tensions {
+            let t0 = t(0.0);
+            if t0.len() != loads.cables.len() || t0.iter().any(|&ti| !(ti >= 0.0)) {
+                return Err(DynamicError::Invalid(format!(
+                    "prescribed tensions {t0:?} for {} cables: one non-negative tension each",
+                    loads.cables.len()
+                )));
+            }
+        }
         for (i, c) in loads.cables.iter().enumerate() {
             if c.attachment_node >= ring.n_nodes() {
                 return Err(DynamicError::Invalid(format!(
@@ -357,7 +370,10 @@ impl<'a> DynamicWallSolver<'a> {
         let n_cables = self.loads.cables.len();
         state.acceleration = self.initial_acceleration(&state)?;
         state.aux_acceleration.clone_from(&state.acceleration);
-        let tensions = vec![0.0; n_cables];
+        let tensions = match self.loads.tensions {
+            Some(t) => t(state.time),
+            None => vec![0.0; n_cables],
+        };
         let taut = vec![true; n_cables];
         let initial_energy = self.kinetic(&state.velocity) + self.elastic(&state.position)?;
         let sample = self.sample(&state, &tensions, &taut, &EnergyLedger::default(), 0, None)?;
@@ -625,6 +641,17 @@ impl<'a> DynamicWallSolver<'a> {
         let mut r = vec![0.0; self.n_ring];
         assemble_residual_into(&[&wall, &pressure], &state.position, &mut r)
             .map_err(|e| DynamicError::Invalid(format!("initial state refused: {e}")))?;
+        // Prescribed tensions act from the start: T (O − x)/|O − x| on each attachment.
+        if let Some(t) = self.loads.tensions {
+            for (cable, ti) in self.loads.cables.iter().zip(t(state.time)) {
+                let node = cable.attachment_node;
+                let x = self.ring.node_position(&state.position, node);
+                let d = [cable.fairlead[0] - x[0], cable.fairlead[1] - x[1]];
+                let length = d[0].hypot(d[1]);
+                r[3 * node] -= ti * d[0] / length;
+                r[3 * node + 1] -= ti * d[1] / length;
+            }
+        }
         Ok(r.iter().zip(&self.masses).map(|(ri, m)| -ri / m).collect())
     }
 
@@ -699,6 +726,7 @@ impl<'a> DynamicWallSolver<'a> {
         let time = state.time + dt;
         let contraction = (self.loads.contraction)(time);
         let pressure = (self.loads.chamber_pressure)(time);
+        let prescribed = self.loads.tensions.map(|t| t(time));
         let rate = newmark.velocity_factor();
         let wall = WallKernel {
             ring: self.ring,
@@ -721,10 +749,16 @@ impl<'a> DynamicWallSolver<'a> {
         let mut total_iterations = 0;
         let mut changes = 0;
         loop {
-            let modes: Vec<CableMode> = taut
-                .iter()
-                .map(|&t| if t { CableMode::Taut } else { CableMode::Slack })
-                .collect();
+            let modes: Vec<CableMode> = match &prescribed {
+                Some(t) => t
+                    .iter()
+                    .map(|&ti| CableMode::PrescribedTension(ti))
+                    .collect(),
+                None => taut
+                    .iter()
+                    .map(|&t| if t { CableMode::Taut } else { CableMode::Slack })
+                    .collect(),
+            };
             let cables = CableKernel {
                 cables: &self.loads.cables,
                 contraction,
@@ -748,6 +782,9 @@ impl<'a> DynamicWallSolver<'a> {
                 round_off_floor: 0.0,
             };
             total_iterations += newton::solve(&mut problem, &mut x, &params, time)?.iterations;
+            if prescribed.is_some() {
+                break;
+            }
             let rule = ActiveSetRule {
                 tension_tolerance: 0.0,
                 gap_tolerance: 1e-12 * r_m,

@@ -412,6 +412,7 @@ pub(super) fn run_dynamic_wall(
     let programme = d.programme.unwrap_or(WallProgramme::PullRelease);
     let period = d.period;
     let contraction = move |t: f64| match programme {
+        WallProgramme::Tensions => 0.0,
         WallProgramme::Rod => rod::contraction(rod_length, w * t),
         WallProgramme::PullRelease => {
             let t = period.map_or(t, |p| t.rem_euclid(p));
@@ -426,10 +427,14 @@ pub(super) fn run_dynamic_wall(
     };
     let pressure = d.chamber_pressure.unwrap_or(0.0);
     let chamber_pressure = move |_t: f64| pressure;
+    let prescribed = d.cable_tensions.clone().unwrap_or_default();
+    let tensions = move |_t: f64| prescribed.clone();
     let loads = DynamicLoads {
         cables,
         contraction: &contraction,
         chamber_pressure: &chamber_pressure,
+        tensions: (programme == WallProgramme::Tensions)
+            .then_some(&tensions as &dyn Fn(f64) -> Vec<f64>),
     };
     let step = case.time.step;
     let snapshot_every = (case.output.snapshot_interval / step).round().max(1.0) as usize;

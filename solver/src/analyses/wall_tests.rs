@@ -1016,6 +1016,7 @@ fn undamped_free_vibration_keeps_energy_to_second_order_over_100_periods() {
             cables: Vec::new(),
             contraction: &no_contraction,
             chamber_pressure: &no_pressure,
+            tensions: None,
         };
         let params = dynamic_wall::DynamicParams {
             time_step: period / steps_per_period as f64,
@@ -1090,6 +1091,7 @@ fn fast_release_slackens_the_cables_and_the_next_pull_retightens_them() {
         cables,
         contraction: &programme,
         chamber_pressure: &no_pressure,
+        tensions: None,
     };
     let params = dynamic_wall::DynamicParams {
         time_step: 1e-3,
@@ -1214,6 +1216,7 @@ fn damped_wall_under_a_pressure_pulse_closes_its_energy_balance() {
         cables: Vec::new(),
         contraction: &no_contraction,
         chamber_pressure: &pulse,
+        tensions: None,
     };
     let params = dynamic_wall::DynamicParams {
         time_step: 1e-3,
@@ -1336,6 +1339,7 @@ fn dynamic_run_that_cannot_follow_reports_where_it_stopped() {
         cables: robot_cables(&model, [0.0, 0.0]),
         contraction: &programme,
         chamber_pressure: &no_pressure,
+        tensions: None,
     };
     let params = dynamic_wall::DynamicParams {
         time_step: 1e-3,
@@ -1392,6 +1396,7 @@ fn runs_are_bitwise_deterministic() {
             cables: robot_cables(&model, [0.001, 0.0]),
             contraction: &programme,
             chamber_pressure: &no_pressure,
+            tensions: None,
         };
         let params = dynamic_wall::DynamicParams {
             time_step: 2e-3,
@@ -1479,6 +1484,7 @@ fn a_dynamic_run_continued_from_its_own_state_lands_on_the_same_time_levels() {
         cables,
         contraction: &programme,
         chamber_pressure: &no_pressure,
+        tensions: None,
     };
     let params = |end_time| dynamic_wall::DynamicParams {
         time_step: 1e-3,
@@ -1629,6 +1635,7 @@ fn held_cables_converge_to_the_static_tension() {
         cables,
         contraction: &ramp,
         chamber_pressure: &no_pressure,
+        tensions: None,
     };
     let run = |spectral_radius: f64| {
         let params = dynamic_wall::DynamicParams {
@@ -1669,4 +1676,62 @@ fn held_cables_converge_to_the_static_tension() {
         // The ledger closes with the integrator's own dissipation booked.
         assert!(result.info.max_relative_energy_balance_error < 2e-3);
     }
+}
+
+/// Prescribed cable tensions in the dynamic wall (issue 17): a step load of four inward
+/// tensions on the damped ring; at rest the wall must be the static solution under the same
+/// tensions, node for node.
+#[test]
+fn prescribed_tensions_bring_the_damped_wall_to_the_static_solution() {
+    let mut material = WallMaterial::ecoflex_00_30();
+    material.viscosity = 5000.0;
+    let model = robot_ring(32, material);
+    let cables = robot_cables(&model, [0.0, 0.0]);
+    let tension = 0.5;
+    let statics = solve_static(
+        &model,
+        &StaticLoads {
+            cables: cables.clone(),
+            cable_tensions: Some(vec![tension; 4]),
+            ..Default::default()
+        },
+        StaticParams::default(),
+    )
+    .unwrap();
+    let tensions = move |_t: f64| vec![tension; 4];
+    let unused = |_t: f64| 0.0;
+    let loads = dynamic_wall::DynamicLoads {
+        cables,
+        contraction: &unused,
+        chamber_pressure: &unused,
+        tensions: Some(&tensions),
+    };
+    let params = dynamic_wall::DynamicParams {
+        time_step: 1e-2,
+        end_time: 3.0,
+        ..Default::default()
+    };
+    let result = dynamic_wall::run_dynamic_wall(&model, &loads, params).unwrap();
+    let r = model.mesh.mid_radius;
+    let q = &result.final_state.position;
+    // The static solution is fixed up to a rigid motion by its gauge; the dynamic one starts
+    // at rest and the loads are balanced, so it does not drift: compare directly.
+    let worst = (0..model.n_nodes())
+        .map(|i| {
+            let (a, b) = (
+                model.node_position(q, i),
+                model.node_position(&statics.state, i),
+            );
+            (a[0] - b[0]).hypot(a[1] - b[1]) / r
+        })
+        .fold(0.0, f64::max);
+    let last = result.samples.last().unwrap();
+    println!(
+        "prescribed {tension} N: worst node distance from the static solution {worst:.2e} R, \
+         tensions {:?}, kinetic {:.2e} J, balance {:.2e}",
+        last.tensions, last.kinetic_energy, result.info.max_relative_energy_balance_error
+    );
+    assert!(last.tensions.iter().all(|&t| t == tension));
+    assert!(worst < 1e-6, "{worst:e}");
+    assert!(result.info.max_relative_energy_balance_error < 2e-3);
 }

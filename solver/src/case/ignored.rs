@@ -254,6 +254,22 @@ pub(crate) fn ignored(case: &Case, present: &[String]) -> Vec<(String, String)> 
         );
     }
     if analysis == AnalysisKind::DynamicWall
+        && case.dynamic_wall.programme == Some(WallProgramme::Tensions)
+    {
+        for k in [
+            "contraction",
+            "pull_time",
+            "hold_time",
+            "release_time",
+            "period",
+        ] {
+            key(
+                &format!("dynamic_wall.{k}"),
+                "programme = \"tensions\" prescribes the tensions, not a contraction".into(),
+            );
+        }
+    }
+    if analysis == AnalysisKind::DynamicWall
         && case.dynamic_wall.programme == Some(WallProgramme::Rod)
     {
         for k in [

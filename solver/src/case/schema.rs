@@ -933,6 +933,8 @@ pub enum WallProgramme {
     /// Pull linearly to `contraction` over `pull_time`, hold for `hold_time`, release linearly
     /// over `release_time`, then stay released.
     PullRelease,
+    /// Prescribed cable tensions `cable_tensions` from t = 0 (a step load), no contraction.
+    Tensions,
 }
 
 /// `[dynamic_wall]`: the wall alone under a cable programme.
@@ -958,6 +960,9 @@ pub struct DynamicWall {
     /// Spectral radius ρ∞ of the generalised-α integrator, in [0, 1]. Default 0.9; 1 is the
     /// trapezoidal rule.
     pub spectral_radius: Option<f64>,
+    /// `programme = "tensions"`: the tension of each cable, N, one per cable, >= 0 (each
+    /// pulls its node towards the fairlead from t = 0).
+    pub cable_tensions: Option<Vec<f64>>,
 }
 
 /// The chamber-volume programme of a prescribed-volume analysis.

@@ -763,6 +763,30 @@ impl Validator {
         if let Some(h) = d.hold_time {
             self.non_negative("dynamic_wall.hold_time", h, "s");
         }
+        let tensions_programme = d.programme == Some(WallProgramme::Tensions);
+        match (&d.cable_tensions, tensions_programme) {
+            (Some(t), true) => {
+                let n = case.wall.cables;
+                if t.len() != n {
+                    self.push(
+                        "dynamic_wall.cable_tensions",
+                        format!("one tension per cable: wall.cables = {n}, got {}", t.len()),
+                    );
+                }
+                for (i, &ti) in t.iter().enumerate() {
+                    self.non_negative(&format!("dynamic_wall.cable_tensions[{i}]"), ti, "N");
+                }
+            }
+            (None, true) => self.push(
+                "dynamic_wall.programme",
+                "\"tensions\" needs dynamic_wall.cable_tensions (N, one per cable)".into(),
+            ),
+            (Some(_), false) => self.push(
+                "dynamic_wall.cable_tensions",
+                "read only with dynamic_wall.programme = \"tensions\"".into(),
+            ),
+            (None, false) => {}
+        }
         if let Some(r) = d.spectral_radius {
             if !(0.0..=1.0).contains(&r) {
                 self.push(
@@ -877,6 +901,7 @@ fn ring_contraction(case: &Case) -> Option<(f64, &'static str)> {
         },
         AnalysisKind::DynamicWall => {
             match (case.dynamic_wall.programme, case.dynamic_wall.contraction) {
+                (Some(WallProgramme::Tensions), _) => None,
                 (Some(WallProgramme::Rod), _) | (_, None) => Some(full),
                 (_, Some(c)) => Some((c, "dynamic_wall.contraction")),
             }
