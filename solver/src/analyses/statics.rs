@@ -618,7 +618,13 @@ impl<'a> StaticSolver<'a> {
             .zip(&self.contact.active)
             .enumerate()
             .filter(|(_, (_, &a))| a)
-            .map(|(k, (p, _))| (p.node, x[base + k], p.key().1))
+            .map(|(k, (p, _))| {
+                (
+                    p.node,
+                    x[base + k],
+                    matches!(p.target, crate::structure::contact::Target::Core),
+                )
+            })
             .collect();
         StaticSolution {
             contacts,

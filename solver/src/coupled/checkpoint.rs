@@ -22,7 +22,7 @@ use super::state::{EnergyLedger, EventKind, LedgerPowers, PreviousLevel, Restart
 use crate::cables::CableMode;
 use crate::fluid::vortex::PulseState;
 use crate::output::checkpoint::{Checkpoint, CheckpointError, StateReader, StateWriter};
-use crate::structure::contact::{ContactPair, Target};
+use crate::structure::contact::{ContactPair, Face, Target};
 use crate::structure::ContactSet;
 
 fn layout(what: impl std::fmt::Display) -> CheckpointError {
@@ -55,12 +55,18 @@ fn save_contact(w: &mut StateWriter, set: &ContactSet) {
         w.usize(p.node);
         match p.target {
             Target::Core => w.bool(false),
-            Target::Surface { start, s, normal } => {
+            Target::Surface {
+                start,
+                s,
+                normal,
+                face,
+            } => {
                 w.bool(true);
                 w.usize(start);
                 w.f64(s);
                 w.f64(normal[0]);
                 w.f64(normal[1]);
+                w.bool(face == Face::Outer);
             }
         }
     }
@@ -77,6 +83,7 @@ fn restore_contact(r: &mut StateReader<'_>) -> Result<ContactSet, CheckpointErro
                 start: r.usize()?,
                 s: r.f64()?,
                 normal: [r.f64()?, r.f64()?],
+                face: if r.bool()? { Face::Outer } else { Face::Inner },
             }
         } else {
             Target::Core

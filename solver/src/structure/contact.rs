@@ -24,6 +24,12 @@
 //!   through-thickness compliance, about 1e-6 m/N) keeps their multipliers solvable and
 //!   shares the force between them. Segments within `neighbour_skip` of the node are skipped
 //!   (the surface's own continuation).
+//! - **Outer face**: the same on the outer surface, `p_i = x_i − (h/2) n(ψ_i)`, touched from
+//!   the outer water with the normal `−ν`: the two flanks of a notch at a pulled attachment
+//!   meet there. Without it the flanks passed through each other from outside (test 4 at 2π f
+//!   with the water's added mass, t = 6.21 s: mid-surfaces crossed by 2.8 mm), until the
+//!   inner-face scan read the crossed flank as a node 2.4-2.5 mm behind the other's inner
+//!   face, a penetration no step cut could undo (docs/physics.md §4.10).
 //!
 //! Each pair is a unilateral constraint like a cable: `g ≥ 0`, contact force `λ ≥ 0` (N, on the
 //! slice), `λ g = 0`, `λ` the Lagrange multiplier of `ℒ = Π − λ g`. An active pair contributes
@@ -105,17 +111,40 @@ impl Default for ContactParams {
     }
 }
 
+/// Which face of the wall a surface pair's node and segment lie on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Face {
+    /// The chamber side, `p = x + (h/2) n`, touched from the chamber.
+    Inner,
+    /// The outer water's side, `p = x − (h/2) n`, touched from outside: the two flanks of a
+    /// notch at a pulled attachment meet there.
+    Outer,
+}
+
+impl Face {
+    /// Offset `z` of the face's points along the section normal `n` (m), for thickness `h`.
+    pub fn offset(self, h: f64) -> f64 {
+        match self {
+            Face::Inner => 0.5 * h,
+            Face::Outer => -0.5 * h,
+        }
+    }
+}
+
 /// What a node touches.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Target {
-    /// The rigid core.
+    /// The rigid core (with the node's inner-surface point).
     Core,
-    /// The inner-surface segment from node `start` to the next, at parameter `s` with the
-    /// chamber-side normal `normal` (both held fixed over a step).
+    /// The segment of face `face` from node `start` to the next, at parameter `s` with the
+    /// normal `normal` on the side it is touched from (the chamber side for the inner face,
+    /// the water side for the outer; both held fixed over a step); the node's point is on the
+    /// same face.
     Surface {
         start: usize,
         s: f64,
         normal: [f64; 2],
+        face: Face,
     },
 }
 
@@ -129,31 +158,58 @@ pub struct ContactPair {
 impl ContactPair {
     /// Identity across re-projections: the node and the kind of target (a node sliding onto
     /// the next segment stays the same pair, keeping its force and active flag).
-    pub fn key(&self) -> (usize, bool) {
-        (self.node, matches!(self.target, Target::Core))
+    pub fn key(&self) -> (usize, Option<Face>) {
+        match self.target {
+            Target::Core => (self.node, None),
+            Target::Surface { face, .. } => (self.node, Some(face)),
+        }
+    }
+
+    /// The face the pair's node point lies on (the inner one for the core).
+    pub fn face(&self) -> Face {
+        match self.target {
+            Target::Core => Face::Inner,
+            Target::Surface { face, .. } => face,
+        }
     }
 }
 
-/// Inner-surface point of node `i` and the section normal there.
-fn surface_point(ring: &RingModel, q: &[f64], i: usize) -> ([f64; 2], [f64; 2]) {
-    let z = 0.5 * ring.section.thickness;
+/// Point of node `i` on face `face` and the face's normal there, pointing away from the wall
+/// (into the chamber for the inner face, into the outer water for the outer).
+fn face_point(ring: &RingModel, q: &[f64], i: usize, face: Face) -> ([f64; 2], [f64; 2]) {
+    let z = face.offset(ring.section.thickness);
     let psi = ring.node_tangent_angles[i] + q[3 * i + 2];
     let n = [-psi.sin(), psi.cos()];
-    ([q[3 * i] + z * n[0], q[3 * i + 1] + z * n[1]], n)
+    let sign = z.signum();
+    (
+        [q[3 * i] + z * n[0], q[3 * i + 1] + z * n[1]],
+        [sign * n[0], sign * n[1]],
+    )
+}
+
+/// Inner-surface point of node `i` and the section normal there.
+#[cfg(test)]
+fn surface_point(ring: &RingModel, q: &[f64], i: usize) -> ([f64; 2], [f64; 2]) {
+    face_point(ring, q, i, Face::Inner)
 }
 
 /// Gap of `pair` at state `q` with its held geometry (m).
 pub fn gap(ring: &RingModel, params: &ContactParams, q: &[f64], pair: &ContactPair) -> f64 {
-    let (p, _) = surface_point(ring, q, pair.node);
+    let (p, _) = face_point(ring, q, pair.node, pair.face());
     match pair.target {
         Target::Core => {
             let c = params.core_centre;
             (p[0] - c[0]).hypot(p[1] - c[1]) - params.core_radius.unwrap_or(0.0)
         }
-        Target::Surface { start, s, normal } => {
+        Target::Surface {
+            start,
+            s,
+            normal,
+            face,
+        } => {
             let n = ring.n_nodes();
-            let (a, _) = surface_point(ring, q, start);
-            let (b, _) = surface_point(ring, q, (start + 1) % n);
+            let (a, _) = face_point(ring, q, start, face);
+            let (b, _) = face_point(ring, q, (start + 1) % n, face);
             let m = [(1.0 - s) * a[0] + s * b[0], (1.0 - s) * a[1] + s * b[1]];
             normal[0] * (p[0] - m[0]) + normal[1] * (p[1] - m[1])
         }
@@ -172,8 +228,32 @@ pub fn neighbour_skip(ring: &RingModel) -> usize {
 /// projection only in a corner's dead zone) when that segment's gap is below `max_gap`; in
 /// node order, core first; surface pairs from both sides (module docs).
 pub fn scan(ring: &RingModel, params: &ContactParams, q: &[f64], max_gap: f64) -> Vec<ContactPair> {
+    let mut pairs = Vec::new();
+    if let Some(r) = params.core_radius {
+        let c = params.core_centre;
+        for i in 0..ring.n_nodes() {
+            let (p, _) = face_point(ring, q, i, Face::Inner);
+            if (p[0] - c[0]).hypot(p[1] - c[1]) - r < max_gap {
+                pairs.push(ContactPair {
+                    node: i,
+                    target: Target::Core,
+                });
+            }
+        }
+    }
+    if params.self_contact {
+        for face in [Face::Inner, Face::Outer] {
+            scan_face(ring, q, max_gap, face, &mut pairs);
+        }
+    }
+    pairs.sort_by_key(ContactPair::key);
+    pairs
+}
+
+/// The surface pairs of face `face` at `q` closer than `max_gap` into `pairs` ([`scan`]).
+fn scan_face(ring: &RingModel, q: &[f64], max_gap: f64, face: Face, pairs: &mut Vec<ContactPair>) {
     let n = ring.n_nodes();
-    let points: Vec<([f64; 2], [f64; 2])> = (0..n).map(|i| surface_point(ring, q, i)).collect();
+    let points: Vec<([f64; 2], [f64; 2])> = (0..n).map(|i| face_point(ring, q, i, face)).collect();
     let h = ring.section.thickness;
     let skip = neighbour_skip(ring);
     // Segment boxes widened by the detection distance, sorted by their left edge, so each node
@@ -197,20 +277,7 @@ pub fn scan(ring: &RingModel, params: &ContactParams, q: &[f64], max_gap: f64) -
     // instead of at the first box: O(log N) per node, not O(N), and the same boxes in the same
     // order reach the tests below.
     let widest = boxes.iter().fold(0.0_f64, |w, b| w.max(b.1 - b.0));
-    let mut pairs = Vec::new();
     for (i, &(p, _)) in points.iter().enumerate() {
-        if let Some(r) = params.core_radius {
-            let c = params.core_centre;
-            if (p[0] - c[0]).hypot(p[1] - c[1]) - r < max_gap {
-                pairs.push(ContactPair {
-                    node: i,
-                    target: Target::Core,
-                });
-            }
-        }
-        if !params.self_contact {
-            continue;
-        }
         let mut best: Option<(f64, f64, ContactPair)> = None;
         let first = boxes.partition_point(|b| b.0 < p[0] - 2.0 * widest);
         for &(x0, x1, y0, y1, j) in &boxes[first..] {
@@ -270,6 +337,7 @@ pub fn scan(ring: &RingModel, params: &ContactParams, q: &[f64], max_gap: f64) -
                             start: j,
                             s,
                             normal,
+                            face,
                         },
                     },
                 ));
@@ -281,7 +349,6 @@ pub fn scan(ring: &RingModel, params: &ContactParams, q: &[f64], max_gap: f64) -
             }
         }
     }
-    pairs
 }
 
 /// The tracked pairs and their active flags.
@@ -315,7 +382,7 @@ impl ContactSet {
                 pairs.push(fresh.unwrap_or(*pair));
             }
         }
-        pairs.sort_by_key(|p| (p.node, !matches!(p.target, Target::Core)));
+        pairs.sort_by_key(ContactPair::key);
         let old: Vec<Option<usize>> = pairs
             .iter()
             .map(|p| self.pairs.iter().position(|o| o.key() == p.key()))
@@ -368,6 +435,9 @@ struct Piece {
     pair: usize,
     node: usize,
     law: PieceLaw,
+    /// Offset of the node's point along its section normal (m): +h/2 on the inner face,
+    /// −h/2 on the outer.
+    offset: f64,
     /// The first piece of its pair carries the pinning row of an inactive pair and the
     /// compliance of an active one.
     first: bool,
@@ -406,11 +476,17 @@ impl<'a> ContactKernel<'a> {
                         centre: params.core_centre,
                         radius: params.core_radius.unwrap_or(0.0),
                     },
+                    offset: Face::Inner.offset(ring.section.thickness),
                     first: true,
                     active,
                     compliance: 0.0,
                 }),
-                Target::Surface { start, s, normal } => {
+                Target::Surface {
+                    start,
+                    s,
+                    normal,
+                    face,
+                } => {
                     let weighted = |c: f64| PieceLaw::Linear {
                         weight: [c * normal[0], c * normal[1]],
                     };
@@ -423,6 +499,7 @@ impl<'a> ContactKernel<'a> {
                             pair: k,
                             node,
                             law: weighted(c),
+                            offset: face.offset(ring.section.thickness),
                             first,
                             active,
                             compliance,
@@ -441,7 +518,7 @@ impl<'a> ContactKernel<'a> {
     /// g_a, ∇g_a (3) and ∇²g_a (3×3 row-major) of piece `e` at its node's `(x, y, θ)`.
     fn piece_gap(&self, e: usize, local: &[f64]) -> Result<(f64, [f64; 3], [f64; 9]), KernelError> {
         let piece = &self.pieces[e];
-        let z = 0.5 * self.ring.section.thickness;
+        let z = piece.offset;
         let psi = self.ring.node_tangent_angles[piece.node] + local[2];
         let (sin, cos) = psi.sin_cos();
         let p = [local[0] - z * sin, local[1] + z * cos];
@@ -667,16 +744,40 @@ mod tests {
             detection_distance: 0.01,
             ..ContactParams::for_thickness(h)
         };
-        let pairs = scan(&ring, &params, &q, 0.02);
+        let mut pairs = scan(&ring, &params, &q, 0.02);
         let surface = pairs
             .iter()
-            .filter(|p| matches!(p.target, Target::Surface { .. }))
+            .filter(|p| {
+                matches!(
+                    p.target,
+                    Target::Surface {
+                        face: Face::Inner,
+                        ..
+                    }
+                )
+            })
             .count();
-        let core = pairs.len() - surface;
+        let core = pairs
+            .iter()
+            .filter(|p| matches!(p.target, Target::Core))
+            .count();
         assert!(
             surface >= 4 && core >= 4,
             "{surface} surface and {core} core pairs"
         );
+        // Outer-face pairs (the branch with the point at −h/2 along the normal): the kernel
+        // does not care whether the geometry is one the scan would find.
+        for i in [3, 11, 20] {
+            pairs.push(ContactPair {
+                node: i,
+                target: Target::Surface {
+                    start: (i + n / 2) % n,
+                    s: 0.3,
+                    normal: face_point(&ring, &q, (i + n / 2) % n, Face::Outer).1,
+                    face: Face::Outer,
+                },
+            });
+        }
         let set = ContactSet {
             active: (0..pairs.len()).map(|k| k % 3 != 2).collect(),
             pairs,
@@ -719,7 +820,16 @@ mod tests {
         let top = 16; // node at 90°
         let pair = pairs
             .iter()
-            .find(|p| p.node == top && matches!(p.target, Target::Surface { .. }))
+            .find(|p| {
+                p.node == top
+                    && matches!(
+                        p.target,
+                        Target::Surface {
+                            face: Face::Inner,
+                            ..
+                        }
+                    )
+            })
             .expect("the top node sees the bottom surface");
         let g = gap(&ring, &params, &q, pair);
         // Along the interpolated nodal normal the gap is the distance across to second order
@@ -729,11 +839,81 @@ mod tests {
         // redundant where nodes face nodes; the compliance keeps them solvable).
         let bottom = pairs
             .iter()
-            .find(|p| p.node == 48 && matches!(p.target, Target::Surface { .. }))
+            .find(|p| {
+                p.node == 48
+                    && matches!(
+                        p.target,
+                        Target::Surface {
+                            face: Face::Inner,
+                            ..
+                        }
+                    )
+            })
             .expect("the bottom node sees the top surface");
         assert!((gap(&ring, &params, &q, bottom) - g).abs() < 1e-9);
         let (smallest, _) = smallest_gap(&ring, &params, &q, 2.0 * h).expect("pairs");
         assert!(smallest <= g, "{smallest} vs {g}");
+    }
+
+    /// A slot at the bottom of the ring (nodes 44-52: an attachment pulled up into the
+    /// chamber), its flanks the mid-surfaces x = ∓d: the outer faces, x = ∓(d − h/2), face
+    /// each other across the slot's water, the inner faces look away. With `d` below h/2 the
+    /// outer faces overlap (the flanks pass through each other from outside, as measured in
+    /// test 4 at 2π f with the water's added mass, docs/physics.md §4.10).
+    fn slot(ring: &RingModel, d: f64) -> Vec<f64> {
+        let mut q = ring.reference_state();
+        let top = 48;
+        for k in 0..=4_usize {
+            let y = -0.012 - 0.004 * k as f64;
+            for (node, x, direction) in [
+                (top - k, -d, std::f64::consts::FRAC_PI_2),
+                (top + k, d, -std::f64::consts::FRAC_PI_2),
+            ] {
+                q[3 * node] = x;
+                q[3 * node + 1] = y;
+                q[3 * node + 2] = direction - ring.node_tangent_angles[node];
+            }
+        }
+        q
+    }
+
+    #[test]
+    fn the_outer_faces_of_a_slot_meet_and_their_overlap_is_a_penetration() {
+        let ring = ring(64);
+        let h = ring.section.thickness;
+        let params = ContactParams {
+            core_radius: None,
+            ..ContactParams::for_thickness(h)
+        };
+        let outer_pair = |q: &[f64], node: usize| {
+            scan(&ring, &params, q, params.detection_distance)
+                .into_iter()
+                .find(|p| p.node == node && p.face() == Face::Outer)
+        };
+        // Outer faces 1 mm apart across the slot, from both sides.
+        let d = 0.5 * h + 0.0005;
+        let q = slot(&ring, d);
+        for (node, other) in [(46, 50), (50, 46)] {
+            let pair = outer_pair(&q, node).expect("the flank sees the other flank's outer face");
+            let Target::Surface { start, .. } = pair.target else {
+                panic!("a surface pair");
+            };
+            assert!(start.abs_diff(other) <= 1, "{pair:?}");
+            let g = gap(&ring, &params, &q, &pair);
+            assert!((g - (2.0 * d - h)).abs() < 1e-9, "gap {g}");
+        }
+        // The flanks crossed by 1 mm from outside: the inner faces are 2d + h apart and see
+        // nothing; the outer ones report the overlap.
+        let d = 0.5 * h - 0.0005;
+        let q = slot(&ring, d);
+        let (g, pair) = smallest_gap(&ring, &params, &q, 0.0).expect("a penetration");
+        assert_eq!(pair.face(), Face::Outer, "{pair:?}");
+        assert!((g - (2.0 * d - h)).abs() < 1e-9, "gap {g}");
+        let inner_only = scan(&ring, &params, &q, 0.0)
+            .into_iter()
+            .filter(|p| p.face() == Face::Inner)
+            .count();
+        assert_eq!(inner_only, 0);
     }
 
     /// Whether segments (a, b) and (c, d) cross (proper intersection).
@@ -800,6 +980,7 @@ mod tests {
                 start: notch - 1,
                 s: 1.0,
                 normal: surface_point(&ring, &q, notch).1,
+                face: Face::Inner,
             },
         };
         let g_behind = gap(&ring, &params, &q, &behind);
@@ -808,7 +989,16 @@ mod tests {
         let pairs = scan(&ring, &params, &q, params.detection_distance);
         let facing = pairs
             .iter()
-            .find(|p| p.node == top && matches!(p.target, Target::Surface { .. }))
+            .find(|p| {
+                p.node == top
+                    && matches!(
+                        p.target,
+                        Target::Surface {
+                            face: Face::Inner,
+                            ..
+                        }
+                    )
+            })
             .expect("the top node sees the flank");
         assert!(
             matches!(facing.target, Target::Surface { start, .. } if start == notch),
