@@ -313,7 +313,11 @@ fn scan_face(ring: &RingModel, q: &[f64], max_gap: f64, face: Face, pairs: &mut 
             if (raw > 1.0 && beyond(j + 1) > 0.0) || (raw < 0.0 && beyond(j + n - 1) < 1.0) {
                 continue;
             }
-            let s = raw.clamp(0.0, 1.0);
+            let s = if (0.0..=1.0).contains(&raw) {
+                normal_projection(p, a, t, na, nb).unwrap_or(raw)
+            } else {
+                raw.clamp(0.0, 1.0)
+            };
             let nu = [(1.0 - s) * na[0] + s * nb[0], (1.0 - s) * na[1] + s * nb[1]];
             let norm = nu[0].hypot(nu[1]);
             if norm < 1e-6 {
@@ -349,6 +353,59 @@ fn scan_face(ring: &RingModel, q: &[f64], max_gap: f64, face: Face, pairs: &mut 
             }
         }
     }
+}
+
+/// The parameter `s ∈ [0, 1]` at which the point `p` lies on the line through the segment
+/// point `a + s t` along the interpolated normal `(1 − s) na + s nb`, the root of
+/// `(p − a − s t) × ((1 − s) na + s nb) = 0` nearest the chord's foot; `None` when no root
+/// lies on the segment.
+///
+/// The gap is measured along the interpolated normal, so this, not the chord's orthogonal
+/// foot, is the `s` at which a point's gap does not depend on the projection to first
+/// order: where the nodal normals lean against the chord (the outer face at a tight fold, the
+/// section rotated against the chord by shear), the orthogonal foot moved the measured gap by
+/// `L Δs sin β` as a node slid (test4-ring with added mass at 8.79 s: a node on the core,
+/// its outer face sliding by Δs = 0.07 along a segment whose normals lean by β ≈ 25°, held
+/// gap 6e-11 m, freshly projected −1.2e-4 m, a penetration no step cut could undo).
+fn normal_projection(
+    p: [f64; 2],
+    a: [f64; 2],
+    t: [f64; 2],
+    na: [f64; 2],
+    nb: [f64; 2],
+) -> Option<f64> {
+    let cross = |u: [f64; 2], v: [f64; 2]| u[0] * v[1] - u[1] * v[0];
+    let d = [p[0] - a[0], p[1] - a[1]];
+    let dn = [nb[0] - na[0], nb[1] - na[1]];
+    // c0 + c1 s + c2 s² = 0.
+    let (c0, c1, c2) = (cross(d, na), cross(d, dn) - cross(t, na), -cross(t, dn));
+    let scale = c0.abs().max(c1.abs()).max(c2.abs());
+    if scale == 0.0 {
+        return None;
+    }
+    let roots: Vec<f64> = if c2.abs() <= 1e-12 * scale {
+        if c1 == 0.0 {
+            return None;
+        }
+        vec![-c0 / c1]
+    } else {
+        let disc = c1 * c1 - 4.0 * c2 * c0;
+        if disc < 0.0 {
+            return None;
+        }
+        // The root without cancellation, and the other from the product c0/c2.
+        let q = -0.5 * (c1 + c1.signum() * disc.sqrt());
+        if q == 0.0 {
+            vec![0.0]
+        } else {
+            vec![q / c2, c0 / q]
+        }
+    };
+    let foot = (d[0] * t[0] + d[1] * t[1]) / (t[0] * t[0] + t[1] * t[1]);
+    roots
+        .into_iter()
+        .filter(|s| (0.0..=1.0).contains(s))
+        .min_by(|x, y| (x - foot).abs().total_cmp(&(y - foot).abs()))
 }
 
 /// The tracked pairs and their active flags.
@@ -916,6 +973,54 @@ mod tests {
         assert_eq!(inner_only, 0);
     }
 
+    /// A node over a segment whose nodal normals lean against the chord (sections rotated by
+    /// 0.4 rad, as at a tight fold): the scan's gap is the distance along the interpolated
+    /// normal at which the node was placed, whatever the chord's orthogonal foot says, so that
+    /// it does not jump as the node slides (the chord's foot measured it 1e-4 m off).
+    #[test]
+    fn the_gap_is_measured_along_the_normal_through_the_node() {
+        let ring = ring(64);
+        let h = ring.section.thickness;
+        let params = ContactParams {
+            core_radius: None,
+            ..ContactParams::for_thickness(h)
+        };
+        let (top, start) = (16, 47);
+        let mut q = ellipse(&ring, 0.04, 0.006, |i| {
+            if (44..=52).contains(&i) {
+                0.4
+            } else {
+                0.0
+            }
+        });
+        let (a, na) = surface_point(&ring, &q, start);
+        let (b, nb) = surface_point(&ring, &q, start + 1);
+        let (s, g) = (0.3, 0.001);
+        let nu = [(1.0 - s) * na[0] + s * nb[0], (1.0 - s) * na[1] + s * nb[1]];
+        let norm = nu[0].hypot(nu[1]);
+        let target = [
+            (1.0 - s) * a[0] + s * b[0] + g * nu[0] / norm,
+            (1.0 - s) * a[1] + s * b[1] + g * nu[1] / norm,
+        ];
+        let (p, _) = surface_point(&ring, &q, top);
+        q[3 * top] += target[0] - p[0];
+        q[3 * top + 1] += target[1] - p[1];
+        let pair = scan(&ring, &params, &q, params.detection_distance)
+            .into_iter()
+            .find(|p| p.node == top && p.face() == Face::Inner)
+            .expect("the top node sees the bottom surface");
+        let Target::Surface {
+            start: j, s: found, ..
+        } = pair.target
+        else {
+            panic!("a surface pair");
+        };
+        assert_eq!(j, start);
+        assert!((found - s).abs() < 1e-9, "s = {found}");
+        let measured = gap(&ring, &params, &q, &pair);
+        assert!((measured - g).abs() < 1e-12, "gap {measured}");
+    }
+
     /// Whether segments (a, b) and (c, d) cross (proper intersection).
     fn crosses(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
         let side = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
@@ -1004,13 +1109,26 @@ mod tests {
             matches!(facing.target, Target::Surface { start, .. } if start == notch),
             "{facing:?}"
         );
-        // Measured along the interpolated nodal normal ν at the foot (s = 1/2): d ν·n_flank.
+        // Measured along the interpolated nodal normal through the node: p − m(s) ∥ ν(s).
+        let Target::Surface { s: sf, .. } = facing.target else {
+            panic!("a surface pair");
+        };
         let (na, nb) = (
             surface_point(&ring, &q, notch).1,
             surface_point(&ring, &q, notch + 1).1,
         );
-        let nu = [na[0] + nb[0], na[1] + nb[1]];
-        let expected = d * (nu[0] * normal[0] + nu[1] * normal[1]) / nu[0].hypot(nu[1]);
+        let nu = [
+            (1.0 - sf) * na[0] + sf * nb[0],
+            (1.0 - sf) * na[1] + sf * nb[1],
+        ];
+        let m = [(1.0 - sf) * a[0] + sf * b[0], (1.0 - sf) * a[1] + sf * b[1]];
+        let (p, _) = surface_point(&ring, &q, top);
+        let r = [p[0] - m[0], p[1] - m[1]];
+        assert!(
+            (r[0] * nu[1] - r[1] * nu[0]).abs() < 1e-12,
+            "{r:?} not along {nu:?}"
+        );
+        let expected = (r[0] * nu[0] + r[1] * nu[1]) / nu[0].hypot(nu[1]);
         let g = gap(&ring, &params, &q, facing);
         assert!(
             (g - expected).abs() < 1e-9 * d && g > 0.9 * d,
