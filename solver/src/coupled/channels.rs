@@ -359,6 +359,7 @@ impl Model for CoupledModel {
             ("rejected_steps", i.rejected_steps as u64),
             ("cut_steps", i.cut_steps as u64),
             ("full_newton_retries", i.full_newton_retries as u64),
+            ("in_step_restarts", i.in_step_restarts as u64),
             ("active_set_changes", i.active_set_changes as u64),
             (
                 "cable_events",

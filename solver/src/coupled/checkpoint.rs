@@ -191,6 +191,7 @@ macro_rules! info_fields {
             [
                 &mut i.steps,
                 &mut i.cut_steps,
+                &mut i.in_step_restarts,
                 &mut i.rejected_steps,
                 &mut i.newton_iterations,
                 &mut i.active_set_changes,

@@ -233,6 +233,9 @@ pub struct CoupledInfo {
     /// Newton solves retried with a fresh Jacobian every iteration after simplified Newton
     /// stalled.
     pub full_newton_retries: usize,
+    /// BDF2 steps taken again as a restart's backward-Euler step because the active set
+    /// engaged a cable or closed a contact inside them (docs/physics.md §6.5).
+    pub in_step_restarts: usize,
     /// Steps rejected by the local error control.
     pub rejected_steps: usize,
     pub newton_iterations: usize,

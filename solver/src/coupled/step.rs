@@ -639,6 +639,23 @@ impl CoupledModel {
                     continue;
                 }
             };
+            // A cable that the active set engages inside a BDF2 step, or a contact it closes,
+            // is a velocity jump that the step's BDF2 differences across, and whose loss
+            // only an estimate could book. The step is taken again as the restart's first
+            // backward-Euler step, whose own identity books the jump (Carnot, docs/physics.md
+            // §6.5). With the water's added mass the estimate missed most of it: paper-rate
+            // test2-ring at 1.2024 s, four cables engaging in a 1.4 ms step just after a rod
+            // turn, estimated 2.9e-5 J against 1.5e-4 J lost, balance error 9e-3.
+            if self.state.restart == Restart::None
+                && !attempt.context.first_order
+                && attempt.event.is_none()
+                && self.jumps_inside(&attempt.context)
+            {
+                self.state.restart = Restart::Jump;
+                self.state.previous = None;
+                self.info.in_step_restarts += 1;
+                continue;
+            }
             let taken = attempt.context.step;
             let ip = self.params.integrator;
             if let Some(rtol) = ip.error_tolerance {
@@ -666,6 +683,18 @@ impl CoupledModel {
             }
         }
         Ok(())
+    }
+
+    /// Whether the step in context `ctx` engages a cable that was slack at its start or
+    /// closes a contact that was open: a velocity jump inside the step.
+    fn jumps_inside(&self, ctx: &StepContext) -> bool {
+        let engaged = (self.state.taut.iter())
+            .zip(&ctx.modes)
+            .any(|(&before, &after)| !before && after == CableMode::Taut);
+        let closed = (self.state.contact.active.iter())
+            .zip(&ctx.contact_active)
+            .any(|(&before, &after)| !before && after);
+        engaged || closed
     }
 
     fn accept_attempt(&mut self, attempt: Attempt) -> Result<(), CoupledError> {
