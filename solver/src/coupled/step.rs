@@ -341,7 +341,8 @@ impl CoupledModel {
                     active: ctx.contact_active.clone(),
                 },
                 self.dofs.contacts.start,
-            ),
+            )
+            .with_reference_forces(&self.state.unknowns[self.dofs.contacts.clone()]),
         }
     }
 
@@ -721,9 +722,13 @@ impl CoupledModel {
             || (event == Some(EventKind::RodTurn)
                 && attempt.context.modes.contains(&CableMode::Taut));
         let phase = self.state.restart;
-        // The step across the jump books it (Carnot); the step that ends before it books
-        // nothing; an engagement inside a step that keeps the history books the estimate.
-        let estimate = if phase == Restart::Jump || jumps {
+        // The step across the jump books it (Carnot): the restart's first step, and any other
+        // backward-Euler step with a jump inside (a contact closing in the restart's second
+        // step, which before booked nothing); the step that ends before it books nothing; an
+        // engagement inside a step that keeps the history books the estimate.
+        let across = phase == Restart::Jump
+            || (attempt.context.first_order && self.jumps_inside(&attempt.context));
+        let estimate = if across || jumps {
             0.0
         } else {
             self.impact_loss(&attempt.unknowns, &attempt.context)
@@ -732,7 +737,7 @@ impl CoupledModel {
             attempt.unknowns,
             attempt.context,
             attempt.iterations,
-            phase == Restart::Jump,
+            across,
         )?;
         self.state.energy.impact_dissipated += estimate;
         // Before this (session 7) only located engagements restarted BDF2, with one

@@ -1214,3 +1214,40 @@ fn a_velocity_jump_restarts_with_short_backward_euler_steps_and_is_booked() {
         "{fixed:.3e} against {fixed_loss:.3e}"
     );
 }
+
+/// With the water's added mass, the cables that the active set engages inside a step just
+/// after a rod turn (slack at the turn, taut again within a millisecond) move the whole wall
+/// with its water. BDF2 across that jump with the estimate ½ ġᵀG⁻¹ġ missed most of the loss
+/// (paper-rate test2-ring at 1.2024 s: 2.9e-5 J estimated, 1.5e-4 J lost); the step is now
+/// taken again as a restart's backward-Euler step, which books it (docs/physics.md §6.5).
+/// On this coarse 32-element ring the first rod turn's in-step engagement is mild: the
+/// balance is 4.0e-4 with or without the restart, so the test asserts that the restart
+/// happens and the ledger closes; the discriminating measurement is on the bundled cases
+/// (paper-rate test2-ring with added mass: 9.1e-3 without, 5.6e-4 with).
+#[test]
+fn a_cable_engaged_inside_a_step_with_added_mass_is_booked_by_a_restart() {
+    let mut p = coarse_params(32);
+    p.added_mass = Some(AddedMassParams { modes: 4 });
+    p.contact = crate::structure::contact::ContactParams::default();
+    p.integrator.time_step = 2e-3;
+    p.integrator.error_tolerance = Some(3e-5);
+    let mut model = CoupledModel::try_new(p).unwrap();
+    let rod_turn = std::f64::consts::TAU / model.params().rod.angular_velocity.abs();
+    while model.state().time < rod_turn + 0.1 {
+        model.advance_at_most(2e-3).unwrap();
+    }
+    let info = model.info();
+    println!(
+        "rod turn at {rod_turn:.3} s; in-step restarts {}, largest relative balance errors {:.3e} \
+         (ground {:.3e})",
+        info.in_step_restarts,
+        info.max_relative_energy_balance_error,
+        info.max_relative_energy_balance_error_ground
+    );
+    assert!(info.in_step_restarts >= 1, "an engagement inside a step");
+    assert!(
+        info.max_relative_energy_balance_error < 1e-3
+            && info.max_relative_energy_balance_error_ground < 1e-3,
+        "{info:?}"
+    );
+}
