@@ -20,9 +20,10 @@
 //!   segment). Both surfaces' nodes are tested against the other's segments (two passes):
 //!   with one pass the master side's nodes poked through the slave segments at the attachment
 //!   tips by up to 0.5 mm. Where nodes face nodes, or along a flat contact, the two passes give
-//!   redundant pairs; a small compliance `ε` (`g + ε λ ≥ 0`, ε = 1e-3 of the wall's
+//!   redundant pairs; a small compliance `ε` on the step's force increment
+//!   (`g + ε (λ − λ_n) ≥ 0`, λ_n the force at the step's start, ε = 1e-3 of the wall's
 //!   through-thickness compliance, about 1e-6 m/N) keeps their multipliers solvable and
-//!   shares the force between them. Segments within `neighbour_skip` of the node are skipped
+//!   shares each increment between them. Segments within `neighbour_skip` of the node are skipped
 //!   (the surface's own continuation).
 //! - **Outer face**: the same on the outer surface, `p_i = x_i − (h/2) n(ψ_i)`, touched from
 //!   the outer water with the normal `−ν`: the two flanks of a notch at a pulled attachment
