@@ -67,9 +67,10 @@ pub struct ContactParams {
     /// Default 0.02 h. Valid: > 0.
     pub penetration_tolerance: f64,
     /// Compliance of a wall-on-wall pair as a fraction of the wall's through-thickness
-    /// compliance h/(E L w) over one element (−): `g + ε λ ≥ 0`. It keeps the redundant pairs
-    /// of a two-sided contact (each surface's nodes against the other's segments) solvable.
-    /// Default 1e-3 (ε ≈ 1e-6 m/N for the robot: a 1 N force leaves 1 µm). Valid: > 0.
+    /// compliance h/(E L w) over one element (−): `g + ε (λ − λ_n) ≥ 0`, λ_n the force at the
+    /// step's start. It keeps the redundant pairs of a two-sided contact (each surface's nodes
+    /// against the other's segments) solvable. Default 1e-3 (ε ≈ 1e-6 m/N for the robot: a
+    /// 1 N increment in a step leaves 1 µm). Valid: > 0.
     pub compliance_fraction: f64,
 }
 
