@@ -20,10 +20,17 @@
 //!   segment). Both surfaces' nodes are tested against the other's segments (two passes):
 //!   with one pass the master side's nodes poked through the slave segments at the attachment
 //!   tips by up to 0.5 mm. Where nodes face nodes, or along a flat contact, the two passes give
-//!   redundant pairs; a small compliance `ε` (`g + ε λ ≥ 0`, ε = 1e-3 of the wall's
+//!   redundant pairs; a small compliance `ε` on the step's force increment
+//!   (`g + ε (λ − λ_n) ≥ 0`, λ_n the force at the step's start, ε = 1e-3 of the wall's
 //!   through-thickness compliance, about 1e-6 m/N) keeps their multipliers solvable and
-//!   shares the force between them. Segments within `neighbour_skip` of the node are skipped
+//!   shares each increment between them. Segments within `neighbour_skip` of the node are skipped
 //!   (the surface's own continuation).
+//! - **Outer face**: the same on the outer surface, `p_i = x_i − (h/2) n(ψ_i)`, touched from
+//!   the outer water with the normal `−ν`: the two flanks of a notch at a pulled attachment
+//!   meet there. Without it the flanks passed through each other from outside (test 4 at 2π f
+//!   with the water's added mass, t = 6.21 s: mid-surfaces crossed by 2.8 mm), until the
+//!   inner-face scan read the crossed flank as a node 2.4-2.5 mm behind the other's inner
+//!   face, a penetration no step cut could undo (docs/physics.md §4.10).
 //!
 //! Each pair is a unilateral constraint like a cable: `g ≥ 0`, contact force `λ ≥ 0` (N, on the
 //! slice), `λ g = 0`, `λ` the Lagrange multiplier of `ℒ = Π − λ g`. An active pair contributes
@@ -60,9 +67,10 @@ pub struct ContactParams {
     /// Default 0.02 h. Valid: > 0.
     pub penetration_tolerance: f64,
     /// Compliance of a wall-on-wall pair as a fraction of the wall's through-thickness
-    /// compliance h/(E L w) over one element (−): `g + ε λ ≥ 0`. It keeps the redundant pairs
-    /// of a two-sided contact (each surface's nodes against the other's segments) solvable.
-    /// Default 1e-3 (ε ≈ 1e-6 m/N for the robot: a 1 N force leaves 1 µm). Valid: > 0.
+    /// compliance h/(E L w) over one element (−): `g + ε (λ − λ_n) ≥ 0`, λ_n the force at the
+    /// step's start. It keeps the redundant pairs of a two-sided contact (each surface's nodes
+    /// against the other's segments) solvable. Default 1e-3 (ε ≈ 1e-6 m/N for the robot: a
+    /// 1 N increment in a step leaves 1 µm). Valid: > 0.
     pub compliance_fraction: f64,
 }
 
@@ -105,17 +113,40 @@ impl Default for ContactParams {
     }
 }
 
+/// Which face of the wall a surface pair's node and segment lie on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Face {
+    /// The chamber side, `p = x + (h/2) n`, touched from the chamber.
+    Inner,
+    /// The outer water's side, `p = x − (h/2) n`, touched from outside: the two flanks of a
+    /// notch at a pulled attachment meet there.
+    Outer,
+}
+
+impl Face {
+    /// Offset `z` of the face's points along the section normal `n` (m), for thickness `h`.
+    pub fn offset(self, h: f64) -> f64 {
+        match self {
+            Face::Inner => 0.5 * h,
+            Face::Outer => -0.5 * h,
+        }
+    }
+}
+
 /// What a node touches.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Target {
-    /// The rigid core.
+    /// The rigid core (with the node's inner-surface point).
     Core,
-    /// The inner-surface segment from node `start` to the next, at parameter `s` with the
-    /// chamber-side normal `normal` (both held fixed over a step).
+    /// The segment of face `face` from node `start` to the next, at parameter `s` with the
+    /// normal `normal` on the side it is touched from (the chamber side for the inner face,
+    /// the water side for the outer; both held fixed over a step); the node's point is on the
+    /// same face.
     Surface {
         start: usize,
         s: f64,
         normal: [f64; 2],
+        face: Face,
     },
 }
 
@@ -129,31 +160,58 @@ pub struct ContactPair {
 impl ContactPair {
     /// Identity across re-projections: the node and the kind of target (a node sliding onto
     /// the next segment stays the same pair, keeping its force and active flag).
-    pub fn key(&self) -> (usize, bool) {
-        (self.node, matches!(self.target, Target::Core))
+    pub fn key(&self) -> (usize, Option<Face>) {
+        match self.target {
+            Target::Core => (self.node, None),
+            Target::Surface { face, .. } => (self.node, Some(face)),
+        }
+    }
+
+    /// The face the pair's node point lies on (the inner one for the core).
+    pub fn face(&self) -> Face {
+        match self.target {
+            Target::Core => Face::Inner,
+            Target::Surface { face, .. } => face,
+        }
     }
 }
 
-/// Inner-surface point of node `i` and the section normal there.
-fn surface_point(ring: &RingModel, q: &[f64], i: usize) -> ([f64; 2], [f64; 2]) {
-    let z = 0.5 * ring.section.thickness;
+/// Point of node `i` on face `face` and the face's normal there, pointing away from the wall
+/// (into the chamber for the inner face, into the outer water for the outer).
+fn face_point(ring: &RingModel, q: &[f64], i: usize, face: Face) -> ([f64; 2], [f64; 2]) {
+    let z = face.offset(ring.section.thickness);
     let psi = ring.node_tangent_angles[i] + q[3 * i + 2];
     let n = [-psi.sin(), psi.cos()];
-    ([q[3 * i] + z * n[0], q[3 * i + 1] + z * n[1]], n)
+    let sign = z.signum();
+    (
+        [q[3 * i] + z * n[0], q[3 * i + 1] + z * n[1]],
+        [sign * n[0], sign * n[1]],
+    )
+}
+
+/// Inner-surface point of node `i` and the section normal there.
+#[cfg(test)]
+fn surface_point(ring: &RingModel, q: &[f64], i: usize) -> ([f64; 2], [f64; 2]) {
+    face_point(ring, q, i, Face::Inner)
 }
 
 /// Gap of `pair` at state `q` with its held geometry (m).
 pub fn gap(ring: &RingModel, params: &ContactParams, q: &[f64], pair: &ContactPair) -> f64 {
-    let (p, _) = surface_point(ring, q, pair.node);
+    let (p, _) = face_point(ring, q, pair.node, pair.face());
     match pair.target {
         Target::Core => {
             let c = params.core_centre;
             (p[0] - c[0]).hypot(p[1] - c[1]) - params.core_radius.unwrap_or(0.0)
         }
-        Target::Surface { start, s, normal } => {
+        Target::Surface {
+            start,
+            s,
+            normal,
+            face,
+        } => {
             let n = ring.n_nodes();
-            let (a, _) = surface_point(ring, q, start);
-            let (b, _) = surface_point(ring, q, (start + 1) % n);
+            let (a, _) = face_point(ring, q, start, face);
+            let (b, _) = face_point(ring, q, (start + 1) % n, face);
             let m = [(1.0 - s) * a[0] + s * b[0], (1.0 - s) * a[1] + s * b[1]];
             normal[0] * (p[0] - m[0]) + normal[1] * (p[1] - m[1])
         }
@@ -172,8 +230,32 @@ pub fn neighbour_skip(ring: &RingModel) -> usize {
 /// projection only in a corner's dead zone) when that segment's gap is below `max_gap`; in
 /// node order, core first; surface pairs from both sides (module docs).
 pub fn scan(ring: &RingModel, params: &ContactParams, q: &[f64], max_gap: f64) -> Vec<ContactPair> {
+    let mut pairs = Vec::new();
+    if let Some(r) = params.core_radius {
+        let c = params.core_centre;
+        for i in 0..ring.n_nodes() {
+            let (p, _) = face_point(ring, q, i, Face::Inner);
+            if (p[0] - c[0]).hypot(p[1] - c[1]) - r < max_gap {
+                pairs.push(ContactPair {
+                    node: i,
+                    target: Target::Core,
+                });
+            }
+        }
+    }
+    if params.self_contact {
+        for face in [Face::Inner, Face::Outer] {
+            scan_face(ring, q, max_gap, face, &mut pairs);
+        }
+    }
+    pairs.sort_by_key(ContactPair::key);
+    pairs
+}
+
+/// The surface pairs of face `face` at `q` closer than `max_gap` into `pairs` ([`scan`]).
+fn scan_face(ring: &RingModel, q: &[f64], max_gap: f64, face: Face, pairs: &mut Vec<ContactPair>) {
     let n = ring.n_nodes();
-    let points: Vec<([f64; 2], [f64; 2])> = (0..n).map(|i| surface_point(ring, q, i)).collect();
+    let points: Vec<([f64; 2], [f64; 2])> = (0..n).map(|i| face_point(ring, q, i, face)).collect();
     let h = ring.section.thickness;
     let skip = neighbour_skip(ring);
     // Segment boxes widened by the detection distance, sorted by their left edge, so each node
@@ -197,20 +279,7 @@ pub fn scan(ring: &RingModel, params: &ContactParams, q: &[f64], max_gap: f64) -
     // instead of at the first box: O(log N) per node, not O(N), and the same boxes in the same
     // order reach the tests below.
     let widest = boxes.iter().fold(0.0_f64, |w, b| w.max(b.1 - b.0));
-    let mut pairs = Vec::new();
     for (i, &(p, _)) in points.iter().enumerate() {
-        if let Some(r) = params.core_radius {
-            let c = params.core_centre;
-            if (p[0] - c[0]).hypot(p[1] - c[1]) - r < max_gap {
-                pairs.push(ContactPair {
-                    node: i,
-                    target: Target::Core,
-                });
-            }
-        }
-        if !params.self_contact {
-            continue;
-        }
         let mut best: Option<(f64, f64, ContactPair)> = None;
         let first = boxes.partition_point(|b| b.0 < p[0] - 2.0 * widest);
         for &(x0, x1, y0, y1, j) in &boxes[first..] {
@@ -246,7 +315,11 @@ pub fn scan(ring: &RingModel, params: &ContactParams, q: &[f64], max_gap: f64) -
             if (raw > 1.0 && beyond(j + 1) > 0.0) || (raw < 0.0 && beyond(j + n - 1) < 1.0) {
                 continue;
             }
-            let s = raw.clamp(0.0, 1.0);
+            let s = if (0.0..=1.0).contains(&raw) {
+                normal_projection(p, a, t, na, nb).unwrap_or(raw)
+            } else {
+                raw.clamp(0.0, 1.0)
+            };
             let nu = [(1.0 - s) * na[0] + s * nb[0], (1.0 - s) * na[1] + s * nb[1]];
             let norm = nu[0].hypot(nu[1]);
             if norm < 1e-6 {
@@ -270,6 +343,7 @@ pub fn scan(ring: &RingModel, params: &ContactParams, q: &[f64], max_gap: f64) -
                             start: j,
                             s,
                             normal,
+                            face,
                         },
                     },
                 ));
@@ -281,7 +355,59 @@ pub fn scan(ring: &RingModel, params: &ContactParams, q: &[f64], max_gap: f64) -
             }
         }
     }
-    pairs
+}
+
+/// The parameter `s ∈ [0, 1]` at which the point `p` lies on the line through the segment
+/// point `a + s t` along the interpolated normal `(1 − s) na + s nb`, the root of
+/// `(p − a − s t) × ((1 − s) na + s nb) = 0` nearest the chord's foot; `None` when no root
+/// lies on the segment.
+///
+/// The gap is measured along the interpolated normal, so this, not the chord's orthogonal
+/// foot, is the `s` at which a point's gap does not depend on the projection to first
+/// order: where the nodal normals lean against the chord (the outer face at a tight fold, the
+/// section rotated against the chord by shear), the orthogonal foot moved the measured gap by
+/// `L Δs sin β` as a node slid (test4-ring with added mass at 8.79 s: a node on the core,
+/// its outer face sliding by Δs = 0.07 along a segment whose normals lean by β ≈ 25°, held
+/// gap 6e-11 m, freshly projected −1.2e-4 m, a penetration no step cut could undo).
+fn normal_projection(
+    p: [f64; 2],
+    a: [f64; 2],
+    t: [f64; 2],
+    na: [f64; 2],
+    nb: [f64; 2],
+) -> Option<f64> {
+    let cross = |u: [f64; 2], v: [f64; 2]| u[0] * v[1] - u[1] * v[0];
+    let d = [p[0] - a[0], p[1] - a[1]];
+    let dn = [nb[0] - na[0], nb[1] - na[1]];
+    // c0 + c1 s + c2 s² = 0.
+    let (c0, c1, c2) = (cross(d, na), cross(d, dn) - cross(t, na), -cross(t, dn));
+    let scale = c0.abs().max(c1.abs()).max(c2.abs());
+    if scale == 0.0 {
+        return None;
+    }
+    let roots: Vec<f64> = if c2.abs() <= 1e-12 * scale {
+        if c1 == 0.0 {
+            return None;
+        }
+        vec![-c0 / c1]
+    } else {
+        let disc = c1 * c1 - 4.0 * c2 * c0;
+        if disc < 0.0 {
+            return None;
+        }
+        // The root without cancellation, and the other from the product c0/c2.
+        let q = -0.5 * (c1 + c1.signum() * disc.sqrt());
+        if q == 0.0 {
+            vec![0.0]
+        } else {
+            vec![q / c2, c0 / q]
+        }
+    };
+    let foot = (d[0] * t[0] + d[1] * t[1]) / (t[0] * t[0] + t[1] * t[1]);
+    roots
+        .into_iter()
+        .filter(|s| (0.0..=1.0).contains(s))
+        .min_by(|x, y| (x - foot).abs().total_cmp(&(y - foot).abs()))
 }
 
 /// The tracked pairs and their active flags.
@@ -315,7 +441,7 @@ impl ContactSet {
                 pairs.push(fresh.unwrap_or(*pair));
             }
         }
-        pairs.sort_by_key(|p| (p.node, !matches!(p.target, Target::Core)));
+        pairs.sort_by_key(ContactPair::key);
         let old: Vec<Option<usize>> = pairs
             .iter()
             .map(|p| self.pairs.iter().position(|o| o.key() == p.key()))
@@ -368,6 +494,9 @@ struct Piece {
     pair: usize,
     node: usize,
     law: PieceLaw,
+    /// Offset of the node's point along its section normal (m): +h/2 on the inner face,
+    /// −h/2 on the outer.
+    offset: f64,
     /// The first piece of its pair carries the pinning row of an inactive pair and the
     /// compliance of an active one.
     first: bool,
@@ -385,6 +514,9 @@ pub struct ContactKernel<'a> {
     ring: &'a RingModel,
     pieces: Vec<Piece>,
     multiplier_offset: usize,
+    /// λ̄ of every pair (N): the compliance acts on `λ − λ̄` (zeros unless
+    /// [`Self::with_reference_forces`]).
+    reference_forces: Vec<f64>,
 }
 
 impl<'a> ContactKernel<'a> {
@@ -406,11 +538,17 @@ impl<'a> ContactKernel<'a> {
                         centre: params.core_centre,
                         radius: params.core_radius.unwrap_or(0.0),
                     },
+                    offset: Face::Inner.offset(ring.section.thickness),
                     first: true,
                     active,
                     compliance: 0.0,
                 }),
-                Target::Surface { start, s, normal } => {
+                Target::Surface {
+                    start,
+                    s,
+                    normal,
+                    face,
+                } => {
                     let weighted = |c: f64| PieceLaw::Linear {
                         weight: [c * normal[0], c * normal[1]],
                     };
@@ -423,6 +561,7 @@ impl<'a> ContactKernel<'a> {
                             pair: k,
                             node,
                             law: weighted(c),
+                            offset: face.offset(ring.section.thickness),
                             first,
                             active,
                             compliance,
@@ -435,13 +574,30 @@ impl<'a> ContactKernel<'a> {
             ring,
             pieces,
             multiplier_offset,
+            reference_forces: vec![0.0; set.len()],
         }
+    }
+
+    /// The compliance of a wall pair acting on the change of its force from `forces` (N, one
+    /// per pair; the forces at the start of the step): `g + ε (λ − λ̄) ≥ 0`, a proximal
+    /// regularisation. It still makes the redundant pairs solvable and shares each step's
+    /// increment between them, but a held force no longer leaves the penetration ε λ: with the
+    /// water's added mass an outer pair of test4-ring at 2π f carried 112 N at 17.1 s, and
+    /// ε λ = 9.9e-5 m reached the penetration tolerance (docs/physics.md §4.10).
+    pub fn with_reference_forces(mut self, forces: &[f64]) -> Self {
+        assert_eq!(
+            forces.len(),
+            self.reference_forces.len(),
+            "one reference force per contact pair"
+        );
+        self.reference_forces.copy_from_slice(forces);
+        self
     }
 
     /// g_a, ∇g_a (3) and ∇²g_a (3×3 row-major) of piece `e` at its node's `(x, y, θ)`.
     fn piece_gap(&self, e: usize, local: &[f64]) -> Result<(f64, [f64; 3], [f64; 9]), KernelError> {
         let piece = &self.pieces[e];
-        let z = 0.5 * self.ring.section.thickness;
+        let z = piece.offset;
         let psi = self.ring.node_tangent_angles[piece.node] + local[2];
         let (sin, cos) = psi.sin_cos();
         let p = [local[0] - z * sin, local[1] + z * cos];
@@ -507,7 +663,9 @@ impl ElementKernel for ContactKernel<'_> {
         let lambda = local[3];
         Ok(if piece.active {
             let own = if piece.first { piece.compliance } else { 0.0 };
-            -lambda * self.piece_gap(element, local)?.0 - 0.5 * own * lambda * lambda
+            let reference = self.reference_forces[piece.pair];
+            -lambda * self.piece_gap(element, local)?.0
+                - 0.5 * own * (lambda - reference) * (lambda - reference)
         } else if piece.first {
             -0.5 * INACTIVE_COMPLIANCE * lambda * lambda
         } else {
@@ -558,7 +716,7 @@ impl ElementKernel for ContactKernel<'_> {
             }
             force[3] = -g;
             if piece.first {
-                force[3] -= piece.compliance * lambda;
+                force[3] -= piece.compliance * (lambda - self.reference_forces[piece.pair]);
                 stiffness[15] = -piece.compliance;
             }
         } else if piece.first {
@@ -667,22 +825,48 @@ mod tests {
             detection_distance: 0.01,
             ..ContactParams::for_thickness(h)
         };
-        let pairs = scan(&ring, &params, &q, 0.02);
+        let mut pairs = scan(&ring, &params, &q, 0.02);
         let surface = pairs
             .iter()
-            .filter(|p| matches!(p.target, Target::Surface { .. }))
+            .filter(|p| {
+                matches!(
+                    p.target,
+                    Target::Surface {
+                        face: Face::Inner,
+                        ..
+                    }
+                )
+            })
             .count();
-        let core = pairs.len() - surface;
+        let core = pairs
+            .iter()
+            .filter(|p| matches!(p.target, Target::Core))
+            .count();
         assert!(
             surface >= 4 && core >= 4,
             "{surface} surface and {core} core pairs"
         );
+        // Outer-face pairs (the branch with the point at −h/2 along the normal): the kernel
+        // does not care whether the geometry is one the scan would find.
+        for i in [3, 11, 20] {
+            pairs.push(ContactPair {
+                node: i,
+                target: Target::Surface {
+                    start: (i + n / 2) % n,
+                    s: 0.3,
+                    normal: face_point(&ring, &q, (i + n / 2) % n, Face::Outer).1,
+                    face: Face::Outer,
+                },
+            });
+        }
         let set = ContactSet {
             active: (0..pairs.len()).map(|k| k % 3 != 2).collect(),
             pairs,
         };
         let offset = 3 * n;
-        let kernel = ContactKernel::new(&ring, &params, &set, offset);
+        let reference: Vec<f64> = (0..set.len()).map(|k| 0.05 * k as f64).collect();
+        let kernel =
+            ContactKernel::new(&ring, &params, &set, offset).with_reference_forces(&reference);
         let mut state = q.clone();
         state.extend((0..set.len()).map(|k| 0.3 + 0.1 * k as f64));
         let steps: Vec<f64> = (0..state.len())
@@ -719,7 +903,16 @@ mod tests {
         let top = 16; // node at 90°
         let pair = pairs
             .iter()
-            .find(|p| p.node == top && matches!(p.target, Target::Surface { .. }))
+            .find(|p| {
+                p.node == top
+                    && matches!(
+                        p.target,
+                        Target::Surface {
+                            face: Face::Inner,
+                            ..
+                        }
+                    )
+            })
             .expect("the top node sees the bottom surface");
         let g = gap(&ring, &params, &q, pair);
         // Along the interpolated nodal normal the gap is the distance across to second order
@@ -729,11 +922,179 @@ mod tests {
         // redundant where nodes face nodes; the compliance keeps them solvable).
         let bottom = pairs
             .iter()
-            .find(|p| p.node == 48 && matches!(p.target, Target::Surface { .. }))
+            .find(|p| {
+                p.node == 48
+                    && matches!(
+                        p.target,
+                        Target::Surface {
+                            face: Face::Inner,
+                            ..
+                        }
+                    )
+            })
             .expect("the bottom node sees the top surface");
         assert!((gap(&ring, &params, &q, bottom) - g).abs() < 1e-9);
         let (smallest, _) = smallest_gap(&ring, &params, &q, 2.0 * h).expect("pairs");
         assert!(smallest <= g, "{smallest} vs {g}");
+    }
+
+    /// A slot at the bottom of the ring (nodes 44-52: an attachment pulled up into the
+    /// chamber), its flanks the mid-surfaces x = ∓d: the outer faces, x = ∓(d − h/2), face
+    /// each other across the slot's water, the inner faces look away. With `d` below h/2 the
+    /// outer faces overlap (the flanks pass through each other from outside, as measured in
+    /// test 4 at 2π f with the water's added mass, docs/physics.md §4.10).
+    fn slot(ring: &RingModel, d: f64) -> Vec<f64> {
+        let mut q = ring.reference_state();
+        let top = 48;
+        for k in 0..=4_usize {
+            let y = -0.012 - 0.004 * k as f64;
+            for (node, x, direction) in [
+                (top - k, -d, std::f64::consts::FRAC_PI_2),
+                (top + k, d, -std::f64::consts::FRAC_PI_2),
+            ] {
+                q[3 * node] = x;
+                q[3 * node + 1] = y;
+                q[3 * node + 2] = direction - ring.node_tangent_angles[node];
+            }
+        }
+        q
+    }
+
+    #[test]
+    fn the_outer_faces_of_a_slot_meet_and_their_overlap_is_a_penetration() {
+        let ring = ring(64);
+        let h = ring.section.thickness;
+        let params = ContactParams {
+            core_radius: None,
+            ..ContactParams::for_thickness(h)
+        };
+        let outer_pair = |q: &[f64], node: usize| {
+            scan(&ring, &params, q, params.detection_distance)
+                .into_iter()
+                .find(|p| p.node == node && p.face() == Face::Outer)
+        };
+        // Outer faces 1 mm apart across the slot, from both sides.
+        let d = 0.5 * h + 0.0005;
+        let q = slot(&ring, d);
+        for (node, other) in [(46, 50), (50, 46)] {
+            let pair = outer_pair(&q, node).expect("the flank sees the other flank's outer face");
+            let Target::Surface { start, .. } = pair.target else {
+                panic!("a surface pair");
+            };
+            assert!(start.abs_diff(other) <= 1, "{pair:?}");
+            let g = gap(&ring, &params, &q, &pair);
+            assert!((g - (2.0 * d - h)).abs() < 1e-9, "gap {g}");
+        }
+        // The flanks crossed by 1 mm from outside: the inner faces are 2d + h apart and see
+        // nothing; the outer ones report the overlap.
+        let d = 0.5 * h - 0.0005;
+        let q = slot(&ring, d);
+        let (g, pair) = smallest_gap(&ring, &params, &q, 0.0).expect("a penetration");
+        assert_eq!(pair.face(), Face::Outer, "{pair:?}");
+        assert!((g - (2.0 * d - h)).abs() < 1e-9, "gap {g}");
+        let inner_only = scan(&ring, &params, &q, 0.0)
+            .into_iter()
+            .filter(|p| p.face() == Face::Inner)
+            .count();
+        assert_eq!(inner_only, 0);
+    }
+
+    /// A node over a segment whose nodal normals lean against the chord (sections rotated by
+    /// 0.4 rad, as at a tight fold): the scan's gap is the distance along the interpolated
+    /// normal at which the node was placed, whatever the chord's orthogonal foot says, so that
+    /// it does not jump as the node slides (the chord's foot measured it 1e-4 m off).
+    #[test]
+    fn the_gap_is_measured_along_the_normal_through_the_node() {
+        let ring = ring(64);
+        let h = ring.section.thickness;
+        let params = ContactParams {
+            core_radius: None,
+            ..ContactParams::for_thickness(h)
+        };
+        let (top, start) = (16, 47);
+        let mut q = ellipse(&ring, 0.04, 0.006, |i| {
+            if (44..=52).contains(&i) {
+                0.4
+            } else {
+                0.0
+            }
+        });
+        let (a, na) = surface_point(&ring, &q, start);
+        let (b, nb) = surface_point(&ring, &q, start + 1);
+        let (s, g) = (0.3, 0.001);
+        let nu = [(1.0 - s) * na[0] + s * nb[0], (1.0 - s) * na[1] + s * nb[1]];
+        let norm = nu[0].hypot(nu[1]);
+        let target = [
+            (1.0 - s) * a[0] + s * b[0] + g * nu[0] / norm,
+            (1.0 - s) * a[1] + s * b[1] + g * nu[1] / norm,
+        ];
+        let (p, _) = surface_point(&ring, &q, top);
+        q[3 * top] += target[0] - p[0];
+        q[3 * top + 1] += target[1] - p[1];
+        let pair = scan(&ring, &params, &q, params.detection_distance)
+            .into_iter()
+            .find(|p| p.node == top && p.face() == Face::Inner)
+            .expect("the top node sees the bottom surface");
+        let Target::Surface {
+            start: j, s: found, ..
+        } = pair.target
+        else {
+            panic!("a surface pair");
+        };
+        assert_eq!(j, start);
+        assert!((found - s).abs() < 1e-9, "s = {found}");
+        let measured = gap(&ring, &params, &q, &pair);
+        assert!((measured - g).abs() < 1e-12, "gap {measured}");
+    }
+
+    /// The compliance acts on the change of the force over the step: an active wall pair
+    /// whose force stays at its start-of-step value λ̄ enforces g = 0 exactly, however large
+    /// λ̄ (with ε λ it kept 9.9e-5 m at 112 N, the penetration tolerance).
+    #[test]
+    fn a_held_contact_force_leaves_no_compliance_penetration() {
+        let ring = ring(64);
+        let h = ring.section.thickness;
+        let params = ContactParams {
+            core_radius: None,
+            ..ContactParams::for_thickness(h)
+        };
+        let q = ellipse(&ring, 0.04, 0.004, |_| 0.0);
+        let pair = scan(&ring, &params, &q, 2.0 * h)
+            .into_iter()
+            .find(|p| p.node == 16 && p.face() == Face::Inner)
+            .expect("the top node sees the bottom surface");
+        let g = gap(&ring, &params, &q, &pair);
+        let set = ContactSet {
+            pairs: vec![pair],
+            active: vec![true],
+        };
+        let lambda = 112.0;
+        let row = |reference: f64| {
+            let kernel =
+                ContactKernel::new(&ring, &params, &set, 0).with_reference_forces(&[reference]);
+            // The pair's row: the sum over its pieces (one per node the gap involves).
+            let mut row = 0.0;
+            for e in 0..kernel.n_elements() {
+                let mut dofs = [0; 4];
+                kernel.local_dofs_into(e, &mut dofs);
+                let local = [q[dofs[0]], q[dofs[1]], q[dofs[2]], lambda];
+                let mut force = [0.0; 4];
+                kernel
+                    .internal_force_into(e, &local, &mut force)
+                    .expect("finite");
+                row += force[3];
+            }
+            row
+        };
+        // Row −g − ε (λ − λ̄): at λ̄ = λ the constraint is g = 0.
+        assert!((row(lambda) + g).abs() < 1e-15, "{} vs {g}", row(lambda));
+        let eps = wall_compliance(&ring, &params);
+        assert!(
+            (row(0.0) - (-g - eps * lambda)).abs() < 1e-15,
+            "{}",
+            row(0.0)
+        );
+        assert!(eps * lambda > 0.5 * params.penetration_tolerance);
     }
 
     /// Whether segments (a, b) and (c, d) cross (proper intersection).
@@ -800,6 +1161,7 @@ mod tests {
                 start: notch - 1,
                 s: 1.0,
                 normal: surface_point(&ring, &q, notch).1,
+                face: Face::Inner,
             },
         };
         let g_behind = gap(&ring, &params, &q, &behind);
@@ -808,19 +1170,41 @@ mod tests {
         let pairs = scan(&ring, &params, &q, params.detection_distance);
         let facing = pairs
             .iter()
-            .find(|p| p.node == top && matches!(p.target, Target::Surface { .. }))
+            .find(|p| {
+                p.node == top
+                    && matches!(
+                        p.target,
+                        Target::Surface {
+                            face: Face::Inner,
+                            ..
+                        }
+                    )
+            })
             .expect("the top node sees the flank");
         assert!(
             matches!(facing.target, Target::Surface { start, .. } if start == notch),
             "{facing:?}"
         );
-        // Measured along the interpolated nodal normal ν at the foot (s = 1/2): d ν·n_flank.
+        // Measured along the interpolated nodal normal through the node: p − m(s) ∥ ν(s).
+        let Target::Surface { s: sf, .. } = facing.target else {
+            panic!("a surface pair");
+        };
         let (na, nb) = (
             surface_point(&ring, &q, notch).1,
             surface_point(&ring, &q, notch + 1).1,
         );
-        let nu = [na[0] + nb[0], na[1] + nb[1]];
-        let expected = d * (nu[0] * normal[0] + nu[1] * normal[1]) / nu[0].hypot(nu[1]);
+        let nu = [
+            (1.0 - sf) * na[0] + sf * nb[0],
+            (1.0 - sf) * na[1] + sf * nb[1],
+        ];
+        let m = [(1.0 - sf) * a[0] + sf * b[0], (1.0 - sf) * a[1] + sf * b[1]];
+        let (p, _) = surface_point(&ring, &q, top);
+        let r = [p[0] - m[0], p[1] - m[1]];
+        assert!(
+            (r[0] * nu[1] - r[1] * nu[0]).abs() < 1e-12,
+            "{r:?} not along {nu:?}"
+        );
+        let expected = (r[0] * nu[0] + r[1] * nu[1]) / nu[0].hypot(nu[1]);
         let g = gap(&ring, &params, &q, facing);
         assert!(
             (g - expected).abs() < 1e-9 * d && g > 0.9 * d,
