@@ -265,7 +265,7 @@ impl<'a> DynamicWallSolver<'a> {
         }
         if let Some(t) = loads.tensions {
             let t0 = t(0.0);
-            if t0.len() != loads.cables.len() || t0.iter().any(|&ti| !(ti >= 0.0)) {
+            if t0.len() != loads.cables.len() || t0.iter().any(|&ti| ti.is_nan() || ti < 0.0) {
                 return Err(DynamicError::Invalid(format!(
                     "prescribed tensions {t0:?} for {} cables: one non-negative tension each",
                     loads.cables.len()

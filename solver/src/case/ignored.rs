@@ -253,25 +253,17 @@ pub(crate) fn ignored(case: &Case, present: &[String]) -> Vec<(String, String)> 
             "read only with body.added_mass = \"coefficient\"".into(),
         );
     }
-    if analysis == AnalysisKind::DynamicWall
-        && case.dynamic_wall.programme == Some(WallProgramme::Tensions)
-    {
-        for k in [
-            "contraction",
-            "pull_time",
-            "hold_time",
-            "release_time",
-            "period",
-        ] {
-            key(
-                &format!("dynamic_wall.{k}"),
-                "programme = \"tensions\" prescribes the tensions, not a contraction".into(),
-            );
+    // The pull-release keys under a programme that has no pull-release.
+    let not_pull_release = match case.dynamic_wall.programme {
+        Some(WallProgramme::Rod) => {
+            Some("programme = \"rod\" follows the rod, not a pull-release programme")
         }
-    }
-    if analysis == AnalysisKind::DynamicWall
-        && case.dynamic_wall.programme == Some(WallProgramme::Rod)
-    {
+        Some(WallProgramme::Tensions) => {
+            Some("programme = \"tensions\" prescribes the tensions, not a contraction")
+        }
+        Some(WallProgramme::PullRelease) | None => None,
+    };
+    if let (AnalysisKind::DynamicWall, Some(why)) = (analysis, not_pull_release) {
         for k in [
             "contraction",
             "pull_time",
@@ -279,10 +271,7 @@ pub(crate) fn ignored(case: &Case, present: &[String]) -> Vec<(String, String)> 
             "release_time",
             "period",
         ] {
-            key(
-                &format!("dynamic_wall.{k}"),
-                "programme = \"rod\" follows the rod, not a pull-release programme".into(),
-            );
+            key(&format!("dynamic_wall.{k}"), why.into());
         }
     }
     if analysis == AnalysisKind::PrescribedVolume
