@@ -3,7 +3,7 @@
 //! - [`simulation`]: the [`Model`] trait every time-stepped analysis implements and the
 //!   [`Simulation`] driver (stop time, schedules, callbacks; steps land on scheduled times).
 //! - [`newton`]: the one Newton iteration every implicit solve runs through.
-//! - [`newmark`]: Newmark's predictors and corrector (the wall-only dynamics).
+//! - [`newmark`]: Newmark's predictors and corrector and the generalised-α method built on them (the wall-only dynamics).
 //! - [`bdf`]: the BDF2 coefficients and local-error estimate shared by every BDF2 user, and
 //!   BDF2 for small dense DAEs (the prescribed-volume fluid) on the shared Newton.
 //!
