@@ -133,7 +133,7 @@ impl Case {
         d.release_time.get_or_insert(0.01);
         d.chamber_pressure.get_or_insert(0.0);
         d.spectral_radius
-            .get_or_insert(crate::analyses::dynamic_wall::DynamicParams::default().spectral_radius);
+            .get_or_insert(crate::time::newmark::DEFAULT_SPECTRAL_RADIUS);
 
         let w = &mut self.wall;
         // Off by default until its interaction with wall contact is fixed: with both, all six

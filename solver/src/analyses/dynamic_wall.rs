@@ -101,7 +101,7 @@ impl Default for DynamicParams {
         Self {
             time_step: 1e-3,
             end_time: 1.0,
-            spectral_radius: 0.9,
+            spectral_radius: crate::time::newmark::DEFAULT_SPECTRAL_RADIUS,
             max_newton_iterations: 25,
             correction_tolerance: 1e-10,
             max_active_set_changes: 10,

@@ -32,6 +32,11 @@
 /// (α_m = α_f = ½, ā = a, bitwise): no numerical dissipation, and the multipliers of held
 /// constraints flip between two values from step to step; ρ∞ < 1 damps that Nyquist mode by
 /// ρ∞ per step.
+/// The wall-only dynamics' default spectral radius ρ∞ (docs/physics.md §4.6): the held
+/// cables' step-to-step mode decays by 0.9 per step, below 1e-6 within the 300 steps of a 3 s
+/// run at 10 ms.
+pub const DEFAULT_SPECTRAL_RADIUS: f64 = 0.9;
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GeneralisedAlpha {
     pub alpha_m: f64,
