@@ -662,7 +662,7 @@ impl CoupledModel {
             if let Some(rtol) = ip.error_tolerance {
                 let err = self.local_error(&attempt.unknowns, taken, rtol);
                 let factor = bdf::step_factor(err);
-                if err > 1.0 && taken > ip.min_time_step {
+                if rejects(err, taken, ip.min_time_step) {
                     self.info.rejected_steps += 1;
                     h = (taken * factor).max(ip.min_time_step);
                     continue;
@@ -906,5 +906,35 @@ impl CoupledModel {
                 i.max_volume_constraint_residual / i.max_expelled_volume;
         }
         Ok(())
+    }
+}
+
+/// Whether the error control rejects a step of length `taken` with the scaled error `err`:
+/// above 1, unless the step is already the shortest the control allows. A step that lands on
+/// a scheduled time may be stretched onto it by up to [`LANDING_SLACK`] relative, so a step at
+/// the floor can come out a hair longer than `min_time_step`; rejecting it retried the same
+/// stretched step for ever (test1-ring with the water's added mass at t = 32.63613 s, hung at
+/// err = 4.6).
+fn rejects(err: f64, taken: f64, min_time_step: f64) -> bool {
+    err > 1.0 && taken > min_time_step * (1.0 + LANDING_SLACK)
+}
+
+#[cfg(test)]
+mod error_control_tests {
+    use super::*;
+
+    /// A step at the floor that the landing stretched onto a scheduled time is accepted
+    /// whatever its error (it was rejected, and retried unchanged, for ever); a longer one
+    /// with an error above 1 is rejected, one with an error below 1 accepted.
+    #[test]
+    fn a_step_stretched_onto_the_floor_is_not_rejected_for_ever() {
+        let floor = 1e-5;
+        let stretched = landing_step(floor * (1.0 + 0.5 * LANDING_SLACK), floor);
+        assert!(stretched > floor, "the landing stretches the step");
+        assert!(!rejects(4.6, stretched, floor));
+        assert!(!rejects(4.6, floor, floor));
+        assert!(rejects(4.6, floor * (1.0 + 2.0 * LANDING_SLACK), floor));
+        assert!(rejects(1.0 + 1e-12, 2.0 * floor, floor));
+        assert!(!rejects(1.0, 2.0 * floor, floor));
     }
 }
