@@ -135,3 +135,59 @@ fn the_contact_force_on_the_core_converges_with_the_mesh() {
     // The 256-element force within 0.1 % of the extrapolated one (measured 0.066 %).
     assert!((sums[3] / extrapolated - 1.0).abs() < 1e-3);
 }
+
+/// The penetration-growth control of the error-controlled swim
+/// (`ContactParams::penetration_growth`, docs/physics.md §4.10), on the bundled test 2 at
+/// 2π f with the water's added mass, to 7 s (its first contacts are at 3.2 s; the first steps
+/// the control retakes are between 6 and 7 s). Measured independently of the model's own
+/// bookkeeping: after every accepted step, the fresh penetration of the state
+/// (`contact::smallest_gap`), against the state before. With the control no step deepens it
+/// by more than the bound, except a step at the shortest length; with the bound lifted some
+/// step does, as the held geometry lets a pair end a step on its held line with a deeper fresh
+/// gap.
+#[test]
+fn error_controlled_steps_do_not_deepen_the_penetration_beyond_the_growth_bound() {
+    use crate::coupled::{AddedMassParams, CoupledModel};
+    use crate::structure::contact::smallest_gap;
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/serchi2013/test2-ring.toml");
+    let loaded = crate::case::load(&path).expect("a bundled case");
+    let mut params = loaded.case.coupled_params();
+    params.added_mass = Some(AddedMassParams::default());
+    let bound = params.contact.penetration_growth;
+    let floor = params.integrator.min_time_step;
+    let run = |growth: f64| {
+        let mut p = params.clone();
+        p.contact.penetration_growth = growth;
+        let mut model = CoupledModel::try_new(p).expect("valid parameters");
+        let fresh = |m: &CoupledModel| {
+            let q = &m.state().unknowns[m.dofs().wall.clone()];
+            smallest_gap(m.ring(), &m.params().contact, q, 0.0).map_or(0.0, |(g, _)| (-g).max(0.0))
+        };
+        let (mut before, mut deepened, mut deepest) = (0.0, 0, 0.0_f64);
+        while model.state().time < 7.0 - 1e-9 {
+            let t0 = model.state().time;
+            model
+                .advance_at_most((7.0 - t0).min(loaded.case.time.step))
+                .expect("the step");
+            let now = fresh(&model);
+            let step = model.state().time - t0;
+            if now > before + bound * (1.0 + 1e-9) && step > floor * (1.0 + 1e-6) {
+                deepened += 1;
+            }
+            deepest = deepest.max(now);
+            before = now;
+        }
+        let info = model.info();
+        println!(
+            "growth {growth:.1e} m: {deepened} steps deepened the penetration by more than \
+             {bound:.1e} m, deepest {deepest:.2e} m, {} retakes, {} touches",
+            info.penetration_retakes, info.contact_touches
+        );
+        (deepened, info.penetration_retakes)
+    };
+    let (deepened, retakes) = run(bound);
+    assert_eq!(deepened, 0);
+    assert!(retakes > 0, "the run exercises the control");
+    let (deepened, retakes) = run(f64::INFINITY);
+    assert!(deepened > 0 && retakes == 0);
+}

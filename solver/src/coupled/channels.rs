@@ -249,6 +249,13 @@ impl Model for CoupledModel {
                 1,
                 "number of active contact pairs",
             ),
+            ch(
+                "contact/work",
+                "J",
+                1,
+                "∫ Σ λ ∇g · q̇ dt: work of the contact forces on the wall (0 for a rigid \
+                 contact; not in the balances, which it therefore burdens)",
+            ),
         ]
     }
 
@@ -310,7 +317,7 @@ impl Model for CoupledModel {
             .zip(active)
             .filter(|(_, &a)| a)
             .fold((0.0, 0.0), |(t, c), (f, _)| (t + f, c + 1.0));
-        out.extend_from_slice(&[total, count]);
+        out.extend_from_slice(&[total, count, e.contact_work]);
     }
 
     fn step_record(&self) -> StepRecord {
@@ -360,6 +367,7 @@ impl Model for CoupledModel {
             ("cut_steps", i.cut_steps as u64),
             ("full_newton_retries", i.full_newton_retries as u64),
             ("in_step_restarts", i.in_step_restarts as u64),
+            ("penetration_retakes", i.penetration_retakes as u64),
             ("active_set_changes", i.active_set_changes as u64),
             (
                 "cable_events",

@@ -97,9 +97,10 @@ fn restore_contact(r: &mut StateReader<'_>) -> Result<ContactSet, CheckpointErro
     Ok(ContactSet { pairs, active })
 }
 
-fn powers_fields(p: &mut LedgerPowers) -> [&mut f64; 12] {
+fn powers_fields(p: &mut LedgerPowers) -> [&mut f64; 13] {
     [
         &mut p.motor,
+        &mut p.contact,
         &mut p.wall_viscous,
         &mut p.fluid_dissipation,
         &mut p.jet,
@@ -114,9 +115,10 @@ fn powers_fields(p: &mut LedgerPowers) -> [&mut f64; 12] {
     ]
 }
 
-fn ledger_fields(e: &mut EnergyLedger) -> [&mut f64; 16] {
+fn ledger_fields(e: &mut EnergyLedger) -> [&mut f64; 17] {
     [
         &mut e.motor_work,
+        &mut e.contact_work,
         &mut e.wall_dissipated,
         &mut e.fluid_dissipated,
         &mut e.jet_energy,
@@ -192,6 +194,7 @@ macro_rules! info_fields {
                 &mut i.steps,
                 &mut i.cut_steps,
                 &mut i.in_step_restarts,
+                &mut i.penetration_retakes,
                 &mut i.rejected_steps,
                 &mut i.newton_iterations,
                 &mut i.active_set_changes,
@@ -347,6 +350,9 @@ impl Checkpoint for CoupledModel {
         self.state.older = older;
         self.state.restart = restart;
         self.state.energy = energy;
+        // Measured again from the restored state when first needed: the same function of the
+        // same unknowns as the accepted attempt's, so the resumed run retakes the same steps.
+        self.state_penetration = None;
         self.rates.copy_from_slice(&rates);
         self.next_step = next_step;
         self.assembler = self

@@ -227,6 +227,18 @@ impl CoupledModel {
             .valve
             .dissipation(self.fluid(fi::OPENING), self.fluid(fi::PRESSURE));
         let _ = ctx;
+        // The contact forces' power on the wall, Σ λ_k ∇g_k · q̇ over the step's active pairs
+        // with their held geometry (EnergyLedger::contact_work).
+        let forces = &self.state.unknowns[self.dofs.contacts.clone()];
+        let mut contact_power = 0.0;
+        for (k, pair) in self.state.contact.pairs.iter().enumerate() {
+            if !self.state.contact.active[k] {
+                continue;
+            }
+            for (node, g) in contact::gap_gradient(&self.ring, &self.params.contact, q, pair) {
+                contact_power += forces[k] * (0..3).map(|a| g[a] * v[3 * node + a]).sum::<f64>();
+            }
+        }
 
         // Ground frame: U times the body row, term by term (docs/physics.md §6.5). The flows'
         // positive parts are the body's own (same regularisation), so Q⁺ − Q⁻ = Q exactly.
@@ -241,6 +253,7 @@ impl CoupledModel {
         let added_mass_rate = self.body.added_mass_coefficient() * rho * inputs.chamber_volume_rate;
         Ok(LedgerPowers {
             motor,
+            contact: contact_power,
             wall_viscous: wall,
             fluid_dissipation: nozzle_loss + valve_loss,
             jet,

@@ -88,6 +88,9 @@ pub struct CoupledModel {
     pub(super) events: Vec<(f64, EventKind)>,
     /// Scratch: whether the last step attempt was shortened to a located event.
     pub(super) last_attempt_located: bool,
+    /// Fresh penetration of the current state (m; `structure::contact::smallest_gap`), the
+    /// base of `ContactParams::penetration_growth`; `None` until measured.
+    pub(super) state_penetration: Option<f64>,
 }
 
 impl CoupledModel {
@@ -232,6 +235,7 @@ impl CoupledModel {
             info: CoupledInfo::default(),
             events: Vec::new(),
             last_attempt_located: false,
+            state_penetration: None,
         };
         model.next_step = model.params.integrator.time_step;
         model.assembler = model.build_assembler()?;
@@ -336,6 +340,14 @@ impl CoupledModel {
             max_penetration_m: i.max_penetration,
             inner_surface_crossing_steps: i.inner_crossing_steps,
             outer_surface_crossing_steps: i.outer_crossing_steps,
+            contact_work_relative: {
+                let e = &self.state.energy;
+                if e.motor_work != 0.0 {
+                    e.contact_work / e.motor_work.abs()
+                } else {
+                    0.0
+                }
+            },
         }
     }
     /// Mutable state (tests set up states with slack cables, backflow, open valve).
@@ -439,12 +451,16 @@ fn check_contact(params: &CoupledParams, cables: &[Cable]) -> Result<(), Coupled
     let rp = &params.ring;
     if !(cp.detection_distance > 0.0
         && cp.penetration_tolerance > 0.0
+        && cp.penetration_growth > 0.0
         && cp.compliance_fraction > 0.0)
     {
         return Err(CoupledError::Invalid(format!(
-            "contact: detection distance ({}), penetration tolerance ({}) and compliance \
-             fraction ({}) must be > 0",
-            cp.detection_distance, cp.penetration_tolerance, cp.compliance_fraction
+            "contact: detection distance ({}), penetration tolerance ({}), penetration growth \
+             ({}) and compliance fraction ({}) must be > 0",
+            cp.detection_distance,
+            cp.penetration_tolerance,
+            cp.penetration_growth,
+            cp.compliance_fraction
         )));
     }
     let Some(r) = cp.core_radius else {

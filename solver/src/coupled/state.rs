@@ -39,6 +39,7 @@ pub struct PreviousLevel {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LedgerPowers {
     pub motor: f64,
+    pub contact: f64,
     pub wall_viscous: f64,
     pub fluid_dissipation: f64,
     pub jet: f64,
@@ -64,6 +65,11 @@ pub struct LedgerPowers {
 pub struct EnergyLedger {
     /// ∫ Σ T_i dc/dt dt: work of the rod on the cables.
     pub motor_work: f64,
+    /// ∫ Σ λ_k ∇g_k · q̇ dt: work of the contact forces on the wall (J). A rigid contact
+    /// does none; the compliance of the wall pairs and their re-projection at each step
+    /// (`structure::contact`, held geometry) do. It is in neither balance, so that the
+    /// balances show it (docs/physics.md §4.10).
+    pub contact_work: f64,
     /// ∫ f_visc · q̇ dt: Kelvin-Voigt dissipation in the wall.
     pub wall_dissipated: f64,
     /// ∫ (nozzle losses other than the jet's dynamic head + valve orifice loss) dt.
@@ -122,6 +128,7 @@ impl EnergyLedger {
             }
         };
         self.motor_work += t(a.motor, b.motor);
+        self.contact_work += t(a.contact, b.contact);
         self.wall_dissipated += t(a.wall_viscous, b.wall_viscous);
         self.fluid_dissipated += t(a.fluid_dissipation, b.fluid_dissipation);
         self.jet_energy += t(a.jet, b.jet);
@@ -236,6 +243,9 @@ pub struct CoupledInfo {
     /// BDF2 steps taken again as a restart's backward-Euler step because the active set
     /// engaged a cable or closed a contact inside them (docs/physics.md §6.5).
     pub in_step_restarts: usize,
+    /// Steps retaken shorter because they deepened the fresh contact penetration beyond
+    /// `ContactParams::penetration_growth`.
+    pub penetration_retakes: usize,
     /// Steps rejected by the local error control.
     pub rejected_steps: usize,
     pub newton_iterations: usize,

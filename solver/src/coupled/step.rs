@@ -659,6 +659,25 @@ impl CoupledModel {
             }
             let taken = attempt.context.step;
             let ip = self.params.integrator;
+            // A step that deepens the fresh penetration by more than the contact's growth
+            // bound is retaken shorter (the held geometry's residue falls as h², so the factor
+            // is a square root), down to the shortest step, where the hard tolerance of
+            // `attempt` alone applies (ContactParams::penetration_growth).
+            if ip.error_tolerance.is_some() && self.params.contact.enabled() {
+                let start = match self.state_penetration {
+                    Some(depth) => depth,
+                    None => self.penetration(&self.state.unknowns).0,
+                };
+                self.state_penetration = Some(start);
+                let allowed = start.max(0.0) + self.params.contact.penetration_growth;
+                if attempt.penetration > allowed && taken > ip.min_time_step * (1.0 + LANDING_SLACK)
+                {
+                    self.info.penetration_retakes += 1;
+                    let factor = (0.9 * (allowed / attempt.penetration).sqrt()).clamp(0.1, 0.5);
+                    h = (taken * factor).max(ip.min_time_step);
+                    continue;
+                }
+            }
             if let Some(rtol) = ip.error_tolerance {
                 let err = self.local_error(&attempt.unknowns, taken, rtol);
                 let factor = bdf::step_factor(err);
@@ -700,6 +719,7 @@ impl CoupledModel {
 
     fn accept_attempt(&mut self, attempt: Attempt) -> Result<(), CoupledError> {
         self.info.active_set_changes += attempt.active_set_changes;
+        self.state_penetration = Some(attempt.penetration);
         let event = attempt.event;
         if let Some(kind) = event {
             self.events.push((attempt.context.time, kind));

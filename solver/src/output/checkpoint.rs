@@ -29,7 +29,7 @@ use std::path::{Path, PathBuf};
 pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
 const MAGIC: &[u8] = b"softjet-checkpoint\n";
 /// Bumped whenever the layout of any model's state changes.
-pub const CHECKPOINT_VERSION: u32 = 3;
+pub const CHECKPOINT_VERSION: u32 = 4;
 
 /// A checkpoint could not be written, read or applied.
 #[derive(Debug, thiserror::Error)]

@@ -133,6 +133,10 @@ pub struct ContactSummary {
     /// Accepted steps whose outer-surface polygon crosses itself (folds in the notches at the
     /// attachments, not modelled as contact).
     pub outer_surface_crossing_steps: usize,
+    /// Work of the contact forces on the wall over the run, relative to the motor work (0 for
+    /// rigid contact; the wall pairs' compliance and per-step re-projection make it nonzero,
+    /// and since neither energy balance books it, it is part of their errors).
+    pub contact_work_relative: f64,
 }
 
 impl SwimSummary {

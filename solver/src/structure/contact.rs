@@ -66,6 +66,14 @@ pub struct ContactParams {
     /// geometry held over a step and the regularising compliance leave small residues.
     /// Default 0.02 h. Valid: > 0.
     pub penetration_tolerance: f64,
+    /// Largest fresh penetration an error-controlled step may add to the one its start state
+    /// has (m): a step that adds more is retaken shorter, as the error control retakes a
+    /// step (at the shortest step it is kept, within `penetration_tolerance`). The geometry
+    /// held over a step lets a pair that is not yet active end a step "touching" on its held
+    /// line while its fresh gap is tens of µm negative; the next steps push that out, and the
+    /// contact force works on it (docs/physics.md §4.10). Default 2e-4 h (1 µm for the robot).
+    /// Valid: > 0.
+    pub penetration_growth: f64,
     /// Compliance of a wall-on-wall pair as a fraction of the wall's through-thickness
     /// compliance h/(E L w) over one element (−): `g + ε (λ − λ_n) ≥ 0`, λ_n the force at the
     /// step's start. It keeps the redundant pairs of a two-sided contact (each surface's nodes
@@ -87,6 +95,7 @@ impl ContactParams {
             self_contact: true,
             detection_distance: 0.5 * h,
             penetration_tolerance: 0.02 * h,
+            penetration_growth: 2e-4 * h,
             compliance_fraction: 1e-3,
         }
     }
