@@ -114,9 +114,9 @@ fn table2_short_runs_match_the_stored_values() {
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
-/// The `testN-2pif` rows of docs/validation.md §6.2: status, speed (mm/s), V per cycle (ml),
-/// refill via valve (%), contact time (%), touches, max penetration (mm), energy body, energy
-/// ground.
+/// The `testN-2pif` rows of docs/validation.md §6.2 (`scripts/table2-ring`): status, end (s),
+/// speed (mm/s), V per cycle (ml), refill via valve (%), contact time (%), touches, max
+/// penetration (mm), energy body, energy ground, contact work / motor work, wall (s).
 fn documented_rows() -> Vec<(u32, Vec<String>)> {
     let text = std::fs::read_to_string(root().join("docs/validation.md")).unwrap();
     let rows: Vec<_> = text
@@ -153,17 +153,17 @@ fn table2_at_the_bundled_length_matches_the_documented_table() {
         };
         assert_eq!(s["status"], cells[0].as_str(), "test{t}: {}", s["message"]);
         for (key, col, unit) in [
-            ("mean_speed_m_per_s", 1, 1e-3),
-            ("expelled_volume_per_cycle_m3", 2, 1e-6),
+            ("mean_speed_m_per_s", 2, 1e-3),
+            ("expelled_volume_per_cycle_m3", 3, 1e-6),
         ] {
             let (got, want) = (num(&s, key), f(&cells[col]) * unit);
             check(key, got, want, (got - want).abs() <= 5e-3 * want);
         }
-        for (key, col) in [("refill_valve_fraction", 3), ("contact_time_fraction", 4)] {
+        for (key, col) in [("refill_valve_fraction", 4), ("contact_time_fraction", 5)] {
             let (got, want) = (num(&s, key), pct(&cells[col]));
             check(key, got, want, (got - want).abs() <= 0.01);
         }
-        let (got, want) = (num(&s, "contact_touches"), f(&cells[5]));
+        let (got, want) = (num(&s, "contact_touches"), f(&cells[6]));
         check(
             "contact_touches",
             got,
@@ -171,8 +171,8 @@ fn table2_at_the_bundled_length_matches_the_documented_table() {
             (got - want).abs() <= 0.05 * want,
         );
         for (key, col) in [
-            ("energy_balance_error", 7),
-            ("energy_balance_error_ground", 8),
+            ("energy_balance_error", 8),
+            ("energy_balance_error_ground", 9),
         ] {
             let (got, want) = (num(&s, key), f(&cells[col]));
             check(key, got, want, got <= 1.5 * want);
