@@ -82,6 +82,10 @@ pub struct CoupledModel {
     pub(super) factors_for: Option<(f64, Vec<CableMode>, Vec<bool>)>,
     /// Scratch: the iterate a Newton solve starts from (for its full-Newton retry).
     pub(super) newton_start: Vec<f64>,
+    /// The last penetration check's scan at the detection distance and the wall state it
+    /// scanned: an accepted attempt's end is the next step's start, whose re-projection
+    /// (`refresh_contacts`) then reuses it instead of scanning the same state again.
+    pub(super) last_scan: Option<(Vec<f64>, Vec<crate::structure::contact::ContactPair>)>,
     pub(super) last: StepDiagnostics,
     pub(super) info: CoupledInfo,
     /// Every located event: the time its step ends (s) and what switched.
@@ -230,6 +234,7 @@ impl CoupledModel {
             rates: [0.0; fi::COUNT],
             factors_for: None,
             newton_start: Vec::new(),
+            last_scan: None,
             next_step: 0.0,
             last: StepDiagnostics::default(),
             info: CoupledInfo::default(),
@@ -269,10 +274,16 @@ impl CoupledModel {
     /// the contact unknowns are resized (forces carried over by pair), and the pattern rebuilt.
     pub(super) fn refresh_contacts(&mut self) -> Result<(), CoupledError> {
         let q = &self.state.unknowns[self.dofs.wall.clone()];
-        let (set, old) = self
-            .state
-            .contact
-            .rescan(&self.ring, &self.params.contact, q);
+        let (set, old) = match self.last_scan.take() {
+            Some((scanned_q, pairs)) if scanned_q.as_slice() == q => self
+                .state
+                .contact
+                .rescan_with(&self.ring, &self.params.contact, q, pairs),
+            _ => self
+                .state
+                .contact
+                .rescan(&self.ring, &self.params.contact, q),
+        };
         let n = self.ring.n_nodes();
         if set.pattern(n) == self.state.contact.pattern(n) {
             self.state.contact = set;

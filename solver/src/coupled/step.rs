@@ -474,10 +474,23 @@ impl CoupledModel {
 
     /// The penetration of the wall at `x` (m; 0 when nothing penetrates) and the node: minus
     /// the smallest gap of every pair, freshly projected, from both sides.
-    pub(super) fn penetration(&self, x: &[f64]) -> (f64, usize) {
+    pub(super) fn penetration(&mut self, x: &[f64]) -> (f64, usize) {
         let q = &x[self.dofs.wall.clone()];
         let params = &self.params.contact;
-        match contact::smallest_gap(&self.ring, params, q, 0.0) {
+        let smallest = if contact::scan_contains_the_penetrating_pairs(
+            &self.ring,
+            params.detection_distance,
+        ) {
+            // One scan for this check and the next step's re-projection.
+            let pairs = contact::scan(&self.ring, params, q, params.detection_distance);
+            let smallest =
+                contact::smallest_gap_of(&self.ring, params, q, &pairs).filter(|&(g, _)| g < 0.0);
+            self.last_scan = Some((q.to_vec(), pairs));
+            smallest
+        } else {
+            contact::smallest_gap(&self.ring, params, q, 0.0)
+        };
+        match smallest {
             Some((g, pair)) => (-g, pair.node),
             None => (0.0, 0),
         }
@@ -666,7 +679,10 @@ impl CoupledModel {
             if ip.error_tolerance.is_some() && self.params.contact.enabled() {
                 let start = match self.state_penetration {
                     Some(depth) => depth,
-                    None => self.penetration(&self.state.unknowns).0,
+                    None => {
+                        let x = self.state.unknowns.clone();
+                        self.penetration(&x).0
+                    }
                 };
                 self.state_penetration = Some(start);
                 let allowed = start.max(0.0) + self.params.contact.penetration_growth;

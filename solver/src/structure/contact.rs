@@ -188,9 +188,25 @@ impl ContactPair {
 /// Point of node `i` on face `face` and the face's normal there, pointing away from the wall
 /// (into the chamber for the inner face, into the outer water for the outer).
 fn face_point(ring: &RingModel, q: &[f64], i: usize, face: Face) -> ([f64; 2], [f64; 2]) {
-    let z = face.offset(ring.section.thickness);
+    face_point_with(ring, q, i, face, section_normal(ring, q, i))
+}
+
+/// The section normal `n(ψ_i)` of node `i` at `q`.
+fn section_normal(ring: &RingModel, q: &[f64], i: usize) -> [f64; 2] {
     let psi = ring.node_tangent_angles[i] + q[3 * i + 2];
-    let n = [-psi.sin(), psi.cos()];
+    [-psi.sin(), psi.cos()]
+}
+
+/// [`face_point`] with the node's section normal `n` already evaluated (a scan evaluates it
+/// once per node for the core and both faces).
+fn face_point_with(
+    ring: &RingModel,
+    q: &[f64],
+    i: usize,
+    face: Face,
+    n: [f64; 2],
+) -> ([f64; 2], [f64; 2]) {
+    let z = face.offset(ring.section.thickness);
     let sign = z.signum();
     (
         [q[3 * i] + z * n[0], q[3 * i + 1] + z * n[1]],
@@ -240,10 +256,13 @@ pub fn neighbour_skip(ring: &RingModel) -> usize {
 /// node order, core first; surface pairs from both sides (module docs).
 pub fn scan(ring: &RingModel, params: &ContactParams, q: &[f64], max_gap: f64) -> Vec<ContactPair> {
     let mut pairs = Vec::new();
+    let normals: Vec<[f64; 2]> = (0..ring.n_nodes())
+        .map(|i| section_normal(ring, q, i))
+        .collect();
     if let Some(r) = params.core_radius {
         let c = params.core_centre;
-        for i in 0..ring.n_nodes() {
-            let (p, _) = face_point(ring, q, i, Face::Inner);
+        for (i, &normal) in normals.iter().enumerate() {
+            let (p, _) = face_point_with(ring, q, i, Face::Inner, normal);
             if (p[0] - c[0]).hypot(p[1] - c[1]) - r < max_gap {
                 pairs.push(ContactPair {
                     node: i,
@@ -254,7 +273,7 @@ pub fn scan(ring: &RingModel, params: &ContactParams, q: &[f64], max_gap: f64) -
     }
     if params.self_contact {
         for face in [Face::Inner, Face::Outer] {
-            scan_face(ring, q, max_gap, face, &mut pairs);
+            scan_face(ring, q, &normals, max_gap, face, &mut pairs);
         }
     }
     pairs.sort_by_key(ContactPair::key);
@@ -262,9 +281,18 @@ pub fn scan(ring: &RingModel, params: &ContactParams, q: &[f64], max_gap: f64) -
 }
 
 /// The surface pairs of face `face` at `q` closer than `max_gap` into `pairs` ([`scan`]).
-fn scan_face(ring: &RingModel, q: &[f64], max_gap: f64, face: Face, pairs: &mut Vec<ContactPair>) {
+fn scan_face(
+    ring: &RingModel,
+    q: &[f64],
+    normals: &[[f64; 2]],
+    max_gap: f64,
+    face: Face,
+    pairs: &mut Vec<ContactPair>,
+) {
     let n = ring.n_nodes();
-    let points: Vec<([f64; 2], [f64; 2])> = (0..n).map(|i| face_point(ring, q, i, face)).collect();
+    let points: Vec<([f64; 2], [f64; 2])> = (0..n)
+        .map(|i| face_point_with(ring, q, i, face, normals[i]))
+        .collect();
     let h = ring.section.thickness;
     let skip = neighbour_skip(ring);
     // Segment boxes widened by the detection distance, sorted by their left edge, so each node
@@ -438,7 +466,24 @@ impl ContactSet {
         params: &ContactParams,
         q: &[f64],
     ) -> (ContactSet, Vec<Option<usize>>) {
-        let mut pairs = scan(ring, params, q, params.detection_distance);
+        self.rescan_with(
+            ring,
+            params,
+            q,
+            scan(ring, params, q, params.detection_distance),
+        )
+    }
+
+    /// [`Self::rescan`] with the scan at the detection distance already done: `scanned` must
+    /// be `scan(ring, params, q, params.detection_distance)`.
+    pub fn rescan_with(
+        &self,
+        ring: &RingModel,
+        params: &ContactParams,
+        q: &[f64],
+        scanned: Vec<ContactPair>,
+    ) -> (ContactSet, Vec<Option<usize>>) {
+        let mut pairs = scanned;
         let keys: Vec<_> = pairs.iter().map(|p| p.key()).collect();
         // An active pair stays tracked even when the scan (gap window, projection range)
         // would drop it: its release is the active-set rule's to decide.
@@ -778,10 +823,28 @@ pub fn smallest_gap(
     q: &[f64],
     max_gap: f64,
 ) -> Option<(f64, ContactPair)> {
-    scan(ring, params, q, max_gap)
-        .into_iter()
-        .map(|p| (gap(ring, params, q, &p), p))
+    smallest_gap_of(ring, params, q, &scan(ring, params, q, max_gap))
+}
+
+/// Smallest gap at `q` over `pairs` (freshly projected by a scan at `q`), with its pair; the
+/// first of equal ones.
+pub fn smallest_gap_of(
+    ring: &RingModel,
+    params: &ContactParams,
+    q: &[f64],
+    pairs: &[ContactPair],
+) -> Option<(f64, ContactPair)> {
+    pairs
+        .iter()
+        .map(|p| (gap(ring, params, q, p), *p))
         .min_by(|a, b| a.0.total_cmp(&b.0))
+}
+
+/// Whether [`scan`] at `max_gap` selects, node by node, the same segments as at 0, so that the
+/// pairs of the scan at 0 are exactly those of the scan at `max_gap` with a negative gap:
+/// both sweep the segment boxes widened by `max(max_gap, h/2)` (`scan_face`).
+pub fn scan_contains_the_penetrating_pairs(ring: &RingModel, max_gap: f64) -> bool {
+    max_gap <= 0.5 * ring.section.thickness
 }
 
 #[cfg(test)]
