@@ -343,6 +343,12 @@ fn a_failed_or_interrupted_run_leaves_the_earlier_summary_byte_identical() {
         serde_json::from_slice(&std::fs::read(out_dir.join("summary.failed.json")).unwrap())
             .unwrap();
     assert_eq!(failed["status"], "failed");
+    // The loop's wall time up to the failure (it was NaN, written as null).
+    assert!(
+        failed["wall_time_s"].as_f64().is_some_and(|t| t > 0.0),
+        "{}",
+        failed["wall_time_s"]
+    );
 
     let long = dir.join("long.toml");
     std::fs::write(&long, text.replace("end = 2.0", "end = 4000.0")).unwrap();

@@ -510,7 +510,10 @@ pub fn drive<M: Model>(
             Ok(Flow::Continue)
         });
     }
+    let loop_start = std::time::Instant::now();
     let mut result = sim.run();
+    // A failed run's loop took time too (the summary said NaN).
+    let failed_loop_time = loop_start.elapsed().as_secs_f64();
     if let (Ok(info), Sampling::OwnLevels { .. }) = (&result, sampling) {
         // The run's last sample, when the thinning passed it over.
         if !channels.is_empty() && last_row.get() != Some(info.steps) {
@@ -543,7 +546,7 @@ pub fn drive<M: Model>(
             Status::Failed,
             e.to_string(),
             history.len().saturating_sub(1),
-            f64::NAN,
+            failed_loop_time,
         ),
     };
     let mut summary = base_summary(loaded, status, message, simulated_time, wall_time, steps);
