@@ -200,7 +200,9 @@ impl CoupledModel {
     }
 
     /// The ledger's powers (W) at the new level (docs/physics.md §6.5).
-    pub(super) fn powers(&self, ctx: &StepContext) -> Result<LedgerPowers, CoupledError> {
+    /// With the wall's elastic energy at the level (J), from the same pass over the elements
+    /// (for [`Self::diagnostics`]).
+    pub(super) fn powers(&self, ctx: &StepContext) -> Result<(LedgerPowers, f64), CoupledError> {
         let q = &self.state.unknowns[self.dofs.wall.clone()];
         let v = &self.state.wall_velocity;
         let c_rate = self.contraction_at(&self.state.unknowns, self.state.time).1;
@@ -216,8 +218,9 @@ impl CoupledModel {
         let n = q.len();
         let mut total = vec![0.0; n];
         let mut elastic = vec![0.0; n];
-        // Both force vectors from one pass (bitwise the two residual passes of the kernels).
-        viscous
+        // Both force vectors and the elastic energy from one pass (bitwise the two residual
+        // passes of the kernels and `total_energy`).
+        let elastic_energy = viscous
             .elastic_and_total_forces_into(q, &mut elastic, &mut total)
             .map_err(|e: KernelError| CoupledError::Invalid(format!("energy: {e}")))?;
         let wall: f64 = (0..n).map(|i| (total[i] - elastic[i]) * v[i]).sum();
@@ -251,7 +254,7 @@ impl CoupledModel {
         let q_valve_out = q_valve_in - inputs.valve_flow;
         let half_u2 = 0.5 * rho * u * u;
         let added_mass_rate = self.body.added_mass_coefficient() * rho * inputs.chamber_volume_rate;
-        Ok(LedgerPowers {
+        let powers = LedgerPowers {
             motor,
             contact: contact_power,
             wall_viscous: wall,
@@ -266,10 +269,21 @@ impl CoupledModel {
             leakage: half_u2 * q_valve_out,
             added_mass_variation: -u * f.added_mass_variation - 0.5 * added_mass_rate * u * u,
             jet_ground: jet - u * f.jet_thrust + half_u2 * q_out,
-        })
+        };
+        Ok((powers, elastic_energy))
     }
 
+    /// The wall's kinetic energy (with the added mass) and its elastic energy at (x, v) (J).
     pub(super) fn wall_energies(&self, x: &[f64], v: &[f64]) -> Result<(f64, f64), CoupledError> {
+        let elastic = total_energy(
+            &[&WallKernel::elastic(&self.ring)],
+            &x[self.dofs.wall.clone()],
+        )
+        .map_err(|e| CoupledError::Invalid(format!("elastic energy: {e}")))?;
+        Ok((self.wall_kinetic(v), elastic))
+    }
+
+    fn wall_kinetic(&self, v: &[f64]) -> f64 {
         let mut kinetic = 0.5
             * v.iter()
                 .zip(&self.masses)
@@ -278,12 +292,7 @@ impl CoupledModel {
         if let Some(a) = &self.added_mass {
             kinetic += a.kinetic_energy(v);
         }
-        let elastic = total_energy(
-            &[&WallKernel::elastic(&self.ring)],
-            &x[self.dofs.wall.clone()],
-        )
-        .map_err(|e| CoupledError::Invalid(format!("elastic energy: {e}")))?;
-        Ok((kinetic, elastic))
+        kinetic
     }
 
     pub(super) fn diagnostics(
@@ -292,6 +301,27 @@ impl CoupledModel {
     ) -> Result<StepDiagnostics, CoupledError> {
         let s = &self.state;
         let (wall_kinetic, elastic) = self.wall_energies(&s.unknowns, &s.wall_velocity)?;
+        self.diagnostics_with(newton_iterations, wall_kinetic, elastic)
+    }
+
+    /// [`Self::diagnostics`] with the wall's energies already evaluated at the current level
+    /// (the accepted step has the elastic one from [`Self::powers`]).
+    pub(super) fn diagnostics_with_elastic(
+        &self,
+        newton_iterations: usize,
+        elastic: f64,
+    ) -> Result<StepDiagnostics, CoupledError> {
+        let wall_kinetic = self.wall_kinetic(&self.state.wall_velocity);
+        self.diagnostics_with(newton_iterations, wall_kinetic, elastic)
+    }
+
+    fn diagnostics_with(
+        &self,
+        newton_iterations: usize,
+        wall_kinetic: f64,
+        elastic: f64,
+    ) -> Result<StepDiagnostics, CoupledError> {
+        let s = &self.state;
         let qn = self.fluid(fi::NOZZLE_FLOW);
         let column_kinetic = 0.5 * self.nozzle.inertance() * qn * qn;
         let e = &s.energy;

@@ -888,7 +888,7 @@ impl CoupledModel {
         let u = self.nozzle.velocity(self.fluid(fi::NOZZLE_FLOW));
         self.vortex.end_step(&mut pulse, u);
         self.state.pulse = pulse;
-        let powers = self.powers(&ctx)?;
+        let (powers, elastic) = self.powers(&ctx)?;
         self.state
             .energy
             .integrate(powers, ctx.step, ctx.first_order);
@@ -898,7 +898,7 @@ impl CoupledModel {
         }
         self.info.steps += 1;
         self.info.newton_iterations += iterations;
-        self.last = self.diagnostics(iterations)?;
+        self.last = self.diagnostics_with_elastic(iterations, elastic)?;
         if self.state.time > 0.1 {
             self.info.max_relative_energy_balance_error = self
                 .info

@@ -241,23 +241,26 @@ impl WallKernel<'_> {
     /// assembled into `elastic` and `total` (`3 n_nodes` each, overwritten): bitwise
     /// `assemble_residual_into` with [`WallKernel::elastic`] and with `self`, from one
     /// kinematic and constitutive evaluation per element instead of two (the energy ledger's
-    /// viscous wall power is `(total − elastic) · v`).
+    /// viscous wall power is `(total − elastic) · v`). Returns the elastic energy, bitwise
+    /// `total_energy` of [`WallKernel::elastic`] (the ledger's, from the same pass).
     pub fn elastic_and_total_forces_into(
         &self,
         q: &[f64],
         elastic: &mut [f64],
         total: &mut [f64],
-    ) -> Result<(), KernelError> {
+    ) -> Result<f64, KernelError> {
         elastic.iter_mut().for_each(|f| *f = 0.0);
         total.iter_mut().for_each(|f| *f = 0.0);
+        let mut energy = 0.0;
         let mut dofs = [0; 6];
         for element in 0..self.ring.n_elements() {
             self.local_dofs_into(element, &mut dofs);
             let local: [f64; 6] = std::array::from_fn(|a| q[dofs[a]]);
             let g = self.ring.elements[element];
             let (strain, b, _) = first_order_strains(g.length, g.chord_angle, &local);
-            let mut sigma = (self.ring.section_law.stress(strain))
+            let (mut sigma, density) = (self.ring.section_law.stress_and_energy(strain))
                 .map_err(|stretch| KernelError::NonPositiveStretch { element, stretch })?;
+            energy += g.length * density;
             let elastic_force = element_force(g.length, &b, &sigma);
             if let Some((v, _)) = self.local_velocity(element, &local) {
                 let sv = self.viscous_stress(&b, &v);
@@ -271,7 +274,7 @@ impl WallKernel<'_> {
                 total[dofs[a]] += total_force[a];
             }
         }
-        Ok(())
+        Ok(energy)
     }
 
     /// Force and/or tangent of `element` from one kinematic and constitutive evaluation (the

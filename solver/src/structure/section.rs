@@ -210,6 +210,13 @@ impl SectionLaw {
         Ok(self.respond::<true, false>(strain)?.energy)
     }
 
+    /// The stress and the energy per unit reference length from one pass: bitwise
+    /// [`Self::stress`] and [`Self::energy`].
+    pub fn stress_and_energy(&self, strain: [f64; 3]) -> Result<([f64; 3], f64), f64> {
+        let response = self.respond::<true, false>(strain)?;
+        Ok((response.stress, response.energy))
+    }
+
     /// The section response with the energy (`ENERGY`) and the tangent (`TANGENT`) computed
     /// only when asked for (zero otherwise); the stress always. Each output is bitwise the
     /// same whichever others are computed: the flags only drop operations.
