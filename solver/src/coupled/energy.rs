@@ -299,29 +299,19 @@ impl CoupledModel {
         &self,
         newton_iterations: usize,
     ) -> Result<StepDiagnostics, CoupledError> {
-        let s = &self.state;
-        let (wall_kinetic, elastic) = self.wall_energies(&s.unknowns, &s.wall_velocity)?;
-        self.diagnostics_with(newton_iterations, wall_kinetic, elastic)
+        let (_, elastic) = self.wall_energies(&self.state.unknowns, &self.state.wall_velocity)?;
+        self.diagnostics_with_elastic(newton_iterations, elastic)
     }
 
-    /// [`Self::diagnostics`] with the wall's energies already evaluated at the current level
-    /// (the accepted step has the elastic one from [`Self::powers`]).
+    /// [`Self::diagnostics`] with the wall's elastic energy at the current level already
+    /// evaluated (the accepted step has it from [`Self::powers`]).
     pub(super) fn diagnostics_with_elastic(
         &self,
         newton_iterations: usize,
         elastic: f64,
     ) -> Result<StepDiagnostics, CoupledError> {
-        let wall_kinetic = self.wall_kinetic(&self.state.wall_velocity);
-        self.diagnostics_with(newton_iterations, wall_kinetic, elastic)
-    }
-
-    fn diagnostics_with(
-        &self,
-        newton_iterations: usize,
-        wall_kinetic: f64,
-        elastic: f64,
-    ) -> Result<StepDiagnostics, CoupledError> {
         let s = &self.state;
+        let wall_kinetic = self.wall_kinetic(&s.wall_velocity);
         let qn = self.fluid(fi::NOZZLE_FLOW);
         let column_kinetic = 0.5 * self.nozzle.inertance() * qn * qn;
         let e = &s.energy;

@@ -274,16 +274,12 @@ impl CoupledModel {
     /// the contact unknowns are resized (forces carried over by pair), and the pattern rebuilt.
     pub(super) fn refresh_contacts(&mut self) -> Result<(), CoupledError> {
         let q = &self.state.unknowns[self.dofs.wall.clone()];
-        let (set, old) = match self.last_scan.take() {
-            Some((scanned_q, pairs)) if scanned_q.as_slice() == q => self
-                .state
-                .contact
-                .rescan_with(&self.ring, &self.params.contact, q, pairs),
-            _ => self
-                .state
-                .contact
-                .rescan(&self.ring, &self.params.contact, q),
+        let cp = &self.params.contact;
+        let scanned = match self.last_scan.take() {
+            Some((scanned_q, pairs)) if scanned_q.as_slice() == q => pairs,
+            _ => crate::structure::contact::scan(&self.ring, cp, q, cp.detection_distance),
         };
+        let (set, old) = self.state.contact.rescan_with(&self.ring, cp, q, scanned);
         let n = self.ring.n_nodes();
         if set.pattern(n) == self.state.contact.pattern(n) {
             self.state.contact = set;
