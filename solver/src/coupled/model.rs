@@ -86,6 +86,8 @@ pub struct CoupledModel {
     /// scanned: an accepted attempt's end is the next step's start, whose re-projection
     /// (`refresh_contacts`) then reuses it instead of scanning the same state again.
     pub(super) last_scan: Option<(Vec<f64>, Vec<crate::structure::contact::ContactPair>)>,
+    /// The wall's scans, skipped while it stays clear of contact (`contact::ClearScans`).
+    pub(super) scans: crate::structure::contact::ClearScans,
     pub(super) last: StepDiagnostics,
     pub(super) info: CoupledInfo,
     /// Every located event: the time its step ends (s) and what switched.
@@ -235,6 +237,7 @@ impl CoupledModel {
             factors_for: None,
             newton_start: Vec::new(),
             last_scan: None,
+            scans: Default::default(),
             next_step: 0.0,
             last: StepDiagnostics::default(),
             info: CoupledInfo::default(),
@@ -277,7 +280,7 @@ impl CoupledModel {
         let cp = &self.params.contact;
         let scanned = match self.last_scan.take() {
             Some((scanned_q, pairs)) if scanned_q.as_slice() == q => pairs,
-            _ => crate::structure::contact::scan(&self.ring, cp, q, cp.detection_distance),
+            _ => self.scans.scan(&self.ring, cp, q, cp.detection_distance),
         };
         let (set, old) = self.state.contact.rescan_with(&self.ring, cp, q, scanned);
         let n = self.ring.n_nodes();

@@ -482,7 +482,9 @@ impl CoupledModel {
             params.detection_distance,
         ) {
             // One scan for this check and the next step's re-projection.
-            let pairs = contact::scan(&self.ring, params, q, params.detection_distance);
+            let pairs = self
+                .scans
+                .scan(&self.ring, params, q, params.detection_distance);
             let smallest =
                 contact::smallest_gap_of(&self.ring, params, q, &pairs).filter(|&(g, _)| g < 0.0);
             self.last_scan = Some((q.to_vec(), pairs));

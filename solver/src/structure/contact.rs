@@ -48,6 +48,9 @@ use super::ring::RingModel;
 use crate::assembly::{ElementKernel, KernelError};
 use crate::common::robot;
 
+mod clearance;
+pub use clearance::{clear_of_contact, face_displacement_bound, ClearScans};
+
 /// The rigid core and which contacts are on.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactParams {
@@ -310,7 +313,8 @@ fn scan_face(
             )
         })
         .collect();
-    boxes.sort_by(|x, y| x.0.total_cmp(&y.0));
+    // Ties by index: the order of the stable sort, with the cheaper unstable one.
+    boxes.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.4.cmp(&y.4)));
     // No box is wider than this: one that contains p[0] starts after p[0] − widest, so each
     // node's sweep starts at p[0] − 2 widest (a margin for rounding; a binary search)
     // instead of at the first box: O(log N) per node, not O(N), and the same boxes in the same
@@ -855,7 +859,7 @@ mod tests {
     use softjet_mesh::{ring_mesh, RingMeshParams};
 
     /// The robot's ring: R_m = 37.5 mm, h = 5 mm, w = 32 mm, attachments at 0°, 90°, ...
-    fn ring(n_elements: usize) -> RingModel {
+    pub(super) fn ring(n_elements: usize) -> RingModel {
         let mesh = ring_mesh(&RingMeshParams {
             mid_radius: 0.0375,
             attachment_angles_rad: (0..4)
@@ -873,7 +877,12 @@ mod tests {
 
     /// A state with the ring squashed into an ellipse of semi-axes (a, b) and rotations
     /// `theta(i)`: two flanks facing each other across the minor axis.
-    fn ellipse(ring: &RingModel, a: f64, b: f64, theta: impl Fn(usize) -> f64) -> Vec<f64> {
+    pub(super) fn ellipse(
+        ring: &RingModel,
+        a: f64,
+        b: f64,
+        theta: impl Fn(usize) -> f64,
+    ) -> Vec<f64> {
         let mut q = ring.reference_state();
         for (i, angle) in ring.mesh.node_angles_rad.iter().enumerate() {
             q[3 * i] = a * angle.cos();

@@ -190,7 +190,8 @@ pub fn first_self_intersection(points: &[[f64; 2]]) -> Option<(usize, usize)> {
         })
         .collect();
     let mut order: Vec<usize> = (0..n).collect();
-    order.sort_by(|&i, &j| boxes[i][0].total_cmp(&boxes[j][0]));
+    // Ties by index: the order of the stable sort, with the cheaper unstable one.
+    order.sort_unstable_by(|&i, &j| boxes[i][0].total_cmp(&boxes[j][0]).then(i.cmp(&j)));
     let mut first: Option<(usize, usize)> = None;
     for (k, &i) in order.iter().enumerate() {
         for &j in &order[k + 1..] {
