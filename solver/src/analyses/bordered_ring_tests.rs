@@ -97,6 +97,7 @@ fn bordered_assembler_matches_sparse_lu_on_a_ring_with_cables_and_chamber() {
         tension_offset: n_ring,
     };
     let coupling = ChamberCouplingKernel {
+        node_trig: None,
         ring: &ring,
         volume_dof: volume,
         pressure_dof: pressure,

@@ -219,6 +219,7 @@ fn fundamental_tangent(
         .map_err(|source| BucklingError::Static { pressure, source })?;
     let wall = WallKernel::elastic(ring);
     let load = SurfaceAreaKernel {
+        node_trig: None,
         ring,
         offset: surface_offset,
         scale: pressure * ring.section.width,

@@ -209,6 +209,7 @@ fn area_gradient_hessian_and_pressure_tangent_match_finite_differences() {
         SurfaceAreaKernel::inner_area(&model),
         SurfaceAreaKernel::chamber_pressure(&model, 350.0),
         SurfaceAreaKernel {
+            node_trig: None,
             ring: &model,
             offset: -0.002,
             scale: 1.0,

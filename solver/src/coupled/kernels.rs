@@ -42,13 +42,19 @@ pub(crate) const ROW_WEIGHTS: [f64; fi::COUNT] = [
 /// wall rows `−p_c w ∂A_e/∂q_e`, V_c row `−w A_e` (the fluid kernel adds `+V_c`).
 pub(crate) struct ChamberCouplingKernel<'a> {
     pub ring: &'a RingModel,
+    /// The nodes' `(sin ψ, cos ψ)` at the state of the evaluation, when known
+    /// (`SurfaceAreaKernel::node_trig`).
+    pub node_trig: Option<&'a [(f64, f64)]>,
     pub volume_dof: usize,
     pub pressure_dof: usize,
 }
 
 impl ChamberCouplingKernel<'_> {
     fn area(&self) -> SurfaceAreaKernel<'_> {
-        SurfaceAreaKernel::inner_area(self.ring)
+        SurfaceAreaKernel {
+            node_trig: self.node_trig,
+            ..SurfaceAreaKernel::inner_area(self.ring)
+        }
     }
 }
 

@@ -88,6 +88,8 @@ pub struct CoupledModel {
     pub(super) last_scan: Option<(Vec<f64>, Vec<crate::structure::contact::ContactPair>)>,
     /// The wall's scans, skipped while it stays clear of contact (`contact::ClearScans`).
     pub(super) scans: crate::structure::contact::ClearScans,
+    /// Scratch of `evaluate`: the nodes' `(sin ψ, cos ψ)` at the state evaluated.
+    pub(super) node_trig: Vec<(f64, f64)>,
     pub(super) last: StepDiagnostics,
     pub(super) info: CoupledInfo,
     /// Every located event: the time its step ends (s) and what switched.
@@ -238,6 +240,7 @@ impl CoupledModel {
             newton_start: Vec::new(),
             last_scan: None,
             scans: Default::default(),
+            node_trig: Vec::new(),
             next_step: 0.0,
             last: StepDiagnostics::default(),
             info: CoupledInfo::default(),
@@ -262,7 +265,7 @@ impl CoupledModel {
     /// dense border (their rows and columns reach wall dofs anywhere on the ring).
     pub(super) fn build_assembler(&self) -> Result<SparseAssembler, CoupledError> {
         let ctx = self.context(self.params.integrator.time_step);
-        let kernels = self.kernels(&ctx);
+        let kernels = self.kernels(&ctx, None);
         let mut assembler = SparseAssembler::new(self.dofs.n_dofs(), &kernels.list());
         if self.params.integrator.bordered_band_lu {
             assembler

@@ -283,7 +283,11 @@ impl CoupledModel {
 
     /// The kernels of the step problem in context `ctx`: the one list from which both the
     /// Newton matrix and its pattern (`CoupledModel::build_assembler`) are made.
-    pub(super) fn kernels<'a>(&'a self, ctx: &'a StepContext) -> StepKernels<'a> {
+    pub(super) fn kernels<'a>(
+        &'a self,
+        ctx: &'a StepContext,
+        node_trig: Option<&'a [(f64, f64)]>,
+    ) -> StepKernels<'a> {
         let motor_on = self.params.motor.is_some();
         let (cable_rod, motor) = motor_kernels(
             &self.params,
@@ -311,6 +315,7 @@ impl CoupledModel {
             },
             coupling: ChamberCouplingKernel {
                 ring: &self.ring,
+                node_trig,
                 volume_dof: self.dofs.fluid_dof(fi::VOLUME),
                 pressure_dof: self.dofs.fluid_dof(fi::PRESSURE),
             },
@@ -357,7 +362,15 @@ impl CoupledModel {
         let start = Instant::now();
         // The kernels borrow the model; the assembler is taken out for the fill.
         let mut assembler = std::mem::take(&mut self.assembler);
-        let kernels = self.kernels(ctx);
+        // Each node's section angle, once for the two elements that share it.
+        let mut node_trig = std::mem::take(&mut self.node_trig);
+        node_trig.clear();
+        node_trig.extend(
+            (self.ring.node_tangent_angles.iter())
+                .zip(x[self.dofs.wall.clone()].chunks_exact(3))
+                .map(|(&angle, node)| (angle + node[2]).sin_cos()),
+        );
+        let kernels = self.kernels(ctx, Some(&node_trig));
         let list = kernels.list();
         let result = if jacobian {
             assembler.assemble(&list, x, residual)
@@ -366,6 +379,7 @@ impl CoupledModel {
         };
         drop(kernels);
         self.assembler = assembler;
+        self.node_trig = node_trig;
         self.info.assembly_s += start.elapsed().as_secs_f64();
         result
     }

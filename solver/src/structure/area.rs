@@ -24,6 +24,10 @@ use crate::assembly::{ElementKernel, KernelError};
 /// `scale · A(q)` of the surface at offset `z` as an [`ElementKernel`] on the ring unknowns.
 pub struct SurfaceAreaKernel<'a> {
     pub ring: &'a RingModel,
+    /// `(sin ψ_i, cos ψ_i)` of every node's section angle at the state the kernel will be
+    /// evaluated at, when the caller has them (each node is shared by two elements, so the
+    /// table halves the `sin_cos`); `None`: computed per element. Bitwise the same values.
+    pub node_trig: Option<&'a [(f64, f64)]>,
     /// Signed offset of the surface along the inward normal (m): `+h/2` inner, 0 mid, `−h/2` outer.
     pub offset: f64,
     /// Factor multiplying the area (1 for the area itself, `−p w_eff` for a chamber pressure).
@@ -35,6 +39,7 @@ impl<'a> SurfaceAreaKernel<'a> {
     pub fn inner_area(ring: &'a RingModel) -> Self {
         Self {
             ring,
+            node_trig: None,
             offset: 0.5 * ring.section.thickness,
             scale: 1.0,
         }
@@ -44,6 +49,7 @@ impl<'a> SurfaceAreaKernel<'a> {
     pub fn chamber_pressure(ring: &'a RingModel, pressure: f64) -> Self {
         Self {
             ring,
+            node_trig: None,
             offset: 0.5 * ring.section.thickness,
             scale: -pressure * ring.section.width,
         }
@@ -56,7 +62,13 @@ impl<'a> SurfaceAreaKernel<'a> {
         let mut out = [[[0.0; 2]; 3]; 2];
         for (slot, (node, base)) in [(i, 0usize), (j, 3usize)].into_iter().enumerate() {
             let psi = self.ring.node_tangent_angles[node] + q[base + 2];
-            let (s, c) = psi.sin_cos();
+            let (s, c) = match self.node_trig {
+                Some(table) => {
+                    debug_assert_eq!(table[node], psi.sin_cos(), "node {node}'s table entry");
+                    table[node]
+                }
+                None => psi.sin_cos(),
+            };
             out[slot][0] = [q[base] - z * s, q[base + 1] + z * c];
             out[slot][1] = [-z * c, -z * s];
             out[slot][2] = [z * s, -z * c];
