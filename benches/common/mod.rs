@@ -145,11 +145,11 @@ impl StepSystem {
     pub fn wall_kernel(&self, rate: f64) -> WallKernel<'_> {
         WallKernel {
             ring: &self.ring,
-            viscous: Some(ViscousVelocity {
+            viscous: Some(std::borrow::Cow::Owned(ViscousVelocity {
                 velocity_offset: self.velocity_offset.clone(),
                 state_offset: self.predictor.clone(),
                 rate,
-            }),
+            })),
         }
     }
 }

@@ -79,11 +79,11 @@ fn bordered_assembler_matches_sparse_lu_on_a_ring_with_cables_and_chamber() {
     let predictor = ring.reference_state();
     let wall = WallKernel {
         ring: &ring,
-        viscous: Some(ViscousVelocity {
+        viscous: Some(std::borrow::Cow::Owned(ViscousVelocity {
             velocity_offset: (0..n_ring).map(|_| 0.01 * rng.next()).collect(),
             state_offset: predictor.clone(),
             rate: 1.5 / h,
-        }),
+        })),
     };
     let inertia = InertiaKernel {
         masses: &masses,

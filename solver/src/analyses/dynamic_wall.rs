@@ -290,11 +290,11 @@ impl<'a> DynamicWallSolver<'a> {
         let zero = vec![0.0; n_ring];
         let wall = WallKernel {
             ring,
-            viscous: Some(ViscousVelocity {
+            viscous: Some(std::borrow::Cow::Owned(ViscousVelocity {
                 velocity_offset: zero.clone(),
                 state_offset: zero.clone(),
                 rate: 1.0,
-            }),
+            })),
         };
         let pressure = SurfaceAreaKernel::chamber_pressure(ring, 0.0);
         let cables = CableKernel {
@@ -495,11 +495,11 @@ impl<'a> DynamicWallSolver<'a> {
     fn viscous_force(&self, q: &[f64], v: &[f64]) -> Result<Vec<f64>, KernelError> {
         let viscous = WallKernel {
             ring: self.ring,
-            viscous: Some(ViscousVelocity {
+            viscous: Some(std::borrow::Cow::Owned(ViscousVelocity {
                 velocity_offset: v.to_vec(),
                 state_offset: q.to_vec(),
                 rate: 0.0,
-            }),
+            })),
         };
         let mut total = vec![0.0; self.n_ring];
         let mut elastic = vec![0.0; self.n_ring];
@@ -630,11 +630,11 @@ impl<'a> DynamicWallSolver<'a> {
         let ring = self.ring;
         let wall = WallKernel {
             ring,
-            viscous: Some(ViscousVelocity {
+            viscous: Some(std::borrow::Cow::Owned(ViscousVelocity {
                 velocity_offset: state.velocity.clone(),
                 state_offset: state.position.clone(),
                 rate: 0.0,
-            }),
+            })),
         };
         let pressure =
             SurfaceAreaKernel::chamber_pressure(ring, (self.loads.chamber_pressure)(state.time));
@@ -730,10 +730,12 @@ impl<'a> DynamicWallSolver<'a> {
         let rate = newmark.velocity_factor();
         let wall = WallKernel {
             ring: self.ring,
-            viscous: (self.ring.material.viscosity > 0.0).then(|| ViscousVelocity {
-                velocity_offset: v_star.clone(),
-                state_offset: q_star.clone(),
-                rate,
+            viscous: (self.ring.material.viscosity > 0.0).then(|| {
+                std::borrow::Cow::Owned(ViscousVelocity {
+                    velocity_offset: v_star.clone(),
+                    state_offset: q_star.clone(),
+                    rate,
+                })
             }),
         };
         let pressure_kernel = SurfaceAreaKernel::chamber_pressure(self.ring, pressure);

@@ -188,11 +188,11 @@ fn viscous_wall_force_and_tangent_match_finite_differences() {
     let mut rng = Lcg::new(3);
     let wall = WallKernel {
         ring: &model,
-        viscous: Some(beam::ViscousVelocity {
+        viscous: Some(std::borrow::Cow::Owned(beam::ViscousVelocity {
             velocity_offset: (0..model.n_dofs()).map(|_| 0.1 * rng.next()).collect(),
             state_offset: perturbed(&model, 0.03, 5),
             rate: 400.0,
-        }),
+        })),
     };
     let (_, ke) =
         finite_difference_check(&[&wall], &q, (ring_steps(&model, 0), model.n_dofs()), false);
@@ -1420,11 +1420,11 @@ fn parallel_assembly_is_bitwise_the_serial_one() {
     let velocity: Vec<f64> = (0..n_ring).map(|_| 0.01 * rng.next()).collect();
     let wall = WallKernel {
         ring: &model,
-        viscous: Some(beam::ViscousVelocity {
+        viscous: Some(std::borrow::Cow::Owned(beam::ViscousVelocity {
             velocity_offset: velocity,
             state_offset: model.reference_state(),
             rate: 2000.0,
-        }),
+        })),
     };
     let pressure = SurfaceAreaKernel::chamber_pressure(&model, 150.0);
     let cable_kernel = CableKernel {

@@ -209,11 +209,11 @@ impl CoupledModel {
         let motor: f64 = self.tensions().iter().map(|t| t * c_rate).sum();
         let viscous = WallKernel {
             ring: &self.ring,
-            viscous: Some(ViscousVelocity {
+            viscous: Some(std::borrow::Cow::Owned(ViscousVelocity {
                 velocity_offset: v.clone(),
                 state_offset: q.to_vec(),
                 rate: 0.0,
-            }),
+            })),
         };
         let n = q.len();
         let mut total = vec![0.0; n];

@@ -299,7 +299,7 @@ impl CoupledModel {
         StepKernels {
             wall: WallKernel {
                 ring: &self.ring,
-                viscous: Some(ctx.viscous.clone()),
+                viscous: Some(std::borrow::Cow::Borrowed(&ctx.viscous)),
             },
             inertia: InertiaKernel {
                 masses: &self.masses,

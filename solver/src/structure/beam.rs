@@ -122,7 +122,7 @@ pub struct ViscousVelocity {
 pub struct WallKernel<'a> {
     pub ring: &'a RingModel,
     /// Kelvin-Voigt viscosity with the integrator's velocity update, if any.
-    pub viscous: Option<ViscousVelocity>,
+    pub viscous: Option<std::borrow::Cow<'a, ViscousVelocity>>,
 }
 
 impl<'a> WallKernel<'a> {
