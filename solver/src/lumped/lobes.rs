@@ -64,6 +64,9 @@ pub struct LobeGeometry {
     rays: Vec<[f64; 5]>,
     /// Arc length a_i of each lobe (m).
     arcs: Vec<f64>,
+    /// Equal arcs pulled towards the centre: every lobe has the same chord at every
+    /// displacement, so one lobe's angle serves all (the robot's four cables).
+    symmetric: bool,
 }
 
 /// The shape of the cross-section at one attachment displacement.
@@ -102,7 +105,7 @@ impl LobeGeometry {
             })
             .collect();
         let n = angles.len();
-        let arcs = (0..n)
+        let arcs: Vec<f64> = (0..n)
             .map(|i| {
                 let next = if i + 1 == n {
                     angles[0] + TAU
@@ -112,10 +115,15 @@ impl LobeGeometry {
                 radius * (next - angles[i])
             })
             .collect();
+        let centred = oy.hypot(oz) <= 1e-12 * radius;
+        let equal_arcs = arcs
+            .iter()
+            .all(|a: &f64| (a - arcs[0]).abs() <= 1e-12 * arcs[0]);
         LobeGeometry {
             radius,
             angles,
             rays,
+            symmetric: centred && equal_arcs,
             arcs,
         }
     }
@@ -157,21 +165,25 @@ impl LobeGeometry {
         self.moved_points_into(displacement, &mut shape.points);
         let points = &shape.points;
         let n = points.len();
-        shape.angles.clear();
-        shape.radii.clear();
+        shape.angles.resize(n, 0.0);
+        shape.radii.resize(n, 0.0);
         let mut iterations = 0;
         // Gauss's formula for the polygon, then one circular segment per lobe.
         let mut area = 0.0;
         for i in 0..n {
             let (p, q) = (points[i], points[(i + 1) % n]);
             area += 0.5 * (p[0] * q[1] - q[0] * p[1]);
-            let chord = (q[0] - p[0]).hypot(q[1] - p[1]);
             let arc = self.arcs[i];
-            let (beta, its) = solve_lobe_angle(chord, arc, i)?;
+            let (beta, its) = if self.symmetric && i > 0 {
+                (shape.angles[0], 0)
+            } else {
+                let chord = (q[0] - p[0]).hypot(q[1] - p[1]);
+                solve_lobe_angle(chord, arc, i)?
+            };
             let r = arc / beta;
             area += 0.5 * r * r * (beta - beta.sin());
-            shape.angles.push(beta);
-            shape.radii.push(r);
+            shape.angles[i] = beta;
+            shape.radii[i] = r;
             iterations += its;
         }
         shape.area = area;
@@ -264,6 +276,35 @@ mod tests {
     fn robot() -> LobeGeometry {
         let angles: Vec<f64> = (0..4).map(|i| i as f64 * PI / 2.0).collect();
         LobeGeometry::new(0.040, &angles, [0.0, 0.0])
+    }
+
+    /// The symmetric robot solves one lobe for all four; each lobe's own solve (its own chord,
+    /// which differs from lobe 0's by rounding) gives the same angle and area to 1e-14. An
+    /// off-centre fairlead or unequal arcs are not taken for symmetric.
+    #[test]
+    fn one_lobe_serves_the_symmetric_robot() {
+        let g = robot();
+        assert!(g.symmetric);
+        for d in [0.0005, 0.004, 0.012, 0.02, 0.0279] {
+            let shape = g.shape(d).unwrap();
+            let points = g.moved_points(d);
+            let mut area = 0.0;
+            for i in 0..4 {
+                let (p, q) = (points[i], points[(i + 1) % 4]);
+                area += 0.5 * (p[0] * q[1] - q[0] * p[1]);
+                let chord = (q[0] - p[0]).hypot(q[1] - p[1]);
+                let (beta, _) = solve_lobe_angle(chord, g.arcs[i], i).unwrap();
+                let r = g.arcs[i] / beta;
+                area += 0.5 * r * r * (beta - beta.sin());
+                assert!(
+                    (shape.angles[i] - beta).abs() <= 1e-14 * beta,
+                    "d {d}, lobe {i}"
+                );
+            }
+            assert!((shape.area - area).abs() <= 1e-14 * area, "d {d}");
+        }
+        assert!(!LobeGeometry::new(0.04, &[0.0, PI / 2.0, PI, 1.5 * PI], [0.002, 0.0]).symmetric);
+        assert!(!LobeGeometry::new(0.04, &[0.0, PI / 2.0, PI, 1.4 * PI], [0.0, 0.0]).symmetric);
     }
 
     #[test]

@@ -217,13 +217,15 @@ impl<'a, M: Model> Simulation<'a, M> {
                     e.next_time = ((t / dt + LANDING_SLACK).floor() + 1.0) * dt;
                 }
             }
-        } else if let Some(outcome) = self.call_due(steps, true)? {
+        } else if let Some(outcome) = self.call_due(steps, true, &mut Instant::now())? {
             return Ok(self.info(outcome, steps, start));
         }
+        // One clock reading per stage boundary (the end of one stage is the start of the
+        // next): a reading costs tens of nanoseconds, a third of a lumped step.
+        let mut clock = Instant::now();
         while self.model.time() < self.stop_time * (1.0 - LANDING_SLACK) {
             let dt = self.next_step();
             let time = self.model.time();
-            let clock = Instant::now();
             self.model
                 .step(dt)
                 .map_err(|source| SimulationError::Step {
@@ -231,9 +233,11 @@ impl<'a, M: Model> Simulation<'a, M> {
                     steps,
                     source,
                 })?;
-            self.step_seconds += clock.elapsed().as_secs_f64();
+            let now = Instant::now();
+            self.step_seconds += now.duration_since(clock).as_secs_f64();
+            clock = now;
             steps += 1;
-            if let Some(outcome) = self.call_due(steps, false)? {
+            if let Some(outcome) = self.call_due(steps, false, &mut clock)? {
                 return Ok(self.info(outcome, steps, start));
             }
         }
@@ -284,8 +288,14 @@ impl<'a, M: Model> Simulation<'a, M> {
         landing_step(target - t, self.model.max_step())
     }
 
-    /// Calls the callbacks due now; `Some` when one of them ends the run.
-    fn call_due(&mut self, steps: usize, first: bool) -> Result<Option<Outcome>, SimulationError> {
+    /// Calls the callbacks due now; `Some` when one of them ends the run. `clock` is the
+    /// reading at which the first callback's stage starts, and is left at the last one's end.
+    fn call_due(
+        &mut self,
+        steps: usize,
+        first: bool,
+        clock: &mut Instant,
+    ) -> Result<Option<Outcome>, SimulationError> {
         let t = self.model.time();
         let mut interrupt = None;
         let mut stop = false;
@@ -303,9 +313,10 @@ impl<'a, M: Model> Simulation<'a, M> {
                 }
             };
             if due {
-                let clock = Instant::now();
                 let flow = (e.call)(&self.model, steps);
-                e.seconds += clock.elapsed().as_secs_f64();
+                let now = Instant::now();
+                e.seconds += now.duration_since(*clock).as_secs_f64();
+                *clock = now;
                 match flow? {
                     Flow::Continue => {}
                     Flow::Interrupt(reason) => {
