@@ -8,11 +8,14 @@
 //! - **Core**: node `i` against the rigid core, a circle of radius `r_c` about `c` (the
 //!   central mould at the cable plane): gap `g = |p_i − c| − r_c`.
 //! - **Surface**: node `i` against the nearest inner-surface segment from `p_j` to `p_{j+1}`,
-//!   touched from the chamber side: `g = ν · (p_i − (1 − s) p_j − s p_{j+1})`, with `s ∈ [0, 1]`
-//!   the projection of `p_i` on the segment clamped to its ends (a node facing a convex corner
-//!   meets the corner node) and `ν` the normalised interpolation of the two nodal
-//!   section normals `(1 − s) n_j + s n_{j+1}` (the chamber side; continuous across nodes, so a
-//!   node meeting a corner sees the corner's own normal, not one of its two edges'). `s` and `ν`
+//!   touched from the chamber side: `g = w · (p_i − (1 − s) p_j − s p_{j+1})`, the signed
+//!   distance to the segment's chord: `s ∈ [0, 1]` the orthogonal projection of `p_i` and `w`
+//!   the chord's unit normal on the chamber side. In a convex corner's dead zone (the node
+//!   projects onto neither segment) `s` is clamped, the node meets the corner node, and `w` is
+//!   the bisector of the two chord normals. Where a face chord runs against its mid-surface
+//!   chord (the offset polyline folded over itself) `w` is the normalised interpolation `ν`
+//!   of the two nodal section normals, `s` where `ν` through the node meets the segment
+//!   (`segment_geometry`). `s` and `w`
 //!   are evaluated at the start of each step (or load level) and held fixed during it: the gap
 //!   is then a sum of functions of one node each, so its Hessian has no entry between the
 //!   contacting nodes and the wall block stays banded; the tangent of the gap actually enforced
@@ -148,9 +151,9 @@ pub enum Target {
     /// The rigid core (with the node's inner-surface point).
     Core,
     /// The segment of face `face` from node `start` to the next, at parameter `s` with the
-    /// normal `normal` on the side it is touched from (the chamber side for the inner face,
-    /// the water side for the outer; both held fixed over a step); the node's point is on the
-    /// same face.
+    /// unit normal `normal` (the gap's weight `w`) on the side it is touched from (the chamber
+    /// side for the inner face, the water side for the outer; both held fixed over a step);
+    /// the node's point is on the same face.
     Surface {
         start: usize,
         s: f64,
@@ -352,17 +355,27 @@ fn scan_face(
             if (raw > 1.0 && beyond(j + 1) > 0.0) || (raw < 0.0 && beyond(j + n - 1) < 1.0) {
                 continue;
             }
-            let s = if (0.0..=1.0).contains(&raw) {
-                normal_projection(p, a, t, na, nb).unwrap_or(raw)
+            let held = if (0.0..=1.0).contains(&raw) {
+                let mid = [q[3 * k] - q[3 * j], q[3 * k + 1] - q[3 * j + 1]];
+                segment_geometry(face, p, (a, na), (b, nb), mid, raw)
             } else {
-                raw.clamp(0.0, 1.0)
+                // The corner node at the clamped end and the chords on either side of it.
+                let chord = |from: usize| {
+                    let (c, d) = (points[from % n].0, points[(from + 1) % n].0);
+                    [d[0] - c[0], d[1] - c[1]]
+                };
+                let (s, before, after) = if raw > 1.0 {
+                    (1.0, t, chord(j + 1))
+                } else {
+                    (0.0, chord(j + n - 1), t)
+                };
+                corner_normal(face, before, after)
+                    .or_else(|| interpolated_normal(na, nb, s))
+                    .map(|normal| (s, normal))
             };
-            let nu = [(1.0 - s) * na[0] + s * nb[0], (1.0 - s) * na[1] + s * nb[1]];
-            let norm = nu[0].hypot(nu[1]);
-            if norm < 1e-6 {
+            let Some((s, normal)) = held else {
                 continue;
-            }
-            let normal = [nu[0] / norm, nu[1] / norm];
+            };
             let m = [a[0] + s * t[0], a[1] + s * t[1]];
             let g = normal[0] * (p[0] - m[0]) + normal[1] * (p[1] - m[1]);
             // The nearest segment (Euclidean) is the one the node faces. Its gap decides
@@ -394,12 +407,83 @@ fn scan_face(
     }
 }
 
+/// The unit normal of a face chord `t` on the side the face is touched from: left of the
+/// ring's anticlockwise order on the inner face (the chamber), right on the outer.
+fn chord_normal(face: Face, t: [f64; 2]) -> [f64; 2] {
+    let length = t[0].hypot(t[1]);
+    let left = [-t[1] / length, t[0] / length];
+    match face {
+        Face::Inner => left,
+        Face::Outer => [-left[0], -left[1]],
+    }
+}
+
+/// The normalised interpolation `(1 − s) na + s nb` of two nodal normals; `None` when it
+/// (nearly) vanishes.
+fn interpolated_normal(na: [f64; 2], nb: [f64; 2], s: f64) -> Option<[f64; 2]> {
+    let nu = [(1.0 - s) * na[0] + s * nb[0], (1.0 - s) * na[1] + s * nb[1]];
+    let norm = nu[0].hypot(nu[1]);
+    (norm >= 1e-6).then(|| [nu[0] / norm, nu[1] / norm])
+}
+
+/// The normal of a convex corner between the face chords `before` and `after` (a node in the
+/// corner's dead zone meets the corner node): the bisector of the two chord normals, so that
+/// the dead zone's gap meets each segment's at its edge to first order at contact. It was the
+/// corner node's section normal, which a sheared section tilts towards the surface (test5-ring
+/// with the water's added mass, 8.73-8.78 s: within 11° of the chord, 2.8e-3 J of contact work
+/// in 50 ms as the node went on and off the corner). `None` for a hairpin.
+fn corner_normal(face: Face, before: [f64; 2], after: [f64; 2]) -> Option<[f64; 2]> {
+    let (u, v) = (chord_normal(face, before), chord_normal(face, after));
+    let sum = [u[0] + v[0], u[1] + v[1]];
+    let norm = sum[0].hypot(sum[1]);
+    (norm >= 1e-3).then(|| [sum[0] / norm, sum[1] / norm])
+}
+
+/// Where a node at `p` facing the segment of face `face` from `a` to `b` (nodal normals
+/// `na`, `nb` on the touched side; `mid` the mid-surface chord of the same element; `raw ∈
+/// [0, 1]` the chord's orthogonal foot) meets it, and the held gap's weight `w`, so that the
+/// gap is `w · (p − (1 − s) a − s b)`; `None` for a degenerate normal.
+///
+/// - The signed distance to the chord: `s` the orthogonal foot and `w` the chord's unit normal
+///   on the touched side ([`chord_normal`]). Held over a step its zero set is the chord's line
+///   itself, so a node that slides along the segment keeps its gap to second order, and the
+///   fresh projection at the step's end agrees with the held one. Before, the gap was measured
+///   along the interpolated nodal normal `ν` (`w = ν`, `s` where `ν` through the node meets the
+///   segment). Held, that zero set is the line through the contact point perpendicular to `ν`,
+///   which leaves the chord by `sin β` per unit of slide where `ν` leans against the chord's
+///   normal by `β`. A sliding node then ended every step freshly projected `L Δs sin β` behind
+///   the chord, and the next step pushed that out under the contact force: work fed into the
+///   wall at every step, however short. In test4-ring with the water's added mass it was
+///   84-93 % of the contact work that stopped the run (5.39-5.46 s: β ≈ 30-55° on the outer
+///   face of a fold, 16-35 µm behind at 20-60 N, up to 1.5e-3 J per step), and next to a
+///   pulled attachment sheared sections tilted `ν` to within 12° of the chord (docs/physics.md
+///   §4.10).
+/// - A face chord that runs against its mid-surface chord (the concave face of a fold tighter
+///   than the face's offset, where the offset polyline folds over itself) has no touched side
+///   of its own: there the gap is measured along `ν` as before.
+fn segment_geometry(
+    face: Face,
+    p: [f64; 2],
+    (a, na): ([f64; 2], [f64; 2]),
+    (b, nb): ([f64; 2], [f64; 2]),
+    mid: [f64; 2],
+    raw: f64,
+) -> Option<(f64, [f64; 2])> {
+    let t = [b[0] - a[0], b[1] - a[1]];
+    if t[0] * mid[0] + t[1] * mid[1] <= 0.0 {
+        let s = normal_projection(p, a, t, na, nb).unwrap_or(raw);
+        return interpolated_normal(na, nb, s).map(|nu| (s, nu));
+    }
+    Some((raw, chord_normal(face, t)))
+}
+
 /// The parameter `s ∈ [0, 1]` at which the point `p` lies on the line through the segment
 /// point `a + s t` along the interpolated normal `(1 − s) na + s nb`, the root of
 /// `(p − a − s t) × ((1 − s) na + s nb) = 0` nearest the chord's foot; `None` when no root
 /// lies on the segment.
 ///
-/// The gap is measured along the interpolated normal, so this, not the chord's orthogonal
+/// Used where the gap is measured along the interpolated normal (a face chord reversed
+/// against its mid-surface chord, `segment_geometry`); there this, not the chord's orthogonal
 /// foot, is the `s` at which a point's gap does not depend on the projection to first
 /// order: where the nodal normals lean against the chord (the outer face at a tight fold, the
 /// section rotated against the chord by shear), the orthogonal foot moved the measured gap by
@@ -1071,12 +1155,22 @@ mod tests {
         assert_eq!(inner_only, 0);
     }
 
-    /// A node over a segment whose nodal normals lean against the chord (sections rotated by
-    /// 0.4 rad, as at a tight fold): the scan's gap is the distance along the interpolated
-    /// normal at which the node was placed, whatever the chord's orthogonal foot says, so that
-    /// it does not jump as the node slides (the chord's foot measured it 1e-4 m off).
+    /// Moves node `i` so that its inner-surface point lands on `target`.
+    fn place(ring: &RingModel, q: &mut [f64], i: usize, target: [f64; 2]) {
+        let (p, _) = surface_point(ring, q, i);
+        q[3 * i] += target[0] - p[0];
+        q[3 * i + 1] += target[1] - p[1];
+    }
+
+    /// A node sliding along a segment whose nodal normals lean against the chord (sections
+    /// rotated by 0.4 rad, as at a tight fold or next to a pulled attachment): the gap held from
+    /// the start of the slide is the freshly projected one after it. Measured along the
+    /// interpolated normal `ν`, the held line left the chord by `sin β` per unit of slide, and
+    /// the two differed by `L Δs sin β` (1.4e-4 m here for Δs = 0.1), which the next step
+    /// pushed out under the contact force: the contact work that stopped test4-ring with the
+    /// water's added mass (docs/physics.md §4.10).
     #[test]
-    fn the_gap_is_measured_along_the_normal_through_the_node() {
+    fn a_node_sliding_along_a_leaning_segment_keeps_its_held_gap() {
         let ring = ring(64);
         let h = ring.section.thickness;
         let params = ContactParams {
@@ -1092,31 +1186,95 @@ mod tests {
             }
         });
         let (a, na) = surface_point(&ring, &q, start);
-        let (b, nb) = surface_point(&ring, &q, start + 1);
-        let (s, g) = (0.3, 0.001);
-        let nu = [(1.0 - s) * na[0] + s * nb[0], (1.0 - s) * na[1] + s * nb[1]];
-        let norm = nu[0].hypot(nu[1]);
-        let target = [
-            (1.0 - s) * a[0] + s * b[0] + g * nu[0] / norm,
-            (1.0 - s) * a[1] + s * b[1] + g * nu[1] / norm,
-        ];
-        let (p, _) = surface_point(&ring, &q, top);
-        q[3 * top] += target[0] - p[0];
-        q[3 * top + 1] += target[1] - p[1];
+        let (b, _) = surface_point(&ring, &q, start + 1);
+        let t = [b[0] - a[0], b[1] - a[1]];
+        let length = t[0].hypot(t[1]);
+        // The chamber side of the bottom segment (anticlockwise order: left of the chord).
+        let nc = [-t[1] / length, t[0] / length];
+        assert!(nc[0] * na[0] + nc[1] * na[1] < 0.95, "the sections lean");
+        let d = 2e-4;
+        let on = |s: f64| [a[0] + s * t[0] + d * nc[0], a[1] + s * t[1] + d * nc[1]];
+        place(&ring, &mut q, top, on(0.3));
+        let find = |q: &[f64]| {
+            scan(&ring, &params, q, params.detection_distance)
+                .into_iter()
+                .find(|p| p.node == top && p.face() == Face::Inner)
+                .expect("the top node sees the bottom surface")
+        };
+        let held = find(&q);
+        let Target::Surface { start: j, s, .. } = held.target else {
+            panic!("a surface pair");
+        };
+        assert_eq!(j, start);
+        assert!((s - 0.3).abs() < 1e-9, "s = {s}");
+        assert!((gap(&ring, &params, &q, &held) - d).abs() < 1e-12);
+        place(&ring, &mut q, top, on(0.4));
+        let fresh = find(&q);
+        let (g_held, g_fresh) = (
+            gap(&ring, &params, &q, &held),
+            gap(&ring, &params, &q, &fresh),
+        );
+        assert!((g_fresh - d).abs() < 1e-12, "fresh gap {g_fresh}");
+        assert!(
+            (g_held - g_fresh).abs() < 1e-12,
+            "held {g_held}, fresh {g_fresh}"
+        );
+    }
+
+    /// A node in the dead zone of a convex corner (beyond the end of both segments) whose
+    /// corner node's section is rotated by 1.2 rad (a sheared section beside a pulled
+    /// attachment): its gap is measured along the bisector of the two chord normals, not along
+    /// the corner's section normal, which leant towards the surface (docs/physics.md §4.10).
+    #[test]
+    fn a_node_beyond_a_convex_corner_is_measured_along_the_bisector_of_its_chords() {
+        let ring = ring(64);
+        let h = ring.section.thickness;
+        let params = ContactParams {
+            core_radius: None,
+            ..ContactParams::for_thickness(h)
+        };
+        let (top, corner) = (16, 48);
+        // A convex corner at the bottom node: the bottom pushed up by 2 mm (a notch seen from
+        // inside is a convex corner of the inner surface).
+        let mut q = ellipse(&ring, 0.04, 0.006, |i| if i == corner { 1.2 } else { 0.0 });
+        q[3 * corner + 1] += 0.002;
+        let (c, _) = surface_point(&ring, &q, corner);
+        let chord = |from: usize| {
+            let (u, _) = surface_point(&ring, &q, from);
+            let (v, _) = surface_point(&ring, &q, from + 1);
+            let t = [v[0] - u[0], v[1] - u[1]];
+            let l = t[0].hypot(t[1]);
+            [-t[1] / l, t[0] / l]
+        };
+        let (n0, n1) = (chord(corner - 1), chord(corner));
+        let bisector = {
+            let m = [n0[0] + n1[0], n0[1] + n1[1]];
+            let l = m[0].hypot(m[1]);
+            [m[0] / l, m[1] / l]
+        };
+        let d = 3e-4;
+        place(
+            &ring,
+            &mut q,
+            top,
+            [c[0] + d * bisector[0], c[1] + d * bisector[1]],
+        );
         let pair = scan(&ring, &params, &q, params.detection_distance)
             .into_iter()
             .find(|p| p.node == top && p.face() == Face::Inner)
-            .expect("the top node sees the bottom surface");
+            .expect("the top node sees the corner");
         let Target::Surface {
-            start: j, s: found, ..
+            normal, s, start, ..
         } = pair.target
         else {
             panic!("a surface pair");
         };
-        assert_eq!(j, start);
-        assert!((found - s).abs() < 1e-9, "s = {found}");
-        let measured = gap(&ring, &params, &q, &pair);
-        assert!((measured - g).abs() < 1e-12, "gap {measured}");
+        assert!(
+            (start == corner - 1 && s == 1.0) || (start == corner && s == 0.0),
+            "{pair:?}"
+        );
+        assert!((normal[0] - bisector[0]).abs() < 1e-12 && (normal[1] - bisector[1]).abs() < 1e-12);
+        assert!((gap(&ring, &params, &q, &pair) - d).abs() < 1e-12);
     }
 
     /// The compliance acts on the change of the force over the step: an active wall pair
@@ -1257,26 +1415,19 @@ mod tests {
             matches!(facing.target, Target::Surface { start, .. } if start == notch),
             "{facing:?}"
         );
-        // Measured along the interpolated nodal normal through the node: p − m(s) ∥ ν(s).
+        // The distance to the flank's chord: p − m(s) along its chamber-side normal.
         let Target::Surface { s: sf, .. } = facing.target else {
             panic!("a surface pair");
         };
-        let (na, nb) = (
-            surface_point(&ring, &q, notch).1,
-            surface_point(&ring, &q, notch + 1).1,
-        );
-        let nu = [
-            (1.0 - sf) * na[0] + sf * nb[0],
-            (1.0 - sf) * na[1] + sf * nb[1],
-        ];
         let m = [(1.0 - sf) * a[0] + sf * b[0], (1.0 - sf) * a[1] + sf * b[1]];
         let (p, _) = surface_point(&ring, &q, top);
         let r = [p[0] - m[0], p[1] - m[1]];
+        let t = [b[0] - a[0], b[1] - a[1]];
         assert!(
-            (r[0] * nu[1] - r[1] * nu[0]).abs() < 1e-12,
-            "{r:?} not along {nu:?}"
+            (r[0] * t[0] + r[1] * t[1]).abs() < 1e-12 * t[0].hypot(t[1]),
+            "{r:?} not across {t:?}"
         );
-        let expected = (r[0] * nu[0] + r[1] * nu[1]) / nu[0].hypot(nu[1]);
+        let expected = (r[1] * t[0] - r[0] * t[1]) / t[0].hypot(t[1]);
         let g = gap(&ring, &params, &q, facing);
         assert!(
             (g - expected).abs() < 1e-9 * d && g > 0.9 * d,
