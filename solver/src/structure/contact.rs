@@ -369,9 +369,10 @@ fn scan_face(
                 } else {
                     (0.0, chord(j + n - 1), t)
                 };
+                let c = if raw > 1.0 { b } else { a };
                 corner_normal(face, before, after)
                     .or_else(|| interpolated_normal(na, nb, s))
-                    .map(|normal| (s, normal))
+                    .map(|bisector| (s, towards_corner(p, c, bisector)))
             };
             let Some((s, normal)) = held else {
                 continue;
@@ -437,6 +438,30 @@ fn corner_normal(face: Face, before: [f64; 2], after: [f64; 2]) -> Option<[f64; 
     let sum = [u[0] + v[0], u[1] + v[1]];
     let norm = sum[0].hypot(sum[1]);
     (norm >= 1e-3).then(|| [sum[0] / norm, sum[1] / norm])
+}
+
+/// The weight of a node at `p` in the dead zone of the corner `c` (`bisector`: the corner's
+/// normal, [`corner_normal`]): the unit vector from the corner to the node, signed by the side
+/// of the bisector, so that the gap is the signed distance to the corner point. That is the
+/// distance to the polyline, and at the dead zone's edges it meets each segment's distance to
+/// its chord in value and gradient. Measured along the bisector instead, the gap fell short of
+/// a segment's by `1 − cos(α/2)` at the edge (α the angle between the chords): a node held
+/// onto a sharp corner went between the dead zone and a segment at nearly every step, and
+/// each change of measure was a jump that the next step pushed out (test6-ring with the
+/// water's added mass at 9.55-9.58 s, chords 80° apart: 4.4e-3 J in 30 ms; docs/physics.md
+/// §4.10). At the corner itself, the bisector.
+fn towards_corner(p: [f64; 2], c: [f64; 2], bisector: [f64; 2]) -> [f64; 2] {
+    let r = [p[0] - c[0], p[1] - c[1]];
+    let distance = r[0].hypot(r[1]);
+    if distance <= 1e-12 {
+        return bisector;
+    }
+    let sign = if r[0] * bisector[0] + r[1] * bisector[1] < 0.0 {
+        -1.0
+    } else {
+        1.0
+    };
+    [sign * r[0] / distance, sign * r[1] / distance]
 }
 
 /// Where a node at `p` facing the segment of face `face` from `a` to `b` (nodal normals
@@ -1223,10 +1248,15 @@ mod tests {
 
     /// A node in the dead zone of a convex corner (beyond the end of both segments) whose
     /// corner node's section is rotated by 1.2 rad (a sheared section beside a pulled
-    /// attachment): its gap is measured along the bisector of the two chord normals, not along
-    /// the corner's section normal, which leant towards the surface (docs/physics.md §4.10).
+    /// attachment): its gap is its distance from the corner point, the distance to the
+    /// surface, which meets each segment's gap at the dead zone's edges. Neither the corner's
+    /// section normal (which leant towards the surface) nor the bisector of the chord normals
+    /// (short of a segment's gap by `1 − cos(α/2)` at the edge) is used away from the corner
+    /// itself: as a node held onto a sharp corner went between the dead zone and a segment,
+    /// each change of measure was a jump that the next step pushed out under the contact
+    /// force (docs/physics.md §4.10).
     #[test]
-    fn a_node_beyond_a_convex_corner_is_measured_along_the_bisector_of_its_chords() {
+    fn a_node_beyond_a_convex_corner_is_at_its_distance_from_the_corner() {
         let ring = ring(64);
         let h = ring.section.thickness;
         let params = ContactParams {
@@ -1247,34 +1277,34 @@ mod tests {
             [-t[1] / l, t[0] / l]
         };
         let (n0, n1) = (chord(corner - 1), chord(corner));
-        let bisector = {
-            let m = [n0[0] + n1[0], n0[1] + n1[1]];
+        let unit = |m: [f64; 2]| {
             let l = m[0].hypot(m[1]);
             [m[0] / l, m[1] / l]
         };
+        let bisector = unit([n0[0] + n1[0], n0[1] + n1[1]]);
+        // Inside the dead zone, near its edge on the second segment's side.
+        let towards = unit([n0[0] + 4.0 * n1[0], n0[1] + 4.0 * n1[1]]);
+        assert!(1.0 - (towards[0] * bisector[0] + towards[1] * bisector[1]) > 1e-3);
         let d = 3e-4;
         place(
             &ring,
             &mut q,
             top,
-            [c[0] + d * bisector[0], c[1] + d * bisector[1]],
+            [c[0] + d * towards[0], c[1] + d * towards[1]],
         );
         let pair = scan(&ring, &params, &q, params.detection_distance)
             .into_iter()
             .find(|p| p.node == top && p.face() == Face::Inner)
             .expect("the top node sees the corner");
-        let Target::Surface {
-            normal, s, start, ..
-        } = pair.target
-        else {
+        let Target::Surface { s, start, .. } = pair.target else {
             panic!("a surface pair");
         };
         assert!(
             (start == corner - 1 && s == 1.0) || (start == corner && s == 0.0),
             "{pair:?}"
         );
-        assert!((normal[0] - bisector[0]).abs() < 1e-12 && (normal[1] - bisector[1]).abs() < 1e-12);
-        assert!((gap(&ring, &params, &q, &pair) - d).abs() < 1e-12);
+        let g = gap(&ring, &params, &q, &pair);
+        assert!((g - d).abs() < 1e-12, "gap {g}");
     }
 
     /// The compliance acts on the change of the force over the step: an active wall pair
