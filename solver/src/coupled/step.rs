@@ -341,8 +341,7 @@ impl CoupledModel {
                     active: ctx.contact_active.clone(),
                 },
                 self.dofs.contacts.start,
-            )
-            .with_reference_forces(&self.state.unknowns[self.dofs.contacts.clone()]),
+            ),
         }
     }
 

@@ -380,6 +380,34 @@ fn squashed_model_in_contact() -> CoupledModel {
     model
 }
 
+/// The wall pairs' compliance is a spring, `g + ε λ ≥ 0`: the step's contact rows do not depend
+/// on the forces the step starts from. On the step's increment, `g + ε (λ − λ_n) ≥ 0`, each
+/// step ended at `g = −ε Δλ`, and the contact forces' work over the steps summed to
+/// `≈ ε Σ Δλ² > 0` (test5-ring with the water's added mass at 25.66-25.695 s: 1.8e-2 J;
+/// docs/physics.md §4.10).
+#[test]
+fn the_contact_rows_do_not_depend_on_the_forces_the_step_starts_with() {
+    let mut model = squashed_model_in_contact();
+    let ctx = model.context(1e-4);
+    let x = model.state().unknowns.clone();
+    let contacts = model.dofs().contacts.clone();
+    let surface_active = (model.state().contact.pairs.iter())
+        .zip(&model.state().contact.active)
+        .filter(|(p, &a)| a && !matches!(p.target, crate::structure::contact::Target::Core))
+        .count();
+    assert!(surface_active >= 2, "{surface_active} active wall pairs");
+    let mut before = vec![0.0; x.len()];
+    model.residual(&ctx, &x, &mut before).unwrap();
+    for i in contacts.clone() {
+        model.state_mut().unknowns[i] += 5.0;
+    }
+    let mut after = vec![0.0; x.len()];
+    model.residual(&ctx, &x, &mut after).unwrap();
+    for i in contacts {
+        assert_eq!(before[i], after[i], "row {i}");
+    }
+}
+
 /// The assembled Jacobian of the coupled step equals central differences of its residual,
 /// block by block (wall, cables, chamber, nozzle, valve, body, counters, rod, added mass,
 /// contacts; each unit class against its own size), at states covering every branch: two

@@ -23,11 +23,13 @@
 //!   segment). Both surfaces' nodes are tested against the other's segments (two passes):
 //!   with one pass the master side's nodes poked through the slave segments at the attachment
 //!   tips by up to 0.5 mm. Where nodes face nodes, or along a flat contact, the two passes give
-//!   redundant pairs; a small compliance `ε` on the step's force increment
-//!   (`g + ε (λ − λ_n) ≥ 0`, λ_n the force at the step's start, ε = 1e-3 of the wall's
+//!   redundant pairs; a small compliance `ε` (`g + ε λ ≥ 0`, ε = 1e-3 of the wall's
 //!   through-thickness compliance, about 1e-6 m/N) keeps their multipliers solvable and
-//!   shares each increment between them. Segments within `neighbour_skip` of the node are skipped
-//!   (the surface's own continuation).
+//!   shares the force between them. It is a spring: its work is `−Δ(½ ε λ²)`. On the step's
+//!   force increment instead (`g + ε (λ − λ_n) ≥ 0`, λ_n the force at the step's start) each
+//!   step ended at `g = −ε Δλ`, and the contact force's work summed to `≈ ε Σ Δλ² > 0`, an
+//!   energy source wherever the force jumps (docs/physics.md §4.10). Segments within
+//!   `neighbour_skip` of the node are skipped (the surface's own continuation).
 //! - **Outer face**: the same on the outer surface, `p_i = x_i − (h/2) n(ψ_i)`, touched from
 //!   the outer water with the normal `−ν`: the two flanks of a notch at a pulled attachment
 //!   meet there. Without it the flanks passed through each other from outside (test 4 at 2π f
@@ -78,10 +80,9 @@ pub struct ContactParams {
     /// Valid: > 0.
     pub penetration_growth: f64,
     /// Compliance of a wall-on-wall pair as a fraction of the wall's through-thickness
-    /// compliance h/(E L w) over one element (−): `g + ε (λ − λ_n) ≥ 0`, λ_n the force at the
-    /// step's start. It keeps the redundant pairs of a two-sided contact (each surface's nodes
-    /// against the other's segments) solvable. Default 1e-3 (ε ≈ 1e-6 m/N for the robot: a
-    /// 1 N increment in a step leaves 1 µm). Valid: > 0.
+    /// compliance h/(E L w) over one element (−): `g + ε λ ≥ 0`, a spring. It keeps the
+    /// redundant pairs of a two-sided contact (each surface's nodes against the other's
+    /// segments) solvable. Default 1e-3 (ε ≈ 1e-6 m/N for the robot: 1 µm per N). Valid: > 0.
     pub compliance_fraction: f64,
 }
 
@@ -677,9 +678,6 @@ pub struct ContactKernel<'a> {
     ring: &'a RingModel,
     pieces: Vec<Piece>,
     multiplier_offset: usize,
-    /// λ̄ of every pair (N): the compliance acts on `λ − λ̄` (zeros unless
-    /// [`Self::with_reference_forces`]).
-    reference_forces: Vec<f64>,
 }
 
 impl<'a> ContactKernel<'a> {
@@ -737,24 +735,7 @@ impl<'a> ContactKernel<'a> {
             ring,
             pieces,
             multiplier_offset,
-            reference_forces: vec![0.0; set.len()],
         }
-    }
-
-    /// The compliance of a wall pair acting on the change of its force from `forces` (N, one
-    /// per pair; the forces at the start of the step): `g + ε (λ − λ̄) ≥ 0`, a proximal
-    /// regularisation. It still makes the redundant pairs solvable and shares each step's
-    /// increment between them, but a held force no longer leaves the penetration ε λ: with the
-    /// water's added mass an outer pair of test4-ring at 2π f carried 112 N at 17.1 s, and
-    /// ε λ = 9.9e-5 m reached the penetration tolerance (docs/physics.md §4.10).
-    pub fn with_reference_forces(mut self, forces: &[f64]) -> Self {
-        assert_eq!(
-            forces.len(),
-            self.reference_forces.len(),
-            "one reference force per contact pair"
-        );
-        self.reference_forces.copy_from_slice(forces);
-        self
     }
 
     /// g_a, ∇g_a (3) and ∇²g_a (3×3 row-major) of piece `e` at its node's `(x, y, θ)`.
@@ -826,9 +807,7 @@ impl ElementKernel for ContactKernel<'_> {
         let lambda = local[3];
         Ok(if piece.active {
             let own = if piece.first { piece.compliance } else { 0.0 };
-            let reference = self.reference_forces[piece.pair];
-            -lambda * self.piece_gap(element, local)?.0
-                - 0.5 * own * (lambda - reference) * (lambda - reference)
+            -lambda * self.piece_gap(element, local)?.0 - 0.5 * own * lambda * lambda
         } else if piece.first {
             -0.5 * INACTIVE_COMPLIANCE * lambda * lambda
         } else {
@@ -879,7 +858,7 @@ impl ElementKernel for ContactKernel<'_> {
             }
             force[3] = -g;
             if piece.first {
-                force[3] -= piece.compliance * (lambda - self.reference_forces[piece.pair]);
+                force[3] -= piece.compliance * lambda;
                 stiffness[15] = -piece.compliance;
             }
         } else if piece.first {
@@ -1045,9 +1024,7 @@ mod tests {
             pairs,
         };
         let offset = 3 * n;
-        let reference: Vec<f64> = (0..set.len()).map(|k| 0.05 * k as f64).collect();
-        let kernel =
-            ContactKernel::new(&ring, &params, &set, offset).with_reference_forces(&reference);
+        let kernel = ContactKernel::new(&ring, &params, &set, offset);
         let mut state = q.clone();
         state.extend((0..set.len()).map(|k| 0.3 + 0.1 * k as f64));
         let steps: Vec<f64> = (0..state.len())
@@ -1305,56 +1282,6 @@ mod tests {
         );
         let g = gap(&ring, &params, &q, &pair);
         assert!((g - d).abs() < 1e-12, "gap {g}");
-    }
-
-    /// The compliance acts on the change of the force over the step: an active wall pair
-    /// whose force stays at its start-of-step value λ̄ enforces g = 0 exactly, however large
-    /// λ̄ (with ε λ it kept 9.9e-5 m at 112 N, the penetration tolerance).
-    #[test]
-    fn a_held_contact_force_leaves_no_compliance_penetration() {
-        let ring = ring(64);
-        let h = ring.section.thickness;
-        let params = ContactParams {
-            core_radius: None,
-            ..ContactParams::for_thickness(h)
-        };
-        let q = ellipse(&ring, 0.04, 0.004, |_| 0.0);
-        let pair = scan(&ring, &params, &q, 2.0 * h)
-            .into_iter()
-            .find(|p| p.node == 16 && p.face() == Face::Inner)
-            .expect("the top node sees the bottom surface");
-        let g = gap(&ring, &params, &q, &pair);
-        let set = ContactSet {
-            pairs: vec![pair],
-            active: vec![true],
-        };
-        let lambda = 112.0;
-        let row = |reference: f64| {
-            let kernel =
-                ContactKernel::new(&ring, &params, &set, 0).with_reference_forces(&[reference]);
-            // The pair's row: the sum over its pieces (one per node the gap involves).
-            let mut row = 0.0;
-            for e in 0..kernel.n_elements() {
-                let mut dofs = [0; 4];
-                kernel.local_dofs_into(e, &mut dofs);
-                let local = [q[dofs[0]], q[dofs[1]], q[dofs[2]], lambda];
-                let mut force = [0.0; 4];
-                kernel
-                    .internal_force_into(e, &local, &mut force)
-                    .expect("finite");
-                row += force[3];
-            }
-            row
-        };
-        // Row −g − ε (λ − λ̄): at λ̄ = λ the constraint is g = 0.
-        assert!((row(lambda) + g).abs() < 1e-15, "{} vs {g}", row(lambda));
-        let eps = wall_compliance(&ring, &params);
-        assert!(
-            (row(0.0) - (-g - eps * lambda)).abs() < 1e-15,
-            "{}",
-            row(0.0)
-        );
-        assert!(eps * lambda > 0.5 * params.penetration_tolerance);
     }
 
     /// Whether segments (a, b) and (c, d) cross (proper intersection).
