@@ -173,7 +173,12 @@ impl Case {
 
         let id = IntegratorParams::default();
         let sv = &mut self.solver;
-        sv.newton_tolerance.get_or_insert(id.tolerance);
+        // Under error control Newton iterates to a fraction of the step's error tolerance.
+        let newton_tolerance = match sv.error_tolerance {
+            Some(rtol) => IntegratorParams::newton_tolerance_under_error_control(rtol),
+            None => id.tolerance,
+        };
+        sv.newton_tolerance.get_or_insert(newton_tolerance);
         sv.max_step_cuts.get_or_insert(id.max_step_cuts);
         sv.event_location.get_or_insert(id.event_location);
         sv.rod_spin_up_time

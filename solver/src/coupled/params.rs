@@ -162,7 +162,9 @@ pub struct IntegratorParams {
     pub time_step: f64,
     /// Newton iterations per solve. Default 25.
     pub max_newton_iterations: usize,
-    /// Newton stops when every |Δx_i| ≤ tol (s_i + |x_i|), s_i a typical magnitude. Default 1e-9.
+    /// Newton stops when every |Δx_i| ≤ tol (s_i + |x_i|), s_i a typical magnitude. Default 1e-9;
+    /// a case with error control and no `solver.newton_tolerance` gets
+    /// [`Self::newton_tolerance_under_error_control`].
     pub tolerance: f64,
     /// Halvings of a step before giving up. Default 8.
     pub max_step_cuts: usize,
@@ -193,6 +195,21 @@ pub struct IntegratorParams {
     /// BDF2 then grows the step back by at most `time::bdf::MAX_STEP_RATIO` per step.
     /// Default 1/16. Valid: (0, 1].
     pub restart_step_fraction: f64,
+}
+
+/// The Newton tolerance as a fraction of the local error tolerance under error control.
+pub const NEWTON_FRACTION_OF_ERROR_TOLERANCE: f64 = 0.01;
+
+impl IntegratorParams {
+    /// The Newton tolerance that goes with the local error tolerance `rtol`: a hundredth of it
+    /// (3e-7 at the bundled 3e-5). Both norms scale each unknown by `s_i + |x_i|`, so Newton
+    /// then leaves an error a hundred times below the step's own, where Hairer & Wanner
+    /// (*Solving ODEs II*, §IV.8) advise 1/10 to 1/100. Iterating on to 1e-9 bought nothing:
+    /// test1-ring over 40 s gives the same mean speed to 1e-7 relative and the same balances
+    /// with 17 % fewer Newton iterations (docs/performance.md, session 10).
+    pub fn newton_tolerance_under_error_control(rtol: f64) -> f64 {
+        NEWTON_FRACTION_OF_ERROR_TOLERANCE * rtol
+    }
 }
 
 impl Default for IntegratorParams {
