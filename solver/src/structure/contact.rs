@@ -302,40 +302,11 @@ fn scan_face(
         .collect();
     let h = ring.section.thickness;
     let skip = neighbour_skip(ring);
-    // Segment boxes widened by the detection distance, sorted by their left edge, so each node
-    // is compared only with the segments whose x-range contains it.
-    let reach = max_gap.max(0.5 * h);
-    let mut boxes: Vec<(f64, f64, f64, f64, usize)> = (0..n)
-        .map(|j| {
-            let (a, b) = (points[j].0, points[(j + 1) % n].0);
-            (
-                a[0].min(b[0]) - reach,
-                a[0].max(b[0]) + reach,
-                a[1].min(b[1]) - reach,
-                a[1].max(b[1]) + reach,
-                j,
-            )
-        })
-        .collect();
-    // Ties by index: the order of the stable sort, with the cheaper unstable one.
-    boxes.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.4.cmp(&y.4)));
-    // No box is wider than this: one that contains p[0] starts after p[0] − widest, so each
-    // node's sweep starts at p[0] − 2 widest (a margin for rounding; a binary search)
-    // instead of at the first box: O(log N) per node, not O(N), and the same boxes in the same
-    // order reach the tests below.
-    let widest = boxes.iter().fold(0.0_f64, |w, b| w.max(b.1 - b.0));
+    let boxes = SegmentBoxes::new(n, |j| points[j].0, max_gap.max(0.5 * h));
     for (i, &(p, _)) in points.iter().enumerate() {
         let mut best: Option<(f64, f64, ContactPair)> = None;
-        let first = boxes.partition_point(|b| b.0 < p[0] - 2.0 * widest);
-        for &(x0, x1, y0, y1, j) in &boxes[first..] {
-            if x0 > p[0] {
-                break;
-            }
-            if p[0] > x1 || p[1] < y0 || p[1] > y1 {
-                continue;
-            }
-            let ahead = (j + n - i) % n;
-            if ahead <= skip || n - ahead <= skip + 1 {
+        for j in boxes.containing(p) {
+            if own_neighbourhood(i, j, n, skip) {
                 continue;
             }
             let k = (j + 1) % n;
@@ -505,6 +476,58 @@ fn segment_geometry(
         return interpolated_normal(na, nb, s).map(|nu| (s, nu));
     }
     Some((raw, chord_normal(face, t)))
+}
+
+/// The segment boxes of a closed polygon of `n` points (segment `j` from point `j` to `j + 1`),
+/// widened by `reach` and sorted by their left edge (ties by index), for a sort and sweep.
+struct SegmentBoxes {
+    /// `(x0, x1, y0, y1, j)` of every segment.
+    boxes: Vec<(f64, f64, f64, f64, usize)>,
+    /// The widest box's x-extent.
+    widest: f64,
+}
+
+impl SegmentBoxes {
+    fn new(n: usize, point: impl Fn(usize) -> [f64; 2], reach: f64) -> Self {
+        let mut boxes: Vec<(f64, f64, f64, f64, usize)> = (0..n)
+            .map(|j| {
+                let (a, b) = (point(j), point((j + 1) % n));
+                (
+                    a[0].min(b[0]) - reach,
+                    a[0].max(b[0]) + reach,
+                    a[1].min(b[1]) - reach,
+                    a[1].max(b[1]) + reach,
+                    j,
+                )
+            })
+            .collect();
+        // Ties by index: the order of the stable sort, with the cheaper unstable one.
+        boxes.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.4.cmp(&y.4)));
+        let widest = boxes.iter().fold(0.0_f64, |w, b| w.max(b.1 - b.0));
+        Self { boxes, widest }
+    }
+
+    /// The segments whose (closed) box contains `p`, in the order of their left edges. No box
+    /// is wider than `widest`: one that contains p[0] starts after p[0] − widest, so the sweep
+    /// starts at p[0] − 2 widest (a margin for rounding; a binary search) instead of at the
+    /// first box: O(log N) per point, not O(N).
+    fn containing(&self, p: [f64; 2]) -> impl Iterator<Item = usize> + '_ {
+        let first = self
+            .boxes
+            .partition_point(|b| b.0 < p[0] - 2.0 * self.widest);
+        self.boxes[first..]
+            .iter()
+            .take_while(move |b| b.0 <= p[0])
+            .filter(move |&&(_, x1, y0, y1, _)| p[0] <= x1 && p[1] >= y0 && p[1] <= y1)
+            .map(|b| b.4)
+    }
+}
+
+/// Whether segment `j` is node `i`'s own neighbourhood on a surface of `n` nodes: within
+/// `skip` segments ahead or `skip + 1` behind ([`neighbour_skip`]), never a contact partner.
+fn own_neighbourhood(i: usize, j: usize, n: usize, skip: usize) -> bool {
+    let ahead = (j + n - i) % n;
+    ahead <= skip || n - ahead <= skip + 1
 }
 
 /// The parameter `s ∈ [0, 1]` at which the point `p` lies on the line through the segment

@@ -13,7 +13,10 @@
 //! at any state whose face points are within `margin/2` of `q0`'s ([`face_displacement_bound`])
 //! the scan's candidate set is empty: it returns no pair, exactly as if it had run.
 
-use super::{face_point_with, neighbour_skip, section_normal, ContactPair, ContactParams, Face};
+use super::{
+    face_point_with, neighbour_skip, own_neighbourhood, section_normal, ContactPair, ContactParams,
+    Face, SegmentBoxes,
+};
 use crate::structure::ring::RingModel;
 
 /// Whether `q` is clear of every pair a [`scan`](super::scan) at `max_gap` could return by
@@ -56,30 +59,11 @@ pub fn clear_of_contact(
 /// ahead, `skip + 1` behind, as in `scan_face`); a sort and sweep over the boxes' left edges.
 fn face_is_clear(points: &[[f64; 2]], reach: f64, skip: usize) -> bool {
     let n = points.len();
-    let mut boxes: Vec<(f64, f64, f64, f64, usize)> = (0..n)
-        .map(|j| {
-            let (a, b) = (points[j], points[(j + 1) % n]);
-            (
-                a[0].min(b[0]) - reach,
-                a[0].max(b[0]) + reach,
-                a[1].min(b[1]) - reach,
-                a[1].max(b[1]) + reach,
-                j,
-            )
-        })
-        .collect();
-    boxes.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
-    let widest = boxes.iter().fold(0.0_f64, |w, b| w.max(b.1 - b.0));
-    points.iter().enumerate().all(|(i, p)| {
-        let first = boxes.partition_point(|b| b.0 < p[0] - 2.0 * widest);
-        boxes[first..]
-            .iter()
-            .take_while(|b| b.0 <= p[0])
-            .filter(|&&(_, x1, y0, y1, _)| p[0] <= x1 && p[1] >= y0 && p[1] <= y1)
-            .all(|&(.., j)| {
-                let ahead = (j + n - i) % n;
-                ahead <= skip || n - ahead <= skip + 1
-            })
+    let boxes = SegmentBoxes::new(n, |j| points[j], reach);
+    (points.iter().enumerate()).all(|(i, &p)| {
+        boxes
+            .containing(p)
+            .all(|j| own_neighbourhood(i, j, n, skip))
     })
 }
 
@@ -109,7 +93,11 @@ impl ClearScans {
             }
         }
         if clear_of_contact(ring, params, q, max_gap, margin) {
-            self.reference = Some((q.to_vec(), max_gap));
+            // The last reference's storage, so that a certificate costs no allocation.
+            let (mut state, _) = self.reference.take().unwrap_or_default();
+            state.clear();
+            state.extend_from_slice(q);
+            self.reference = Some((state, max_gap));
             return Vec::new();
         }
         self.reference = None;
