@@ -1177,14 +1177,21 @@ fn enclosed_volume_equals_the_integral_of_the_nozzle_and_valve_flows() {
     assert!(orders.iter().all(|&o| o > 1.7), "second order: {orders:?}");
 }
 
-/// A velocity jump (the cables re-engaging at about 1.55 s of test 6 at 2π f, a located
-/// `CableTaut` event) restarts the integrator with two short backward-Euler steps and is
-/// booked by Carnot's theorem (docs/physics.md §6.5). The booked loss is the jump's, not the
-/// step's: with and without error control it agrees within 25 % (1.52e-4 and 1.60e-4 J
-/// measured). What the ledger then leaves over the re-engagement is the integrator's error
-/// on the transient the impact starts: at the fixed 2 ms larger than the loss itself (-4.2e-4
-/// J), under the bundled cases' error control (3e-5) a fifth of it (-3.1e-5 J); the
-/// assertions keep a factor of about 1.5 on each.
+/// A velocity jump (the cables re-engaging at about 0.471 s of test 6 at 2π f, the first
+/// re-engagement, a located `CableTaut` event) restarts the integrator with two short
+/// backward-Euler steps and is booked by Carnot's theorem (docs/physics.md §6.5). The booked
+/// loss is the jump's, not the step's: with and without error control it agrees to 1e-4
+/// (1.951e-4 J both). What the ledger then leaves over the re-engagement is the integrator's
+/// error on the transient the impact starts: at the fixed 2 ms -2.8e-5 J (0.15 of the loss),
+/// under the bundled cases' error control (3e-5) half that (-1.4e-5 J).
+///
+/// The window is the first re-engagement because it comes before the wall first touches
+/// itself (1.52 s): the symmetric robot's cables are equivalent, and which one the event
+/// locator names, and after the first contact the whole path, is decided by round-off. An
+/// earlier version of this test watched the re-engagement at 1.55 s, just after a contact;
+/// changing only the linear solver's pivoting moved the fixed-step run's engagement from
+/// 1.5519 to 1.5498 s, with a contact released in the same step, and its booked loss from
+/// 1.5e-4 to 1.1e-3 J (session 11).
 #[test]
 fn a_velocity_jump_restarts_with_short_backward_euler_steps_and_is_booked() {
     let run = |fraction: f64, error_tolerance: Option<f64>| {
@@ -1199,15 +1206,15 @@ fn a_velocity_jump_restarts_with_short_backward_euler_steps_and_is_booked() {
         let h = p.integrator.time_step;
         let mut model = CoupledModel::try_new(p).unwrap();
         let (mut before, mut impact_before) = (None, 0.0);
-        while model.state().time < 1.62 - 1e-9 {
-            if before.is_none() && model.state().time >= 1.50 - 1e-9 {
+        while model.state().time < 0.54 - 1e-9 {
+            if before.is_none() && model.state().time >= 0.42 - 1e-9 {
                 before = Some(model.diagnostics_now().energy_balance_ground);
                 impact_before = model.state().energy.impact_dissipated;
             }
             model.advance(h).unwrap();
         }
         let taut: Vec<_> = (model.events.iter())
-            .filter(|(t, k)| *t > 1.5 && matches!(k, EventKind::CableTaut(_)))
+            .filter(|(t, k)| *t > 0.42 && matches!(k, EventKind::CableTaut(_)))
             .collect();
         let d = model.diagnostics_now();
         let e = model.state().energy;
@@ -1215,7 +1222,7 @@ fn a_velocity_jump_restarts_with_short_backward_euler_steps_and_is_booked() {
         let booked = e.impact_dissipated - impact_before;
         println!(
             "fraction {fraction}, error control {error_tolerance:?}: taut events {taut:?}, \
-             ground residue over 1.50-1.62 s {residue:.3e} J, impact loss booked {booked:.3e} J"
+             ground residue over 0.42-0.54 s {residue:.3e} J, impact loss booked {booked:.3e} J"
         );
         (residue, booked, taut.len())
     };
@@ -1230,16 +1237,16 @@ fn a_velocity_jump_restarts_with_short_backward_euler_steps_and_is_booked() {
         "{loss:.3e} {fixed_loss:.3e}"
     );
     assert!(
-        (loss / fixed_loss - 1.0).abs() < 0.25,
+        (loss / fixed_loss - 1.0).abs() < 1e-3,
         "{loss:.3e} {fixed_loss:.3e}"
     );
     assert!(
-        controlled.abs() < 0.3 * loss,
+        controlled.abs() < 0.15 * loss,
         "{controlled:.3e} against {loss:.3e}"
     );
     assert!(
-        fixed.abs() > 2.0 * loss,
-        "{fixed:.3e} against {fixed_loss:.3e}"
+        fixed.abs() > 1.5 * controlled.abs(),
+        "{fixed:.3e} against {controlled:.3e}"
     );
 }
 

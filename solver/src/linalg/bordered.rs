@@ -15,13 +15,21 @@
 //! factors fill; this solver keeps them last by construction. Block elimination gives
 //!
 //! ```text
-//!     A = P L U                       banded LU with partial pivoting (LAPACK dgbtf2)
+//!     A = P L U                       banded LU, threshold pivoting on equilibrated rows
 //!     Z = A⁻¹ B                       only the k border columns whose B column is non-zero
 //!     S = D − C Z                     Schur complement, m × m, only rows with non-zero C rows
 //!     S = P_S L_S U_S                 dense LU with partial pivoting
 //! ```
 //!
 //! and a solve `K x = r` is `y = A⁻¹ r_I`, `x_B = S⁻¹ (r_B − C y)`, `x_I = y − Z x_B`.
+//!
+//! The interior is factorised in one of two ways. When its pattern is block tridiagonal in
+//! 3 × 3 blocks (the ring's wall with node 0 cut out: each node couples only to its
+//! neighbours), by block elimination (`blocks.rs`): the same arithmetic as the band LU
+//! without interchanges, as fixed-size products; it refuses a pivot block that is too close to
+//! singular or grown too large, and then, as for every other pattern, the band LU with
+//! threshold pivoting takes over. On test1-ring the blocks halved the instructions of the
+//! factorisation and of the solves (docs/performance.md, session 11).
 //!
 //! Storage: `A` in LAPACK band layout (`2 kl + ku + 1` rows per column; the top `kl` rows take
 //! the fill of the row interchanges, which widen `U` to `kl + ku` super-diagonals), `Z` dense
@@ -48,11 +56,19 @@
 //! with a wide margin. A static problem whose wall block is singular without the border
 //! (rigid-body modes held only by gauge constraints) is a case for the general sparse LU. A
 //! pivot that is exactly zero or not finite is reported ([`LinearSolveError::ZeroPivot`]), as
-//! is a solution that is not finite ([`LinearSolveError::Singular`]); like LAPACK, no relative
-//! pivot threshold is applied.
+//! is a solution that is not finite ([`LinearSolveError::Singular`]).
+//!
+//! Pivoting: the band's pivot is the diagonal unless a candidate below it is more than ten
+//! times larger, each measured relative to its own row's largest entry (`band_lu_in_place`).
+//! LAPACK's partial pivoting on raw values compares force rows with moment rows; on the ring it
+//! swapped rows in most columns and widened `U` from `ku` = 5 to 8 super-diagonals, so that
+//! every elimination, `Z` column and solve paid for the fill.
 
 use super::LinearSolveError;
+use blocks::BlockTridiagonal;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+
+mod blocks;
 
 /// Where an unknown sits in the block partition.
 #[derive(Debug, Clone, Copy)]
@@ -97,8 +113,18 @@ pub struct BorderedBandLu {
     factor_upper: usize,
     /// Row interchanges of the band LU: row `j` was swapped with `band_pivots[j] ≥ j`.
     band_pivots: Vec<usize>,
+    /// Row equilibration of the band LU's pivot choice (1 / largest magnitude of each row).
+    row_scale: Vec<f64>,
     /// `(value slot, position in band)` of every interior × interior entry.
     band_slots: Vec<(usize, usize)>,
+    /// The interior as 3 × 3 blocks, when its pattern is block tridiagonal (`blocks.rs`).
+    blocks: Option<Box<BlockTridiagonal>>,
+    /// `(value slot, position in the flattened blocks)` of every interior × interior entry.
+    block_slots: Vec<(usize, usize)>,
+    /// Whether [`Self::factorise`] tries the block elimination first (default true).
+    allow_blocks: bool,
+    /// Whether the current factors are the blocks' (else the band's).
+    by_blocks: bool,
     /// Border positions whose column of B is non-zero in the pattern.
     coupled_columns: Vec<usize>,
     /// `B` and then `Z = A⁻¹ B`, `n_I × k` row-major (the `k` columns are solved together,
@@ -246,6 +272,27 @@ impl BorderedBandLu {
 
         let k = coupled_columns.len();
         let order = interior.iter().chain(border).copied().collect();
+        // The block elimination when every interior entry lies in the 3 × 3 block tridiagonal
+        // pattern (the ring's wall block with node 0 cut out).
+        let n_blocks = n_interior / 3;
+        let block_slots: Option<Vec<(usize, usize)>> = (n_interior % 3 == 0 && n_blocks >= 1)
+            .then(|| {
+                let mut slots = Vec::with_capacity(band_slots.len());
+                for col in 0..n_dofs {
+                    let range = pattern.col_range(col);
+                    for (slot, &row) in range.clone().zip(&pattern.row_idx()[range]) {
+                        if let (Place::Interior(i), Place::Interior(j)) = (places[row], places[col])
+                        {
+                            slots.push((slot, BlockTridiagonal::position(n_blocks, i, j)?));
+                        }
+                    }
+                }
+                Some(slots)
+            })
+            .flatten();
+        let blocks = block_slots
+            .as_ref()
+            .map(|_| Box::new(BlockTridiagonal::new(n_blocks)));
         Ok(Self {
             n_dofs,
             interior,
@@ -256,7 +303,12 @@ impl BorderedBandLu {
             factor_upper: upper,
             band: vec![0.0; band_rows * n_interior],
             band_pivots: vec![0; n_interior],
+            row_scale: vec![0.0; n_interior],
             band_slots,
+            blocks,
+            block_slots: block_slots.unwrap_or_default(),
+            allow_blocks: true,
+            by_blocks: false,
             z: vec![0.0; k * n_interior],
             z_by_columns: vec![0.0; k * n_interior],
             coupled_columns,
@@ -324,28 +376,46 @@ impl BorderedBandLu {
         );
         self.factorised = false;
         let values = matrix.val();
-        scatter(values, &self.band_slots, &mut self.band);
         scatter(values, &self.z_slots, &mut self.z);
         scatter(values, &self.c_slots, &mut self.c_values);
         scatter(values, &self.d_slots, &mut self.schur);
 
-        let shape = self.band_shape();
-        let interior = &self.interior;
-        self.factor_upper = band_lu_in_place(&mut self.band, shape, &mut self.band_pivots)
+        let k = self.coupled_columns.len();
+        self.by_blocks = false;
+        if let Some(blocks) = self.blocks.as_mut().filter(|_| self.allow_blocks) {
+            scatter(
+                values,
+                &self.block_slots,
+                blocks.matrix.as_flattened_mut().as_flattened_mut(),
+            );
+            if blocks.factorise().is_ok() {
+                blocks.solve_rows_in_place(&mut self.z, k);
+                self.by_blocks = true;
+            }
+        }
+        if !self.by_blocks {
+            scatter(values, &self.band_slots, &mut self.band);
+            let shape = self.band_shape();
+            let interior = &self.interior;
+            self.factor_upper = band_lu_in_place(
+                &mut self.band,
+                shape,
+                &mut self.band_pivots,
+                &mut self.row_scale,
+            )
             .map_err(|(j, pivot)| LinearSolveError::ZeroPivot {
                 unknown: interior[j],
                 pivot,
                 block: "interior band",
             })?;
-
-        let k = self.coupled_columns.len();
-        band_solve_rows_in_place(
-            &self.band,
-            self.band_shape(),
-            &self.band_pivots,
-            &mut self.z,
-            k,
-        );
+            band_solve_rows_in_place(
+                &self.band,
+                self.band_shape(),
+                &self.band_pivots,
+                &mut self.z,
+                k,
+            );
+        }
 
         let n_interior = self.interior.len();
         for (c, column) in self
@@ -408,7 +478,10 @@ impl BorderedBandLu {
             *w = rhs[i];
         }
         let (y, x_border) = work.split_at_mut(n_interior);
-        band_solve_in_place(&self.band, shape, &self.band_pivots, y);
+        match self.blocks.as_ref().filter(|_| self.by_blocks) {
+            Some(blocks) => blocks.solve_in_place(y),
+            None => band_solve_in_place(&self.band, shape, &self.band_pivots, y),
+        }
         for (r, &row) in self.coupled_rows.iter().enumerate() {
             let entries = self.c_row_start[r]..self.c_row_start[r + 1];
             let mut cy = -0.0;
@@ -521,16 +594,33 @@ struct BandShape {
     factor_upper: usize,
 }
 
-/// LU factorisation with partial pivoting of the `n × n` band matrix in LAPACK layout `ab`
+/// Pivot threshold of the band LU: the diagonal is kept as the pivot while its row-scaled
+/// magnitude is at least this fraction of the largest row-scaled candidate in its column
+/// (threshold pivoting as in MA48 and UMFPACK, whose default is also 0.1: each elimination
+/// step grows the entries by at most 1 + 1/τ = 11).
+pub const BAND_PIVOT_THRESHOLD: f64 = 0.1;
+
+/// LU factorisation with threshold pivoting of the `n × n` band matrix in LAPACK layout `ab`
 /// (`2 kl + ku + 1` rows per column, entry `(i, j)` at row `kl + ku + i − j`; the top `kl` rows
-/// zero on entry), in place, as LAPACK's unblocked `dgbtf2`: `L` (unit, multipliers below the
-/// diagonal row) and `U` (at most `kl + ku` super-diagonals; returns how many it has). Fails
-/// with the column and the pivot when a pivot is zero or not finite. `shape.factor_upper` is
-/// not read.
+/// zero on entry), in place, in the loop order of LAPACK's unblocked `dgbtf2`: `L` (unit,
+/// multipliers below the diagonal row) and `U` (at most `kl + ku` super-diagonals; returns how
+/// many it has).
+///
+/// The pivot of column `j` is the diagonal unless some candidate below it is larger by more
+/// than 1/[`BAND_PIVOT_THRESHOLD`], each candidate measured relative to the largest entry of
+/// its row in the matrix (`row_scale`, which travels with its row). Partial pivoting on the
+/// raw values (LAPACK's rule) compares entries of different units: for the ring, a moment row
+/// (N m per unknown) against a force row (N), so it swapped rows in 150 to 185 of the 189
+/// columns of test1-ring and widened `U` from 5 to 8 super-diagonals; the wall block is
+/// dominated by its mass and stiffness diagonals, so on equilibrated rows the diagonal passes
+/// and `U` keeps the matrix's own width, which is what the factorisation, `Z = A⁻¹ B` and every
+/// solve then cost. Fails with the column and the pivot when a pivot is zero or not finite.
+/// `shape.factor_upper` is not read.
 fn band_lu_in_place(
     ab: &mut [f64],
     shape: BandShape,
     pivots: &mut [usize],
+    row_scale: &mut [f64],
 ) -> Result<usize, (usize, f64)> {
     let BandShape {
         n,
@@ -540,19 +630,40 @@ fn band_lu_in_place(
     } = shape;
     let ldab = 2 * kl + ku + 1;
     let kv = kl + ku;
+    // 1 / (largest magnitude of each row), from the band as given (rows of zeros keep 1, their
+    // zero pivot is reported below).
+    row_scale.iter_mut().for_each(|r| *r = 0.0);
+    for j in 0..n {
+        let first = j.saturating_sub(ku);
+        let last = (j + kl).min(n - 1);
+        for (i, r) in row_scale.iter_mut().enumerate().take(last + 1).skip(first) {
+            *r = r.max(ab[j * ldab + kv + i - j].abs());
+        }
+    }
+    row_scale.iter_mut().for_each(|r| {
+        *r = if *r > 0.0 && r.is_finite() {
+            1.0 / *r
+        } else {
+            1.0
+        }
+    });
     let mut factor_upper = ku;
     // Last column touched by the row interchanges so far.
     let mut last_column = 0;
     for j in 0..n {
         let km = kl.min(n - 1 - j);
         let column = &ab[j * ldab + kv..j * ldab + kv + km + 1];
+        let scales = &row_scale[j..j + km + 1];
         let mut jp = 0;
-        let mut largest = column[0].abs();
-        for (r, v) in column.iter().enumerate().skip(1) {
-            if v.abs() > largest {
-                largest = v.abs();
+        let mut largest = column[0].abs() * scales[0];
+        for (r, (v, s)) in column.iter().zip(scales).enumerate().skip(1) {
+            if v.abs() * s > largest {
+                largest = v.abs() * s;
                 jp = r;
             }
+        }
+        if jp != 0 && column[0].abs() * scales[0] >= BAND_PIVOT_THRESHOLD * largest {
+            jp = 0;
         }
         pivots[j] = j + jp;
         let pivot = column[jp];
@@ -562,6 +673,7 @@ fn band_lu_in_place(
         last_column = last_column.max((j + ku + jp).min(n - 1));
         factor_upper = factor_upper.max(last_column - j);
         if jp != 0 {
+            row_scale.swap(j, j + jp);
             for c in j..=last_column {
                 ab.swap(c * ldab + kv + j - c, c * ldab + kv + j + jp - c);
             }

@@ -48,7 +48,9 @@ impl SparseLu {
     }
 }
 
-/// The direct solver of a fixed-pattern sparse matrix.
+/// The direct solver of a fixed-pattern sparse matrix. One lives in each assembler, so the
+/// size of its variants (the bordered LU's indices and buffers, some 600 bytes) costs nothing.
+#[allow(clippy::large_enum_variant)]
 pub enum LinearSolver {
     /// The general sparse LU.
     Sparse(SparseLu),

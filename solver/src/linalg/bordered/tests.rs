@@ -404,7 +404,10 @@ fn bordered_factors_and_solves_are_bitwise_those_of_the_plain_loops() {
         let test = ring_like(17, n_extra, split, seed);
         let sparse = test.sparse();
         let mut lu = BorderedBandLu::try_new(sparse.symbolic(), &test.border).unwrap();
+        // The band's loops (the block elimination has its own tests below).
+        lu.allow_blocks = false;
         lu.factorise(sparse.as_ref()).expect("non-singular");
+        assert!(!lu.by_blocks);
         let (z, schur) = reference_factors(&lu, sparse.val());
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&lu.z), bits(&z), "Z, n_extra = {n_extra}");
@@ -424,4 +427,55 @@ fn bordered_factors_and_solves_are_bitwise_those_of_the_plain_loops() {
             );
         }
     }
+}
+
+#[test]
+fn block_elimination_serves_the_ring_and_matches_dense_lu_and_the_band() {
+    for (case, n_extra) in [4, 7, 12].into_iter().enumerate() {
+        let test = ring_like(
+            23,
+            n_extra,
+            if case == 1 { 9 } else { 23 },
+            300 + case as u64,
+        );
+        let mut lu = BorderedBandLu::try_new(test.sparse().symbolic(), &test.border).unwrap();
+        assert!(
+            lu.blocks.is_some(),
+            "the cut ring's interior is block tridiagonal"
+        );
+        let (error, residual) = errors_against_dense(&test, &mut lu, 31);
+        assert!(lu.by_blocks, "factorised by blocks");
+        assert!(error < 1e-12 && residual < 1e-14, "{error:e} {residual:e}");
+        // The band path on the same matrix agrees to round-off.
+        let rhs = random_rhs(test.n, 32);
+        let mut by_blocks = rhs.clone();
+        lu.solve_in_place(&mut by_blocks).unwrap();
+        lu.allow_blocks = false;
+        lu.factorise(test.sparse().as_ref()).unwrap();
+        assert!(!lu.by_blocks);
+        let mut by_band = rhs;
+        lu.solve_in_place(&mut by_band).unwrap();
+        let difference: Vec<f64> = by_blocks.iter().zip(&by_band).map(|(a, b)| a - b).collect();
+        assert!(norm(&difference) < 1e-13 * norm(&by_band));
+    }
+}
+
+#[test]
+fn a_singular_diagonal_block_falls_back_to_the_pivoting_band() {
+    // Node 1's diagonal block (the first pivot block: node 0 is in the border) made singular,
+    // only its last unknown coupled to its own equations: the matrix stays regular through
+    // the neighbours, and the block elimination must refuse it rather than divide by a zero
+    // determinant.
+    let mut test = ring_like(17, 5, 17, 77);
+    let node = 1;
+    for r in 0..3 {
+        for c in 0..3 {
+            test.entries.insert((3 * node + r, 3 * node + c), 0.0);
+        }
+    }
+    test.entries.insert((3 * node + 2, 3 * node + 2), 3.0);
+    let mut lu = BorderedBandLu::try_new(test.sparse().symbolic(), &test.border).unwrap();
+    let (error, residual) = errors_against_dense(&test, &mut lu, 78);
+    assert!(!lu.by_blocks, "the singular block was accepted");
+    assert!(error < 1e-10 && residual < 1e-14, "{error:e} {residual:e}");
 }
