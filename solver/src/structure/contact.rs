@@ -303,12 +303,12 @@ fn scan_face(
     let h = ring.section.thickness;
     let skip = neighbour_skip(ring);
     let boxes = SegmentBoxes::new(n, |j| points[j].0, max_gap.max(0.5 * h));
+    let mut candidates = Vec::new();
     for (i, &(p, _)) in points.iter().enumerate() {
         let mut best: Option<(f64, f64, ContactPair)> = None;
-        for j in boxes.containing(p) {
-            if own_neighbourhood(i, j, n, skip) {
-                continue;
-            }
+        boxes.foreign_containing(p, i, skip, &mut candidates);
+        for &j in &candidates {
+            debug_assert!(!own_neighbourhood(i, j, n, skip));
             let k = (j + 1) % n;
             let ((a, na), (b, nb)) = (points[j], points[k]);
             let t = [b[0] - a[0], b[1] - a[1]];
@@ -479,12 +479,31 @@ fn segment_geometry(
 }
 
 /// The segment boxes of a closed polygon of `n` points (segment `j` from point `j` to `j + 1`),
-/// widened by `reach` and sorted by their left edge (ties by index), for a sort and sweep.
+/// widened by `reach`, in the order of their left edges (ties by index), binned on a uniform
+/// grid whose cells are at least as large as every box.
+///
+/// A query visits only the boxes that overlap the query point's cell. The sorted sweep this
+/// replaces visited every box whose left edge lay within two box widths of the point: a
+/// vertical strip across the whole ring, which at the left and right of the ring runs along
+/// the wall for several centimetres, so that a scan cost O(N²) once the widening (half the
+/// wall's thickness) spanned many elements (1024 elements: 29 % of a step, the top-end slope
+/// of docs/performance.md). A cell now holds the segments of a few millimetres of wall. The
+/// boxes that contain a point are the same and come in the same order.
 struct SegmentBoxes {
-    /// `(x0, x1, y0, y1, j)` of every segment.
+    /// `(x0, x1, y0, y1, j)` of every segment, sorted by `(x0, j)`.
     boxes: Vec<(f64, f64, f64, f64, usize)>,
-    /// The widest box's x-extent.
-    widest: f64,
+    /// Lower-left corner of the grid.
+    origin: [f64; 2],
+    /// Side of a cell (at least the largest box extent).
+    cell: f64,
+    /// Cells along x and y.
+    shape: [usize; 2],
+    /// Start of each cell's list in `binned` (row-major cells, one more entry at the end).
+    cell_start: Vec<usize>,
+    /// `(j, position in boxes)` of the boxes overlapping each cell, by segment index `j`
+    /// within a cell (so that a node's own neighbourhood, a range of `j`, is skipped by two
+    /// binary searches).
+    binned: Vec<(usize, usize)>,
 }
 
 impl SegmentBoxes {
@@ -503,23 +522,131 @@ impl SegmentBoxes {
             .collect();
         // Ties by index: the order of the stable sort, with the cheaper unstable one.
         boxes.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.4.cmp(&y.4)));
-        let widest = boxes.iter().fold(0.0_f64, |w, b| w.max(b.1 - b.0));
-        Self { boxes, widest }
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        let mut extent = 0.0_f64;
+        for b in &boxes {
+            lo = [lo[0].min(b.0), lo[1].min(b.2)];
+            hi = [hi[0].max(b.1), hi[1].max(b.3)];
+            extent = extent.max(b.1 - b.0).max(b.3 - b.2);
+        }
+        let finite = boxes
+            .iter()
+            .all(|b| [b.0, b.1, b.2, b.3].iter().all(|v| v.is_finite()));
+        if boxes.is_empty() || !finite {
+            // No grid: one cell holding every box (a state with non-finite points is refused
+            // elsewhere; here it only must not loop or allocate without bound).
+            let mut binned: Vec<(usize, usize)> =
+                boxes.iter().enumerate().map(|(k, b)| (b.4, k)).collect();
+            binned.sort_unstable();
+            return Self {
+                binned,
+                cell_start: vec![0, boxes.len()],
+                boxes,
+                origin: [0.0; 2],
+                cell: f64::INFINITY,
+                shape: [1, 1],
+            };
+        }
+        // Cells at least as large as every box (so a box overlaps at most 2 × 2 of them), and
+        // at most about 4 n of them.
+        let size = [hi[0] - lo[0], hi[1] - lo[1]];
+        let max_cells = (4 * n).max(16) as f64;
+        let cell = extent
+            .max((size[0] * size[1] / max_cells).sqrt())
+            .max(f64::MIN_POSITIVE);
+        let cells_along = |length: f64| (length / cell).floor() as usize + 1;
+        let shape = [cells_along(size[0]), cells_along(size[1])];
+        let index = |v: f64, axis: usize| {
+            (((v - lo[axis]) / cell).floor().max(0.0) as usize).min(shape[axis] - 1)
+        };
+        let cells_of = |b: &(f64, f64, f64, f64, usize)| {
+            let (x0, x1) = (index(b.0, 0), index(b.1, 0));
+            let (y0, y1) = (index(b.2, 1), index(b.3, 1));
+            (y0..=y1).flat_map(move |y| (x0..=x1).map(move |x| y * shape[0] + x))
+        };
+        let mut cell_start = vec![0usize; shape[0] * shape[1] + 1];
+        for b in &boxes {
+            for c in cells_of(b) {
+                cell_start[c + 1] += 1;
+            }
+        }
+        for c in 0..shape[0] * shape[1] {
+            cell_start[c + 1] += cell_start[c];
+        }
+        let mut fill = cell_start.clone();
+        let mut binned = vec![(0, 0); cell_start[shape[0] * shape[1]]];
+        for (k, b) in boxes.iter().enumerate() {
+            for c in cells_of(b) {
+                binned[fill[c]] = (b.4, k);
+                fill[c] += 1;
+            }
+        }
+        for c in 0..shape[0] * shape[1] {
+            binned[cell_start[c]..cell_start[c + 1]].sort_unstable();
+        }
+        Self {
+            boxes,
+            origin: lo,
+            cell,
+            shape,
+            cell_start,
+            binned,
+        }
     }
 
-    /// The segments whose (closed) box contains `p`, in the order of their left edges. No box
-    /// is wider than `widest`: one that contains p[0] starts after p[0] − widest, so the sweep
-    /// starts at p[0] − 2 widest (a margin for rounding; a binary search) instead of at the
-    /// first box: O(log N) per point, not O(N).
-    fn containing(&self, p: [f64; 2]) -> impl Iterator<Item = usize> + '_ {
-        let first = self
-            .boxes
-            .partition_point(|b| b.0 < p[0] - 2.0 * self.widest);
-        self.boxes[first..]
-            .iter()
-            .take_while(move |b| b.0 <= p[0])
-            .filter(move |&&(_, x1, y0, y1, _)| p[0] <= x1 && p[1] >= y0 && p[1] <= y1)
-            .map(|b| b.4)
+    /// The segments whose (closed) box contains `p` and that are not node `i`'s own
+    /// neighbourhood ([`own_neighbourhood`] with `skip`), in the order of their left edges
+    /// (ties by index), into `out` (cleared first).
+    ///
+    /// A box that contains `p` overlaps `p`'s cell (the cell index is monotone in the
+    /// coordinate, rounding included), so only that cell's list is read, and in it only the
+    /// segments outside the own neighbourhood: the boxes widened by half the wall's thickness
+    /// overlap every segment within about a thickness of the node along its own surface
+    /// (2 skip of them, a number that grows with the mesh), and those are never partners.
+    fn foreign_containing(&self, p: [f64; 2], i: usize, skip: usize, out: &mut Vec<usize>) {
+        out.clear();
+        let n = self.boxes.len();
+        if 2 * skip + 2 >= n {
+            return;
+        }
+        let cell = |v: f64, axis: usize| {
+            let u = ((v - self.origin[axis]) / self.cell).floor();
+            (u >= 0.0 && u < self.shape[axis] as f64).then_some(u as usize)
+        };
+        let list = match (cell(p[0], 0), cell(p[1], 1)) {
+            _ if !self.cell.is_finite() => &self.binned[..],
+            (Some(x), Some(y)) => {
+                let c = y * self.shape[0] + x;
+                &self.binned[self.cell_start[c]..self.cell_start[c + 1]]
+            }
+            _ => return,
+        };
+        // Own neighbourhood: j from i − skip − 1 to i + skip, modulo n.
+        let (lo, hi) = (i as isize - skip as isize - 1, i + skip);
+        let start = |j: usize| list.partition_point(|e| e.0 < j);
+        let end = |j: usize| list.partition_point(|e| e.0 <= j);
+        let ranges = if lo < 0 {
+            // Own: [0, hi] and [lo + n, n).
+            [end(hi)..start((lo + n as isize) as usize), 0..0]
+        } else if hi >= n {
+            // Own: [lo, n) and [0, hi − n].
+            [end(hi - n)..start(lo as usize), 0..0]
+        } else {
+            [0..start(lo as usize), end(hi)..list.len()]
+        };
+        for range in ranges {
+            for &(_, k) in &list[range] {
+                let (x0, x1, y0, y1, _) = self.boxes[k];
+                if p[0] >= x0 && p[0] <= x1 && p[1] >= y0 && p[1] <= y1 {
+                    out.push(k);
+                }
+            }
+        }
+        // Positions in `boxes` are the left-edge order.
+        out.sort_unstable();
+        for k in out.iter_mut() {
+            *k = self.boxes[*k].4;
+        }
     }
 }
 
@@ -968,6 +1095,56 @@ mod tests {
     use crate::assembly::testing::check_kernels;
     use crate::structure::{WallMaterial, WallSection};
     use softjet_mesh::{ring_mesh, RingMeshParams};
+
+    /// The grid query against the brute force over every segment (its box contains the point,
+    /// not the node's own neighbourhood, in the order of the left edges with ties by index),
+    /// on folded, self-crossing and tiny polygons, for every node, with the own neighbourhood
+    /// wrapping round either end of the numbering, and for points off the polygon.
+    #[test]
+    fn the_binned_boxes_find_what_a_brute_force_finds_in_its_order() {
+        let mut rng = crate::common::Lcg::new(21);
+        for (n, skip, reach, wobble) in [
+            (64, 2, 2.5e-3, 0.3),
+            (1024, 22, 2.5e-3, 0.05),
+            (200, 6, 0.0, 0.8),
+            (7, 2, 1e-3, 0.5),
+            (6, 2, 1e-3, 0.5),
+            (5, 1, 1e-2, 0.0),
+        ] {
+            // A ring with a random radial wobble, squashed into a figure of eight (folds that
+            // bring far segments close and make boxes share left edges).
+            let points: Vec<[f64; 2]> = (0..n)
+                .map(|j| {
+                    let a = std::f64::consts::TAU * j as f64 / n as f64;
+                    let r = 0.0375 * (1.0 + wobble * 0.1 * rng.next());
+                    [r * a.cos(), 0.6 * r * (2.0 * a).sin()]
+                })
+                .collect();
+            let boxes = SegmentBoxes::new(n, |j| points[j], reach);
+            let mut queries: Vec<(usize, [f64; 2])> = points.iter().copied().enumerate().collect();
+            queries.extend((0..n).map(|i| (i, [0.05 * rng.next(), 0.05 * rng.next()])));
+            queries.push((0, [1.0, 1.0]));
+            let mut found = Vec::new();
+            for (i, p) in queries {
+                let mut expected: Vec<(f64, usize)> = (0..n)
+                    .filter(|&j| !own_neighbourhood(i, j, n, skip))
+                    .filter_map(|j| {
+                        let (a, b) = (points[j], points[(j + 1) % n]);
+                        let x0 = a[0].min(b[0]) - reach;
+                        let inside = p[0] >= x0
+                            && p[0] <= a[0].max(b[0]) + reach
+                            && p[1] >= a[1].min(b[1]) - reach
+                            && p[1] <= a[1].max(b[1]) + reach;
+                        inside.then_some((x0, j))
+                    })
+                    .collect();
+                expected.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+                let expected: Vec<usize> = expected.into_iter().map(|e| e.1).collect();
+                boxes.foreign_containing(p, i, skip, &mut found);
+                assert_eq!(found, expected, "n = {n}, node {i}, point {p:?}");
+            }
+        }
+    }
 
     /// The robot's ring: R_m = 37.5 mm, h = 5 mm, w = 32 mm, attachments at 0°, 90°, ...
     pub(super) fn ring(n_elements: usize) -> RingModel {

@@ -14,8 +14,7 @@
 //! the scan's candidate set is empty: it returns no pair, exactly as if it had run.
 
 use super::{
-    face_point_with, neighbour_skip, own_neighbourhood, section_normal, ContactPair, ContactParams,
-    Face, SegmentBoxes,
+    face_point_with, neighbour_skip, section_normal, ContactPair, ContactParams, Face, SegmentBoxes,
 };
 use crate::structure::ring::RingModel;
 
@@ -56,14 +55,14 @@ pub fn clear_of_contact(
 
 /// Whether no point of the closed polygon `points` lies within `reach` (in both coordinates)
 /// of the bounding box of a segment that is not its own neighbourhood (`skip` segments
-/// ahead, `skip + 1` behind, as in `scan_face`); a sort and sweep over the boxes' left edges.
+/// ahead, `skip + 1` behind, as in `scan_face`), by the binned boxes of the scan.
 fn face_is_clear(points: &[[f64; 2]], reach: f64, skip: usize) -> bool {
     let n = points.len();
     let boxes = SegmentBoxes::new(n, |j| points[j], reach);
+    let mut foreign = Vec::new();
     (points.iter().enumerate()).all(|(i, &p)| {
-        boxes
-            .containing(p)
-            .all(|j| own_neighbourhood(i, j, n, skip))
+        boxes.foreign_containing(p, i, skip, &mut foreign);
+        foreign.is_empty()
     })
 }
 
