@@ -1514,10 +1514,15 @@ fn a_dynamic_run_continued_from_its_own_state_lands_on_the_same_time_levels() {
 /// themselves), and on figure-eights.
 #[test]
 fn sweep_self_intersection_matches_all_pairs() {
-    use crate::structure::ring::{first_self_intersection, first_self_intersection_all_pairs};
+    use crate::structure::ring::{
+        first_self_intersection, first_self_intersection_all_pairs, first_self_intersection_reusing,
+    };
     let mut rng = Lcg::new(11);
     let mut crossing = 0;
     let mut cases = 0;
+    // One order carried through every outline, as the coupled model carries it from step to
+    // step: stale, of another length, or far out of order (the fallback to a full sort).
+    let mut order = Vec::new();
     for n in [8, 16, 64, 256] {
         for amplitude in [0.0, 0.05, 0.6, 1.2, 2.5] {
             for _ in 0..6 {
@@ -1535,6 +1540,34 @@ fn sweep_self_intersection_matches_all_pairs() {
                     reference,
                     "n {n}, amplitude {amplitude}"
                 );
+                assert_eq!(
+                    first_self_intersection_reusing(&points, &mut order),
+                    reference,
+                    "n {n}, amplitude {amplitude}, reused order"
+                );
+                // Slightly moved (the kept order nearly right), and with the kept order
+                // rotated by one (the leftmost edge has to travel the whole way back).
+                let moved: Vec<[f64; 2]> = points
+                    .iter()
+                    .map(|p| [p[0] + 1e-3 * rng.next(), p[1]])
+                    .collect();
+                for rotate in [false, true] {
+                    if rotate {
+                        order.rotate_left(1);
+                    }
+                    assert_eq!(
+                        first_self_intersection_reusing(&moved, &mut order),
+                        first_self_intersection_all_pairs(&moved),
+                        "n {n}, amplitude {amplitude}, moved"
+                    );
+                    let left = |i: usize| moved[i][0].min(moved[(i + 1) % n][0]);
+                    assert!(
+                        order
+                            .windows(2)
+                            .all(|w| (left(w[0]), w[0]) < (left(w[1]), w[1])),
+                        "the kept order is the sweep's"
+                    );
+                }
                 crossing += reference.is_some() as usize;
                 cases += 1;
             }

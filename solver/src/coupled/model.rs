@@ -90,6 +90,9 @@ pub struct CoupledModel {
     pub(super) scans: crate::structure::contact::ClearScans,
     /// Scratch of `evaluate`: the nodes' `(sin ψ, cos ψ)` at the state evaluated.
     pub(super) node_trig: Vec<(f64, f64)>,
+    /// The crossing checks' sweep orders of the inner and outer surface, kept between steps
+    /// (`ring::first_self_intersection_reusing`).
+    pub(super) crossing_orders: [Vec<usize>; 2],
     pub(super) last: StepDiagnostics,
     pub(super) info: CoupledInfo,
     /// Every located event: the time its step ends (s) and what switched.
@@ -241,6 +244,7 @@ impl CoupledModel {
             last_scan: None,
             scans: Default::default(),
             node_trig: Vec::new(),
+            crossing_orders: Default::default(),
             next_step: 0.0,
             last: StepDiagnostics::default(),
             info: CoupledInfo::default(),

@@ -19,7 +19,7 @@ use crate::linalg::LinearSolveError;
 use crate::structure::beam::ViscousVelocity;
 use crate::structure::contact;
 use crate::structure::inertia::InertiaKernel;
-use crate::structure::ring::first_self_intersection;
+use crate::structure::ring::first_self_intersection_reusing;
 use crate::structure::{AddedMassKernel, ContactKernel, ContactSet, WallKernel};
 use crate::time::bdf::{self, quadratic_extrapolation, ErrorEstimate, MAX_STEP_RATIO};
 use crate::time::newton::{self, Jacobian, NewtonParams, NewtonSystem};
@@ -929,13 +929,14 @@ impl CoupledModel {
         let [inner, outer] = self
             .ring
             .surface_point_pair(q, [0.5 * h_wall, -0.5 * h_wall]);
-        if first_self_intersection(&inner).is_some() {
+        let [inner_order, outer_order] = &mut self.crossing_orders;
+        if first_self_intersection_reusing(&inner, inner_order).is_some() {
             self.info.inner_crossing_steps += 1;
             self.info
                 .first_inner_crossing_time
                 .get_or_insert(self.state.time);
         }
-        if first_self_intersection(&outer).is_some() {
+        if first_self_intersection_reusing(&outer, outer_order).is_some() {
             self.info.outer_crossing_steps += 1;
         }
         self.contact_statistics(&ctx, &old_active);

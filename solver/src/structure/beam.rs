@@ -354,9 +354,12 @@ impl WallKernel<'_> {
                 for (bb, de_b) in de.iter_mut().enumerate() {
                     *de_b = (0..6).map(|m| h[i][bb][m] * v[m]).sum::<f64>() + rate * b[i][bb];
                 }
-                for a in 0..6 {
-                    for bb in 0..6 {
-                        stiffness[a * 6 + bb] += g.length * b[i][a] * tau * c0[i] * de[bb];
+                // Row a's factor L b_ia τ c0_i formed once (the same products in the same
+                // order, so bitwise the same entries), its row updated as one short vector.
+                for (a, row) in stiffness.chunks_exact_mut(6).enumerate() {
+                    let w = g.length * b[i][a] * tau * c0[i];
+                    for (k, &d) in row.iter_mut().zip(&de) {
+                        *k += w * d;
                     }
                 }
             }

@@ -479,7 +479,7 @@ fn segment_geometry(
 }
 
 /// The segment boxes of a closed polygon of `n` points (segment `j` from point `j` to `j + 1`),
-/// widened by `reach`, in the order of their left edges (ties by index), binned on a uniform
+/// widened by `reach`, binned on a uniform
 /// grid whose cells are at least as large as every box.
 ///
 /// A query visits only the boxes that overlap the query point's cell. The sorted sweep this
@@ -490,7 +490,7 @@ fn segment_geometry(
 /// of docs/performance.md). A cell now holds the segments of a few millimetres of wall. The
 /// boxes that contain a point are the same and come in the same order.
 struct SegmentBoxes {
-    /// `(x0, x1, y0, y1, j)` of every segment, sorted by `(x0, j)`.
+    /// `(x0, x1, y0, y1, j)` of every segment, in segment order (`boxes[j].4 == j`).
     boxes: Vec<(f64, f64, f64, f64, usize)>,
     /// Lower-left corner of the grid.
     origin: [f64; 2],
@@ -500,15 +500,14 @@ struct SegmentBoxes {
     shape: [usize; 2],
     /// Start of each cell's list in `binned` (row-major cells, one more entry at the end).
     cell_start: Vec<usize>,
-    /// `(j, position in boxes)` of the boxes overlapping each cell, by segment index `j`
-    /// within a cell (so that a node's own neighbourhood, a range of `j`, is skipped by two
-    /// binary searches).
-    binned: Vec<(usize, usize)>,
+    /// The segments `j` whose boxes overlap each cell, increasing within a cell (so that a
+    /// node's own neighbourhood, a range of `j`, is skipped by two binary searches).
+    binned: Vec<usize>,
 }
 
 impl SegmentBoxes {
     fn new(n: usize, point: impl Fn(usize) -> [f64; 2], reach: f64) -> Self {
-        let mut boxes: Vec<(f64, f64, f64, f64, usize)> = (0..n)
+        let boxes: Vec<(f64, f64, f64, f64, usize)> = (0..n)
             .map(|j| {
                 let (a, b) = (point(j), point((j + 1) % n));
                 (
@@ -520,8 +519,6 @@ impl SegmentBoxes {
                 )
             })
             .collect();
-        // Ties by index: the order of the stable sort, with the cheaper unstable one.
-        boxes.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.4.cmp(&y.4)));
         let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
         let mut extent = 0.0_f64;
         for b in &boxes {
@@ -535,11 +532,8 @@ impl SegmentBoxes {
         if boxes.is_empty() || !finite {
             // No grid: one cell holding every box (a state with non-finite points is refused
             // elsewhere; here it only must not loop or allocate without bound).
-            let mut binned: Vec<(usize, usize)> =
-                boxes.iter().enumerate().map(|(k, b)| (b.4, k)).collect();
-            binned.sort_unstable();
             return Self {
-                binned,
+                binned: (0..boxes.len()).collect(),
                 cell_start: vec![0, boxes.len()],
                 boxes,
                 origin: [0.0; 2],
@@ -574,15 +568,13 @@ impl SegmentBoxes {
             cell_start[c + 1] += cell_start[c];
         }
         let mut fill = cell_start.clone();
-        let mut binned = vec![(0, 0); cell_start[shape[0] * shape[1]]];
-        for (k, b) in boxes.iter().enumerate() {
+        // Filled in segment order, so that each cell's list comes out sorted by `j`.
+        let mut binned = vec![0; cell_start[shape[0] * shape[1]]];
+        for (j, b) in boxes.iter().enumerate() {
             for c in cells_of(b) {
-                binned[fill[c]] = (b.4, k);
+                binned[fill[c]] = j;
                 fill[c] += 1;
             }
-        }
-        for c in 0..shape[0] * shape[1] {
-            binned[cell_start[c]..cell_start[c + 1]].sort_unstable();
         }
         Self {
             boxes,
@@ -623,8 +615,8 @@ impl SegmentBoxes {
         };
         // Own neighbourhood: j from i − skip − 1 to i + skip, modulo n.
         let (lo, hi) = (i as isize - skip as isize - 1, i + skip);
-        let start = |j: usize| list.partition_point(|e| e.0 < j);
-        let end = |j: usize| list.partition_point(|e| e.0 <= j);
+        let start = |j: usize| list.partition_point(|&e| e < j);
+        let end = |j: usize| list.partition_point(|&e| e <= j);
         let ranges = if lo < 0 {
             // Own: [0, hi] and [lo + n, n).
             [end(hi)..start((lo + n as isize) as usize), 0..0]
@@ -635,18 +627,16 @@ impl SegmentBoxes {
             [0..start(lo as usize), end(hi)..list.len()]
         };
         for range in ranges {
-            for &(_, k) in &list[range] {
-                let (x0, x1, y0, y1, _) = self.boxes[k];
+            for &j in &list[range] {
+                let (x0, x1, y0, y1, _) = self.boxes[j];
                 if p[0] >= x0 && p[0] <= x1 && p[1] >= y0 && p[1] <= y1 {
-                    out.push(k);
+                    out.push(j);
                 }
             }
         }
-        // Positions in `boxes` are the left-edge order.
-        out.sort_unstable();
-        for k in out.iter_mut() {
-            *k = self.boxes[*k].4;
-        }
+        // The left-edge order, ties by index (the sweep's, which came from a sort of all
+        // the boxes; only the few found are sorted now).
+        out.sort_unstable_by(|&a, &b| self.boxes[a].0.total_cmp(&self.boxes[b].0).then(a.cmp(&b)));
     }
 }
 

@@ -176,6 +176,20 @@ pub fn polygon_area(points: &[[f64; 2]]) -> f64 {
 /// a wall outline that is O(N log N) instead of the O(N²) of all pairs; the coupled model runs
 /// it after every step.
 pub fn first_self_intersection(points: &[[f64; 2]]) -> Option<(usize, usize)> {
+    first_self_intersection_reusing(points, &mut Vec::new())
+}
+
+/// [`first_self_intersection`] with the sweep's order kept in `order` between calls: a wall
+/// that moved a little since the last call is nearly in order already, and an insertion sort
+/// puts it back in O(N) where a fresh sort costs O(N log N) (on test1-ring the two crossing
+/// checks of every accepted step spent 2 % of the run sorting). The order is unique (left box
+/// edge, ties by index), so the answer is the same whatever `order` holds on entry; one whose
+/// length is not `points.len()` is started afresh, and an insertion sort that has shifted more
+/// than 8 N entries gives way to a full sort.
+pub fn first_self_intersection_reusing(
+    points: &[[f64; 2]],
+    order: &mut Vec<usize>,
+) -> Option<(usize, usize)> {
     let n = points.len();
     let edge = |i: usize| (points[i], points[(i + 1) % n]);
     let boxes: Vec<[f64; 4]> = (0..n)
@@ -189,9 +203,15 @@ pub fn first_self_intersection(points: &[[f64; 2]]) -> Option<(usize, usize)> {
             ]
         })
         .collect();
-    let mut order: Vec<usize> = (0..n).collect();
-    // Ties by index: the order of the stable sort, with the cheaper unstable one.
-    order.sort_unstable_by(|&i, &j| boxes[i][0].total_cmp(&boxes[j][0]).then(i.cmp(&j)));
+    // Ties by index: the order of the stable sort.
+    let before = |i: usize, j: usize| boxes[i][0].total_cmp(&boxes[j][0]).then(i.cmp(&j));
+    let fresh = order.len() != n || order.iter().any(|&i| i >= n);
+    if fresh || !insertion_sort_within(order, 8 * n, |&i, &j| before(i, j).is_lt()) {
+        order.clear();
+        order.extend(0..n);
+        order.sort_unstable_by(|&i, &j| before(i, j));
+    }
+    let order = &order[..];
     let mut first: Option<(usize, usize)> = None;
     for (k, &i) in order.iter().enumerate() {
         for &j in &order[k + 1..] {
@@ -213,6 +233,30 @@ pub fn first_self_intersection(points: &[[f64; 2]]) -> Option<(usize, usize)> {
         }
     }
     first
+}
+
+/// Sorts `v` by `less` with an insertion sort, giving up (`false`, `v` a permutation of what
+/// it was) once more than `max_shifts` entries have been moved.
+fn insertion_sort_within<T: Copy>(
+    v: &mut [T],
+    max_shifts: usize,
+    less: impl Fn(&T, &T) -> bool,
+) -> bool {
+    let mut shifts = 0;
+    for k in 1..v.len() {
+        let x = v[k];
+        let mut m = k;
+        while m > 0 && less(&x, &v[m - 1]) {
+            v[m] = v[m - 1];
+            m -= 1;
+        }
+        v[m] = x;
+        shifts += k - m;
+        if shifts > max_shifts {
+            return false;
+        }
+    }
+    true
 }
 
 /// All pairs, O(N²): the reference for [`first_self_intersection`] in tests.
