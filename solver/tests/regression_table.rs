@@ -15,10 +15,14 @@
 //! - `table2_short_runs_match_the_stored_values` (CI) runs 4 s of each and compares with the
 //!   values stored in `solver/tests/regression/table2-4s.json`, written by the same test with
 //!   `SOFTJET_WRITE_REGRESSION=1` on the build named in that file, to a relative 1e-4:
-//!   run-to-run the results are bitwise equal; 1e-4 leaves room for another CPU's SIMD path and
-//!   a change of round-off, and is what a change of the answer by more than the step error at
-//!   2 ms (about 1e-4, docs/validation.md §6) exceeds. A deliberate change of the physics
-//!   regenerates the file, with the reason in the commit.
+//!   run-to-run the results are bitwise equal, and 1e-4 is what a change of the answer by more
+//!   than the step error at 2 ms (about 1e-4, docs/validation.md §6) exceeds. It is not room
+//!   for a change of round-off: the symmetric robot's ring loses its four-fold symmetry under
+//!   the refill's suction (test 2: the asymmetry grows about sevenfold per 50 ms, from 1e-7 m
+//!   at 1.3 s to 1 mm at 1.55 s), an instability seeded by round-off, so a change of the
+//!   linear solver's round-off moved tests 2-6's 4 s values by up to about 1 % (session 11)
+//!   while test 1 and the 40 s table stayed within their tolerances. A deliberate change of the
+//!   physics or of the arithmetic regenerates the file, with the reason in the commit.
 
 use softjet_solver::analyses::run_case_in_memory;
 use softjet_solver::case::LoadedCase;

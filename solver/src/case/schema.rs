@@ -341,8 +341,8 @@ pub struct Wall {
     pub shear_correction: f64,
     /// Ring model: the water's added mass on the wall for its shape changes (potential flow
     /// outside and inside the ring, Fourier modes 1..=`added_mass_modes`; docs/physics.md
-    /// §4.9). Default false: it does not yet work with wall contact (docs/physics.md §4.10);
-    /// true is accepted by "swim" and "free-inflation", refused by "dynamic-wall" (the wall in
+    /// §4.9). Default false: on, it costs 1.7-1.8x and test 3's energy ledger misses 1e-3
+    /// (docs/validation.md §6.2); true is accepted by "swim" and "free-inflation", refused by "dynamic-wall" (the wall in
     /// vacuum); not used by the other analyses.
     #[serde(default)]
     pub added_mass: Option<bool>,
