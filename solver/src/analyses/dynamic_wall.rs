@@ -309,7 +309,15 @@ impl<'a> DynamicWallSolver<'a> {
             factor: 1.0,
         };
         let kernels: [&dyn ElementKernel; 4] = [&wall, &pressure, &cables, &inertia];
-        let assembler = SparseAssembler::new(n_ring + loads.cables.len(), &kernels);
+        let n_dofs = n_ring + loads.cables.len();
+        let mut assembler = SparseAssembler::new(n_dofs, &kernels);
+        // The wall block by block elimination with node 0 and the cables as the border
+        // (linalg::bordered), as in the swim: on the damped-ring case faer's simplicial LU was
+        // 29 % of the run. A ring too small to be banded keeps the sparse LU.
+        match assembler.use_bordered_band(&crate::linalg::ring_border(ring.n_nodes(), n_dofs)) {
+            Ok(()) | Err(crate::linalg::LinearSolveError::NotBanded { .. }) => {}
+            Err(e) => unreachable!("the ring's border is valid: {e}"),
+        }
         Ok(Self {
             ring,
             loads,
