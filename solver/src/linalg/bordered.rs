@@ -118,9 +118,7 @@ pub struct BorderedBandLu {
     /// `(value slot, position in band)` of every interior × interior entry.
     band_slots: Vec<(usize, usize)>,
     /// The interior as 3 × 3 blocks, when its pattern is block tridiagonal (`blocks.rs`).
-    blocks: Option<Box<BlockTridiagonal>>,
-    /// `(value slot, position in the flattened blocks)` of every interior × interior entry.
-    block_slots: Vec<(usize, usize)>,
+    blocks: Option<BlockTridiagonal>,
     /// Whether [`Self::factorise`] tries the block elimination first (default true).
     allow_blocks: bool,
     /// Whether the current factors are the blocks' (else the band's).
@@ -274,25 +272,18 @@ impl BorderedBandLu {
         let order = interior.iter().chain(border).copied().collect();
         // The block elimination when every interior entry lies in the 3 × 3 block tridiagonal
         // pattern (the ring's wall block with node 0 cut out).
-        let n_blocks = n_interior / 3;
-        let block_slots: Option<Vec<(usize, usize)>> = (n_interior % 3 == 0 && n_blocks >= 1)
-            .then(|| {
-                let mut slots = Vec::with_capacity(band_slots.len());
-                for col in 0..n_dofs {
-                    let range = pattern.col_range(col);
-                    for (slot, &row) in range.clone().zip(&pattern.row_idx()[range]) {
-                        if let (Place::Interior(i), Place::Interior(j)) = (places[row], places[col])
-                        {
-                            slots.push((slot, BlockTridiagonal::position(n_blocks, i, j)?));
-                        }
-                    }
-                }
-                Some(slots)
-            })
-            .flatten();
-        let blocks = block_slots
-            .as_ref()
-            .map(|_| Box::new(BlockTridiagonal::new(n_blocks)));
+        let places = &places;
+        let interior_entries = (0..n_dofs).flat_map(|col| {
+            let range = pattern.col_range(col);
+            range
+                .clone()
+                .zip(&pattern.row_idx()[range])
+                .filter_map(move |(slot, &row)| match (places[row], places[col]) {
+                    (Place::Interior(i), Place::Interior(j)) => Some((slot, i, j)),
+                    _ => None,
+                })
+        });
+        let blocks = BlockTridiagonal::try_new(n_interior, interior_entries);
         Ok(Self {
             n_dofs,
             interior,
@@ -306,7 +297,6 @@ impl BorderedBandLu {
             row_scale: vec![0.0; n_interior],
             band_slots,
             blocks,
-            block_slots: block_slots.unwrap_or_default(),
             allow_blocks: true,
             by_blocks: false,
             z: vec![0.0; k * n_interior],
@@ -383,11 +373,7 @@ impl BorderedBandLu {
         let k = self.coupled_columns.len();
         self.by_blocks = false;
         if let Some(blocks) = self.blocks.as_mut().filter(|_| self.allow_blocks) {
-            scatter(
-                values,
-                &self.block_slots,
-                blocks.matrix.as_flattened_mut().as_flattened_mut(),
-            );
+            blocks.scatter(values);
             if blocks.factorise().is_ok() {
                 blocks.solve_rows_in_place(&mut self.z, k);
                 self.by_blocks = true;

@@ -479,8 +479,7 @@ fn segment_geometry(
 }
 
 /// The segment boxes of a closed polygon of `n` points (segment `j` from point `j` to `j + 1`),
-/// widened by `reach`, binned on a uniform
-/// grid whose cells are at least as large as every box.
+/// widened by `reach`, binned on a uniform grid whose cells are at least as large as every box.
 ///
 /// A query visits only the boxes that overlap the query point's cell. The sorted sweep this
 /// replaces visited every box whose left edge lay within two box widths of the point: a
@@ -490,8 +489,8 @@ fn segment_geometry(
 /// of docs/performance.md). A cell now holds the segments of a few millimetres of wall. The
 /// boxes that contain a point are the same and come in the same order.
 struct SegmentBoxes {
-    /// `(x0, x1, y0, y1, j)` of every segment, in segment order (`boxes[j].4 == j`).
-    boxes: Vec<(f64, f64, f64, f64, usize)>,
+    /// `(x0, x1, y0, y1)` of every segment `j`, at index `j`.
+    boxes: Vec<(f64, f64, f64, f64)>,
     /// Lower-left corner of the grid.
     origin: [f64; 2],
     /// Side of a cell (at least the largest box extent).
@@ -507,7 +506,7 @@ struct SegmentBoxes {
 
 impl SegmentBoxes {
     fn new(n: usize, point: impl Fn(usize) -> [f64; 2], reach: f64) -> Self {
-        let boxes: Vec<(f64, f64, f64, f64, usize)> = (0..n)
+        let boxes: Vec<(f64, f64, f64, f64)> = (0..n)
             .map(|j| {
                 let (a, b) = (point(j), point((j + 1) % n));
                 (
@@ -515,7 +514,6 @@ impl SegmentBoxes {
                     a[0].max(b[0]) + reach,
                     a[1].min(b[1]) - reach,
                     a[1].max(b[1]) + reach,
-                    j,
                 )
             })
             .collect();
@@ -553,7 +551,7 @@ impl SegmentBoxes {
         let index = |v: f64, axis: usize| {
             (((v - lo[axis]) / cell).floor().max(0.0) as usize).min(shape[axis] - 1)
         };
-        let cells_of = |b: &(f64, f64, f64, f64, usize)| {
+        let cells_of = |b: &(f64, f64, f64, f64)| {
             let (x0, x1) = (index(b.0, 0), index(b.1, 0));
             let (y0, y1) = (index(b.2, 1), index(b.3, 1));
             (y0..=y1).flat_map(move |y| (x0..=x1).map(move |x| y * shape[0] + x))
@@ -628,7 +626,7 @@ impl SegmentBoxes {
         };
         for range in ranges {
             for &j in &list[range] {
-                let (x0, x1, y0, y1, _) = self.boxes[j];
+                let (x0, x1, y0, y1) = self.boxes[j];
                 if p[0] >= x0 && p[0] <= x1 && p[1] >= y0 && p[1] <= y1 {
                     out.push(j);
                 }

@@ -46,9 +46,11 @@ pub(super) enum BlockFailure {
 pub(super) struct BlockTridiagonal {
     /// Number of blocks `n_b` (the interior dimension is `3 n_b`).
     n_blocks: usize,
+    /// `(value slot, position in the flattened matrix)` of every interior × interior entry.
+    slots: Vec<(usize, usize)>,
     /// `L_i` (index `i`, `L_0` zero), then `D_i` (index `n_b + i`), then `U_i` (index
     /// `2 n_b + i`, `U_{n_b−1}` zero): the matrix as scattered.
-    pub(super) matrix: Vec<Block>,
+    matrix: Vec<Block>,
     /// `G_i⁻¹`.
     pivot_inverses: Vec<Block>,
     /// `E_i = G_i⁻¹ U_i`.
@@ -56,18 +58,32 @@ pub(super) struct BlockTridiagonal {
 }
 
 impl BlockTridiagonal {
-    pub(super) fn new(n_blocks: usize) -> Self {
-        Self {
+    /// The blocks of the interior of `n_interior` unknowns whose entries are
+    /// `(value slot, interior row, interior column)`, or `None` when the interior is not made
+    /// of whole 3 × 3 blocks or an entry lies outside the block tridiagonal pattern.
+    pub(super) fn try_new(
+        n_interior: usize,
+        entries: impl Iterator<Item = (usize, usize, usize)>,
+    ) -> Option<Self> {
+        let n_blocks = n_interior / 3;
+        if n_interior % 3 != 0 || n_blocks == 0 {
+            return None;
+        }
+        let slots = entries
+            .map(|(slot, i, j)| Some((slot, Self::position(n_blocks, i, j)?)))
+            .collect::<Option<Vec<_>>>()?;
+        Some(Self {
             n_blocks,
+            slots,
             matrix: vec![[[0.0; 3]; 3]; 3 * n_blocks],
             pivot_inverses: vec![[[0.0; 3]; 3]; n_blocks],
             eliminated_upper: vec![[[0.0; 3]; 3]; n_blocks],
-        }
+        })
     }
 
     /// Position in the flattened [`Self::matrix`] of interior entry `(i, j)` if it lies in
     /// the block tridiagonal pattern.
-    pub(super) fn position(n_blocks: usize, i: usize, j: usize) -> Option<usize> {
+    fn position(n_blocks: usize, i: usize, j: usize) -> Option<usize> {
         let (bi, bj) = (i / 3, j / 3);
         let kind = if bj + 1 == bi {
             0
@@ -79,6 +95,15 @@ impl BlockTridiagonal {
             return None;
         };
         Some(((kind * n_blocks + bi) * 3 + i % 3) * 3 + j % 3)
+    }
+
+    /// Scatters the matrix `values` (by slot) into the blocks.
+    pub(super) fn scatter(&mut self, values: &[f64]) {
+        super::scatter(
+            values,
+            &self.slots,
+            self.matrix.as_flattened_mut().as_flattened_mut(),
+        );
     }
 
     /// Block elimination of the scattered matrix.
