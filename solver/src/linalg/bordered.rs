@@ -373,7 +373,8 @@ impl BorderedBandLu {
         let k = self.coupled_columns.len();
         self.by_blocks = false;
         if let Some(blocks) = self.blocks.as_mut().filter(|_| self.allow_blocks) {
-            blocks.scatter(values);
+            let (slots, matrix) = blocks.slots_and_matrix();
+            scatter(values, slots, matrix);
             if blocks.factorise().is_ok() {
                 blocks.solve_rows_in_place(&mut self.z, k);
                 self.by_blocks = true;

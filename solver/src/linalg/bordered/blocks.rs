@@ -97,13 +97,13 @@ impl BlockTridiagonal {
         Some(((kind * n_blocks + bi) * 3 + i % 3) * 3 + j % 3)
     }
 
-    /// Scatters the matrix `values` (by slot) into the blocks.
-    pub(super) fn scatter(&mut self, values: &[f64]) {
-        super::scatter(
-            values,
+    /// The slot map and the flattened matrix it scatters into: `(value slot, position)` of
+    /// every interior entry.
+    pub(super) fn slots_and_matrix(&mut self) -> (&[(usize, usize)], &mut [f64]) {
+        (
             &self.slots,
             self.matrix.as_flattened_mut().as_flattened_mut(),
-        );
+        )
     }
 
     /// Block elimination of the scattered matrix.
