@@ -243,6 +243,9 @@ pub struct DynamicWallSolver<'a> {
     masses: Vec<f64>,
     n_ring: usize,
     assembler: SparseAssembler,
+    /// The viscous force of the last accepted state (time, position, velocity, force): the
+    /// next step's ledger starts from it instead of assembling it again.
+    viscous_at_end: Option<(f64, Vec<f64>, Vec<f64>, Vec<f64>)>,
 }
 
 impl<'a> DynamicWallSolver<'a> {
@@ -325,6 +328,7 @@ impl<'a> DynamicWallSolver<'a> {
             masses,
             n_ring,
             assembler,
+            viscous_at_end: None,
         })
     }
 
@@ -520,7 +524,7 @@ impl<'a> DynamicWallSolver<'a> {
     /// in which the trapezoidal rule's discrete energy identity
     /// `ΔK = ½ (M a_n + M a_{n+1})·Δq` splits exactly by force.
     fn ledger_increment(
-        &self,
+        &mut self,
         a: &WallState,
         b: &WallState,
         tensions_a: &[f64],
@@ -534,7 +538,10 @@ impl<'a> DynamicWallSolver<'a> {
             .map(|(x1, x0)| x1 - x0)
             .collect();
         let dot = |f: &[f64]| f.iter().zip(&dq).map(|(fi, di)| fi * di).sum::<f64>();
-        let fa = self.viscous_force(&a.position, &a.velocity)?;
+        let fa = match self.viscous_at_end.take() {
+            Some((t, q, v, f)) if t == a.time && q == a.position && v == a.velocity => f,
+            _ => self.viscous_force(&a.position, &a.velocity)?,
+        };
         let fb = self.viscous_force(&b.position, &b.velocity)?;
         ledger.dissipated += 0.5 * (dot(&fa) + dot(&fb));
         let pressure_force = |s: &WallState| -> Result<Vec<f64>, KernelError> {
@@ -554,6 +561,7 @@ impl<'a> DynamicWallSolver<'a> {
             .sum();
         ledger.algorithmic +=
             inertia_work - (self.kinetic(&b.velocity) - self.kinetic(&a.velocity));
+        self.viscous_at_end = Some((b.time, b.position.clone(), b.velocity.clone(), fb));
         Ok(())
     }
 

@@ -178,9 +178,14 @@ impl NewtonSystem for LevelProblem<'_, '_> {
         &mut self,
         x: &[f64],
         residual: &mut [f64],
-        _jacobian: bool,
+        jacobian: bool,
     ) -> Result<(), KernelError> {
-        self.assembler.assemble(self.kernels, x, residual)
+        if jacobian {
+            self.assembler.assemble(self.kernels, x, residual)
+        } else {
+            // A simplified-Newton iteration keeps its factors: the residual alone.
+            assemble_residual_into(self.kernels, x, residual)
+        }
     }
     fn factorise(&mut self) -> Result<(), LinearSolveError> {
         self.assembler.factorise()

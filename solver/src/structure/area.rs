@@ -165,7 +165,12 @@ impl ElementKernel for SurfaceAreaKernel<'_> {
         dofs.copy_from_slice(&[3 * i, 3 * i + 1, 3 * i + 2, 3 * j, 3 * j + 1, 3 * j + 2]);
     }
 
+    // A zero scale (no chamber pressure) makes every term an exact zero: skipped, so that an
+    // unpressurised wall (the dynamic wall's default) pays nothing for the kernel.
     fn energy(&self, element: usize, local_state: &[f64]) -> Result<f64, KernelError> {
+        if self.scale == 0.0 {
+            return Ok(0.0);
+        }
         Ok(Self::energy_of(
             self.scale,
             &self.points(element, local_state),
@@ -178,6 +183,10 @@ impl ElementKernel for SurfaceAreaKernel<'_> {
         local_state: &[f64],
         force: &mut [f64],
     ) -> Result<(), KernelError> {
+        if self.scale == 0.0 {
+            force.fill(0.0);
+            return Ok(());
+        }
         force.copy_from_slice(&Self::force_of(
             self.scale,
             &self.points(element, local_state),
@@ -191,6 +200,10 @@ impl ElementKernel for SurfaceAreaKernel<'_> {
         local_state: &[f64],
         stiffness: &mut [f64],
     ) -> Result<(), KernelError> {
+        if self.scale == 0.0 {
+            stiffness.fill(0.0);
+            return Ok(());
+        }
         self.stiffness_of(&self.points(element, local_state), stiffness);
         Ok(())
     }
