@@ -399,17 +399,44 @@ fn every_bundled_case_checks_without_warnings() {
     }
 }
 
+/// The rod's revolution bounds the step only where the rod turns: the damped-ring case steps
+/// 0.1 s under prescribed tensions (beyond the 50-per-revolution bound of the default rod), and
+/// the same step with the rod programme is refused at `time.step`.
+#[test]
+fn the_rod_bounds_the_step_only_where_it_drives_the_run() {
+    let base = "cases/verification/ring-damped-point-loads.toml";
+    let (code, err) = on("check", std::path::Path::new(base));
+    assert_eq!(code, Some(0), "{err}");
+    refused_from(
+        "rod-step",
+        base,
+        |t| {
+            t.replace("programme = \"tensions\"", "programme = \"rod\"")
+                .lines()
+                .filter(|l| !l.starts_with("cable_tensions"))
+                .collect::<Vec<_>>()
+                .join("\n")
+        },
+        &[&["error: time.step: must resolve a rod revolution (1.6711 s) with at least 50 steps: at most 3.342e-2 s (got 0.1 s)"]],
+    );
+}
+
 #[test]
 fn prescribed_tensions_of_the_wrong_count_or_sign_are_refused_at_the_key() {
     let base = "cases/verification/ring-damped-point-loads.toml";
     let err = refused_from(
         "tensions-count",
         base,
-        |t| t.replace("[0.01, 0.01, 0.01, 0.01]", "[0.01, 0.01, -0.01]"),
+        |t| {
+            t.replace(
+                "[1.0e-5, 1.0e-5, 1.0e-5, 1.0e-5]",
+                "[1.0e-5, 1.0e-5, -1.0e-5]",
+            )
+        },
         &[&["error: dynamic_wall.cable_tensions: one tension per cable: wall.cables = 4, got 3"]],
     );
     assert!(err.contains("dynamic_wall.cable_tensions[2]"), "{err}");
-    assert!(err.contains("case.toml:25:"), "{err}");
+    assert!(err.contains("case.toml:29:"), "{err}");
     refused_from(
         "tensions-missing",
         base,

@@ -40,7 +40,7 @@ use crate::cables::{ActiveSetRule, Cable, CableKernel, CableMode};
 use crate::structure::area::SurfaceAreaKernel;
 use crate::structure::beam::{ViscousVelocity, WallKernel};
 use crate::structure::inertia::InertiaKernel;
-use crate::structure::ring::{first_self_intersection, polygon_area, RingModel};
+use crate::structure::ring::{first_self_intersection_reusing, polygon_area, RingModel};
 use crate::time::newmark::GeneralisedAlpha;
 use crate::time::newton::{self, Jacobian, NewtonError, NewtonParams};
 
@@ -94,7 +94,16 @@ pub struct DynamicParams {
     /// Store node coordinates every this many steps (0: never).
     pub snapshot_every: usize,
     pub check_self_contact: bool,
+    /// Simplified Newton: the factors are kept across iterations and steps (same Δt, same
+    /// kind of drive on every cable) while the updates contract by at least
+    /// [`SIMPLIFIED_REFACTOR_RATIO`], and refreshed otherwise; a step that fails so is
+    /// retried with a fresh Jacobian every iteration. Off: full Newton.
+    pub simplified_newton: bool,
 }
+
+/// Contraction rate below which the dynamic wall's simplified Newton keeps its factors (the
+/// swim's default, `IntegratorParams::refactor_ratio`).
+pub const SIMPLIFIED_REFACTOR_RATIO: f64 = 0.3;
 
 impl Default for DynamicParams {
     fn default() -> Self {
@@ -108,6 +117,7 @@ impl Default for DynamicParams {
             max_step_halvings: 6,
             snapshot_every: 0,
             check_self_contact: true,
+            simplified_newton: true,
         }
     }
 }
@@ -235,6 +245,14 @@ impl From<NewtonError> for StepFailure {
     }
 }
 
+/// The viscous wall force `force` at one state (time, position, velocity).
+struct ViscousAt {
+    time: f64,
+    position: Vec<f64>,
+    velocity: Vec<f64>,
+    force: Vec<f64>,
+}
+
 /// The dynamic-wall integrator: problem, scratch, and the fixed sparse pattern.
 pub struct DynamicWallSolver<'a> {
     ring: &'a RingModel,
@@ -245,7 +263,13 @@ pub struct DynamicWallSolver<'a> {
     assembler: SparseAssembler,
     /// The viscous force of the last accepted state (time, position, velocity, force): the
     /// next step's ledger starts from it instead of assembling it again.
-    viscous_at_end: Option<(f64, Vec<f64>, Vec<f64>, Vec<f64>)>,
+    viscous_at_end: Option<ViscousAt>,
+    /// What the assembler's factors were computed for: the step Δt and the kind of drive of
+    /// each cable (a simplified Newton may reuse them only for the same).
+    factors_for: Option<(f64, Vec<std::mem::Discriminant<CableMode>>)>,
+    /// The self-contact sweep's order of each surface, kept between steps
+    /// (`ring::first_self_intersection_reusing`).
+    crossing_orders: [Vec<usize>; 2],
 }
 
 impl<'a> DynamicWallSolver<'a> {
@@ -329,6 +353,8 @@ impl<'a> DynamicWallSolver<'a> {
             n_ring,
             assembler,
             viscous_at_end: None,
+            factors_for: None,
+            crossing_orders: Default::default(),
         })
     }
 
@@ -465,10 +491,12 @@ impl<'a> DynamicWallSolver<'a> {
                 .max(balance.abs() / run.energy_scale);
         }
         if self.params.check_self_contact {
-            for (surface, z) in [("inner", 0.5 * h), ("outer", -0.5 * h)] {
-                if let Some(edges) =
-                    first_self_intersection(&ring.surface_points(&run.state.position, z))
-                {
+            for ((surface, z), order) in [("inner", 0.5 * h), ("outer", -0.5 * h)]
+                .into_iter()
+                .zip(&mut self.crossing_orders)
+            {
+                let points = ring.surface_points(&run.state.position, z);
+                if let Some(edges) = first_self_intersection_reusing(&points, order) {
                     return Err(DynamicError::SelfContact {
                         time: run.state.time,
                         surface,
@@ -515,8 +543,8 @@ impl<'a> DynamicWallSolver<'a> {
         };
         let mut total = vec![0.0; self.n_ring];
         let mut elastic = vec![0.0; self.n_ring];
-        assemble_residual_into(&[&viscous], q, &mut total)?;
-        assemble_residual_into(&[&WallKernel::elastic(self.ring)], q, &mut elastic)?;
+        // One kinematic and constitutive pass for both (bitwise the two assemblies).
+        viscous.elastic_and_total_forces_into(q, &mut elastic, &mut total)?;
         Ok(total.iter().zip(&elastic).map(|(t, e)| t - e).collect())
     }
 
@@ -539,7 +567,11 @@ impl<'a> DynamicWallSolver<'a> {
             .collect();
         let dot = |f: &[f64]| f.iter().zip(&dq).map(|(fi, di)| fi * di).sum::<f64>();
         let fa = match self.viscous_at_end.take() {
-            Some((t, q, v, f)) if t == a.time && q == a.position && v == a.velocity => f,
+            Some(at)
+                if at.time == a.time && at.position == a.position && at.velocity == a.velocity =>
+            {
+                at.force
+            }
             _ => self.viscous_force(&a.position, &a.velocity)?,
         };
         let fb = self.viscous_force(&b.position, &b.velocity)?;
@@ -561,7 +593,12 @@ impl<'a> DynamicWallSolver<'a> {
             .sum();
         ledger.algorithmic +=
             inertia_work - (self.kinetic(&b.velocity) - self.kinetic(&a.velocity));
-        self.viscous_at_end = Some((b.time, b.position.clone(), b.velocity.clone(), fb));
+        self.viscous_at_end = Some(ViscousAt {
+            time: b.time,
+            position: b.position.clone(),
+            velocity: b.velocity.clone(),
+            force: fb,
+        });
         Ok(())
     }
 
@@ -791,7 +828,12 @@ impl<'a> DynamicWallSolver<'a> {
                 mid_radius: r_m,
                 scratch: Vec::new(),
             };
-            let params = NewtonParams {
+            let kinds: Vec<_> = cables.modes.iter().map(std::mem::discriminant).collect();
+            // Δt = t_(k+1) − t_k differs from step to step in its last bits; a matrix of a Δt
+            // that close is as good a chord.
+            let reusable = matches!(&self.factors_for,
+                Some((h, k)) if (h - dt).abs() <= 1e-9 * dt && *k == kinds);
+            let full = NewtonParams {
                 tolerance: self.params.correction_tolerance,
                 max_iterations: self.params.max_newton_iterations,
                 jacobian: Jacobian::Full,
@@ -799,7 +841,32 @@ impl<'a> DynamicWallSolver<'a> {
                 estimated_error_stop: false,
                 round_off_floor: 0.0,
             };
-            total_iterations += newton::solve(&mut problem, &mut x, &params, time)?.iterations;
+            let params = if self.params.simplified_newton {
+                NewtonParams {
+                    jacobian: Jacobian::Simplified {
+                        refactor_ratio: SIMPLIFIED_REFACTOR_RATIO,
+                        factors_current: reusable,
+                    },
+                    ..full
+                }
+            } else {
+                full
+            };
+            let start = x.clone();
+            // Whatever happens below, the factors are of this Δt and these cable kinds once a
+            // solve succeeds; a failed one may have left them half-made.
+            self.factors_for = None;
+            let solved = newton::solve(&mut problem, &mut x, &params, time);
+            let solved = match solved {
+                Ok(solved) => solved,
+                Err(_) if self.params.simplified_newton => {
+                    x.copy_from_slice(&start);
+                    newton::solve(&mut problem, &mut x, &full, time)?
+                }
+                Err(e) => return Err(e.into()),
+            };
+            self.factors_for = Some((dt, kinds));
+            total_iterations += solved.iterations;
             if prescribed.is_some() {
                 break;
             }

@@ -246,7 +246,9 @@ fn cable_terms_match_finite_differences() {
         .map(|&a| Cable::taut_at_reference(a, model.mesh.nodes[a], [0.002, -0.001]))
         .collect();
     let mut state = q.clone();
-    state.extend_from_slice(&[0.3, 0.0, 0.7, 0.0]);
+    // Every tension non-zero, the slack cable's too: at T = 0 its energy −½ c T² and its force
+    // −c T would pass with any sign or factor.
+    state.extend_from_slice(&[0.3, -0.2, 0.7, 0.5]);
     let kernel = CableKernel {
         cables: &cables,
         contraction: 0.004,
@@ -1025,6 +1027,10 @@ fn undamped_free_vibration_keeps_energy_to_second_order_over_100_periods() {
             check_self_contact: false,
             // The trapezoidal rule, whose energy conservation this verifies.
             spectral_radius: 1.0,
+            // Full Newton: the chord iteration's error (about θ times the tolerance per step,
+            // systematic) would add to the integrator's (2.3e-6 against 1.4e-6 at 20 steps
+            // per period), which is what this measures.
+            simplified_newton: false,
             ..Default::default()
         };
         let mut solver = dynamic_wall::DynamicWallSolver::try_new(&model, &loads, params).unwrap();
@@ -1768,4 +1774,79 @@ fn prescribed_tensions_bring_the_damped_wall_to_the_static_solution() {
     assert!(last.tensions.iter().all(|&t| t == tension));
     assert!(worst < 1e-6, "{worst:e}");
     assert!(result.info.max_relative_energy_balance_error < 2e-3);
+}
+
+/// Issue 17's damped-ring problem: the robot ring (linear straight-section law, the beam of
+/// the closed form), four inward point loads from t = 0 (cable tensions to the centre),
+/// η = 5000 Pa s, Δt = 10 ms, 3 s: the inward displacement under a load at the end against the
+/// Castigliano form with extension and shear (docs/validation.md §2.8).
+fn damped_ring_error(n_elements: usize, tension: f64, time_step: f64, rho: f64) -> (f64, f64) {
+    let mut material = linear_material(48e3, 0.49);
+    material.viscosity = 5000.0;
+    let model = robot_ring(n_elements, material);
+    let cables = robot_cables(&model, [0.0, 0.0]);
+    let r = model.mesh.mid_radius;
+    let [ea, gas, ei] = section::small_strain_section_stiffness(&material, &model.section);
+    let (bending, correction) = n_load_closed_forms(4, r, ea, gas, ei);
+    let tensions = move |_t: f64| vec![tension; 4];
+    let unused = |_t: f64| 0.0;
+    let loads = dynamic_wall::DynamicLoads {
+        cables,
+        contraction: &unused,
+        chamber_pressure: &unused,
+        tensions: Some(&tensions),
+    };
+    let params = dynamic_wall::DynamicParams {
+        time_step,
+        end_time: 3.0,
+        spectral_radius: rho,
+        ..Default::default()
+    };
+    let result = dynamic_wall::run_dynamic_wall(&model, &loads, params).unwrap();
+    let node = model.mesh.attachment_nodes[0];
+    let x0 = model.mesh.nodes[node];
+    let x = model.node_position(&result.final_state.position, node);
+    let inward = -((x[0] - x0[0]) * x0[0] + (x[1] - x0[1]) * x0[1]) / r;
+    let closed = tension * (bending + correction);
+    let last = result.samples.last().unwrap();
+    (
+        inward / closed - 1.0,
+        last.kinetic_energy / last.elastic_energy,
+    )
+}
+
+/// docs/validation.md §2.8: the discretisation error of the displacement under a load is
+/// second order, 0.401 % at 128 elements, 0.354 % at 136 and 0.334 % at 140, the first count
+/// within issue 17's 0.35 %. The bundled case's step (Δt = 100 ms with ρ∞ = 0.5) ends on the
+/// rest state of Δt = 10 ms with the default ρ∞ = 0.9 to 1e-7 of the displacement; the load
+/// (its 10 µN on a 32 mm slice) is deep in the linear range (the geometric nonlinearity shifts
+/// the error by about 0.1 per N/m of load, 3e-5 here).
+#[test]
+fn the_damped_ring_comes_to_rest_on_the_closed_form_with_extension_and_shear() {
+    // N per m of width: 10 µN on the 32 mm slice of cases/verification/ring-damped-point-loads.toml.
+    let load = 1e-5 / 0.032;
+    let default_rho = crate::time::newmark::DEFAULT_SPECTRAL_RADIUS;
+    let runs: Vec<(usize, f64, f64, f64, f64)> =
+        [(128, 0.1, 0.5), (140, 0.1, 0.5), (140, 1e-2, default_rho)]
+            .into_iter()
+            .map(|(n, dt, rho)| {
+                let (error, kinetic) = damped_ring_error(n, load, dt, rho);
+                println!(
+                    "{n} elements, Δt {dt} s, ρ∞ {rho}: error {error:+.5e}, kinetic/elastic at 3 s \
+                     {kinetic:.1e}"
+                );
+                (n, dt, rho, error, kinetic)
+            })
+            .collect();
+    let (e128, e140, e140_fine) = (runs[0].3, runs[1].3, runs[2].3);
+    let order = (e128 / e140).ln() / (140.0_f64 / 128.0).ln();
+    println!("observed order {order:.3}");
+    assert!((-4.03e-3..-3.98e-3).contains(&e128), "{e128}");
+    assert!((-3.37e-3..-3.3e-3).contains(&e140), "{e140}");
+    assert!(
+        (e140 - e140_fine).abs() < 1e-7,
+        "{e140} against {e140_fine}"
+    );
+    assert!((1.9..2.1).contains(&order), "order {order}");
+    assert!(runs.iter().all(|r| r.4 < 1e-15), "not at rest: {runs:?}");
 }

@@ -17,7 +17,11 @@ pub fn validate(case: &Case) -> Vec<(String, String)> {
     v.geometry_takes_contraction(case);
     v.contact(case);
     v.fluid(&case.fluid);
-    v.time(&case.time, &case.actuation);
+    // The rod's revolution bounds the step only where the rod drives the run: a dynamic wall
+    // under a pull-release programme or prescribed tensions never turns it.
+    let rod_drives = case.case.analysis != AnalysisKind::DynamicWall
+        || case.dynamic_wall.programme == Some(WallProgramme::Rod);
+    v.time(&case.time, &case.actuation, rod_drives);
     v.output(&case.output, &case.time);
     v.ring(case);
     v.fluid_components(case);
@@ -334,7 +338,7 @@ impl Validator {
         self.positive("fluid.viscosity", f.viscosity, "Pa s");
     }
 
-    fn time(&mut self, t: &Time, a: &Actuation) {
+    fn time(&mut self, t: &Time, a: &Actuation, rod_drives: bool) {
         self.positive("time.end", t.end, "s");
         self.positive("time.step", t.step, "s");
         if t.end.is_finite() && t.end > 1e5 {
@@ -359,7 +363,7 @@ impl Validator {
             );
         }
         let w = a.angular_velocity.unwrap_or(f64::NAN);
-        if w > 0.0 && w.is_finite() {
+        if rod_drives && w > 0.0 && w.is_finite() {
             let period = 2.0 * PI / w;
             if t.step > period / 50.0 {
                 self.push(

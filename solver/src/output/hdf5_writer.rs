@@ -771,7 +771,9 @@ pub(crate) fn set_str_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf
     let v: VarLenUnicode = value
         .parse()
         .map_err(|e| hdf5::Error::from(format!("attribute {name}: {e}").as_str()))?;
-    if loc.attr(name).is_ok() {
+    // Asked by name instead of by a failing open, whose HDF5 error stack cost 0.1 ms per
+    // attribute of a fresh file (a fifth of the damped-ring case's output time).
+    if loc.attr_names()?.iter().any(|n| n == name) {
         loc.delete_attr(name)?;
     }
     loc.new_attr::<VarLenUnicode>()
