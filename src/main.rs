@@ -187,6 +187,12 @@ fn main() -> ExitCode {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     let cli = Cli::parse();
+    // Sequential sparse factorisations unless asked (linalg::set_factorisation_threads).
+    let threads = std::env::var("SOFTJET_FACTORISATION_THREADS")
+        .ok()
+        .and_then(|v| v.trim().parse().ok())
+        .unwrap_or(1);
+    softjet_solver::linalg::set_factorisation_threads(threads);
     let result = match cli.command {
         Command::Check { case, set, json } => check(&case, &set, json),
         Command::Run {

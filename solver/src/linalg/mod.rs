@@ -21,6 +21,19 @@ pub use bordered::{ring_border, BorderedBandLu};
 pub use sparse_cholesky::SparseCholesky;
 pub use sparse_lu::{LinearSolver, SparseLu};
 
+/// Sets the number of threads faer's sparse factorisations use, process-wide (faer's global
+/// parallelism; 1: sequential). faer's default is every rayon thread; on the 2-core machines
+/// here the shell's 28 mm static sweep (5 967 unknowns, supernodal LU) took 17.7 s so and
+/// 13.3 s sequentially (docs/performance.md, session 12), so the command line starts
+/// sequential unless `SOFTJET_FACTORISATION_THREADS` asks for more.
+pub fn set_factorisation_threads(threads: usize) {
+    let par = match std::num::NonZeroUsize::new(threads) {
+        Some(n) if n.get() > 1 => faer::Par::Rayon(n),
+        _ => faer::Par::Seq,
+    };
+    faer::set_global_parallelism(par);
+}
+
 /// Why a factorisation or a solve failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum LinearSolveError {

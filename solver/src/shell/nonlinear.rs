@@ -85,19 +85,18 @@ impl<'a> Deformed<'a> {
         }
     }
 
-    /// Covariant strains `[E_rr, E_ss, E_rs, E_rt, E_st]` from the interpolation.
-    fn strains(&self, r: f64, s: f64, t: f64) -> PointStrains {
+    /// The covariant base vectors at `(r, s, t)` (current `g`, reference `G`), the derivatives
+    /// of the current ones in the unknowns, and the shape functions behind them.
+    fn kinematics(&self, r: f64, s: f64, t: f64) -> Kinematics {
         let g0 = self.geometry;
         let (h, hr, hs) = shape(r, s);
         let half = 0.5 * g0.thickness;
-        // Weights of node a in g_r, g_s, g_t for the position part and the director part.
-        let wpos = |a: usize| [hr[a], hs[a], 0.0];
         let wdir = |a: usize| [hr[a] * t * half, hs[a] * t * half, h[a] * half];
         let mut g = [Vector3::zeros(); 3];
         let mut big_g = [Vector3::zeros(); 3];
         let mut dg = [Jac3::zeros(); 3];
         for a in 0..4 {
-            let (wp, wd) = (wpos(a), wdir(a));
+            let (wp, wd) = ([hr[a], hs[a], 0.0], wdir(a));
             let c = NODE_DOFS * a;
             for i in 0..3 {
                 g[i] += wp[i] * (g0.x[a] + self.u[a]) + wd[i] * self.directors[a].d;
@@ -109,47 +108,159 @@ impl<'a> Deformed<'a> {
                 }
             }
         }
-        let pairs = [(0, 0), (1, 1), (0, 1), (0, 2), (1, 2)];
-        let mut e = [0.0; 5];
-        let mut de = [Row::zeros(); 5];
-        let mut dde = [Square::zeros(); 5];
-        for (k, &(i, j)) in pairs.iter().enumerate() {
-            e[k] = 0.5 * (g[i].dot(&g[j]) - big_g[i].dot(&big_g[j]));
-            de[k] = 0.5 * (g[i].transpose() * dg[j] + g[j].transpose() * dg[i]);
-            dde[k] = 0.5 * (dg[i].transpose() * dg[j] + dg[j].transpose() * dg[i]);
+        Kinematics {
+            wpos: std::array::from_fn(|a| [hr[a], hs[a], 0.0]),
+            wdir: std::array::from_fn(wdir),
+            g,
+            big_g,
+            dg,
+        }
+    }
+
+    /// Component `k` of the covariant strains `[E_rr, E_ss, E_rs, E_rt, E_st]` at the point of
+    /// `kin`: its value, its gradient and (into `dde`, overwritten, when given) its Hessian.
+    fn component(&self, kin: &Kinematics, k: usize, dde: Option<&mut Square>) -> (f64, Row) {
+        const PAIRS: [(usize, usize); 5] = [(0, 0), (1, 1), (0, 1), (0, 2), (1, 2)];
+        let (i, j) = PAIRS[k];
+        let (g, big_g, dg) = (&kin.g, &kin.big_g, &kin.dg);
+        let e = 0.5 * (g[i].dot(&g[j]) - big_g[i].dot(&big_g[j]));
+        let de = 0.5 * (g[i].transpose() * dg[j] + g[j].transpose() * dg[i]);
+        if let Some(dde) = dde {
+            self.symmetric_product_into(kin, i, j, dde);
             // Second derivatives of g: the directors' rotation blocks.
             for a in 0..4 {
-                let wd = wdir(a);
+                let wd = kin.wdir[a];
                 let c = NODE_DOFS * a + 3;
                 for p in 0..2 {
                     for q in 0..2 {
                         let d2 = self.directors[a].ddd[p][q];
-                        dde[k][(c + p, c + q)] +=
+                        dde[(c + p, c + q)] +=
                             0.5 * (g[i].dot(&(wd[j] * d2)) + g[j].dot(&(wd[i] * d2)));
                     }
                 }
             }
         }
-        PointStrains { e, de, dde }
+        (e, de)
     }
 
-    /// Strains with the MITC4 transverse shear at `(r, s, t)`.
-    fn mitc_strains(&self, r: f64, s: f64, t: f64) -> PointStrains {
-        let mut p = self.strains(r, s, t);
-        let a = self.strains(0.0, 1.0, t);
-        let c = self.strains(0.0, -1.0, t);
-        let b = self.strains(-1.0, 0.0, t);
-        let d = self.strains(1.0, 0.0, t);
+    /// `½ (dg_iᵀ dg_j + dg_jᵀ dg_i)` into `out`, node block by node block from the structure of
+    /// `dg` (a node's translations enter g_i as `wp_i I`, its two rotations as `wd_i ∂d/∂θ_p`):
+    /// every entry the same products, summed in the same order, as the dense 20 × 3 × 20
+    /// products, without their 90 % of multiplications by zero.
+    fn symmetric_product_into(&self, kin: &Kinematics, i: usize, j: usize, out: &mut Square) {
+        // Entry `k` of column `m` of node `a`'s block of dg_l (the dense matrix's value).
+        let entry = |l: usize, a: usize, m: usize, k: usize| -> f64 {
+            if m < 3 {
+                if m == k {
+                    kin.wpos[a][l]
+                } else {
+                    0.0
+                }
+            } else {
+                kin.wdir[a][l] * self.directors[a].dd[m - 3][k]
+            }
+        };
+        // Column m of node a's block of dg_l against column n of node b's block of dg_r.
+        let dot = |l: usize, a: usize, m: usize, r: usize, b: usize, n: usize| -> f64 {
+            match (m < 3, n < 3) {
+                (true, true) => {
+                    if m == n {
+                        kin.wpos[a][l] * kin.wpos[b][r]
+                    } else {
+                        0.0
+                    }
+                }
+                (true, false) => kin.wpos[a][l] * entry(r, b, n, m),
+                (false, true) => entry(l, a, m, n) * kin.wpos[b][r],
+                (false, false) => {
+                    let mut sum = entry(l, a, m, 0) * entry(r, b, n, 0);
+                    sum += entry(l, a, m, 1) * entry(r, b, n, 1);
+                    sum += entry(l, a, m, 2) * entry(r, b, n, 2);
+                    sum
+                }
+            }
+        };
+        for a in 0..4 {
+            for m in 0..NODE_DOFS {
+                let row = NODE_DOFS * a + m;
+                for b in 0..4 {
+                    for n in 0..NODE_DOFS {
+                        let col = NODE_DOFS * b + n;
+                        out[(row, col)] = 0.5 * (dot(i, a, m, j, b, n) + dot(j, a, m, i, b, n));
+                    }
+                }
+            }
+        }
+    }
+
+    /// The MITC4 tying strains of the thickness coordinate `t`: E_rt at A (0, 1) and C (0, −1),
+    /// E_st at B (−1, 0) and D (1, 0), the same for every in-plane point.
+    fn tying(&self, t: f64, hessian: bool) -> [TyingStrain; 4] {
+        [
+            ((0.0, 1.0), 3),
+            ((0.0, -1.0), 3),
+            ((-1.0, 0.0), 4),
+            ((1.0, 0.0), 4),
+        ]
+        .map(|((r, s), k)| {
+            let kin = self.kinematics(r, s, t);
+            let mut dde = Square::zeros();
+            let (e, de) = self.component(&kin, k, hessian.then_some(&mut dde));
+            TyingStrain { e, de, dde }
+        })
+    }
+
+    /// Strains with the MITC4 transverse shear at `(r, s, t)` into `p` (every entry that is
+    /// read overwritten: the Hessians only with `hessian`), from the tying strains `tying` of
+    /// `t` ([`Self::tying`]). One buffer serves every point of an element: a fresh one was a
+    /// 16 kB fill and move per point.
+    fn mitc_strains_into(
+        &self,
+        (r, s, t): (f64, f64, f64),
+        tying: &[TyingStrain; 4],
+        hessian: bool,
+        p: &mut PointStrains,
+    ) {
+        let kin = self.kinematics(r, s, t);
+        for k in 0..3 {
+            (p.e[k], p.de[k]) = self.component(&kin, k, hessian.then_some(&mut p.dde[k]));
+        }
+        let [a, c, b, d] = tying;
         let (wa, wc) = (0.5 * (1.0 + s), 0.5 * (1.0 - s));
         let (wd, wb) = (0.5 * (1.0 + r), 0.5 * (1.0 - r));
-        p.e[3] = wa * a.e[3] + wc * c.e[3];
-        p.de[3] = wa * a.de[3] + wc * c.de[3];
-        p.dde[3] = wa * a.dde[3] + wc * c.dde[3];
-        p.e[4] = wd * d.e[4] + wb * b.e[4];
-        p.de[4] = wd * d.de[4] + wb * b.de[4];
-        p.dde[4] = wd * d.dde[4] + wb * b.dde[4];
-        p
+        p.e[3] = wa * a.e + wc * c.e;
+        p.de[3] = wa * a.de + wc * c.de;
+        p.e[4] = wd * d.e + wb * b.e;
+        p.de[4] = wd * d.de + wb * b.de;
+        if hessian {
+            // In place, entry by entry the same `wa a + wc c` as the expression.
+            for (k, (w1, m1), (w2, m2)) in [
+                (3, (wa, &a.dde), (wc, &c.dde)),
+                (4, (wd, &d.dde), (wb, &b.dde)),
+            ] {
+                let out = &mut p.dde[k];
+                out.zip_zip_apply(m1, m2, |o, x, y| *o = w1 * x + w2 * y);
+            }
+        }
     }
+}
+
+/// The covariant base vectors at a point and their derivatives ([`Deformed::kinematics`]).
+struct Kinematics {
+    /// Weights of node a's position in g_r, g_s, g_t.
+    wpos: [[f64; 3]; 4],
+    /// Weights of node a's director in g_r, g_s, g_t.
+    wdir: [[f64; 3]; 4],
+    g: [Vector3<f64>; 3],
+    big_g: [Vector3<f64>; 3],
+    dg: [Jac3; 3],
+}
+
+/// One tying strain of MITC4: value, gradient and Hessian (zero when not asked for).
+struct TyingStrain {
+    e: f64,
+    de: Row,
+    dde: Square,
 }
 
 /// Energy, internal force and tangent of one element at local unknowns `q` (20), the rotation
@@ -209,12 +320,24 @@ pub fn element_response_with_quadrature(
     let mut energy = 0.0;
     let mut force = SMatrix::<f64, ELEMENT_DOFS, 1>::zeros();
     let mut tangent = Square::zeros();
+    // The tying strains depend on t alone: once per thickness point, not per in-plane point
+    // (with the points' own shear components, which MITC4 replaces, no longer computed: the
+    // same numbers, a sixth of the strain evaluations).
+    let tying: Vec<[TyingStrain; 4]> = through
+        .iter()
+        .map(|&(t, _)| deformed.tying(t, want_tangent))
+        .collect();
+    let mut p = PointStrains {
+        e: [0.0; 5],
+        de: [Row::zeros(); 5],
+        dde: [Square::zeros(); 5],
+    };
     for &r in &[-g, g] {
         for &s in &[-g, g] {
-            for &(t, weight) in &through {
+            for (&(t, weight), tying) in through.iter().zip(&tying) {
                 let (transform, det) = geometry.strain_transform(r, s, t);
                 let det = det * weight;
-                let p = deformed.mitc_strains(r, s, t);
+                deformed.mitc_strains_into((r, s, t), tying, want_tangent, &mut p);
                 let e_cov = SMatrix::<f64, 5, 1>::from_column_slice(&p.e);
                 let eps = transform * e_cov;
                 let (w, sigma, d) = law.evaluate(material, &eps);
@@ -226,10 +349,14 @@ pub fn element_response_with_quadrature(
                 let b = transform * de;
                 force += b.transpose() * sigma * det;
                 if want_tangent {
-                    tangent += b.transpose() * (d * b) * det;
+                    // In place, entry by entry the same `t + x det` and `t + h (s_k det)` as
+                    // the expressions (without a 3.2 kB temporary for each product).
+                    let material_part = b.transpose() * (d * b);
+                    tangent.zip_apply(&material_part, |t, x| *t += x * det);
                     let s_cov = transform.transpose() * sigma;
                     for k in 0..5 {
-                        tangent += p.dde[k] * (s_cov[k] * det);
+                        let factor = s_cov[k] * det;
+                        tangent.zip_apply(&p.dde[k], |t, h| *t += h * factor);
                     }
                 }
             }
