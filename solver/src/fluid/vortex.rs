@@ -180,10 +180,6 @@ impl Vortex {
         })
     }
 
-    pub fn params(&self) -> &VortexParams {
-        &self.params
-    }
-
     /// t* = (S − S_start)/D.
     pub fn formation_time(&self, stroke: f64, pulse: &PulseState) -> f64 {
         (stroke - pulse.stroke_at_start) / self.diameter
