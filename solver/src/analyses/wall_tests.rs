@@ -1721,6 +1721,26 @@ fn held_cables_converge_to_the_static_tension() {
 /// Prescribed cable tensions in the dynamic wall (issue 17): a step load of four inward
 /// tensions on the damped ring; at rest the wall must be the static solution under the same
 /// tensions, node for node.
+/// A dynamic-wall run of `model` from rest with the same constant `tension` on every cable
+/// from t = 0, no contraction and no chamber pressure.
+fn run_with_prescribed_tensions(
+    model: &RingModel,
+    cables: Vec<Cable>,
+    tension: f64,
+    params: dynamic_wall::DynamicParams,
+) -> dynamic_wall::DynamicResult {
+    let n = cables.len();
+    let tensions = move |_t: f64| vec![tension; n];
+    let unused = |_t: f64| 0.0;
+    let loads = dynamic_wall::DynamicLoads {
+        cables,
+        contraction: &unused,
+        chamber_pressure: &unused,
+        tensions: Some(&tensions),
+    };
+    dynamic_wall::run_dynamic_wall(model, &loads, params).unwrap()
+}
+
 #[test]
 fn prescribed_tensions_bring_the_damped_wall_to_the_static_solution() {
     let mut material = WallMaterial::ecoflex_00_30();
@@ -1738,20 +1758,12 @@ fn prescribed_tensions_bring_the_damped_wall_to_the_static_solution() {
         StaticParams::default(),
     )
     .unwrap();
-    let tensions = move |_t: f64| vec![tension; 4];
-    let unused = |_t: f64| 0.0;
-    let loads = dynamic_wall::DynamicLoads {
-        cables,
-        contraction: &unused,
-        chamber_pressure: &unused,
-        tensions: Some(&tensions),
-    };
     let params = dynamic_wall::DynamicParams {
         time_step: 1e-2,
         end_time: 3.0,
         ..Default::default()
     };
-    let result = dynamic_wall::run_dynamic_wall(&model, &loads, params).unwrap();
+    let result = run_with_prescribed_tensions(&model, cables, tension, params);
     let r = model.mesh.mid_radius;
     let q = &result.final_state.position;
     // The static solution is fixed up to a rigid motion by its gauge; the dynamic one starts
@@ -1788,21 +1800,13 @@ fn damped_ring_error(n_elements: usize, tension: f64, time_step: f64, rho: f64) 
     let r = model.mesh.mid_radius;
     let [ea, gas, ei] = section::small_strain_section_stiffness(&material, &model.section);
     let (bending, correction) = n_load_closed_forms(4, r, ea, gas, ei);
-    let tensions = move |_t: f64| vec![tension; 4];
-    let unused = |_t: f64| 0.0;
-    let loads = dynamic_wall::DynamicLoads {
-        cables,
-        contraction: &unused,
-        chamber_pressure: &unused,
-        tensions: Some(&tensions),
-    };
     let params = dynamic_wall::DynamicParams {
         time_step,
         end_time: 3.0,
         spectral_radius: rho,
         ..Default::default()
     };
-    let result = dynamic_wall::run_dynamic_wall(&model, &loads, params).unwrap();
+    let result = run_with_prescribed_tensions(&model, cables, tension, params);
     let node = model.mesh.attachment_nodes[0];
     let x0 = model.mesh.nodes[node];
     let x = model.node_position(&result.final_state.position, node);
