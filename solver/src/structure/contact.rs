@@ -1084,6 +1084,50 @@ mod tests {
     use crate::structure::{WallMaterial, WallSection};
     use softjet_mesh::{ring_mesh, RingMeshParams};
 
+    /// Where the interpolated normal meets the point twice on the segment, the projection is
+    /// the root nearest the chord's orthogonal foot (a state no swim test builds: mutation
+    /// testing found the foot's formula unchecked). Segment from (0, 0) along (2, 0), nodal
+    /// normals (−1, 1) and (2, −0.5), the point (0.6, −0.45): roots near s = 0.129 and 0.388,
+    /// foot 0.3.
+    #[test]
+    fn the_normal_projection_takes_the_root_nearest_the_foot() {
+        let (p, a, t, na, nb) = (
+            [0.6, -0.45],
+            [0.0, 0.0],
+            [2.0, 0.0],
+            [-1.0, 1.0],
+            [2.0, -0.5],
+        );
+        let residual = |s: f64| {
+            let n = [(1.0 - s) * na[0] + s * nb[0], (1.0 - s) * na[1] + s * nb[1]];
+            (p[0] - a[0] - s * t[0]) * n[1] - (p[1] - a[1] - s * t[1]) * n[0]
+        };
+        // Both roots on the segment, bracketed independently of the function under test.
+        let bisect = |mut lo: f64, mut hi: f64| {
+            for _ in 0..100 {
+                let mid = 0.5 * (lo + hi);
+                if residual(lo) * residual(mid) <= 0.0 {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            0.5 * (lo + hi)
+        };
+        let (first, second) = (bisect(0.0, 0.25), bisect(0.25, 1.0));
+        assert!(residual(0.0) * residual(0.25) < 0.0 && residual(0.25) * residual(1.0) < 0.0);
+        assert!(
+            (first - 0.129).abs() < 1e-3 && (second - 0.388).abs() < 1e-3,
+            "{first} {second}"
+        );
+        let s = normal_projection(p, a, t, na, nb).expect("two roots on the segment");
+        // The foot is 0.3: the second root is nearer.
+        assert!(
+            (s - second).abs() < 1e-12,
+            "{s} against {second} (the other root {first})"
+        );
+    }
+
     /// The grid query against the brute force over every segment (its box contains the point,
     /// not the node's own neighbourhood, in the order of the left edges with ties by index),
     /// on folded, self-crossing and tiny polygons, for every node, with the own neighbourhood
