@@ -91,12 +91,15 @@ impl<'a> Deformed<'a> {
         let g0 = self.geometry;
         let (h, hr, hs) = shape(r, s);
         let half = 0.5 * g0.thickness;
-        let wdir = |a: usize| [hr[a] * t * half, hs[a] * t * half, h[a] * half];
+        // Weights of node a in g_r, g_s, g_t: its position part and its director part.
+        let wpos: [[f64; 3]; 4] = std::array::from_fn(|a| [hr[a], hs[a], 0.0]);
+        let wdir: [[f64; 3]; 4] =
+            std::array::from_fn(|a| [hr[a] * t * half, hs[a] * t * half, h[a] * half]);
         let mut g = [Vector3::zeros(); 3];
         let mut big_g = [Vector3::zeros(); 3];
         let mut dg = [Jac3::zeros(); 3];
         for a in 0..4 {
-            let (wp, wd) = ([hr[a], hs[a], 0.0], wdir(a));
+            let (wp, wd) = (wpos[a], wdir[a]);
             let c = NODE_DOFS * a;
             for i in 0..3 {
                 g[i] += wp[i] * (g0.x[a] + self.u[a]) + wd[i] * self.directors[a].d;
@@ -109,8 +112,8 @@ impl<'a> Deformed<'a> {
             }
         }
         Kinematics {
-            wpos: std::array::from_fn(|a| [hr[a], hs[a], 0.0]),
-            wdir: std::array::from_fn(wdir),
+            wpos,
+            wdir,
             g,
             big_g,
             dg,
